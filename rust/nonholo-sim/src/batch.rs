@@ -1,0 +1,271 @@
+//! [`BatchSim`]: `N` independent environments stepped together, serially or with rayon.
+//!
+//! Determinism: every environment runs the same scalar code as [`crate::Simulator`], so a batch
+//! equals a loop of single simulations bit for bit, and the parallel schedule equals the serial
+//! one bit for bit (environments never interact; the split only changes who computes them).
+
+use nonholo::control::{Context, ControlStatus, Controller};
+use nonholo::error::{Error, Result};
+use nonholo::integrate::Integrator;
+use nonholo::math::{all_finite, SVector};
+use nonholo::models::Dynamics;
+use nonholo::reference::Reference;
+use rayon::prelude::*;
+
+use crate::trajectory::{Halt, Trajectory};
+
+/// Environments per rayon task: large enough to amortise scheduling, small enough to balance.
+const CHUNK: usize = 256;
+
+/// Time step, integrator and start time shared by every environment of a simulation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimSettings {
+    /// Step `dt` [s] (> 0); the control period and the integration step.
+    pub dt: f64,
+    /// Integration method of the plant.
+    pub integrator: Integrator,
+    /// Start time [s].
+    pub t0: f64,
+    /// Run environments in parallel (rayon). Results are identical either way.
+    pub parallel: bool,
+}
+
+impl Default for SimSettings {
+    /// `dt = 0.01 s`, RK4, `t0 = 0`, parallel.
+    fn default() -> Self {
+        Self { dt: 0.01, integrator: Integrator::Rk4, t0: 0.0, parallel: true }
+    }
+}
+
+impl SimSettings {
+    /// Checks `dt > 0` and finite, `t0` finite.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] / [`Error::NonFinite`] naming `dt` or `t0`.
+    pub fn validate(&self) -> Result<()> {
+        nonholo::error::check_positive("dt", self.dt)?;
+        nonholo::error::check_finite("t0", self.t0)?;
+        Ok(())
+    }
+}
+
+/// One environment: controller, state, and whether it was halted.
+#[derive(Debug, Clone)]
+pub(crate) struct Env<C, const NX: usize> {
+    pub(crate) controller: C,
+    pub(crate) x: SVector<f64, NX>,
+    pub(crate) halted: bool,
+}
+
+/// The result of advancing one environment by one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOut<const NU: usize> {
+    /// The input applied over the step (after the plant's saturation).
+    pub u: SVector<f64, NU>,
+    /// How the input was obtained.
+    pub status: ControlStatus,
+    /// Set on the step at which the environment was halted.
+    pub halt: Option<Error>,
+}
+
+/// `N` environments sharing a plant model, a reference and settings; each has its own
+/// controller (with its own memory) and state.
+#[derive(Debug, Clone)]
+pub struct BatchSim<P, C, R, const NX: usize, const NU: usize> {
+    plant: P,
+    reference: R,
+    settings: SimSettings,
+    envs: Vec<Env<C, NX>>,
+    step: usize,
+}
+
+impl<P, C, R, const NX: usize, const NU: usize> BatchSim<P, C, R, NX, NU>
+where
+    P: Dynamics<f64, NX, NU> + Sync,
+    C: Controller<f64, NX, NU> + Clone + Send,
+    R: Reference<f64> + Sync,
+{
+    /// A batch with one environment per initial state, each with a clone of `controller`.
+    ///
+    /// # Errors
+    /// Invalid settings, a non-finite initial state (`x0`), or an integrator the plant
+    /// does not support. Nothing is built on error.
+    pub fn new(
+        plant: P,
+        controller: C,
+        reference: R,
+        x0: &[SVector<f64, NX>],
+        settings: SimSettings,
+    ) -> Result<Self> {
+        settings.validate()?;
+        settings.integrator.check_model(&plant)?;
+        if x0.iter().any(|x| !all_finite(x)) {
+            return Err(Error::NonFinite { field: "x0" });
+        }
+        let envs = x0.iter().map(|&x| Env { controller: controller.clone(), x, halted: false }).collect();
+        Ok(Self { plant, reference, settings, envs, step: 0 })
+    }
+
+    /// Number of environments.
+    pub fn n_envs(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// The current simulation time.
+    pub fn time(&self) -> f64 {
+        self.time_at(self.step)
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &SimSettings {
+        &self.settings
+    }
+
+    /// The current state of environment `i`.
+    pub fn state(&self, i: usize) -> &SVector<f64, NX> {
+        &self.envs[i].x
+    }
+
+    /// Time of step `k`, `t0 + k·dt` (no accumulated rounding).
+    fn time_at(&self, k: usize) -> f64 {
+        self.settings.t0 + k as f64 * self.settings.dt
+    }
+
+    /// Advances every environment `steps` steps, recording every `stride`-th state
+    /// (`stride ≥ 1`; the final state is always recorded when `steps` is a multiple of it).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for `stride == 0`. Failures of single environments are not
+    /// errors: they are halted and listed in [`Trajectory::halts`].
+    pub fn rollout(&mut self, steps: usize, stride: usize) -> Result<Trajectory> {
+        if stride == 0 {
+            return Err(Error::InvalidParameter { field: "stride", reason: "must be >= 1" });
+        }
+        let n = self.envs.len();
+        let recorded = steps / stride;
+        let mut traj = Trajectory {
+            n_envs: n,
+            nx: NX,
+            nu: NU,
+            dt: self.settings.dt * stride as f64,
+            t: Vec::with_capacity(recorded + 1),
+            x: Vec::with_capacity((recorded + 1) * n * NX),
+            u: vec![0.0; recorded * n * NU],
+            status: vec![0; recorded * n],
+            err: Vec::with_capacity((recorded + 1) * n * 2),
+            reference: Vec::with_capacity((recorded + 1) * 2),
+            halts: Vec::new(),
+        };
+        self.record_state(&mut traj);
+        // Per-step scratch, reused: inputs, statuses and halts of this step.
+        let mut u_buf = vec![0.0; n * NU];
+        let mut s_buf = vec![0u8; n];
+        let mut halts: Vec<Option<Error>> = vec![None; n];
+        for k in 0..steps {
+            self.advance(&mut u_buf, &mut s_buf, &mut halts);
+            for (env, h) in halts.iter_mut().enumerate() {
+                if let Some(e) = h.take() {
+                    traj.halts.push(Halt { env, step: self.step, reason: e.to_string() });
+                }
+            }
+            self.step += 1;
+            if (k + 1) % stride == 0 {
+                let row = (k + 1) / stride - 1;
+                traj.u[row * n * NU..(row + 1) * n * NU].copy_from_slice(&u_buf);
+                traj.status[row * n..(row + 1) * n].copy_from_slice(&s_buf);
+                self.record_state(&mut traj);
+            }
+        }
+        Ok(traj)
+    }
+
+    /// Appends the current time, states, tracking errors and reference position.
+    fn record_state(&self, traj: &mut Trajectory) {
+        let t = self.time();
+        let r = self.reference.sample(t).pos;
+        traj.t.push(t);
+        traj.reference.extend_from_slice(&[r[0], r[1]]);
+        for env in &self.envs {
+            traj.x.extend_from_slice(env.x.as_slice());
+            let p = env.controller.tracked_point(&env.x);
+            traj.err.extend_from_slice(&[r[0] - p[0], r[1] - p[1]]);
+        }
+    }
+
+    /// One step of every environment, writing inputs, status codes and new halts.
+    fn advance(&mut self, u_buf: &mut [f64], s_buf: &mut [u8], halts: &mut [Option<Error>]) {
+        let t = self.time();
+        let (plant, reference, settings) = (&self.plant, &self.reference, &self.settings);
+        let work =
+            |(((envs, us), ss), hs): (((&mut [Env<C, NX>], &mut [f64]), &mut [u8]), &mut [Option<Error>])| {
+                for (((env, u), s), h) in
+                    envs.iter_mut().zip(us.chunks_exact_mut(NU)).zip(ss.iter_mut()).zip(hs.iter_mut())
+                {
+                    let out = step_env(plant, reference, settings, t, env);
+                    u.copy_from_slice(out.u.as_slice());
+                    *s = out.status.code();
+                    *h = out.halt;
+                }
+            };
+        if self.settings.parallel {
+            self.envs
+                .par_chunks_mut(CHUNK)
+                .zip(u_buf.par_chunks_mut(CHUNK * NU))
+                .zip(s_buf.par_chunks_mut(CHUNK))
+                .zip(halts.par_chunks_mut(CHUNK))
+                .for_each(work);
+        } else {
+            self.envs
+                .chunks_mut(CHUNK)
+                .zip(u_buf.chunks_mut(CHUNK * NU))
+                .zip(s_buf.chunks_mut(CHUNK))
+                .zip(halts.chunks_mut(CHUNK))
+                .for_each(work);
+        }
+    }
+}
+
+/// Advances one environment by one step: control, plant saturation, integration, checks.
+///
+/// This is the single definition of a step: [`crate::Simulator`] and [`BatchSim`] both call it,
+/// which is what makes batch == single bit for bit.
+#[inline]
+pub(crate) fn step_env<P, C, R, const NX: usize, const NU: usize>(
+    plant: &P,
+    reference: &R,
+    settings: &SimSettings,
+    t: f64,
+    env: &mut Env<C, NX>,
+) -> StepOut<NU>
+where
+    P: Dynamics<f64, NX, NU>,
+    C: Controller<f64, NX, NU>,
+    R: Reference<f64>,
+{
+    let halted = StepOut { u: SVector::zeros(), status: ControlStatus::Halted, halt: None };
+    if env.halted {
+        return halted;
+    }
+    let ctx = Context { t, x: &env.x, reference, dt: settings.dt };
+    let cmd = match env.controller.control(&ctx) {
+        Ok(c) => c,
+        Err(e) => {
+            env.halted = true;
+            return StepOut { halt: Some(e), ..halted };
+        }
+    };
+    let (u, clipped) = plant.saturate(&cmd.u);
+    let status =
+        if clipped && cmd.status == ControlStatus::Ok { ControlStatus::Saturated } else { cmd.status };
+    let next = settings.integrator.step_unchecked(plant, t, &env.x, &u, settings.dt);
+    if !all_finite(&next) {
+        env.halted = true;
+        return StepOut {
+            u,
+            status: ControlStatus::Halted,
+            halt: Some(Error::NonFinite { field: "next state" }),
+        };
+    }
+    env.x = next;
+    StepOut { u, status, halt: None }
+}

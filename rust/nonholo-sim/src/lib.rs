@@ -1,0 +1,13 @@
+//! # nonholo-sim
+//!
+//! The simulation layer (std): [`Simulator`] for one environment, [`BatchSim`] for many (rayon),
+//! the recorded [`Trajectory`], metrics and scenario files.
+#![warn(missing_docs)]
+
+pub mod batch;
+pub mod simulator;
+pub mod trajectory;
+
+pub use batch::{BatchSim, SimSettings, StepOut};
+pub use simulator::Simulator;
+pub use trajectory::{Halt, Trajectory};

@@ -1,0 +1,67 @@
+//! The recorded outcome of a rollout, in the array conventions of `DESIGN.md`.
+
+/// A recorded rollout of `n_envs` environments over `steps` steps, every `stride`-th step kept.
+///
+/// Flat, C-order buffers (batch-first inside each time slice):
+/// `t (T+1)`, `x (T+1, N, nx)`, `u (T, N, nu)`, `status (T, N)`, `err (T+1, N, 2)` where
+/// `T` is the number of recorded steps. `err` is the tracking error `r(t) − p` of the point each
+/// controller tracks ([`nonholo::control::Controller::tracked_point`]); `reference (T+1, 2)` is the
+/// reference position. Input `u[k]` is the one applied over `[t[k], t[k+1])`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Trajectory {
+    /// Number of environments `N`.
+    pub n_envs: usize,
+    /// State dimension.
+    pub nx: usize,
+    /// Input dimension.
+    pub nu: usize,
+    /// Sample period between recorded entries [s] (`dt · stride`).
+    pub dt: f64,
+    /// Times, `T + 1` entries.
+    pub t: Vec<f64>,
+    /// States, `(T+1) · N · nx`.
+    pub x: Vec<f64>,
+    /// Inputs, `T · N · nu`.
+    pub u: Vec<f64>,
+    /// Control status codes ([`nonholo::control::ControlStatus`]), `T · N`.
+    pub status: Vec<u8>,
+    /// Tracking errors `r − p`, `(T+1) · N · 2`.
+    pub err: Vec<f64>,
+    /// Reference positions, `(T+1) · 2`.
+    pub reference: Vec<f64>,
+    /// Environments halted by the simulator: `(env, step, reason)`.
+    pub halts: Vec<Halt>,
+}
+
+/// Why and when the simulator halted an environment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Halt {
+    /// Environment index.
+    pub env: usize,
+    /// Simulation step at which it halted.
+    pub step: usize,
+    /// The error's message.
+    pub reason: String,
+}
+
+impl Trajectory {
+    /// Number of recorded steps `T` (the length of `u` along time).
+    pub fn steps(&self) -> usize {
+        self.t.len().saturating_sub(1)
+    }
+
+    /// One environment's series of component `i` of the state, `T + 1` values.
+    pub fn state_series(&self, env: usize, i: usize) -> Vec<f64> {
+        (0..self.t.len()).map(|k| self.x[(k * self.n_envs + env) * self.nx + i]).collect()
+    }
+
+    /// One environment's series of input component `i`, `T` values.
+    pub fn input_series(&self, env: usize, i: usize) -> Vec<f64> {
+        (0..self.steps()).map(|k| self.u[(k * self.n_envs + env) * self.nu + i]).collect()
+    }
+
+    /// One environment's tracking-error component (`0` = e_x, `1` = e_y), `T + 1` values.
+    pub fn error_series(&self, env: usize, axis: usize) -> Vec<f64> {
+        (0..self.t.len()).map(|k| self.err[(k * self.n_envs + env) * 2 + axis]).collect()
+    }
+}

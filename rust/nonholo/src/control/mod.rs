@@ -1,0 +1,111 @@
+//! Controllers: the [`Controller`] trait, its [`Context`] and [`Command`], and the closed-form laws.
+//!
+//! Solver and saturation outcomes are data ([`ControlStatus`]); `Err` is reserved for broken
+//! invariants (non-finite state, singular decoupling). Controllers settle their memory at
+//! construction; `control` never allocates.
+
+mod feedback_linearization;
+mod pid_heading;
+
+pub use feedback_linearization::{FeedbackLinearization, FlSettings};
+pub use pid_heading::{PidHeading, PidSettings, PidState};
+
+use crate::error::Result;
+use crate::math::{Real, SVector, Vector2};
+use crate::reference::Reference;
+
+/// The outcome of one control evaluation, stored per step as a `u8` (see the array conventions).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[repr(u8)]
+pub enum ControlStatus {
+    /// The law was applied as computed.
+    #[default]
+    Ok = 0,
+    /// The command was clipped to the input bounds.
+    Saturated = 1,
+    /// An iterative solver stopped at its iteration limit; its best iterate was used.
+    SolverMaxIter = 2,
+    /// The optimisation problem was infeasible; a fallback command was used.
+    Infeasible = 3,
+    /// The law could not be evaluated (e.g. solver failure, outside a region); a safe fallback
+    /// command was used.
+    Fallback = 4,
+    /// The simulator halted this environment: the law hit a broken invariant (an `Err`) or the
+    /// plant left its valid domain. The state is frozen and the input is zero from then on.
+    Halted = 5,
+}
+
+impl ControlStatus {
+    /// The status code as stored in trajectories.
+    #[inline]
+    pub fn code(self) -> u8 {
+        self as u8
+    }
+
+    /// Lower-case name (`"ok"`, `"saturated"`, …).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Ok => "ok",
+            Self::Saturated => "saturated",
+            Self::SolverMaxIter => "solver_max_iter",
+            Self::Infeasible => "infeasible",
+            Self::Fallback => "fallback",
+            Self::Halted => "halted",
+        }
+    }
+}
+
+/// A control command: the input to apply and how it was obtained.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Command<T: Real, const NU: usize> {
+    /// The input (already within the controller's model bounds).
+    pub u: SVector<T, NU>,
+    /// How the input was obtained.
+    pub status: ControlStatus,
+}
+
+/// What a controller sees at one evaluation.
+#[derive(Clone, Copy)]
+pub struct Context<'a, T: Real, const NX: usize> {
+    /// Time [s].
+    pub t: T,
+    /// Measured state.
+    pub x: &'a SVector<T, NX>,
+    /// The reference to track (controllers may sample it at other times, e.g. over a horizon).
+    pub reference: &'a dyn Reference<T>,
+    /// The control period [s] (used by discrete laws such as the PID integral).
+    pub dt: T,
+}
+
+impl<'a, T: Real, const NX: usize> Context<'a, T, NX> {
+    /// A context at time `t` with state `x` and `reference`, control period `dt = 0.01 s`.
+    pub fn new(t: T, x: &'a SVector<T, NX>, reference: &'a dyn Reference<T>) -> Self {
+        Self { t, x, reference, dt: T::c(0.01) }
+    }
+
+    /// The same context with control period `dt`.
+    pub fn with_dt(mut self, dt: T) -> Self {
+        self.dt = dt;
+        self
+    }
+}
+
+/// A feedback law `u = κ(t, x)` for a plant with `NX` states and `NU` inputs.
+pub trait Controller<T: Real, const NX: usize, const NU: usize> {
+    /// Evaluates the law.
+    ///
+    /// # Errors
+    /// Only for broken invariants (non-finite state, singular map); solver outcomes are
+    /// reported in [`Command::status`].
+    fn control(&mut self, ctx: &Context<'_, T, NX>) -> Result<Command<T, NU>>;
+
+    /// Clears internal state (integrators, previous errors). Stateless laws do nothing.
+    fn reset(&mut self) {}
+
+    /// The point whose tracking error `e = r − p` this law drives to zero (default: the first
+    /// two state components, the position). Metrics use it.
+    #[inline]
+    fn tracked_point(&self, x: &SVector<T, NX>) -> Vector2<T> {
+        Vector2::new(x[0], x[1])
+    }
+}

@@ -1,0 +1,75 @@
+//! The core's error type: small, `Copy`, and free of allocation so it works under `no_std`.
+//!
+//! Solver outcomes are *not* errors: they travel as [`crate::control::ControlStatus`] data. An
+//! [`Error`] means a broken invariant (bad parameter, non-finite state, singular map).
+
+use core::fmt;
+
+/// What went wrong; every variant names the offending field or quantity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Error {
+    /// A parameter is out of its valid range (`field`, and why).
+    InvalidParameter {
+        /// Name of the parameter, as the user spells it (e.g. `"wheel_radius"`).
+        field: &'static str,
+        /// Why it was refused (e.g. `"must be > 0"`).
+        reason: &'static str,
+    },
+    /// A value that must be finite is NaN or infinite.
+    NonFinite {
+        /// Name of the value (e.g. `"state"`, `"input"`, `"dt"`).
+        field: &'static str,
+    },
+    /// A map that must be inverted is singular at this point (e.g. the decoupling matrix).
+    Singular {
+        /// Which map.
+        what: &'static str,
+    },
+    /// The requested combination is not supported (e.g. exact arcs for a model without them).
+    Unsupported {
+        /// What was asked for.
+        what: &'static str,
+    },
+}
+
+/// The core's result alias.
+pub type Result<T> = core::result::Result<T, Error>;
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::InvalidParameter { field, reason } => write!(f, "invalid parameter `{field}`: {reason}"),
+            Error::NonFinite { field } => write!(f, "`{field}` contains NaN or infinity"),
+            Error::Singular { what } => write!(f, "singular {what}"),
+            Error::Unsupported { what } => write!(f, "unsupported: {what}"),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for Error {}
+
+/// Checks that a scalar parameter is finite.
+///
+/// # Errors
+/// [`Error::NonFinite`] naming `field`.
+pub fn check_finite<T: crate::math::Real>(field: &'static str, v: T) -> Result<T> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(Error::NonFinite { field })
+    }
+}
+
+/// Checks that a scalar parameter is finite and strictly positive.
+///
+/// # Errors
+/// [`Error::NonFinite`] or [`Error::InvalidParameter`] naming `field`.
+pub fn check_positive<T: crate::math::Real>(field: &'static str, v: T) -> Result<T> {
+    check_finite(field, v)?;
+    if v > T::zero() {
+        Ok(v)
+    } else {
+        Err(Error::InvalidParameter { field, reason: "must be > 0" })
+    }
+}

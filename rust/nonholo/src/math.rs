@@ -1,0 +1,121 @@
+//! The one math vocabulary of the crate: the scalar bound, vector aliases and angle helpers.
+//!
+//! Nothing else in the crate imports nalgebra directly; moving to another linear-algebra
+//! version touches this file only.
+
+pub use nalgebra::{RealField, SMatrix, SVector};
+
+/// The scalar type every model and controller is generic over (`f32` or `f64`).
+pub trait Real: RealField + Copy + Default {
+    /// True for NaN.
+    fn is_nan(self) -> bool;
+    /// Converts an `f64` constant into this scalar (exact for `f64`, rounded for `f32`).
+    fn c(v: f64) -> Self;
+    /// Converts this scalar to `f64` (for logging and the bindings).
+    fn to_f64(self) -> f64;
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn is_nan(self) -> bool {
+        f64::is_nan(self)
+    }
+    #[inline(always)]
+    fn c(v: f64) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self
+    }
+}
+
+impl Real for f32 {
+    #[inline(always)]
+    fn is_nan(self) -> bool {
+        f32::is_nan(self)
+    }
+    #[inline(always)]
+    fn c(v: f64) -> Self {
+        v as f32
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+}
+
+/// A 2-vector (positions, velocities, inputs of two-input robots).
+pub type Vector2<T> = SVector<T, 2>;
+/// A 3-vector (unicycle pose `[x, y, θ]`).
+pub type Vector3<T> = SVector<T, 3>;
+/// A 2×2 matrix.
+pub type Matrix2<T> = SMatrix<T, 2, 2>;
+
+/// Wraps an angle to the half-open interval (−π, π].
+///
+/// $$\operatorname{wrap}(a) = a - 2\pi \left\lceil \frac{a - \pi}{2\pi} \right\rceil$$
+///
+/// ```
+/// use nonholo::math::wrap_angle;
+/// let pi = core::f64::consts::PI;
+/// assert!((wrap_angle(3.0 * pi) - pi).abs() < 1e-12);
+/// assert!((wrap_angle(-pi) - pi).abs() < 1e-12);
+/// assert_eq!(wrap_angle(0.5), 0.5);
+/// ```
+#[inline]
+pub fn wrap_angle<T: Real>(a: T) -> T {
+    let pi = T::pi();
+    if a > -pi && a <= pi {
+        return a;
+    }
+    let two_pi = T::two_pi();
+    let mut w = a - two_pi * ((a - pi) / two_pi).ceil();
+    // Guard the rounding at the ends of the interval.
+    if w <= -pi {
+        w += two_pi;
+    }
+    if w > pi {
+        w -= two_pi;
+    }
+    w
+}
+
+/// True when every component of `v` is finite.
+#[inline]
+pub fn all_finite<T: Real, const N: usize>(v: &SVector<T, N>) -> bool {
+    v.iter().all(|c| c.is_finite())
+}
+
+/// Clamps `v` into `[lo, hi]`, returning the value and whether it was clipped.
+#[inline]
+pub fn clamp<T: Real>(v: T, lo: T, hi: T) -> (T, bool) {
+    if v < lo {
+        (lo, true)
+    } else if v > hi {
+        (hi, true)
+    } else {
+        (v, false)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use core::f64::consts::PI;
+
+    #[test]
+    fn wrap_is_in_range_and_preserves_angle() {
+        let mut a = -50.0;
+        while a < 50.0 {
+            let w = wrap_angle(a);
+            assert!(w > -PI && w <= PI, "{a} -> {w}");
+            let k = ((a - w) / (2.0 * PI)).round();
+            assert!((a - w - 2.0 * PI * k).abs() < 1e-9);
+            a += 0.0137;
+        }
+        assert_eq!(wrap_angle(PI), PI);
+        assert_eq!(wrap_angle(-PI), PI);
+        assert!((wrap_angle(0.1f32) - 0.1).abs() < 1e-7);
+    }
+}

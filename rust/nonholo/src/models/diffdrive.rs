@@ -1,0 +1,112 @@
+//! Differential-drive robot: a unicycle whose inputs are realised by two wheel speeds
+//! (spec `formation.md` §2).
+
+use crate::error::{check_positive, Error, Result};
+use crate::math::{Real, SMatrix, Vector2, Vector3};
+use crate::models::{Dynamics, Linearize, ModelInfo, Unicycle, UnicycleBounds};
+
+/// Differential-drive kinematics. State `[x, y, θ]`, input `[v, ω]` (like [`Unicycle`]); the
+/// wheel speeds `[ω_R, ω_L]` [rad/s] map to and from `(v, ω)` by
+///
+/// $$v = \frac{r_w(\omega_R + \omega_L)}{2},\quad \omega = \frac{r_w(\omega_R - \omega_L)}{2b},
+/// \qquad \omega_R = \frac{v + b\omega}{r_w},\quad \omega_L = \frac{v - b\omega}{r_w}$$
+///
+/// with wheel radius `r_w` and half-width `b`. Saturation clips each wheel speed to
+/// `±wheel_speed_max` (scaling both wheels together, so the path curvature is kept).
+///
+/// ```
+/// use nonholo::prelude::*;
+/// let dd = DiffDrive::new(0.025, 0.06, 27.0).unwrap();
+/// let w = dd.wheel_speeds(&Vector2::new(0.3, 1.0));
+/// let back = dd.body_velocity(&w);
+/// assert!((back - Vector2::new(0.3, 1.0)).norm() < 1e-12);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DiffDrive<T> {
+    /// Wheel radius `r_w` [m].
+    pub wheel_radius: T,
+    /// Half the distance between the wheels `b` [m].
+    pub half_width: T,
+    /// Per-wheel speed limit [rad/s] (may be infinite).
+    pub wheel_speed_max: T,
+}
+
+impl<T: Real> Default for DiffDrive<T> {
+    /// `r_w = 0.025 m`, `b = 0.06 m`, 27 rad/s (spec `formation.md` §2 follower values).
+    fn default() -> Self {
+        Self { wheel_radius: T::c(0.025), half_width: T::c(0.06), wheel_speed_max: T::c(27.0) }
+    }
+}
+
+impl<T: Real> DiffDrive<T> {
+    /// A differential-drive robot.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] / [`Error::NonFinite`] when a radius or width is not a
+    /// positive finite number, or the speed limit is not positive (infinity is allowed).
+    pub fn new(wheel_radius: T, half_width: T, wheel_speed_max: T) -> Result<Self> {
+        check_positive("wheel_radius", wheel_radius)?;
+        check_positive("half_width", half_width)?;
+        if wheel_speed_max.is_nan() {
+            return Err(Error::NonFinite { field: "wheel_speed_max" });
+        }
+        if wheel_speed_max <= T::zero() {
+            return Err(Error::InvalidParameter { field: "wheel_speed_max", reason: "must be > 0" });
+        }
+        Ok(Self { wheel_radius, half_width, wheel_speed_max })
+    }
+
+    /// Wheel speeds `[ω_R, ω_L]` for a body velocity `[v, ω]`.
+    #[inline]
+    pub fn wheel_speeds(&self, u: &Vector2<T>) -> Vector2<T> {
+        let bw = self.half_width * u[1];
+        Vector2::new((u[0] + bw) / self.wheel_radius, (u[0] - bw) / self.wheel_radius)
+    }
+
+    /// Body velocity `[v, ω]` for wheel speeds `[ω_R, ω_L]`.
+    #[inline]
+    pub fn body_velocity(&self, w: &Vector2<T>) -> Vector2<T> {
+        let half = T::c(0.5) * self.wheel_radius;
+        Vector2::new(half * (w[0] + w[1]), half * (w[0] - w[1]) / self.half_width)
+    }
+
+    /// The equivalent unicycle (same kinematics; its own bounds are not used).
+    #[inline]
+    fn unicycle(&self) -> Unicycle<T> {
+        Unicycle { bounds: UnicycleBounds::default() }
+    }
+}
+
+impl<T: Real> Dynamics<T, 3, 2> for DiffDrive<T> {
+    #[inline]
+    fn derivative(&self, t: T, x: &Vector3<T>, u: &Vector2<T>) -> Vector3<T> {
+        self.unicycle().derivative(t, x, u)
+    }
+
+    fn info(&self) -> ModelInfo<3, 2> {
+        ModelInfo { name: "diffdrive", ..self.unicycle().info() }
+    }
+
+    /// Scales both wheel speeds by the same factor so the larger one meets the limit.
+    #[inline]
+    fn saturate(&self, u: &Vector2<T>) -> (Vector2<T>, bool) {
+        let w = self.wheel_speeds(u);
+        let peak = w[0].abs().max(w[1].abs());
+        if peak <= self.wheel_speed_max {
+            (*u, false)
+        } else {
+            (u * (self.wheel_speed_max / peak), true)
+        }
+    }
+
+    #[inline]
+    fn exact_step(&self, _t: T, x: &Vector3<T>, u: &Vector2<T>, dt: T) -> Option<Vector3<T>> {
+        Some(Unicycle::arc_step(x, u, dt))
+    }
+}
+
+impl<T: Real> Linearize<T, 3, 2> for DiffDrive<T> {
+    fn jacobians(&self, t: T, x: &Vector3<T>, u: &Vector2<T>) -> (SMatrix<T, 3, 3>, SMatrix<T, 3, 2>) {
+        self.unicycle().jacobians(t, x, u)
+    }
+}

@@ -1,0 +1,58 @@
+//! Plant models: plain parameter structs with the continuous-time dynamics behind [`Dynamics`].
+//!
+//! A model is data; the integrators ([`crate::integrate`]) and controllers ([`crate::control`])
+//! are separate, so the plant simulated and the model inside a controller can differ.
+
+mod diffdrive;
+mod unicycle;
+
+pub use diffdrive::DiffDrive;
+pub use unicycle::{Unicycle, UnicycleBounds};
+
+use crate::math::{Real, SMatrix, SVector};
+
+/// Static description of a model: names, units and input bounds (for plots, docs, bindings).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModelInfo<const NX: usize, const NU: usize> {
+    /// Model name (e.g. `"unicycle"`).
+    pub name: &'static str,
+    /// State component names, e.g. `["x", "y", "theta"]`.
+    pub state_names: [&'static str; NX],
+    /// State component units (SI), e.g. `["m", "m", "rad"]`.
+    pub state_units: [&'static str; NX],
+    /// Input component names, e.g. `["v", "omega"]`.
+    pub input_names: [&'static str; NU],
+    /// Input component units (SI).
+    pub input_units: [&'static str; NU],
+    /// Indices of state components that are angles (wrapped to (−π, π] after each step).
+    pub angle_states: &'static [usize],
+}
+
+/// Continuous-time dynamics `ẋ = f(t, x, u)` of a plant with `NX` states and `NU` inputs.
+pub trait Dynamics<T: Real, const NX: usize, const NU: usize> {
+    /// The state derivative `f(t, x, u)`.
+    fn derivative(&self, t: T, x: &SVector<T, NX>, u: &SVector<T, NU>) -> SVector<T, NX>;
+
+    /// Names, units and angle components.
+    fn info(&self) -> ModelInfo<NX, NU>;
+
+    /// Clips an input into the model's bounds; returns the clipped input and whether it changed.
+    fn saturate(&self, u: &SVector<T, NU>) -> (SVector<T, NU>, bool);
+
+    /// The exact zero-order-hold step, where the model has one in closed form (unicycle arcs).
+    /// `None` means "not available"; [`crate::integrate::Integrator::Exact`] then refuses.
+    fn exact_step(&self, _t: T, _x: &SVector<T, NX>, _u: &SVector<T, NU>, _dt: T) -> Option<SVector<T, NX>> {
+        None
+    }
+}
+
+/// Analytic Jacobians `A = ∂f/∂x`, `B = ∂f/∂u` of a [`Dynamics`] model.
+pub trait Linearize<T: Real, const NX: usize, const NU: usize>: Dynamics<T, NX, NU> {
+    /// Returns `(A, B)` evaluated at `(t, x, u)`.
+    fn jacobians(
+        &self,
+        t: T,
+        x: &SVector<T, NX>,
+        u: &SVector<T, NU>,
+    ) -> (SMatrix<T, NX, NX>, SMatrix<T, NX, NU>);
+}
