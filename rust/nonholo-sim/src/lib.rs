@@ -6,6 +6,7 @@
 
 pub mod batch;
 pub mod simulator;
+pub mod systems;
 pub mod trajectory;
 
 pub use batch::{BatchSim, SimSettings, StepOut};
