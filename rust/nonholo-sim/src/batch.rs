@@ -143,6 +143,7 @@ where
         }
         let n = self.envs.len();
         let recorded = steps / stride;
+        let info = self.plant.info();
         let mut traj = Trajectory {
             n_envs: n,
             nx: NX,
@@ -154,6 +155,8 @@ where
             status: vec![0; recorded * n],
             err: Vec::with_capacity((recorded + 1) * n * 2),
             reference: Vec::with_capacity((recorded + 1) * 2),
+            state_names: info.state_names.iter().map(|s| s.to_string()).collect(),
+            input_names: info.input_names.iter().map(|s| s.to_string()).collect(),
             halts: Vec::new(),
         };
         self.record_state(&mut traj);

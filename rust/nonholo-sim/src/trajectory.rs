@@ -29,6 +29,10 @@ pub struct Trajectory {
     pub err: Vec<f64>,
     /// Reference positions, `(T+1) · 2`.
     pub reference: Vec<f64>,
+    /// State component names (from the plant's [`nonholo::models::ModelInfo`]).
+    pub state_names: Vec<String>,
+    /// Input component names (e.g. `v`, `omega`), used for metric keys.
+    pub input_names: Vec<String>,
     /// Environments halted by the simulator: `(env, step, reason)`.
     pub halts: Vec<Halt>,
 }
