@@ -1,0 +1,197 @@
+"""The ``nonholo`` command line: list, run and report the built-in scenarios.
+
+``nonholo list`` · ``nonholo run FILE.toml|NAME [--json OUT] [--plot DIR]`` ·
+``nonholo demo [--out DIR] [--only NAME ...] [--no-plots]``. Also ``python -m nonholo``.
+A library error is one line on stderr and exit code 2; see ``docs/cli.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, TextIO
+
+__all__ = ["build_parser", "main"]
+
+PROG = "nonholo"
+
+
+class CliError(Exception):
+    """A usage problem found by the CLI itself (unknown scenario, missing file)."""
+
+
+def _api() -> Any:
+    """The package front end, imported on use so ``--help`` works even without the native module."""
+    import nonholo
+
+    return nonholo
+
+
+def _library_errors() -> tuple[type[BaseException], ...]:
+    try:
+        from .errors import NonholoError
+    except ImportError:  # pragma: no cover - the package core is not importable
+        return (CliError,)
+    return (CliError, NonholoError)
+
+
+def _known(api: Any) -> list[tuple[str, str]]:
+    return [(str(n), str(d)) for n, d in api.list_scenarios()]
+
+
+def _resolve(api: Any, target: str) -> str:
+    """A scenario argument: an existing file path, or a built-in name (else a CliError)."""
+    path = Path(target)
+    if path.is_file():
+        return str(path)
+    names = [n for n, _ in _known(api)]
+    if target in names:
+        return target
+    if path.suffix.lower() == ".toml" or "/" in target or "\\" in target or path.exists():
+        why = "is not a file" if path.exists() else "does not exist"
+        raise CliError(f"scenario file {target!r} {why}")
+    raise CliError(f"unknown scenario {target!r}; known scenarios: {', '.join(names) or '(none)'}")
+
+
+def _run_one(api: Any, target: str) -> Any:
+    return api.run_scenario(_resolve(api, target))
+
+
+# --- subcommands --------------------------------------------------------------------------
+
+
+def cmd_list(args: argparse.Namespace, out: TextIO) -> int:
+    scenarios = _known(_api())
+    width = max((len(n) for n, _ in scenarios), default=0)
+    for name, description in scenarios:
+        out.write(f"{name.ljust(width)}  {description}".rstrip() + "\n")
+    return 0
+
+
+def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
+    from . import report
+
+    api = _api()
+    result = _run_one(api, args.scenario)
+    header = f"{result.name}: {result.description}" if result.description else str(result.name)
+    out.write(header + "\n\n" + report.render_text(report.run_table(result)))
+    if args.json is not None:
+        path = Path(args.json)
+        if path.parent != Path():
+            path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(result.to_json(), encoding="utf-8")
+        out.write(f"\nJSON written to {path}\n")
+    if args.plot is not None:
+        from . import plotting
+
+        files = plotting.save_scenario_plots(result, args.plot)
+        out.write(f"\nplots written to {Path(args.plot)}: {', '.join(p.name for p in files.values())}\n")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
+    from . import report
+
+    api = _api()
+    known = [n for n, _ in _known(api)]
+    names = known
+    if args.only:
+        unknown = [n for n in args.only if n not in known]
+        if unknown:
+            listing = ", ".join(known) or "(none)"
+            raise CliError(f"unknown scenario {unknown[0]!r}; known scenarios: {listing}")
+        names = [n for n in known if n in args.only]
+    results = []
+    for name in names:
+        results.append(api.run_scenario(name))
+        if not args.quiet:
+            print(f"ran {name}", file=sys.stderr)
+    path = report.write_report(results, args.out, plots=not args.no_plots)
+    out.write(f"report written to {path} ({len(results)} scenario(s); "
+              f"results in {path.parent / 'results.json'})\n")
+    return 0
+
+
+# --- parser -------------------------------------------------------------------------------
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("nonholo")
+    except Exception:  # any metadata problem just means "unknown"
+        return "unknown"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        description="Run and report nonholonomic-robot control scenarios (spherical and "
+        "differential-drive robots, tracking, obstacles, formations).",
+        epilog="Library errors print one line on stderr and exit with code 2.",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    p = sub.add_parser("list", help="list the built-in scenarios",
+                       description="Print one built-in scenario per line: its name, then its description.")
+    p.set_defaults(func=cmd_list)
+
+    p = sub.add_parser(
+        "run", help="run one scenario and print its metrics",
+        description="Run a scenario (a TOML file or a built-in name) and print a metrics table "
+        "(one row per controller and robot).",
+    )
+    p.add_argument("scenario", metavar="FILE.toml|NAME", help="scenario file or built-in scenario name")
+    p.add_argument("--json", metavar="OUT",
+                   help="also write the result as JSON (ScenarioResult.to_json) to OUT")
+    p.add_argument("--plot", metavar="DIR", help="also write PNG plots (paths, errors, inputs) into DIR")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser(
+        "demo", help="run every built-in scenario and write a Markdown report",
+        description="Run every built-in scenario and write DIR/report.md, DIR/results.json and "
+        "PNG figures (paths, tracking errors, inputs) per scenario.",
+    )
+    p.add_argument("--out", metavar="DIR", default="nonholo-report",
+                   help="output directory (default: ./nonholo-report)")
+    p.add_argument("--only", metavar="NAME", action="append",
+                   help="run only this built-in scenario (repeatable)")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG figures (tables only)")
+    p.add_argument("-q", "--quiet", action="store_true", help="do not print progress on stderr")
+    p.set_defaults(func=cmd_demo)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``nonholo`` script; returns the process exit code."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version, usage errors
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+    if getattr(args, "func", None) is None:
+        parser.print_help(sys.stderr)
+        return 2
+    errors = _library_errors()
+    try:
+        return int(args.func(args, sys.stdout))
+    except errors as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # unwritable output, unreadable scenario file
+        print(f"{PROG}: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
+        return 2
+    except ImportError as exc:  # e.g. the native module is not built
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
