@@ -144,7 +144,7 @@ def test_summary_adds_obstacle_columns_and_unsettled() -> None:
 def test_run_table_text_is_aligned() -> None:
     text = report.render_text(report.run_table(fake_result()))
     lines = text.splitlines()
-    assert lines[0].split() [:5] == ["controller", "kind", "robot", "rms_ex", "rms_ey"]
+    assert lines[0].split()[:5] == ["controller", "kind", "robot", "rms_ex", "rms_ey"]
     assert set(lines[1]) <= {"-", " "}
     assert lines[2].split()[:5] == ["fl", "kind_fl", "0", "0.1", "0.01"]
     assert len({len(line) for line in lines[:2]}) == 1
@@ -155,7 +155,7 @@ def test_overview_has_one_row_per_scenario() -> None:
     md = report.render_markdown(report.overview_table(results))
     rows = [line for line in md.splitlines() if line.startswith("| [")]
     assert len(rows) == 2
-    assert rows[0].startswith("| [circle](#circle) | circle reference, test fixture | fl, taylor | 1 | 0.1005 | fl |")
+    assert rows[0] == "| [circle](#circle) | circle reference, test fixture | fl, taylor | 1 | 0.1005 | fl |"
 
 
 def test_write_report_without_plots(tmp_path: Path) -> None:
@@ -176,7 +176,8 @@ def test_write_report_with_plots(tmp_path: Path) -> None:
     path = report.write_report(results, tmp_path)
     text = path.read_text()
     pngs = sorted(p.name for p in tmp_path.glob("*.png"))
-    assert pngs == sorted(f"{s}_{k}.png" for s in ("circle", "formation") for k in ("paths", "errors", "inputs"))
+    kinds = ("paths", "errors", "inputs")
+    assert pngs == sorted(f"{s}_{k}.png" for s in ("circle", "formation") for k in kinds)
     for name in pngs:
         assert (tmp_path / name).stat().st_size > 1000
         assert f"]({name})" in text

@@ -1,0 +1,232 @@
+"""The ``nonholo`` command line: against the real scenario runner, and against a fake for its plumbing."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import nonholo
+from nonholo import cli
+
+sys.path.insert(0, str(Path(__file__).parent))
+from test_report import fake_result  # the shared hand-made ScenarioResult
+
+HAVE_RUNNER = hasattr(nonholo, "run_scenario") and hasattr(nonholo, "list_scenarios")
+real = pytest.mark.skipif(not HAVE_RUNNER, reason="nonholo.run_scenario is not available (native module)")
+
+RUN_KEYS = {"controller", "kind", "robot", "metrics"}
+METRIC_KEYS = {"rms_ex", "rms_ey", "mae_ex", "mae_ey", "mse_ex", "mse_ey", "max_ex", "max_ey", "final_error",
+               "max_error", "settling_time"}
+
+
+def run_cli(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    code = cli.main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+# --- with a fake runner: the CLI's own logic ------------------------------------------------
+
+
+@pytest.fixture
+def fake_api(monkeypatch: pytest.MonkeyPatch) -> dict[str, object]:
+    results = {"circle": fake_result("circle"), "formation": fake_result("formation", ("lf",), robots=2)}
+    calls: list[str] = []
+
+    def list_scenarios() -> list[tuple[str, str]]:
+        return [(n, r.description) for n, r in results.items()]
+
+    def run_scenario(name: str) -> object:
+        calls.append(name)
+        return results[name]
+
+    monkeypatch.setattr(nonholo, "list_scenarios", list_scenarios, raising=False)
+    monkeypatch.setattr(nonholo, "run_scenario", run_scenario, raising=False)
+    return {"results": results, "calls": calls}
+
+
+def test_fake_list_pads_names_to_a_column(capsys: pytest.CaptureFixture[str], fake_api: dict) -> None:
+    code, out, err = run_cli(capsys, "list")
+    assert code == 0 and err == ""
+    assert out.splitlines() == [
+        "circle     circle reference, test fixture",
+        "formation  formation reference, test fixture",
+    ]
+
+
+def test_fake_run_prints_table_and_writes_json(capsys: pytest.CaptureFixture[str], fake_api: dict,
+                                               tmp_path: Path) -> None:
+    out_json = tmp_path / "sub" / "r.json"
+    code, out, _ = run_cli(capsys, "run", "formation", "--json", str(out_json))
+    assert code == 0
+    lines = out.splitlines()
+    assert lines[0] == "formation: formation reference, test fixture"
+    assert lines[2].split()[:5] == ["controller", "kind", "robot", "rms_ex", "rms_ey"]
+    assert [line.split()[:3] for line in lines[4:6]] == [["lf", "kind_lf", "0"], ["lf", "kind_lf", "1"]]
+    assert json.loads(out_json.read_text())["scenario"] == "formation"
+
+
+def test_fake_unknown_name_lists_known(capsys: pytest.CaptureFixture[str], fake_api: dict) -> None:
+    code, out, err = run_cli(capsys, "run", "nope")
+    assert code == 2 and out == ""
+    assert err.strip() == "nonholo: error: unknown scenario 'nope'; known scenarios: circle, formation"
+    assert fake_api["calls"] == []
+
+
+def test_fake_library_error_is_one_line(capsys: pytest.CaptureFixture[str], fake_api: dict,
+                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    errors = pytest.importorskip("nonholo.errors")
+
+    def broken(name: str) -> object:
+        raise errors.ParameterError("dt must be positive, got -1")
+
+    monkeypatch.setattr(nonholo, "run_scenario", broken)
+    code, _, err = run_cli(capsys, "run", "circle")
+    assert code == 2
+    assert err == "nonholo: error: dt must be positive, got -1\n"
+
+
+def test_fake_demo_only_subset(capsys: pytest.CaptureFixture[str], fake_api: dict, tmp_path: Path) -> None:
+    code, out, _ = run_cli(capsys, "demo", "--out", str(tmp_path), "--only", "circle", "--no-plots", "-q")
+    assert code == 0 and fake_api["calls"] == ["circle"]
+    assert str(tmp_path / "report.md") in out
+    text = (tmp_path / "report.md").read_text()
+    assert "| [circle](#circle) |" in text and "formation" not in text
+    code, _, err = run_cli(capsys, "demo", "--out", str(tmp_path), "--only", "bogus")
+    assert code == 2 and "unknown scenario 'bogus'" in err
+
+
+def test_help_for_every_subcommand(capsys: pytest.CaptureFixture[str]) -> None:
+    for argv in ([], ["list"], ["run"], ["demo"]):
+        code, out, _ = run_cli(capsys, *argv, "--help")
+        assert code == 0
+        assert out.startswith("usage: nonholo")
+    code, _, err = run_cli(capsys)
+    assert code == 2 and "usage: nonholo" in err
+    code, _, err = run_cli(capsys, "run")  # missing argument: argparse's usage error
+    assert code == 2 and "FILE.toml|NAME" in err
+
+
+# --- with the real scenario runner ----------------------------------------------------------
+
+
+@real
+def test_list_every_line_starts_with_a_known_name(capsys: pytest.CaptureFixture[str]) -> None:
+    known = nonholo.list_scenarios()
+    assert known, "no built-in scenarios"
+    names = {n for n, _ in known}
+    code, out, err = run_cli(capsys, "list")
+    assert code == 0 and err == ""
+    lines = out.splitlines()
+    assert len(lines) == len(known)
+    for line, (name, description) in zip(lines, known):
+        assert line.split()[0] in names
+        assert line.startswith(name + " ") or line == name
+        assert line.rstrip().endswith(description.strip())
+
+
+@real
+def test_run_name_writes_json(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    name = nonholo.list_scenarios()[0][0]
+    out_json = tmp_path / "result.json"
+    code, out, err = run_cli(capsys, "run", name, "--json", str(out_json))
+    assert code == 0, err
+    doc = json.loads(out_json.read_text())
+    assert {"scenario", "description", "seed", "runs"} <= set(doc)
+    assert doc["scenario"] == name and doc["runs"]
+    for run in doc["runs"]:
+        assert RUN_KEYS <= set(run)
+        assert METRIC_KEYS <= set(run["metrics"])
+        assert f"\n{run['controller']} " in "\n" + out.split("\n", 2)[2]
+
+
+@real
+def test_run_with_plots(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    pytest.importorskip("matplotlib")
+    name = nonholo.list_scenarios()[0][0]
+    code, _, err = run_cli(capsys, "run", name, "--plot", str(tmp_path))
+    assert code == 0, err
+    pngs = list(tmp_path.glob("*.png"))
+    assert len(pngs) == 3 and all(p.stat().st_size > 1000 for p in pngs)
+
+
+@real
+@pytest.mark.parametrize("target", ["no/such/scenario.toml", "missing.toml"])
+def test_run_bad_path_exits_2(capsys: pytest.CaptureFixture[str], target: str) -> None:
+    code, out, err = run_cli(capsys, "run", target)
+    assert code == 2 and out == ""
+    assert err.startswith("nonholo: error:") and target in err
+    assert err.count("\n") == 1 and "Traceback" not in err
+
+
+@real
+def test_run_bad_name_exits_2_and_lists_known(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = run_cli(capsys, "run", "definitely-not-a-scenario")
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and "Traceback" not in err
+    for name, _ in nonholo.list_scenarios():
+        assert name in err
+
+
+@real
+def test_run_invalid_toml_exits_2(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text("this is [not valid toml\n")
+    code, _, err = run_cli(capsys, "run", str(bad))
+    assert code == 2
+    assert err.startswith("nonholo: error:") and err.count("\n") == 1
+
+
+def _check_demo(out_dir: Path, names: list[str]) -> None:
+    text = (out_dir / "report.md").read_text()
+    for name in names:
+        assert f"| [{name}](#" in text, f"no overview row for {name}"
+        assert f"## {name}" in text
+        assert "| RMS |" in text
+    doc = json.loads((out_dir / "results.json").read_text())
+    assert [s["scenario"] for s in doc["scenarios"]] == names
+    pngs = list(out_dir.glob("*.png"))
+    assert len(pngs) == 3 * len(names)
+    for png in pngs:
+        assert png.stat().st_size > 1000
+        assert f"]({png.name})" in text
+
+
+@real
+def test_demo_only_one(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    pytest.importorskip("matplotlib")
+    name = nonholo.list_scenarios()[0][0]
+    code, out, err = run_cli(capsys, "demo", "--out", str(tmp_path), "--only", name)
+    assert code == 0, err
+    assert str(tmp_path / "report.md") in out
+    _check_demo(tmp_path, [name])
+
+
+@real
+def test_full_demo(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    pytest.importorskip("matplotlib")
+    start = time.perf_counter()
+    code, _, err = run_cli(capsys, "demo", "--out", str(tmp_path), "-q")
+    assert code == 0, err
+    _check_demo(tmp_path, [n for n, _ in nonholo.list_scenarios()])
+    assert time.perf_counter() - start < 120, "the full demo became slow; restrict this test with --only"
+
+
+@real
+def test_python_dash_m_list() -> None:
+    env = dict(os.environ)
+    src = str(Path(nonholo.__file__).resolve().parent.parent)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (src, env.get("PYTHONPATH")) if p)
+    proc = subprocess.run([sys.executable, "-m", "nonholo", "list"], capture_output=True, text=True, env=env,
+                          timeout=120, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines()[0].split()[0] == nonholo.list_scenarios()[0][0]
+    proc = subprocess.run([sys.executable, "-m", "nonholo", "run", "nope"], capture_output=True, text=True,
+                          env=env, timeout=120, check=False)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
