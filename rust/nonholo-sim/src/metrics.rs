@@ -1,0 +1,209 @@
+//! Metrics: pure functions over sampled signals and recorded [`Trajectory`]s.
+//!
+//! The statistics follow spec `spherical.md` §8: for samples `z_k`, `k = 0…N−1`, on the uniform
+//! grid of the whole run (transients included),
+//!
+//! $$\mathrm{RMS} = \sqrt{\tfrac1N\textstyle\sum_k z_k^2},\qquad
+//!   \mathrm{MAE} = \tfrac1N\textstyle\sum_k |z_k|,\qquad
+//!   \mathrm{MSE} = \tfrac1N\textstyle\sum_k z_k^2 = \mathrm{RMS}^2 .$$
+//!
+//! Conventions: a *mean* over no samples is `NaN` (like NumPy), a *sum* over no samples is `0`.
+//! "Never" (a run that does not settle) is `f64::INFINITY`. In JSON both become `null`.
+//!
+//! [`trajectory_metrics`] collects every metric of one environment under stable keys;
+//! [`batch_metrics`] does it for all environments of a batch.
+//!
+//! ```
+//! use nonholo_sim::metrics::{mae, mse, rms};
+//! let z = [3.0, -4.0];
+//! assert_eq!(mse(&z), 12.5);
+//! assert!((rms(&z) - 12.5f64.sqrt()).abs() < 1e-15);
+//! assert_eq!(mae(&z), 3.5);
+//! ```
+
+use std::cmp::Ordering;
+use std::collections::BTreeMap;
+
+use nonholo::error::{check_positive, Result};
+use serde::Deserialize;
+
+use crate::trajectory::Trajectory;
+
+/// Mean squared value, $\tfrac1N\sum_k z_k^2$ (`NaN` for an empty slice).
+pub fn mse(z: &[f64]) -> f64 {
+    if z.is_empty() {
+        return f64::NAN;
+    }
+    z.iter().map(|v| v * v).sum::<f64>() / z.len() as f64
+}
+
+/// Root mean square, $\sqrt{\tfrac1N\sum_k z_k^2}$, computed as `mse(z).sqrt()` so that
+/// `rms² = mse` to rounding (`NaN` for an empty slice).
+pub fn rms(z: &[f64]) -> f64 {
+    mse(z).sqrt()
+}
+
+/// Mean absolute value, $\tfrac1N\sum_k |z_k|$ (`NaN` for an empty slice). Always `≤ rms(z)`.
+pub fn mae(z: &[f64]) -> f64 {
+    if z.is_empty() {
+        return f64::NAN;
+    }
+    z.iter().map(|v| v.abs()).sum::<f64>() / z.len() as f64
+}
+
+/// Largest absolute value, $\max_k |z_k|$ (`NaN` for an empty slice or if any sample is NaN).
+pub fn max_abs(z: &[f64]) -> f64 {
+    if z.is_empty() {
+        return f64::NAN;
+    }
+    // Unlike `f64::max`, propagate NaN: a NaN sample must not hide behind a finite maximum.
+    z.iter().fold(0.0, |m: f64, v| if m.is_nan() || v.is_nan() { f64::NAN } else { m.max(v.abs()) })
+}
+
+/// Settling time: the first sample time `t_k` from which `err_norm` stays strictly below
+/// `threshold` until the end of the run,
+///
+/// $$t_s = \min\{\,t_k : \|e_j\| < \varepsilon\ \ \forall j \ge k\,\}.$$
+///
+/// Returns `t[0]` if the signal starts (and stays) below the threshold, `f64::INFINITY` if the
+/// last sample is not below it (never settled; a NaN sample counts as not below), and `NaN` for
+/// empty series.
+///
+/// ```
+/// use nonholo_sim::metrics::settling_time;
+/// let t = [0.0, 1.0, 2.0, 3.0];
+/// assert_eq!(settling_time(&t, &[1.0, 0.01, 0.2, 0.01], 0.05), 3.0);
+/// assert_eq!(settling_time(&t, &[1.0, 0.5, 0.2, 0.1], 0.05), f64::INFINITY);
+/// ```
+///
+/// # Panics
+/// If `t` and `err_norm` have different lengths.
+pub fn settling_time(t: &[f64], err_norm: &[f64], threshold: f64) -> f64 {
+    assert_eq!(t.len(), err_norm.len(), "settling_time: t and err_norm lengths differ");
+    if t.is_empty() {
+        return f64::NAN;
+    }
+    // The last sample not strictly below the threshold (NaN included); settled right after it.
+    let below = |e: &f64| e.partial_cmp(&threshold) == Some(Ordering::Less);
+    let settled_from = err_norm.iter().rposition(|e| !below(e)).map_or(0, |k| k + 1);
+    t.get(settled_from).copied().unwrap_or(f64::INFINITY)
+}
+
+/// Control effort of an input series, $\sum_k \|u_k\|^2\,\Delta t$ (a left Riemann sum of
+/// $\int \|u\|^2 dt$; `0` for an empty series).
+///
+/// `u` holds the inputs row after row (`T × nu`, any `nu`: only the squares are summed).
+pub fn control_effort(u: &[f64], dt: f64) -> f64 {
+    u.iter().map(|v| v * v).sum::<f64>() * dt
+}
+
+/// RMS of the input increments, $\sqrt{\tfrac{1}{T-1}\sum_{k=1}^{T-1}\|u_k - u_{k-1}\|^2}$,
+/// for `u` stored row after row (`T × nu`). `NaN` with fewer than two rows.
+///
+/// # Panics
+/// If `nu == 0` or `u.len()` is not a multiple of `nu`.
+pub fn delta_u_rms(u: &[f64], nu: usize) -> f64 {
+    assert!(nu > 0 && u.len() % nu == 0, "delta_u_rms: u.len() must be a multiple of nu > 0");
+    let rows = u.len() / nu;
+    if rows < 2 {
+        return f64::NAN;
+    }
+    let sum: f64 = u
+        .chunks_exact(nu)
+        .zip(u.chunks_exact(nu).skip(1))
+        .map(|(a, b)| a.iter().zip(b).map(|(x, y)| (y - x) * (y - x)).sum::<f64>())
+        .sum();
+    (sum / (rows - 1) as f64).sqrt()
+}
+
+/// Settings of [`trajectory_metrics`]. In scenario files: the optional `[metrics]` table.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MetricSettings {
+    /// Threshold `ε` [m] on the tracking-error norm for [`settling_time`] (> 0). Default 0.05 m.
+    pub settle_threshold: f64,
+}
+
+impl Default for MetricSettings {
+    fn default() -> Self {
+        Self { settle_threshold: 0.05 }
+    }
+}
+
+impl MetricSettings {
+    /// Checks that `settle_threshold` is finite and positive.
+    ///
+    /// # Errors
+    /// [`nonholo::error::Error::InvalidParameter`] / [`nonholo::error::Error::NonFinite`]
+    /// naming `settle_threshold`.
+    pub fn validate(&self) -> Result<()> {
+        check_positive("settle_threshold", self.settle_threshold)?;
+        Ok(())
+    }
+}
+
+/// Every metric of environment `env` of `traj`, under stable keys:
+///
+/// | key | meaning |
+/// | --- | --- |
+/// | `rms_ex`, `rms_ey`, `mae_ex`, `mae_ey`, `mse_ex`, `mse_ey` | [`rms`], [`mae`], [`mse`] of the tracking-error components `e = r − p` (all `T + 1` samples) [m, m²] |
+/// | `max_ex`, `max_ey` | [`max_abs`] of each error component [m] |
+/// | `final_error` | `‖e‖` at the last sample [m] |
+/// | `max_error` | largest `‖e‖` over the run [m] |
+/// | `settling_time` | [`settling_time`] of `‖e‖` with [`MetricSettings::settle_threshold`] [s] (`inf` = never) |
+/// | `rms_<n>`, `mae_<n>`, `mse_<n>`, `max_<n>` | the same statistics of input component `n` for every name in [`Trajectory::input_names`] (`v`, `omega`, …; `T` samples) |
+/// | `control_effort` | [`control_effort`] of the inputs with the trajectory's sample period |
+/// | `delta_u_rms` | [`delta_u_rms`] of the inputs |
+/// | `halted` | `1` if the simulator halted this environment, else `0` |
+///
+/// The error is the one the simulator recorded ([`Trajectory::err`]), i.e. of the point each
+/// controller tracks (the look-ahead point for feedback linearisation). A thinned trajectory
+/// (`stride > 1`) gives the statistics of the recorded samples.
+///
+/// `settings` is used as given (call [`MetricSettings::validate`] first; a threshold `≤ 0`
+/// simply never settles).
+///
+/// # Panics
+/// If `env >= traj.n_envs` or the trajectory's buffers are inconsistent with its shape.
+pub fn trajectory_metrics(traj: &Trajectory, env: usize, settings: &MetricSettings) -> BTreeMap<String, f64> {
+    assert!(env < traj.n_envs, "trajectory_metrics: env {env} out of range (n_envs = {})", traj.n_envs);
+    let ex = traj.error_series(env, 0);
+    let ey = traj.error_series(env, 1);
+    let norm: Vec<f64> = ex.iter().zip(&ey).map(|(x, y)| x.hypot(*y)).collect();
+    let inputs: Vec<Vec<f64>> = (0..traj.nu).map(|i| traj.input_series(env, i)).collect();
+    // Inputs of this environment, row after row (T × nu).
+    let u: Vec<f64> = (0..traj.steps()).flat_map(|k| inputs.iter().map(move |s| s[k])).collect();
+    let halted = traj.halts.iter().any(|h| h.env == env);
+
+    let mut m = BTreeMap::new();
+    // One line per metric; keys are part of the public interface (JSON reports, Python).
+    put_stats(&mut m, "ex", &ex);
+    put_stats(&mut m, "ey", &ey);
+    put(&mut m, "final_error", norm.last().copied().unwrap_or(f64::NAN));
+    put(&mut m, "max_error", max_abs(&norm));
+    put(&mut m, "settling_time", settling_time(&traj.t, &norm, settings.settle_threshold));
+    for (name, series) in traj.input_names.iter().zip(&inputs) {
+        put_stats(&mut m, name, series);
+    }
+    put(&mut m, "control_effort", control_effort(&u, traj.dt));
+    put(&mut m, "delta_u_rms", if traj.nu > 0 { delta_u_rms(&u, traj.nu) } else { f64::NAN });
+    put(&mut m, "halted", if halted { 1.0 } else { 0.0 });
+    m
+}
+
+/// [`trajectory_metrics`] of every environment of `traj`, in environment order.
+pub fn batch_metrics(traj: &Trajectory, settings: &MetricSettings) -> Vec<BTreeMap<String, f64>> {
+    (0..traj.n_envs).map(|env| trajectory_metrics(traj, env, settings)).collect()
+}
+
+fn put(m: &mut BTreeMap<String, f64>, key: &str, value: f64) {
+    m.insert(key.to_owned(), value);
+}
+
+/// `rms_<name>`, `mae_<name>`, `mse_<name>`, `max_<name>` of one signal.
+fn put_stats(m: &mut BTreeMap<String, f64>, name: &str, z: &[f64]) {
+    put(m, &format!("rms_{name}"), rms(z));
+    put(m, &format!("mae_{name}"), mae(z));
+    put(m, &format!("mse_{name}"), mse(z));
+    put(m, &format!("max_{name}"), max_abs(z));
+}
