@@ -5,6 +5,7 @@
 #![warn(missing_docs)]
 
 pub mod batch;
+pub mod metrics;
 pub mod simulator;
 pub mod systems;
 pub mod trajectory;
