@@ -230,3 +230,11 @@ def test_python_dash_m_list() -> None:
     proc = subprocess.run([sys.executable, "-m", "nonholo", "run", "nope"], capture_output=True, text=True,
                           env=env, timeout=120, check=False)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
+
+
+def test_fake_run_plot_without_matplotlib(capsys: pytest.CaptureFixture[str], fake_api: dict,
+                                          monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    monkeypatch.setitem(sys.modules, "matplotlib.figure", None)
+    code, _, err = run_cli(capsys, "run", "circle", "--plot", str(tmp_path))
+    assert code == 2
+    assert err == "nonholo: error: plotting needs matplotlib: install it with `pip install nonholo[plot]`\n"

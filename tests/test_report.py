@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -181,3 +182,13 @@ def test_write_report_with_plots(tmp_path: Path) -> None:
     for name in pngs:
         assert (tmp_path / name).stat().st_size > 1000
         assert f"]({name})" in text
+
+
+def test_missing_matplotlib_names_the_extra(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    from nonholo import plotting
+
+    monkeypatch.setitem(sys.modules, "matplotlib.figure", None)  # import of it now raises ImportError
+    with pytest.raises(ImportError, match=r"pip install nonholo\[plot\]") as info:
+        plotting.plot_paths(fake_result(), tmp_path / "p.png")
+    assert isinstance(info.value, plotting.MissingPlotDependency)
+    assert not (tmp_path / "p.png").exists()

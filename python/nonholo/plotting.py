@@ -42,7 +42,7 @@ except ImportError:  # pragma: no cover - only while the package core is missing
         pass
 
 
-class MissingPlotDependency(_Base, ImportError):  # type: ignore[misc,valid-type]
+class MissingPlotDependency(_Base, ImportError):
     """matplotlib is not installed; plots need the ``plot`` extra."""
 
 
@@ -74,14 +74,15 @@ def _matplotlib() -> tuple[Any, Any]:
     try:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
-    except ImportError as exc:  # pragma: no cover - exercised only without matplotlib
+    except ImportError as exc:
         raise MissingPlotDependency(
             "plotting needs matplotlib: install it with `pip install nonholo[plot]`"
         ) from exc
     return Figure, FigureCanvasAgg
 
 
-def _new_figure(nrows: int = 1, ncols: int = 1, *, figsize: tuple[float, float], sharex: bool = False):
+def _new_figure(nrows: int = 1, ncols: int = 1, *, figsize: tuple[float, float],
+                sharex: bool = False) -> tuple[Any, list[Any]]:
     Figure, FigureCanvasAgg = _matplotlib()
     fig = Figure(figsize=figsize, layout="constrained")
     FigureCanvasAgg(fig)
@@ -224,6 +225,7 @@ def draw_obstacles(ax: Any, obstacles: Iterable[Any] | None, times: Sequence[flo
         for j, t in enumerate(instants):
             dx, dy = (0.0, 0.0) if t is None else tuple(np.asarray(at(t), dtype=float)[:2])
             alpha = 0.45 if len(instants) == 1 else 0.15 + 0.45 * (j + 1) / len(instants)
+            patch: Any
             if center is not None:
                 c = np.asarray(center, dtype=float)
                 patch = Circle((c[0] + dx, c[1] + dy), float(get(ob, "radius")))
