@@ -56,5 +56,7 @@ pub mod prelude {
     pub use crate::integrate::Integrator;
     pub use crate::math::{Real, Vector2, Vector3};
     pub use crate::models::{DiffDrive, Dynamics, Linearize, Unicycle, UnicycleBounds};
-    pub use crate::reference::{AnyReference, Circle, RefSample, Reference};
+    pub use crate::reference::{
+        AnyReference, Circle, Diamond, DiamondTiming, Lemniscate, RefSample, Reference, Spiral, Waypoints,
+    };
 }

@@ -4,8 +4,16 @@
 //! ([`RefSample`]); heading, speed and turn rate follow from them.
 
 mod circle;
+mod diamond;
+mod lemniscate;
+mod spiral;
+mod waypoints;
 
 pub use circle::Circle;
+pub use diamond::{Diamond, DiamondTiming};
+pub use lemniscate::Lemniscate;
+pub use spiral::Spiral;
+pub use waypoints::{Waypoints, MAX_WAYPOINTS};
 
 use crate::math::{Real, Vector2};
 
@@ -65,6 +73,14 @@ impl<T: Real, R: Reference<T> + ?Sized> Reference<T> for &R {
 pub enum AnyReference<T> {
     /// See [`Circle`].
     Circle(Circle<T>),
+    /// See [`Diamond`].
+    Diamond(Diamond<T>),
+    /// See [`Spiral`].
+    Spiral(Spiral<T>),
+    /// See [`Lemniscate`].
+    Lemniscate(Lemniscate<T>),
+    /// See [`Waypoints`] (the largest variant: its waypoints are stored inline).
+    Waypoints(Waypoints<T>),
 }
 
 impl<T: Real> Reference<T> for AnyReference<T> {
@@ -72,7 +88,54 @@ impl<T: Real> Reference<T> for AnyReference<T> {
     fn sample(&self, t: T) -> RefSample<T> {
         match self {
             Self::Circle(r) => r.sample(t),
+            Self::Diamond(r) => r.sample(t),
+            Self::Spiral(r) => r.sample(t),
+            Self::Lemniscate(r) => r.sample(t),
+            Self::Waypoints(r) => r.sample(t),
         }
+    }
+}
+
+macro_rules! impl_from_for_any {
+    ($($name:ident),*) => {$(
+        impl<T> From<$name<T>> for AnyReference<T> {
+            #[inline]
+            fn from(r: $name<T>) -> Self {
+                Self::$name(r)
+            }
+        }
+    )*};
+}
+impl_from_for_any!(Circle, Diamond, Spiral, Lemniscate, Waypoints);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn any_reference_dispatches_to_each_variant() {
+        let refs: [AnyReference<f64>; 5] = [
+            Circle::new(2.0, 0.5, [0.0, 0.0], 0.0).unwrap().into(),
+            Diamond::new(3.0, 0.4, [1.0, 0.0], DiamondTiming::ConstantSpeed).unwrap().into(),
+            Spiral::new(1.0, 0.15, 0.2, [0.0, 1.0]).unwrap().into(),
+            Lemniscate::new(2.0, 0.3, [0.0, 0.0]).unwrap().into(),
+            Waypoints::new(&[[0.0, 0.0], [1.0, 2.0], [3.0, 1.0]], &[0.0, 1.0, 2.0], true).unwrap().into(),
+        ];
+        for r in &refs {
+            for t in [0.0, 0.7, 1.9] {
+                let direct = match r {
+                    AnyReference::Circle(x) => x.sample(t),
+                    AnyReference::Diamond(x) => x.sample(t),
+                    AnyReference::Spiral(x) => x.sample(t),
+                    AnyReference::Lemniscate(x) => x.sample(t),
+                    AnyReference::Waypoints(x) => x.sample(t),
+                };
+                assert_eq!(r.sample(t), direct);
+            }
+        }
+        assert!(matches!(refs[1], AnyReference::Diamond(_)));
+        assert!((refs[1].sample(0.0).pos - Vector2::new(4.0, 0.0)).norm() < 1e-12);
+        assert!((refs[4].sample(1.0).pos - Vector2::new(1.0, 2.0)).norm() < 1e-12);
     }
 }
 
