@@ -1,0 +1,69 @@
+"""nonholo: control of nonholonomic mobile robots, with a Rust core.
+
+Models (:class:`Unicycle`, :class:`DiffDrive`), references (:class:`Circle`, :class:`Diamond`,
+:class:`Spiral`, :class:`Lemniscate`, :class:`Waypoints`), controllers
+(:class:`FeedbackLinearization`, :class:`PidHeading`), batch simulation (:func:`simulate`,
+:class:`BatchSim`, :class:`Trajectory`) and scenarios (:func:`list_scenarios`,
+:func:`run_scenario`).
+
+Array conventions: float64, C order, batch first. One state is ``(3,)`` (1-D in, 1-D out), a
+batch ``(N, 3)``; a trajectory has ``t (T+1,)``, ``x (T+1, N, 3)``, ``u (T, N, 2)``,
+``status (T, N)`` uint8. NumPy arrays of another dtype are refused (:class:`ShapeError`); Python
+lists of numbers are converted. Errors are the classes of :mod:`nonholo.errors`.
+
+>>> import numpy as np, nonholo
+>>> model = nonholo.Unicycle()
+>>> ctrl = nonholo.FeedbackLinearization(model)
+>>> ref = nonholo.Circle(2.0, 0.5)
+>>> traj = nonholo.simulate(model, ctrl, ref, np.array([2.5, 0.0, 1.0]), duration=20.0)
+>>> bool(abs(traj.err[-1]).max() < 1e-3)
+True
+"""
+
+from __future__ import annotations
+
+from . import errors
+from ._native import (
+    STATUS_NAMES,
+    BatchSim,
+    Circle,
+    Diamond,
+    DiffDrive,
+    FeedbackLinearization,
+    Lemniscate,
+    PidHeading,
+    Spiral,
+    Unicycle,
+    Waypoints,
+    __version__,
+    simulate,
+    trajectory_metrics,
+)
+from ._trajectory import RunResult, ScenarioResult, Trajectory
+from .errors import NonholoError, ParameterError, ShapeError, SolverError, UnsupportedError
+
+__all__ = [
+    "STATUS_NAMES",
+    "BatchSim",
+    "Circle",
+    "Diamond",
+    "DiffDrive",
+    "FeedbackLinearization",
+    "Lemniscate",
+    "NonholoError",
+    "ParameterError",
+    "PidHeading",
+    "RunResult",
+    "ScenarioResult",
+    "ShapeError",
+    "SolverError",
+    "Spiral",
+    "Trajectory",
+    "Unicycle",
+    "UnsupportedError",
+    "Waypoints",
+    "__version__",
+    "errors",
+    "simulate",
+    "trajectory_metrics",
+]

@@ -1,0 +1,274 @@
+//! Conversions between Python objects and the core's fixed-size vectors, in one place.
+//!
+//! Rules, the same for every entry point:
+//! - an array argument is a NumPy array of dtype float64 (any strides; it is copied in), or a
+//!   Python list/tuple of numbers (converted to float64). A NumPy array of any other dtype is
+//!   refused with a [`ShapeError`] naming the dtype: nothing is converted silently;
+//! - a single row `(n,)` gives a 1-D result, a batch `(N, n)` a 2-D one; any other shape is a
+//!   [`ShapeError`] naming the expected and the received shape;
+//! - NaN or infinity in an array or a scalar is a [`ParameterError`] naming the argument;
+//! - results are built in Rust-owned buffers and handed to NumPy without another copy.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use numpy::ndarray::{Array, IxDyn};
+use numpy::{dtype, Element, IntoPyArray, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods};
+use numpy::{PyUntypedArray, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyList, PyTuple};
+
+use nonholo::math::SVector;
+
+use crate::errors::{ParameterError, ShapeError, SolverError};
+
+/// Formats a shape like Python does: `()`, `(3,)`, `(5, 2)`.
+pub(crate) fn fmt_shape(shape: &[usize]) -> String {
+    match shape {
+        [] => "()".to_string(),
+        [n] => format!("({n},)"),
+        _ => format!("({})", shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),
+    }
+}
+
+/// Python's `type(obj).__name__`, for messages.
+pub(crate) fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".to_string())
+}
+
+/// `numpy.asarray`, imported once.
+fn np_asarray<'py>(py: Python<'py>) -> PyResult<&'py Bound<'py, PyAny>> {
+    static ASARRAY: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+    ASARRAY.import(py, "numpy", "asarray")
+}
+
+/// `obj` as a float64 NumPy array (lists/tuples converted, other dtypes refused).
+///
+/// # Errors
+/// [`ShapeError`] for a non-float64 array or an object that is not array-like.
+pub(crate) fn f64_array<'py>(
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+    expected: &str,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let py = obj.py();
+    let arr: Bound<'py, PyAny> = if obj.cast::<PyUntypedArray>().is_ok() {
+        obj.clone()
+    } else if obj.cast::<PyList>().is_ok() || obj.cast::<PyTuple>().is_ok() {
+        np_asarray(py)?.call1((obj, "float64")).map_err(|e| {
+            ShapeError::new_err(format!(
+                "`{name}`: expected a float64 array of shape {expected}, got a {} that NumPy cannot \
+                 convert ({})",
+                type_name(obj),
+                e.value(py)
+            ))
+        })?
+    } else {
+        return Err(ShapeError::new_err(format!(
+            "`{name}`: expected a float64 array of shape {expected}, got {}",
+            type_name(obj)
+        )));
+    };
+    let untyped = arr.cast::<PyUntypedArray>()?;
+    let dt = untyped.dtype();
+    if !dt.is_equiv_to(&dtype::<f64>(py)) {
+        return Err(ShapeError::new_err(format!(
+            "`{name}`: expected dtype float64, got {} (shape {}); convert with .astype(numpy.float64)",
+            dt.str().map(|s| s.to_string()).unwrap_or_else(|_| "?".into()),
+            fmt_shape(untyped.shape())
+        )));
+    }
+    Ok(arr.cast_into::<PyArrayDyn<f64>>()?)
+}
+
+/// Rows of an `(n,)` or `(N, n)` float64 array argument.
+#[derive(Debug, Clone)]
+pub(crate) struct Rows<const N: usize> {
+    /// The rows (one for a 1-D argument).
+    pub rows: Vec<SVector<f64, N>>,
+    /// True for a 2-D `(N, n)` argument.
+    pub batched: bool,
+}
+
+impl<const N: usize> Rows<N> {
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// The received shape (for messages).
+    pub fn shape(&self) -> Vec<usize> {
+        if self.batched {
+            vec![self.rows.len(), N]
+        } else {
+            vec![N]
+        }
+    }
+}
+
+/// Reads an `(n,)` / `(N, n)` argument, checking dtype, shape and finiteness.
+///
+/// # Errors
+/// [`ShapeError`] (dtype, shape) or [`ParameterError`] (NaN/inf), naming `name`.
+pub(crate) fn rows<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Rows<N>> {
+    let expected = format!("({N},) or (N, {N})");
+    let arr = f64_array(obj, name, &expected)?;
+    let ro = arr.try_readonly().map_err(|e| ShapeError::new_err(format!("`{name}`: {e}")))?;
+    let view = ro.as_array();
+    let shape = view.shape();
+    let batched = match shape {
+        [n] if *n == N => false,
+        [_, n] if *n == N => true,
+        _ => {
+            return Err(ShapeError::new_err(format!(
+                "`{name}`: expected shape {expected}, got {}",
+                fmt_shape(shape)
+            )))
+        }
+    };
+    let n_rows = if batched { shape[0] } else { 1 };
+    let mut out = Vec::with_capacity(n_rows);
+    for i in 0..n_rows {
+        let mut v = SVector::<f64, N>::zeros();
+        for j in 0..N {
+            v[j] = if batched { view[[i, j]] } else { view[[j]] };
+        }
+        if !v.iter().all(|c| c.is_finite()) {
+            let at = if batched { format!("`{name}[{i}]`") } else { format!("`{name}`") };
+            return Err(ParameterError::new_err(format!("{at} contains NaN or infinity")));
+        }
+        out.push(v);
+    }
+    Ok(Rows { rows: out, batched })
+}
+
+/// Reads a second argument that must be batched like `like` (same ndim, same `N`).
+///
+/// # Errors
+/// As [`rows`], and [`ShapeError`] when its batch layout differs from `like`'s.
+pub(crate) fn rows_like<const N: usize, const M: usize>(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    like: &Rows<M>,
+    like_name: &str,
+) -> PyResult<Rows<N>> {
+    let r = rows::<N>(obj, name)?;
+    if r.batched != like.batched || r.len() != like.len() {
+        let expected = if like.batched { format!("({}, {N})", like.len()) } else { format!("({N},)") };
+        return Err(ShapeError::new_err(format!(
+            "`{name}`: expected shape {expected} to match `{like_name}` of shape {}, got {}",
+            fmt_shape(&like.shape()),
+            fmt_shape(&r.shape())
+        )));
+    }
+    Ok(r)
+}
+
+/// A finite scalar argument.
+///
+/// # Errors
+/// [`ParameterError`] naming `name` for NaN or infinity.
+pub(crate) fn finite(name: &str, v: f64) -> PyResult<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(ParameterError::new_err(format!("`{name}` must be finite, got {v}")))
+    }
+}
+
+/// A finite, strictly positive scalar argument.
+///
+/// # Errors
+/// [`ParameterError`] naming `name`.
+pub(crate) fn positive(name: &str, v: f64) -> PyResult<f64> {
+    finite(name, v)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(ParameterError::new_err(format!("`{name}` must be > 0, got {v}")))
+    }
+}
+
+/// A non-negative integer argument taken as `i64` (so negative values get a typed error, not an
+/// `OverflowError`).
+///
+/// # Errors
+/// [`ParameterError`] naming `name` for a negative value or one below `min`.
+pub(crate) fn count(name: &str, v: i64, min: i64) -> PyResult<usize> {
+    if v < min {
+        return Err(ParameterError::new_err(format!("`{name}` must be >= {min}, got {v}")));
+    }
+    usize::try_from(v).map_err(|_| ParameterError::new_err(format!("`{name}` is too large: {v}")))
+}
+
+/// A 2-vector parameter given as a pair of finite numbers (e.g. a centre).
+///
+/// # Errors
+/// [`ShapeError`] for anything but two numbers, [`ParameterError`] for NaN/inf.
+pub(crate) fn pair(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; 2]> {
+    let arr = f64_array(obj, name, "(2,)")?;
+    let v: Vec<f64> = arr.to_owned_array().iter().copied().collect();
+    if arr.ndim() != 1 || v.len() != 2 {
+        return Err(ShapeError::new_err(format!(
+            "`{name}`: expected shape (2,), got {}",
+            fmt_shape(arr.shape())
+        )));
+    }
+    if !v.iter().all(|c| c.is_finite()) {
+        return Err(ParameterError::new_err(format!("`{name}` contains NaN or infinity")));
+    }
+    Ok([v[0], v[1]])
+}
+
+/// A Rust-owned buffer handed to NumPy as an array of `shape` (no copy).
+///
+/// # Errors
+/// [`SolverError`] if the buffer does not match the shape (a bug, reported rather than panicking).
+pub(crate) fn array<'py, T: Element>(
+    py: Python<'py>,
+    data: Vec<T>,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
+    let a = Array::from_shape_vec(IxDyn(shape), data)
+        .map_err(|e| SolverError::new_err(format!("internal error: output buffer: {e}")))?;
+    Ok(a.into_pyarray(py))
+}
+
+/// Output rows of width `n`, shaped `(n,)` or `(N, n)` like the input.
+///
+/// # Errors
+/// As [`array`].
+pub(crate) fn rows_out<'py>(
+    py: Python<'py>,
+    data: Vec<f64>,
+    n_rows: usize,
+    width: &[usize],
+    batched: bool,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let mut shape = Vec::with_capacity(width.len() + 1);
+    if batched {
+        shape.push(n_rows);
+    }
+    shape.extend_from_slice(width);
+    array(py, data, &shape)
+}
+
+/// Runs `f` with the GIL released (`py.detach`); a panic inside becomes a [`SolverError`]
+/// instead of unwinding into Python. `f` must not touch Python objects.
+///
+/// # Errors
+/// [`SolverError`] ("internal error") when `f` panicked.
+pub(crate) fn detached<T, F>(py: Python<'_>, f: F) -> PyResult<T>
+where
+    T: Send,
+    F: FnOnce() -> T + Send,
+{
+    py.detach(move || catch_unwind(AssertUnwindSafe(f))).map_err(|p| {
+        let msg = p
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".to_string());
+        SolverError::new_err(format!("internal error: {msg}"))
+    })
+}
