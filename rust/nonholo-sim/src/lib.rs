@@ -6,6 +6,7 @@
 
 pub mod batch;
 pub mod metrics;
+pub mod scenario;
 pub mod simulator;
 pub mod systems;
 pub mod trajectory;

@@ -120,7 +120,7 @@ pub fn delta_u_rms(u: &[f64], nu: usize) -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MetricSettings {
-    /// Threshold `ε` [m] on the tracking-error norm for [`settling_time`] (> 0). Default 0.05 m.
+    /// Threshold `ε` \[m\] on the tracking-error norm for [`settling_time`] (> 0). Default 0.05 m.
     pub settle_threshold: f64,
 }
 
@@ -146,11 +146,11 @@ impl MetricSettings {
 ///
 /// | key | meaning |
 /// | --- | --- |
-/// | `rms_ex`, `rms_ey`, `mae_ex`, `mae_ey`, `mse_ex`, `mse_ey` | [`rms`], [`mae`], [`mse`] of the tracking-error components `e = r − p` (all `T + 1` samples) [m, m²] |
-/// | `max_ex`, `max_ey` | [`max_abs`] of each error component [m] |
-/// | `final_error` | `‖e‖` at the last sample [m] |
-/// | `max_error` | largest `‖e‖` over the run [m] |
-/// | `settling_time` | [`settling_time`] of `‖e‖` with [`MetricSettings::settle_threshold`] [s] (`inf` = never) |
+/// | `rms_ex`, `rms_ey`, `mae_ex`, `mae_ey`, `mse_ex`, `mse_ey` | [`rms`], [`mae`], [`mse`] of the tracking-error components `e = r − p` (all `T + 1` samples) \[m, m²\] |
+/// | `max_ex`, `max_ey` | [`max_abs`] of each error component \[m\] |
+/// | `final_error` | `‖e‖` at the last sample \[m\] |
+/// | `max_error` | largest `‖e‖` over the run \[m\] |
+/// | `settling_time` | [`settling_time`] of `‖e‖` with [`MetricSettings::settle_threshold`] \[s\] (`inf` = never) |
 /// | `rms_<n>`, `mae_<n>`, `mse_<n>`, `max_<n>` | the same statistics of input component `n` for every name in [`Trajectory::input_names`] (`v`, `omega`, …; `T` samples) |
 /// | `control_effort` | [`control_effort`] of the inputs with the trajectory's sample period |
 /// | `delta_u_rms` | [`delta_u_rms`] of the inputs |

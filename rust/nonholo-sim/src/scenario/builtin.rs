@@ -1,0 +1,49 @@
+//! The built-in scenarios: TOML files in `rust/nonholo-sim/scenarios/`, embedded at compile time.
+
+use std::sync::OnceLock;
+
+use crate::scenario::Scenario;
+
+/// `(name, TOML source)` of every built-in scenario, in listing order. The name must equal the
+/// file's `name` field (checked by the tests).
+const SOURCES: &[(&str, &str)] = &[
+    ("unicycle-circle", include_str!("../../scenarios/unicycle-circle.toml")),
+    ("unicycle-lemniscate", include_str!("../../scenarios/unicycle-lemniscate.toml")),
+    ("unicycle-spiral", include_str!("../../scenarios/unicycle-spiral.toml")),
+    ("unicycle-diamond", include_str!("../../scenarios/unicycle-diamond.toml")),
+    ("diffdrive-waypoints", include_str!("../../scenarios/diffdrive-waypoints.toml")),
+];
+
+/// The parsed built-ins, parsed once on first use.
+fn parsed() -> &'static [(&'static str, Scenario)] {
+    static PARSED: OnceLock<Vec<(&'static str, Scenario)>> = OnceLock::new();
+    PARSED.get_or_init(|| {
+        SOURCES
+            .iter()
+            .map(|&(name, src)| match Scenario::from_toml_str(src) {
+                Ok(s) => (name, s),
+                // Unreachable in a tested build: tests/scenarios.rs parses every built-in.
+                Err(e) => panic!("built-in scenario `{name}` is invalid: {e}"),
+            })
+            .collect()
+    })
+}
+
+/// `(name, description)` of every built-in scenario, in listing order (what `nonholo list`
+/// prints). Load one with [`Scenario::builtin`].
+///
+/// ```
+/// let all = nonholo_sim::scenario::builtin_scenarios();
+/// assert!(all.iter().any(|(name, _)| *name == "unicycle-circle"));
+/// ```
+pub fn builtin_scenarios() -> Vec<(&'static str, &'static str)> {
+    parsed().iter().map(|(name, s)| (*name, s.description.as_str())).collect()
+}
+
+pub(crate) fn get(name: &str) -> Option<&'static Scenario> {
+    parsed().iter().find(|(n, _)| *n == name).map(|(_, s)| s)
+}
+
+pub(crate) fn source(name: &str) -> Option<&'static str> {
+    SOURCES.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
+}

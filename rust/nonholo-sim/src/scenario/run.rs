@@ -1,0 +1,124 @@
+//! The runner: one [`BatchSim`] per controller over all robots, then metrics per robot.
+
+use std::collections::BTreeMap;
+
+use nonholo::math::Vector3;
+use nonholo::reference::AnyReference;
+use serde::Serialize;
+
+use crate::batch::BatchSim;
+use crate::metrics::batch_metrics;
+use crate::scenario::{Scenario, ScenarioError};
+use crate::systems::{PlanarController, PlanarPlant};
+use crate::trajectory::Trajectory;
+
+/// The core objects of a validated scenario.
+pub(crate) struct Built {
+    pub(crate) plant: PlanarPlant,
+    pub(crate) reference: AnyReference<f64>,
+    pub(crate) controllers: Vec<PlanarController>,
+    pub(crate) x0: Vec<Vector3<f64>>,
+    pub(crate) steps: usize,
+}
+
+/// The metrics of one controller on one robot.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunResult {
+    /// The controller's label (`name` in the file).
+    pub controller: String,
+    /// The controller's kind (`"feedback_linearization"`, `"pid_heading"`, …).
+    pub kind: String,
+    /// Robot index: the row of `initial.states`.
+    pub robot: usize,
+    /// [`crate::metrics::trajectory_metrics`] of this robot, under their stable keys.
+    pub metrics: BTreeMap<String, f64>,
+}
+
+/// Everything a scenario run produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioResult {
+    /// The scenario's name.
+    pub name: String,
+    /// The scenario's description.
+    pub description: String,
+    /// The scenario's seed.
+    pub seed: u64,
+    /// One entry per (controller, robot), controllers in file order, robots in row order.
+    pub runs: Vec<RunResult>,
+    /// One batch trajectory per controller (label, trajectory), robots along the batch axis.
+    pub trajectories: Vec<(String, Trajectory)>,
+}
+
+/// The JSON view of a result (no trajectories).
+#[derive(Serialize)]
+struct Report<'a> {
+    scenario: &'a str,
+    description: &'a str,
+    seed: u64,
+    runs: &'a [RunResult],
+}
+
+impl ScenarioResult {
+    /// The result as pretty-printed JSON:
+    /// `{"scenario", "description", "seed", "runs": [{"controller", "kind", "robot", "metrics": {…}}]}`
+    /// with metric keys sorted. Non-finite metrics (a `settling_time` of `inf`, a `NaN`
+    /// statistic) are written as `null`. Trajectories are not included.
+    pub fn to_json(&self) -> String {
+        let report = Report {
+            scenario: &self.name,
+            description: &self.description,
+            seed: self.seed,
+            runs: &self.runs,
+        };
+        // Serialising plain strings, integers and floats into a String cannot fail.
+        serde_json::to_string_pretty(&report).unwrap_or_default()
+    }
+
+    /// The trajectory of the controller labelled `controller`, if any.
+    pub fn trajectory(&self, controller: &str) -> Option<&Trajectory> {
+        self.trajectories.iter().find(|(name, _)| name == controller).map(|(_, t)| t)
+    }
+
+    /// The metrics of `controller` on `robot`, if that run exists.
+    pub fn metrics(&self, controller: &str, robot: usize) -> Option<&BTreeMap<String, f64>> {
+        self.runs.iter().find(|r| r.controller == controller && r.robot == robot).map(|r| &r.metrics)
+    }
+}
+
+impl Scenario {
+    /// Validates the scenario, then for each controller rolls out one [`BatchSim`] over all
+    /// initial states (`round(duration / dt)` steps, every step recorded) and computes the
+    /// metrics of each robot with the scenario's [`crate::metrics::MetricSettings`].
+    ///
+    /// A robot the simulator halts is not an error: its metrics carry `halted = 1`.
+    ///
+    /// # Errors
+    /// Any validation error ([`Scenario::validate`]), or a core error from the simulator.
+    pub fn run(&self) -> Result<ScenarioResult, ScenarioError> {
+        let built = self.build()?;
+        let settings = self.sim_settings();
+        let mut runs = Vec::with_capacity(self.controllers.len() * built.x0.len());
+        let mut trajectories = Vec::with_capacity(self.controllers.len());
+        for (spec, controller) in self.controllers.iter().zip(built.controllers) {
+            let traj = BatchSim::new(built.plant, controller, built.reference.clone(), &built.x0, settings)
+                .and_then(|mut sim| sim.rollout(built.steps, 1))
+                .map_err(ScenarioError::core(""))?;
+            for (robot, metrics) in batch_metrics(&traj, &self.metrics).into_iter().enumerate() {
+                runs.push(RunResult {
+                    controller: spec.name.clone(),
+                    kind: spec.law.kind().to_owned(),
+                    robot,
+                    metrics,
+                });
+            }
+            trajectories.push((spec.name.clone(), traj));
+        }
+        Ok(ScenarioResult {
+            name: self.name.clone(),
+            description: self.description.clone(),
+            seed: self.seed,
+            runs,
+            trajectories,
+        })
+    }
+}

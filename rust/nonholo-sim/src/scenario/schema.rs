@@ -1,0 +1,339 @@
+//! The scenario schema: plain data mirroring the TOML tables (`docs/scenarios.md`), and the
+//! mapping of each table onto the core constructors, which do the range checks.
+//!
+//! Tagged tables are `#[serde(tag = …)]` enums whose variants wrap `deny_unknown_fields`
+//! structs: a new plant, reference or controller is one variant plus one `build` arm, and a
+//! misspelt field or kind is an error, never silently ignored. Defaults are the core `Default`s.
+
+use nonholo::control::{FlSettings, PidSettings};
+use nonholo::models::{DiffDrive, Unicycle, UnicycleBounds};
+use nonholo::reference::{AnyReference, Circle, Diamond, DiamondTiming, Lemniscate, Spiral, Waypoints};
+use serde::Deserialize;
+
+use crate::scenario::error::ScenarioError;
+use crate::systems::{PlanarController, PlanarPlant};
+
+/// The `[plant]` table, tagged by `model`: the robot that is simulated.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(tag = "model")]
+pub enum PlantSpec {
+    /// `model = "unicycle"`: [`Unicycle`] kinematics with box bounds on `(v, ω)`.
+    #[serde(rename = "unicycle")]
+    Unicycle(UnicycleSpec),
+    /// `model = "diffdrive"`: [`DiffDrive`], a unicycle driven by two wheel speeds.
+    #[serde(rename = "diffdrive")]
+    DiffDrive(DiffDriveSpec),
+}
+
+/// Parameters of `model = "unicycle"`; defaults: unbounded (`±inf`, TOML `inf`).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct UnicycleSpec {
+    /// Minimum linear speed \[m/s\]. Default `-inf`.
+    pub v_min: f64,
+    /// Maximum linear speed \[m/s\]. Default `inf`.
+    pub v_max: f64,
+    /// Maximum absolute turn rate \[rad/s\] (> 0). Default `inf`.
+    pub omega_max: f64,
+}
+
+impl Default for UnicycleSpec {
+    fn default() -> Self {
+        let b = UnicycleBounds::<f64>::default();
+        Self { v_min: b.v_min, v_max: b.v_max, omega_max: b.omega_max }
+    }
+}
+
+/// Parameters of `model = "diffdrive"`; defaults: [`DiffDrive::default`]
+/// (spec `formation.md` §2 follower).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DiffDriveSpec {
+    /// Wheel radius `r_w` \[m\] (> 0). Default 0.025 m.
+    pub wheel_radius: f64,
+    /// Half the wheel track `b` \[m\] (> 0). Default 0.06 m.
+    pub half_width: f64,
+    /// Per-wheel speed limit \[rad/s\] (> 0, `inf` allowed). Default 27 rad/s.
+    pub wheel_speed_max: f64,
+}
+
+impl Default for DiffDriveSpec {
+    fn default() -> Self {
+        let d = DiffDrive::<f64>::default();
+        Self { wheel_radius: d.wheel_radius, half_width: d.half_width, wheel_speed_max: d.wheel_speed_max }
+    }
+}
+
+impl PlantSpec {
+    /// The `model` tag as written in scenario files.
+    pub fn model(&self) -> &'static str {
+        match self {
+            Self::Unicycle(_) => "unicycle",
+            Self::DiffDrive(_) => "diffdrive",
+        }
+    }
+
+    /// Names of the state components, in the order of a row of `initial.states`.
+    pub fn state_names(&self) -> &'static [&'static str] {
+        match self {
+            Self::Unicycle(_) | Self::DiffDrive(_) => &["x", "y", "theta"],
+        }
+    }
+
+    /// The core plant.
+    ///
+    /// # Errors
+    /// [`ScenarioError::Core`] at `plant` when the core constructor refuses a parameter.
+    pub fn build(&self) -> Result<PlanarPlant, ScenarioError> {
+        let err = ScenarioError::core("plant");
+        Ok(match *self {
+            Self::Unicycle(s) => PlanarPlant::Unicycle(
+                Unicycle::new(UnicycleBounds { v_min: s.v_min, v_max: s.v_max, omega_max: s.omega_max })
+                    .map_err(err)?,
+            ),
+            Self::DiffDrive(s) => PlanarPlant::DiffDrive(
+                DiffDrive::new(s.wheel_radius, s.half_width, s.wheel_speed_max).map_err(err)?,
+            ),
+        })
+    }
+}
+
+/// The `[reference]` table, tagged by `kind`: the trajectory to track. Lengths in m, rates in
+/// rad/s, times in s; `center` defaults to `[0, 0]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum ReferenceSpec {
+    /// `kind = "circle"`: [`Circle`].
+    Circle(CircleSpec),
+    /// `kind = "diamond"`: [`Diamond`] (spec `spherical.md` §6, Eq. 52).
+    Diamond(DiamondSpec),
+    /// `kind = "spiral"`: [`Spiral`] (spec `spherical.md` §6, Eq. 54).
+    Spiral(SpiralSpec),
+    /// `kind = "lemniscate"`: [`Lemniscate`] (figure-eight of Gerono).
+    Lemniscate(LemniscateSpec),
+    /// `kind = "waypoints"`: [`Waypoints`], timed waypoints, linear or a natural cubic spline.
+    Waypoints(WaypointsSpec),
+}
+
+/// `kind = "circle"`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CircleSpec {
+    /// Radius `ρ` \[m\] (> 0). Required.
+    pub radius: f64,
+    /// Angular rate `Ω` \[rad/s\] (sign = direction). Required.
+    pub omega: f64,
+    /// Centre \[m\]. Default `[0, 0]`.
+    #[serde(default)]
+    pub center: [f64; 2],
+    /// Phase `φ₀` at `t = 0` \[rad\]. Default 0.
+    #[serde(default)]
+    pub phase: f64,
+}
+
+/// `kind = "diamond"`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiamondSpec {
+    /// Half-diagonal `a` \[m\] (> 0). Required.
+    pub a: f64,
+    /// Lap rate `ω` \[rad/s\] (≠ 0). Required.
+    pub omega: f64,
+    /// Centre \[m\]. Default `[0, 0]`.
+    #[serde(default)]
+    pub center: [f64; 2],
+    /// Timing along the edges. Default `"smooth"`.
+    #[serde(default)]
+    pub timing: TimingSpec,
+}
+
+/// `timing` of a diamond: `"smooth"` (Eq. 52, at rest at the vertices) or `"constant_speed"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TimingSpec {
+    /// [`DiamondTiming::Smooth`].
+    #[default]
+    Smooth,
+    /// [`DiamondTiming::ConstantSpeed`].
+    ConstantSpeed,
+}
+
+/// `kind = "spiral"`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpiralSpec {
+    /// Start radius `r₀` \[m\] (≥ 0). Required.
+    pub r0: f64,
+    /// Radial growth `c` \[m/s\]. Required.
+    pub c: f64,
+    /// Angular rate `ω_s` \[rad/s\]. Required.
+    pub omega: f64,
+    /// Centre \[m\]. Default `[0, 0]`.
+    #[serde(default)]
+    pub center: [f64; 2],
+}
+
+/// `kind = "lemniscate"`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LemniscateSpec {
+    /// Half-width `a` \[m\] (> 0), centre to lobe tip. Required.
+    pub a: f64,
+    /// Rate `Ω` \[rad/s\] (≠ 0). Required.
+    pub omega: f64,
+    /// Centre (the crossing point) \[m\]. Default `[0, 0]`.
+    #[serde(default)]
+    pub center: [f64; 2],
+}
+
+/// `kind = "waypoints"`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaypointsSpec {
+    /// Waypoints `[x, y]` \[m\], 2 to [`nonholo::reference::MAX_WAYPOINTS`]. Required.
+    pub points: Vec<[f64; 2]>,
+    /// Strictly increasing times \[s\], one per waypoint. Required.
+    pub times: Vec<f64>,
+    /// `true`: natural cubic spline (C²); `false`: straight segments. Default `true`.
+    #[serde(default = "yes")]
+    pub smooth: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl ReferenceSpec {
+    /// The `kind` tag as written in scenario files.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Circle(_) => "circle",
+            Self::Diamond(_) => "diamond",
+            Self::Spiral(_) => "spiral",
+            Self::Lemniscate(_) => "lemniscate",
+            Self::Waypoints(_) => "waypoints",
+        }
+    }
+
+    /// The core reference.
+    ///
+    /// # Errors
+    /// [`ScenarioError::Core`] at `reference` when the core constructor refuses a parameter.
+    pub fn build(&self) -> Result<AnyReference<f64>, ScenarioError> {
+        let err = ScenarioError::core("reference");
+        Ok(match self {
+            Self::Circle(s) => Circle::new(s.radius, s.omega, s.center, s.phase).map_err(err)?.into(),
+            Self::Diamond(s) => {
+                let timing = match s.timing {
+                    TimingSpec::Smooth => DiamondTiming::Smooth,
+                    TimingSpec::ConstantSpeed => DiamondTiming::ConstantSpeed,
+                };
+                Diamond::new(s.a, s.omega, s.center, timing).map_err(err)?.into()
+            }
+            Self::Spiral(s) => Spiral::new(s.r0, s.c, s.omega, s.center).map_err(err)?.into(),
+            Self::Lemniscate(s) => Lemniscate::new(s.a, s.omega, s.center).map_err(err)?.into(),
+            Self::Waypoints(s) => Waypoints::new(&s.points, &s.times, s.smooth).map_err(err)?.into(),
+        })
+    }
+}
+
+/// One `[[controllers]]` entry: a label and a control law.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerSpec {
+    /// Label used in reports (`name`; default: the `kind`). Unique within a scenario.
+    pub name: String,
+    /// The law and its parameters (`kind` and the remaining fields).
+    pub law: ControllerLaw,
+}
+
+/// A control law, tagged by `kind`. The controller's internal model is the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum ControllerLaw {
+    /// `kind = "feedback_linearization"`: [`nonholo::control::FeedbackLinearization`] of the
+    /// look-ahead point.
+    FeedbackLinearization(FlSpec),
+    /// `kind = "pid_heading"`: [`nonholo::control::PidHeading`] pursuit at constant speed.
+    PidHeading(PidSpec),
+}
+
+/// Parameters of `kind = "feedback_linearization"`; defaults: [`FlSettings::default`].
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FlSpec {
+    /// Look-ahead distance `ℓ` \[m\] (> 0). Default 0.1 m.
+    pub lookahead: f64,
+    /// Gains `[k₁, k₂]` \[1/s\] (> 0). Default `[2, 2]`.
+    pub gains: [f64; 2],
+}
+
+impl Default for FlSpec {
+    fn default() -> Self {
+        let d = FlSettings::<f64>::default();
+        Self { lookahead: d.lookahead, gains: d.gains }
+    }
+}
+
+/// Parameters of `kind = "pid_heading"`; defaults: [`PidSettings::default`]
+/// (spec `mpc-apf.md` §7).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PidSpec {
+    /// Proportional gain \[1/s\] (≥ 0). Default 4.0.
+    pub kp: f64,
+    /// Integral gain \[1/s²\] (≥ 0). Default 0.2.
+    pub ki: f64,
+    /// Derivative gain \[–\] (≥ 0). Default 0.05.
+    pub kd: f64,
+    /// Anti-windup clamp on the heading-error integral \[rad·s\] (> 0). Default 0.5.
+    pub i_max: f64,
+    /// Constant linear speed \[m/s\]. Default 0.45.
+    pub speed: f64,
+}
+
+impl Default for PidSpec {
+    fn default() -> Self {
+        let d = PidSettings::<f64>::default();
+        Self { kp: d.kp, ki: d.ki, kd: d.kd, i_max: d.i_max, speed: d.speed }
+    }
+}
+
+impl ControllerLaw {
+    /// The `kind` tag as written in scenario files.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::FeedbackLinearization(_) => "feedback_linearization",
+            Self::PidHeading(_) => "pid_heading",
+        }
+    }
+
+    /// The core controller for `plant` (which it uses as its internal model).
+    ///
+    /// # Errors
+    /// [`ScenarioError::Core`] at `path` (e.g. `controllers[0]`) when the settings do not validate.
+    pub fn build(&self, plant: PlanarPlant, path: &str) -> Result<PlanarController, ScenarioError> {
+        let err = ScenarioError::core(path);
+        match *self {
+            Self::FeedbackLinearization(s) => PlanarController::feedback_linearization(
+                plant,
+                FlSettings { lookahead: s.lookahead, gains: s.gains },
+            )
+            .map_err(err),
+            Self::PidHeading(s) => PlanarController::pid_heading(
+                plant,
+                PidSettings { kp: s.kp, ki: s.ki, kd: s.kd, i_max: s.i_max, speed: s.speed },
+            )
+            .map_err(err),
+        }
+    }
+}
+
+/// The `[initial]` table: where the robots start.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    /// One start state per robot, each a row in the plant's state order
+    /// ([`PlantSpec::state_names`]; `[x, y, θ]` in m, m, rad for planar robots). Required,
+    /// at least one row.
+    pub states: Vec<Vec<f64>>,
+}
