@@ -9,7 +9,7 @@ use nonholo::error::{Error, Result};
 use nonholo::integrate::Integrator;
 use nonholo::math::{all_finite, SVector};
 use nonholo::models::Dynamics;
-use nonholo::reference::Reference;
+use nonholo::reference::{RefSample, Reference};
 use rayon::prelude::*;
 
 use crate::trajectory::{Halt, Trajectory};
@@ -160,20 +160,22 @@ where
             halts: Vec::new(),
         };
         self.record_state(&mut traj);
-        // Per-step scratch, reused: inputs, statuses and halts of this step.
+        // Scratch reused across blocks: last inputs, statuses and new halts of a block.
         let mut u_buf = vec![0.0; n * NU];
         let mut s_buf = vec![0u8; n];
-        let mut halts: Vec<Option<Error>> = vec![None; n];
-        for k in 0..steps {
-            self.advance(&mut u_buf, &mut s_buf, &mut halts);
+        let mut halts: Vec<Option<(usize, Error)>> = vec![None; n];
+        let mut done = 0;
+        while done < steps {
+            let block = stride.min(steps - done);
+            self.advance(block, &mut u_buf, &mut s_buf, &mut halts);
             for (env, h) in halts.iter_mut().enumerate() {
-                if let Some(e) = h.take() {
-                    traj.halts.push(Halt { env, step: self.step, reason: e.to_string() });
+                if let Some((step, e)) = h.take() {
+                    traj.halts.push(Halt { env, step, reason: e.to_string() });
                 }
             }
-            self.step += 1;
-            if (k + 1) % stride == 0 {
-                let row = (k + 1) / stride - 1;
+            done += block;
+            if block == stride {
+                let row = done / stride - 1;
                 traj.u[row * n * NU..(row + 1) * n * NU].copy_from_slice(&u_buf);
                 traj.status[row * n..(row + 1) * n].copy_from_slice(&s_buf);
                 self.record_state(&mut traj);
@@ -195,21 +197,41 @@ where
         }
     }
 
-    /// One step of every environment, writing inputs, status codes and new halts.
-    fn advance(&mut self, u_buf: &mut [f64], s_buf: &mut [u8], halts: &mut [Option<Error>]) {
-        let t = self.time();
+    /// Advances every environment `block` steps; writes the inputs and statuses of the last
+    /// step, and `(step, error)` for environments halted in the block.
+    ///
+    /// Each rayon task owns a chunk of environments for the whole block (no synchronisation
+    /// between steps); inside a chunk the loop runs step-major so the reference is sampled once
+    /// per step and chunk.
+    fn advance(
+        &mut self,
+        block: usize,
+        u_buf: &mut [f64],
+        s_buf: &mut [u8],
+        halts: &mut [Option<(usize, Error)>],
+    ) {
+        let k0 = self.step;
         let (plant, reference, settings) = (&self.plant, &self.reference, &self.settings);
-        let work =
-            |(((envs, us), ss), hs): (((&mut [Env<C, NX>], &mut [f64]), &mut [u8]), &mut [Option<Error>])| {
-                for (((env, u), s), h) in
-                    envs.iter_mut().zip(us.chunks_exact_mut(NU)).zip(ss.iter_mut()).zip(hs.iter_mut())
-                {
-                    let out = step_env(plant, reference, settings, t, env);
-                    u.copy_from_slice(out.u.as_slice());
-                    *s = out.status.code();
-                    *h = out.halt;
+        type Chunk<'c, C, const NX: usize> =
+            (((&'c mut [Env<C, NX>], &'c mut [f64]), &'c mut [u8]), &'c mut [Option<(usize, Error)>]);
+        let work = |(((envs, us), ss), hs): Chunk<'_, C, NX>| {
+            for j in 0..block {
+                let k = k0 + j;
+                let t = settings.t0 + k as f64 * settings.dt;
+                let cached = SampledAt::new(reference, t);
+                let last = j + 1 == block;
+                for (i, env) in envs.iter_mut().enumerate() {
+                    let out = step_env(plant, &cached, settings, t, env);
+                    if let Some(e) = out.halt {
+                        hs[i] = Some((k, e));
+                    }
+                    if last {
+                        us[i * NU..(i + 1) * NU].copy_from_slice(out.u.as_slice());
+                        ss[i] = out.status.code();
+                    }
                 }
-            };
+            }
+        };
         if self.settings.parallel {
             self.envs
                 .par_chunks_mut(CHUNK)
@@ -224,6 +246,33 @@ where
                 .zip(s_buf.chunks_mut(CHUNK))
                 .zip(halts.chunks_mut(CHUNK))
                 .for_each(work);
+        }
+        self.step += block;
+    }
+}
+
+/// A reference with its sample at one time `t` computed once: every environment of a step asks
+/// for `r(t)`, so the batch samples it once instead of `N` times. Other times are delegated, and
+/// the cached value is the same number the reference returns, so results are unchanged.
+pub(crate) struct SampledAt<'a, R> {
+    inner: &'a R,
+    t: f64,
+    sample: RefSample<f64>,
+}
+
+impl<'a, R: Reference<f64>> SampledAt<'a, R> {
+    pub(crate) fn new(inner: &'a R, t: f64) -> Self {
+        Self { inner, t, sample: inner.sample(t) }
+    }
+}
+
+impl<R: Reference<f64>> Reference<f64> for SampledAt<'_, R> {
+    #[inline]
+    fn sample(&self, t: f64) -> RefSample<f64> {
+        if t.to_bits() == self.t.to_bits() {
+            self.sample
+        } else {
+            self.inner.sample(t)
         }
     }
 }

@@ -6,7 +6,7 @@ use nonholo::math::{all_finite, SVector};
 use nonholo::models::Dynamics;
 use nonholo::reference::Reference;
 
-use crate::batch::{step_env, Env, SimSettings, StepOut};
+use crate::batch::{step_env, Env, SampledAt, SimSettings, StepOut};
 
 /// One environment: plant model, controller, reference, state.
 ///
@@ -68,7 +68,9 @@ where
 
     /// Advances one step and returns the applied input and status.
     pub fn step(&mut self) -> StepOut<NU> {
-        let out = step_env(&self.plant, &self.reference, &self.settings, self.time(), &mut self.env);
+        let t = self.time();
+        let cached = SampledAt::new(&self.reference, t);
+        let out = step_env(&self.plant, &cached, &self.settings, t, &mut self.env);
         self.step += 1;
         out
     }

@@ -107,10 +107,10 @@ impl Integrator {
     ) -> SVector<T, NX> {
         let mut next = match self {
             Self::Euler => x + model.derivative(t, x, u) * dt,
-            Self::Rk4 => rk4(model, t, x, u, dt),
+            Self::Rk4 => model.rk4_step(t, x, u, dt),
             Self::Exact => match model.exact_step(t, x, u, dt) {
                 Some(n) => return n,
-                None => rk4(model, t, x, u, dt),
+                None => model.rk4_step(t, x, u, dt),
             },
         };
         for &i in model.info().angle_states {
@@ -120,9 +120,10 @@ impl Integrator {
     }
 }
 
-/// Classical RK4: $x^+ = x + \tfrac{\Delta t}{6}(k_1 + 2k_2 + 2k_3 + k_4)$.
+/// Classical RK4: $x^+ = x + \tfrac{\Delta t}{6}(k_1 + 2k_2 + 2k_3 + k_4)$ (the generic form;
+/// models reach it through [`Dynamics::rk4_step`]).
 #[inline]
-fn rk4<T: Real, const NX: usize, const NU: usize, M: Dynamics<T, NX, NU>>(
+pub fn rk4<T: Real, const NX: usize, const NU: usize, M: Dynamics<T, NX, NU>>(
     model: &M,
     t: T,
     x: &SVector<T, NX>,

@@ -132,3 +132,23 @@ fn f32_integrates_like_f64() {
         assert!((x[i] as f64 - xd[i]).abs() < 1e-5);
     }
 }
+
+#[test]
+fn fused_unicycle_rk4_is_bitwise_the_generic_rk4() {
+    let m = Unicycle::default();
+    let mut seed = 12345u64;
+    let mut rnd = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for _ in 0..10_000 {
+        let x = Vector3::new(5.0 * rnd(), 5.0 * rnd(), 3.1 * rnd());
+        let u = Vector2::new(2.0 * rnd(), 4.0 * rnd());
+        let dt = 0.05 * (rnd() + 1.0) + 1e-4;
+        let fused = Unicycle::rk4_fused(&x, &u, dt);
+        let generic = nonholo::integrate::rk4(&m, 0.0, &x, &u, dt);
+        for i in 0..3 {
+            assert_eq!(fused[i].to_bits(), generic[i].to_bits(), "x={x} u={u} dt={dt}");
+        }
+    }
+}

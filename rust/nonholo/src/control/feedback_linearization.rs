@@ -53,6 +53,8 @@ impl<T: Real> FlSettings<T> {
 pub struct FeedbackLinearization<T: Real, M = Unicycle<T>> {
     model: M,
     settings: FlSettings<T>,
+    /// `1/ℓ`, settled at construction (a division per call is the loop's longest latency).
+    inv_lookahead: T,
 }
 
 impl<T: Real, M: Dynamics<T, 3, 2>> FeedbackLinearization<T, M> {
@@ -62,7 +64,7 @@ impl<T: Real, M: Dynamics<T, 3, 2>> FeedbackLinearization<T, M> {
     /// When `settings` do not [validate](FlSettings::validate).
     pub fn new(model: M, settings: FlSettings<T>) -> Result<Self> {
         settings.validate()?;
-        Ok(Self { model, settings })
+        Ok(Self { model, settings, inv_lookahead: T::one() / settings.lookahead })
     }
 
     /// The settings.
@@ -73,7 +75,7 @@ impl<T: Real, M: Dynamics<T, 3, 2>> FeedbackLinearization<T, M> {
     /// The controlled point `p = [x + ℓ cos θ, y + ℓ sin θ]` of pose `x`.
     #[inline]
     pub fn lookahead_point(&self, x: &Vector3<T>) -> Vector2<T> {
-        let (s, c) = x[2].sin_cos();
+        let (s, c) = x[2].sincos();
         Vector2::new(x[0] + self.settings.lookahead * c, x[1] + self.settings.lookahead * s)
     }
 
@@ -86,7 +88,7 @@ impl<T: Real, M: Dynamics<T, 3, 2>> FeedbackLinearization<T, M> {
         let [k1, k2] = self.settings.gains;
         let chi_x = rdot[0] + k1 * (r[0] - (x[0] + l * c));
         let chi_y = rdot[1] + k2 * (r[1] - (x[1] + l * s));
-        Vector2::new(c * chi_x + s * chi_y, (c * chi_y - s * chi_x) / l)
+        Vector2::new(c * chi_x + s * chi_y, (c * chi_y - s * chi_x) * self.inv_lookahead)
     }
 }
 
@@ -96,7 +98,7 @@ impl<T: Real, M: Dynamics<T, 3, 2>> Controller<T, 3, 2> for FeedbackLinearizatio
             return Err(Error::NonFinite { field: "state" });
         }
         let r = ctx.reference.sample(ctx.t);
-        let u = self.law(ctx.x, ctx.x[2].sin_cos(), &r.pos, &r.vel);
+        let u = self.law(ctx.x, ctx.x[2].sincos(), &r.pos, &r.vel);
         if !all_finite(&u) {
             return Err(Error::NonFinite { field: "reference" });
         }

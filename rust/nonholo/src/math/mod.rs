@@ -3,7 +3,10 @@
 //! Nothing else in the crate imports nalgebra directly; moving to another linear-algebra
 //! version touches this file only.
 
+mod sincos;
+
 pub use nalgebra::{RealField, SMatrix, SVector};
+pub use sincos::sin_cos_f64;
 
 /// The scalar type every model and controller is generic over (`f32` or `f64`).
 pub trait Real: RealField + Copy + Default {
@@ -13,6 +16,9 @@ pub trait Real: RealField + Copy + Default {
     fn c(v: f64) -> Self;
     /// Converts this scalar to `f64` (for logging and the bindings).
     fn to_f64(self) -> f64;
+    /// `(sin x, cos x)`; for `f64` the fast kernel [`sin_cos_f64`] (≤ 2 ulp), otherwise the
+    /// platform function. Every law in the crate uses this.
+    fn sincos(self) -> (Self, Self);
 }
 
 impl Real for f64 {
@@ -28,6 +34,10 @@ impl Real for f64 {
     fn to_f64(self) -> f64 {
         self
     }
+    #[inline(always)]
+    fn sincos(self) -> (Self, Self) {
+        sin_cos_f64(self)
+    }
 }
 
 impl Real for f32 {
@@ -42,6 +52,10 @@ impl Real for f32 {
     #[inline(always)]
     fn to_f64(self) -> f64 {
         self as f64
+    }
+    #[inline(always)]
+    fn sincos(self) -> (Self, Self) {
+        nalgebra::ComplexField::sin_cos(self)
     }
 }
 

@@ -103,6 +103,11 @@ impl<T: Real> Dynamics<T, 3, 2> for DiffDrive<T> {
     fn exact_step(&self, _t: T, x: &Vector3<T>, u: &Vector2<T>, dt: T) -> Option<Vector3<T>> {
         Some(Unicycle::arc_step(x, u, dt))
     }
+
+    #[inline]
+    fn rk4_step(&self, _t: T, x: &Vector3<T>, u: &Vector2<T>, dt: T) -> Vector3<T> {
+        Unicycle::rk4_fused(x, u, dt)
+    }
 }
 
 impl<T: Real> Linearize<T, 3, 2> for DiffDrive<T> {

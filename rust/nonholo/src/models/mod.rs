@@ -39,6 +39,17 @@ pub trait Dynamics<T: Real, const NX: usize, const NU: usize> {
     /// Clips an input into the model's bounds; returns the clipped input and whether it changed.
     fn saturate(&self, u: &SVector<T, NU>) -> (SVector<T, NU>, bool);
 
+    /// One classical RK4 step under a zero-order hold (see [`crate::integrate::rk4`]). Models
+    /// may override it with an algebraically *and bitwise* identical form that shares work
+    /// between stages (the unicycle evaluates one sin/cos pair fewer).
+    #[inline]
+    fn rk4_step(&self, t: T, x: &SVector<T, NX>, u: &SVector<T, NU>, dt: T) -> SVector<T, NX>
+    where
+        Self: Sized,
+    {
+        crate::integrate::rk4(self, t, x, u, dt)
+    }
+
     /// The exact zero-order-hold step, where the model has one in closed form (unicycle arcs).
     /// `None` means "not available"; [`crate::integrate::Integrator::Exact`] then refuses.
     fn exact_step(&self, _t: T, _x: &SVector<T, NX>, _u: &SVector<T, NU>, _dt: T) -> Option<SVector<T, NX>> {

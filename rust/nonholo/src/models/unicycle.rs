@@ -116,7 +116,7 @@ impl<T: Real> Unicycle<T> {
 impl<T: Real> Dynamics<T, 3, 2> for Unicycle<T> {
     #[inline]
     fn derivative(&self, _t: T, x: &Vector3<T>, u: &Vector2<T>) -> Vector3<T> {
-        let (s, c) = x[2].sin_cos();
+        let (s, c) = x[2].sincos();
         Vector3::new(u[0] * c, u[0] * s, u[1])
     }
 
@@ -140,13 +140,43 @@ impl<T: Real> Dynamics<T, 3, 2> for Unicycle<T> {
     fn exact_step(&self, _t: T, x: &Vector3<T>, u: &Vector2<T>, dt: T) -> Option<Vector3<T>> {
         Some(Self::arc_step(x, u, dt))
     }
+
+    #[inline]
+    fn rk4_step(&self, _t: T, x: &Vector3<T>, u: &Vector2<T>, dt: T) -> Vector3<T> {
+        Self::rk4_fused(x, u, dt)
+    }
+}
+
+impl<T: Real> Unicycle<T> {
+    /// RK4 for the unicycle, bitwise equal to the generic [`crate::integrate::rk4`]: under a held
+    /// input the heading of stages 2 and 3 is the same number `θ + ω·dt/2`, so its sin/cos is
+    /// computed once (three pairs instead of four). The integrators dispatch here.
+    #[inline]
+    pub fn rk4_fused(x: &Vector3<T>, u: &Vector2<T>, dt: T) -> Vector3<T> {
+        let (v, w) = (u[0], u[1]);
+        let half = dt * T::c(0.5);
+        let (s1, c1) = x[2].sincos();
+        let (s2, c2) = (x[2] + w * half).sincos();
+        let (s4, c4) = (x[2] + w * dt).sincos();
+        // Stage derivatives exactly as the generic form builds them: k = (v cos, v sin, ω).
+        let (k1x, k1y) = (v * c1, v * s1);
+        let (k2x, k2y) = (v * c2, v * s2);
+        let (k4x, k4y) = (v * c4, v * s4);
+        let two = T::c(2.0);
+        let sixth = dt / T::c(6.0);
+        Vector3::new(
+            x[0] + (k1x + (k2x + k2x) * two + k4x) * sixth,
+            x[1] + (k1y + (k2y + k2y) * two + k4y) * sixth,
+            x[2] + (w + (w + w) * two + w) * sixth,
+        )
+    }
 }
 
 impl<T: Real> Linearize<T, 3, 2> for Unicycle<T> {
     /// $$A = \begin{bmatrix}0&0&-v\sin\theta\\0&0&v\cos\theta\\0&0&0\end{bmatrix},\quad
     ///   B = \begin{bmatrix}\cos\theta&0\\ \sin\theta&0\\0&1\end{bmatrix}$$
     fn jacobians(&self, _t: T, x: &Vector3<T>, u: &Vector2<T>) -> (SMatrix<T, 3, 3>, SMatrix<T, 3, 2>) {
-        let (s, c) = x[2].sin_cos();
+        let (s, c) = x[2].sincos();
         let z = T::zero();
         let a = SMatrix::<T, 3, 3>::new(z, z, -u[0] * s, z, z, u[0] * c, z, z, z);
         let b = SMatrix::<T, 3, 2>::new(c, z, s, z, z, T::one());

@@ -49,7 +49,7 @@ impl<T: Real> Circle<T> {
 impl<T: Real> Reference<T> for Circle<T> {
     #[inline]
     fn sample(&self, t: T) -> RefSample<T> {
-        let (s, c) = (self.omega * t + self.phase).sin_cos();
+        let (s, c) = (self.omega * t + self.phase).sincos();
         let rw = self.radius * self.omega;
         let rw2 = rw * self.omega;
         RefSample {

@@ -121,7 +121,7 @@ impl<T: Real> Diamond<T> {
         let a = self.a;
         match self.timing {
             DiamondTiming::Smooth => {
-                let (s, c) = (w * t).sin_cos();
+                let (s, c) = (w * t).sincos();
                 let (sa, ca) = (s.abs(), c.abs());
                 let k1 = T::c(2.0) * a * w;
                 let k2 = k1 * w;

@@ -64,8 +64,8 @@ impl<T: Real> Lemniscate<T> {
 impl<T: Real> Reference<T> for Lemniscate<T> {
     #[inline]
     fn sample(&self, t: T) -> RefSample<T> {
-        let (s1, c1) = (self.omega * t).sin_cos();
-        let (s2, c2) = (T::c(2.0) * self.omega * t).sin_cos();
+        let (s1, c1) = (self.omega * t).sincos();
+        let (s2, c2) = (T::c(2.0) * self.omega * t).sincos();
         let a = self.a;
         let aw = a * self.omega;
         let aw2 = aw * self.omega;

@@ -74,7 +74,7 @@ impl<T: Real> Spiral<T> {
 impl<T: Real> Reference<T> for Spiral<T> {
     #[inline]
     fn sample(&self, t: T) -> RefSample<T> {
-        let (s, co) = (self.omega * t).sin_cos();
+        let (s, co) = (self.omega * t).sincos();
         let (rho, c, w) = (self.radius(t), self.c, self.omega);
         let two = T::c(2.0);
         RefSample {
