@@ -26,6 +26,7 @@ from . import errors
 from ._native import (
     STATUS_NAMES,
     BatchSim,
+    Scenario,
     Circle,
     Diamond,
     DiffDrive,
@@ -36,6 +37,9 @@ from ._native import (
     Unicycle,
     Waypoints,
     __version__,
+    list_scenarios,
+    load_scenario,
+    run_scenario,
     simulate,
     trajectory_metrics,
 )
@@ -54,6 +58,7 @@ __all__ = [
     "ParameterError",
     "PidHeading",
     "RunResult",
+    "Scenario",
     "ScenarioResult",
     "ShapeError",
     "SolverError",
@@ -64,6 +69,9 @@ __all__ = [
     "Waypoints",
     "__version__",
     "errors",
+    "list_scenarios",
+    "load_scenario",
+    "run_scenario",
     "simulate",
     "trajectory_metrics",
 ]

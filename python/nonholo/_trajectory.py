@@ -7,7 +7,7 @@ the Rust metrics function either way.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -144,22 +144,22 @@ class RunResult:
 
 @dataclass(frozen=True)
 class ScenarioResult:
-    """The outcome of a scenario: per-run metrics and one trajectory per controller label."""
+    """The outcome of a scenario: per-run metrics and one trajectory per controller label.
+
+    ``runs`` has one entry per (controller, robot), controllers in file order, robots in row
+    order; ``trajectories`` maps each controller label to its batch trajectory (robots along the
+    batch axis).
+    """
 
     name: str
     description: str
     runs: list[RunResult]
     trajectories: dict[str, Trajectory]
+    seed: int = 0
     json: str = field(repr=False, default="")
-    extra: Mapping[str, Any] = field(repr=False, default_factory=dict)
 
     def to_json(self) -> str:
-        """The result as JSON (written by the Rust scenario layer)."""
+        """The result as JSON, as written by the Rust scenario layer: ``{"scenario", "description",
+        "seed", "runs": [{"controller", "kind", "robot", "metrics"}]}`` (non-finite metrics are
+        ``null``; trajectories are not included)."""
         return self.json
-
-    def __getattr__(self, name: str) -> Any:
-        # Optional scenario facts (e.g. ``seed``, ``obstacles``) the Rust layer reports.
-        extra = object.__getattribute__(self, "extra")
-        if name in extra:
-            return extra[name]
-        raise AttributeError(name)

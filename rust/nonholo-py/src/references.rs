@@ -272,7 +272,11 @@ reference_class!(PyDiamond, {
     }
 });
 
-/// An Archimedean spiral about ``center``: radius ``r0 + c t``, angle ``omega t``.
+/// An Archimedean spiral about ``center`` (spec ``spherical.md`` Eq. 54)::
+///
+///     r(t) = center + (r0 + c t) [cos(omega t), sin(omega t)]
+///
+/// ``r0 >= 0`` [m], radial rate ``c`` [m/s] (``> 0`` when ``r0 = 0``), angular rate ``omega``.
 #[pyclass(module = "nonholo._native", name = "Spiral", frozen, eq, skip_from_py_object)]
 #[derive(Debug, Clone, PartialEq)]
 pub struct PySpiral {
@@ -328,7 +332,11 @@ reference_class!(PySpiral, {
     }
 });
 
-/// A lemniscate (figure eight) of half-width ``a`` about ``center``, one lap per ``2π/|omega|``.
+/// A figure eight, the lemniscate of Gerono, about ``center`` (the crossing point)::
+///
+///     r(t) = center + [a sin(omega t), (a / 2) sin(2 omega t)]
+///
+/// half-width ``a > 0`` [m], one lap per ``2π/|omega|`` (``omega != 0``).
 #[pyclass(module = "nonholo._native", name = "Lemniscate", frozen, eq, skip_from_py_object)]
 #[derive(Debug, Clone, PartialEq)]
 pub struct PyLemniscate {

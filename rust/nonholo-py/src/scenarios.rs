@@ -1,7 +1,233 @@
 //! Scenarios: built-in and TOML-file experiments (`nonholo_sim::scenario`).
 
-use pyo3::prelude::*;
+use std::path::PathBuf;
 
-pub(crate) fn register_scenarios(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyList};
+
+use nonholo::error::Error;
+use nonholo_sim::scenario::{builtin_scenarios, Scenario, ScenarioError, ScenarioResult};
+
+use crate::convert::{detached, type_name};
+use crate::errors::{ParameterError, SolverError, UnsupportedError};
+use crate::sim::trajectory_to_py;
+
+/// Maps a scenario error: the message starts with the field path (`reference.radius: must be
+/// > 0`), which is also set as the exception's `path` attribute.
+fn scenario_err(py: Python<'_>, e: ScenarioError) -> PyErr {
+    let msg = e.to_string();
+    let err = match &e {
+        ScenarioError::Core { source: Error::Singular { .. }, .. } => SolverError::new_err(msg),
+        ScenarioError::Core { source: Error::Unsupported { .. }, .. } => UnsupportedError::new_err(msg),
+        _ => ParameterError::new_err(msg),
+    };
+    // Best effort: the attribute is a convenience, the message already carries the path.
+    let _ = err.value(py).setattr("path", e.path());
+    err
+}
+
+fn known_names() -> String {
+    builtin_scenarios().iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+}
+
+/// Resolves a built-in name, a path (str or `os.PathLike`) or a `Scenario` object.
+fn resolve(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+    if let Ok(s) = obj.cast::<PyScenario>() {
+        return Ok(s.get().inner.clone());
+    }
+    let name: Option<String> = obj.extract::<String>().ok();
+    if let Some(n) = &name {
+        if let Some(s) = Scenario::builtin(n) {
+            return Ok(s);
+        }
+    }
+    let path: PathBuf = match obj.extract::<PathBuf>() {
+        Ok(p) => p,
+        Err(_) => {
+            return Err(UnsupportedError::new_err(format!(
+                "`name_or_path` must be a scenario name, a path or a Scenario, got {}",
+                type_name(obj)
+            )))
+        }
+    };
+    if path.is_file() {
+        return Scenario::from_path(&path).map_err(|e| scenario_err(py, e));
+    }
+    let what =
+        if path.exists() { "is not a file" } else { "is neither a built-in scenario nor an existing file" };
+    Err(ParameterError::new_err(format!(
+        "unknown scenario {:?}: {what}; known scenarios: {}",
+        path.display().to_string(),
+        known_names()
+    )))
+}
+
+/// A scenario: one plant, one reference, several controllers run on several robots.
+///
+/// Load one with :func:`load_scenario` (a built-in name or a TOML file) or
+/// :meth:`Scenario.from_toml`; :meth:`run` simulates it. The file format is described in
+/// ``docs/scenarios.md``.
+#[pyclass(module = "nonholo._native", name = "Scenario", frozen, skip_from_py_object)]
+#[derive(Debug, Clone)]
+pub struct PyScenario {
+    inner: Scenario,
+}
+
+#[pymethods]
+impl PyScenario {
+    /// Parses and validates a scenario written in TOML.
+    #[staticmethod]
+    fn from_toml(py: Python<'_>, source: &str) -> PyResult<Self> {
+        Ok(Self { inner: Scenario::from_toml_str(source).map_err(|e| scenario_err(py, e))? })
+    }
+
+    /// Runs every controller on every robot; returns a ``ScenarioResult``. The GIL is released.
+    fn run<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        run_to_py(py, &self.inner)
+    }
+
+    /// Short identifier.
+    #[getter]
+    fn name(&self) -> &str {
+        &self.inner.name
+    }
+
+    /// One-line description.
+    #[getter]
+    fn description(&self) -> &str {
+        &self.inner.description
+    }
+
+    /// Step [s].
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.dt
+    }
+
+    /// Simulated time [s].
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.duration
+    }
+
+    /// Number of steps, ``round(duration / dt)``.
+    #[getter]
+    fn steps(&self) -> usize {
+        self.inner.steps()
+    }
+
+    /// Integrator name.
+    #[getter]
+    fn integrator(&self) -> &'static str {
+        self.inner.integrator.name()
+    }
+
+    /// Seed recorded in the results.
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.inner.seed
+    }
+
+    /// Plant model name (``"unicycle"``, ``"diffdrive"``).
+    #[getter]
+    fn model(&self) -> &'static str {
+        self.inner.plant.model()
+    }
+
+    /// Controller labels, in file order.
+    #[getter]
+    fn controllers(&self) -> Vec<String> {
+        self.inner.controllers.iter().map(|c| c.name.clone()).collect()
+    }
+
+    /// Number of robots (rows of ``initial.states``).
+    #[getter]
+    fn n_robots(&self) -> usize {
+        self.inner.initial.states.len()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Scenario(name={:?}, model={:?}, controllers={:?}, n_robots={}, dt={:?}, duration={:?})",
+            self.inner.name,
+            self.inner.plant.model(),
+            self.controllers(),
+            self.n_robots(),
+            self.inner.dt,
+            self.inner.duration
+        )
+    }
+}
+
+/// `nonholo._trajectory.ScenarioResult` / `RunResult`, imported once.
+fn result_classes(py: Python<'_>) -> PyResult<(&Bound<'_, PyAny>, &Bound<'_, PyAny>)> {
+    static RESULT: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+    static RUN: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+    Ok((
+        RESULT.import(py, "nonholo._trajectory", "ScenarioResult")?,
+        RUN.import(py, "nonholo._trajectory", "RunResult")?,
+    ))
+}
+
+fn run_to_py<'py>(py: Python<'py>, scenario: &Scenario) -> PyResult<Bound<'py, PyAny>> {
+    let result = detached(py, || scenario.run())?.map_err(|e| scenario_err(py, e))?;
+    result_to_py(py, result)
+}
+
+fn result_to_py(py: Python<'_>, result: ScenarioResult) -> PyResult<Bound<'_, PyAny>> {
+    let json = result.to_json();
+    let ScenarioResult { name, description, seed, runs, trajectories } = result;
+    let (result_cls, run_cls) = result_classes(py)?;
+    let py_runs = PyList::empty(py);
+    for r in runs {
+        let metrics = PyDict::new(py);
+        for (k, v) in r.metrics {
+            metrics.set_item(k, v)?;
+        }
+        py_runs.append(run_cls.call1((r.controller, r.kind, r.robot, metrics))?)?;
+    }
+    let trajs = PyDict::new(py);
+    for (label, traj) in trajectories {
+        trajs.set_item(label, trajectory_to_py(py, traj)?)?;
+    }
+    let kw = PyDict::new(py);
+    kw.set_item("name", name)?;
+    kw.set_item("description", description)?;
+    kw.set_item("runs", py_runs)?;
+    kw.set_item("trajectories", trajs)?;
+    kw.set_item("seed", seed)?;
+    kw.set_item("json", json)?;
+    result_cls.call((), Some(&kw))
+}
+
+/// The built-in scenarios as ``(name, description)`` pairs.
+#[pyfunction]
+fn list_scenarios() -> Vec<(&'static str, &'static str)> {
+    builtin_scenarios()
+}
+
+/// Loads a scenario: a built-in name (see :func:`list_scenarios`) or the path of a TOML file.
+///
+/// Raises ``ParameterError`` for an unknown name (listing the known ones) or a bad file (the
+/// message and the ``path`` attribute name the field, e.g. ``reference.radius``).
+#[pyfunction]
+fn load_scenario(py: Python<'_>, name_or_path: &Bound<'_, PyAny>) -> PyResult<PyScenario> {
+    Ok(PyScenario { inner: resolve(py, name_or_path)? })
+}
+
+/// Loads (as :func:`load_scenario`; a ``Scenario`` is also accepted) and runs a scenario;
+/// returns a ``ScenarioResult``. The GIL is released during the run.
+#[pyfunction]
+fn run_scenario<'py>(py: Python<'py>, name_or_path: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    let scenario = resolve(py, name_or_path)?;
+    run_to_py(py, &scenario)
+}
+
+pub(crate) fn register_scenarios(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyScenario>()?;
+    m.add_function(pyo3::wrap_pyfunction!(list_scenarios, m)?)?;
+    m.add_function(pyo3::wrap_pyfunction!(load_scenario, m)?)?;
+    m.add_function(pyo3::wrap_pyfunction!(run_scenario, m)?)?;
     Ok(())
 }
