@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Builds and runs every check and test of nonholo on a fresh machine (the README's test command;
+# .ci/run calls it). Installs what it needs: the Python package with its test extra.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export CARGO_TERM_COLOR=never
+
+step() { printf '\n==> %s\n' "$*"; }
+
+step "Rust format"
+cargo fmt --all -- --check
+
+step "Rust lints (every crate, every target)"
+cargo clippy --workspace --all-targets -- -D warnings
+
+step "Rust tests (core, mpc, sim, benches crate)"
+cargo test
+
+step "no_std build of the core"
+cargo build -p nonholo --no-default-features
+
+step "Python package (release build of the extension) + test tools"
+python3 -m pip install --quiet --upgrade pip
+python3 -m pip install --quiet -e ".[test]"
+
+step "Python lints"
+python3 -m ruff check python tests benches
+python3 -m ruff format --check python tests benches
+
+step "Type stubs of the native module"
+allow=(); [ -f tests/stubtest_allowlist.txt ] && allow=(--allowlist tests/stubtest_allowlist.txt)
+python3 -m mypy.stubtest nonholo._native "${allow[@]}"
+
+step "Python tests"
+python3 -m pytest -q tests
