@@ -42,7 +42,9 @@ REFERENCES = {
     "lemniscate": lambda: nonholo.Lemniscate(2.0, 0.3),
     "waypoints": lambda: nonholo.Waypoints([[0.0, 0.0], [1.0, 2.0], [3.0, 1.0]], [0.0, 1.0, 2.0]),
     "waypoints_smooth": lambda: nonholo.Waypoints(
-        np.array([[0.0, 0.0], [1.0, 2.0], [3.0, 1.0], [4.0, 4.0]]), np.array([0.0, 1.0, 2.5, 4.0]), smooth=True
+        np.array([[0.0, 0.0], [1.0, 2.0], [3.0, 1.0], [4.0, 4.0]]),
+        np.array([0.0, 1.0, 2.5, 4.0]),
+        smooth=True,
     ),
 }
 
@@ -74,7 +76,7 @@ def random_inputs(rng: np.random.Generator, n: int) -> np.ndarray:
 def raises_exactly(cls: type[BaseException], *words: str) -> Iterator[pytest.ExceptionInfo[Any]]:
     """Like ``pytest.raises`` but the type must be exactly ``cls`` and the message must contain
     every word in ``words`` (case-sensitive, as plain text)."""
-    with pytest.raises(BaseException) as info:  # noqa: PT011 - checked below
+    with pytest.raises(BaseException) as info:
         yield info
     assert type(info.value) is cls, f"expected {cls.__name__}, got {type(info.value).__name__}: {info.value}"
     msg = str(info.value)

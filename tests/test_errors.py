@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import raises_exactly
 
 import nonholo
 import nonholo.errors as errors
+from conftest import raises_exactly
 from nonholo import NonholoError, ParameterError, ShapeError, SolverError, UnsupportedError
 
 
@@ -84,9 +84,17 @@ def test_bad_parameters_name_the_field(make: object, field: str) -> None:
         lambda: nonholo.FeedbackLinearization(nonholo.Circle(1.0, 1.0)),  # type: ignore[arg-type]
         lambda: nonholo.PidHeading(None),  # type: ignore[arg-type]
         lambda: nonholo.simulate(
-            nonholo.Unicycle(), "ctrl", nonholo.Circle(1.0, 1.0), np.zeros(3), steps=1  # type: ignore[arg-type]
+            nonholo.Unicycle(),
+            "ctrl",
+            nonholo.Circle(1.0, 1.0),
+            np.zeros(3),
+            steps=1,  # type: ignore[arg-type]
         ),
-        lambda: nonholo.FeedbackLinearization(nonholo.Unicycle()).control(np.zeros(3), 0.0, nonholo.Unicycle()),
+        lambda: nonholo.FeedbackLinearization(nonholo.Unicycle()).control(
+            np.zeros(3),
+            0.0,
+            nonholo.Unicycle(),  # type: ignore[arg-type]
+        ),
     ],
 )
 def test_wrong_object_kinds_are_unsupported(make: object) -> None:

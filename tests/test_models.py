@@ -7,12 +7,12 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import random_inputs, random_states, raises_exactly
 from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 import nonholo
+from conftest import raises_exactly, random_inputs, random_states
 from nonholo import DiffDrive, ParameterError, ShapeError, Unicycle
 
 INTEGRATORS = ["euler", "rk4", "exact"]
@@ -318,6 +318,7 @@ def test_diffdrive_round_trip(u: np.ndarray) -> None:
 def test_diffdrive_wheel_speeds_values() -> None:
     d = DiffDrive(wheel_radius=0.5, half_width=0.25)
     np.testing.assert_allclose(d.wheel_speeds(np.array([1.0, 2.0])), [(1 + 0.5) / 0.5, (1 - 0.5) / 0.5])
-    np.testing.assert_allclose(d.body_velocity(np.array([2.0, 0.0])), [0.5, 2.0])  # v = r w / 2, omega = r w / 2b
+    # v = r w / 2, omega = r w / (2 b)
+    np.testing.assert_allclose(d.body_velocity(np.array([2.0, 0.0])), [0.5, 2.0])
     assert d.wheel_speeds(np.zeros((3, 2))).shape == (3, 2)
     assert nonholo.DiffDrive().wheel_speeds([0.3, 1.0]).shape == (2,)
