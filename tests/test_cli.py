@@ -13,16 +13,25 @@ import pytest
 
 import nonholo
 from nonholo import cli
+from nonholo.errors import ParameterError
 
 sys.path.insert(0, str(Path(__file__).parent))
 from test_report import fake_result  # the shared hand-made ScenarioResult
 
-HAVE_RUNNER = hasattr(nonholo, "run_scenario") and hasattr(nonholo, "list_scenarios")
-real = pytest.mark.skipif(not HAVE_RUNNER, reason="nonholo.run_scenario is not available (native module)")
-
 RUN_KEYS = {"controller", "kind", "robot", "metrics"}
-METRIC_KEYS = {"rms_ex", "rms_ey", "mae_ex", "mae_ey", "mse_ex", "mse_ey", "max_ex", "max_ey", "final_error",
-               "max_error", "settling_time"}
+METRIC_KEYS = {
+    "rms_ex",
+    "rms_ey",
+    "mae_ex",
+    "mae_ey",
+    "mse_ex",
+    "mse_ey",
+    "max_ex",
+    "max_ey",
+    "final_error",
+    "max_error",
+    "settling_time",
+}
 
 
 def run_cli(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
@@ -60,8 +69,9 @@ def test_fake_list_pads_names_to_a_column(capsys: pytest.CaptureFixture[str], fa
     ]
 
 
-def test_fake_run_prints_table_and_writes_json(capsys: pytest.CaptureFixture[str], fake_api: dict,
-                                               tmp_path: Path) -> None:
+def test_fake_run_prints_table_and_writes_json(
+    capsys: pytest.CaptureFixture[str], fake_api: dict, tmp_path: Path
+) -> None:
     out_json = tmp_path / "sub" / "r.json"
     code, out, _ = run_cli(capsys, "run", "formation", "--json", str(out_json))
     assert code == 0
@@ -79,12 +89,11 @@ def test_fake_unknown_name_lists_known(capsys: pytest.CaptureFixture[str], fake_
     assert fake_api["calls"] == []
 
 
-def test_fake_library_error_is_one_line(capsys: pytest.CaptureFixture[str], fake_api: dict,
-                                        monkeypatch: pytest.MonkeyPatch) -> None:
-    errors = pytest.importorskip("nonholo.errors")
-
+def test_fake_library_error_is_one_line(
+    capsys: pytest.CaptureFixture[str], fake_api: dict, monkeypatch: pytest.MonkeyPatch
+) -> None:
     def broken(name: str) -> object:
-        raise errors.ParameterError("dt must be positive, got -1")
+        raise ParameterError("dt must be positive, got -1")
 
     monkeypatch.setattr(nonholo, "run_scenario", broken)
     code, _, err = run_cli(capsys, "run", "circle")
@@ -116,7 +125,6 @@ def test_help_for_every_subcommand(capsys: pytest.CaptureFixture[str]) -> None:
 # --- with the real scenario runner ----------------------------------------------------------
 
 
-@real
 def test_list_every_line_starts_with_a_known_name(capsys: pytest.CaptureFixture[str]) -> None:
     known = nonholo.list_scenarios()
     assert known, "no built-in scenarios"
@@ -131,7 +139,6 @@ def test_list_every_line_starts_with_a_known_name(capsys: pytest.CaptureFixture[
         assert line.rstrip().endswith(description.strip())
 
 
-@real
 def test_run_name_writes_json(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     name = nonholo.list_scenarios()[0][0]
     out_json = tmp_path / "result.json"
@@ -146,9 +153,7 @@ def test_run_name_writes_json(capsys: pytest.CaptureFixture[str], tmp_path: Path
         assert f"\n{run['controller']} " in "\n" + out.split("\n", 2)[2]
 
 
-@real
 def test_run_with_plots(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    pytest.importorskip("matplotlib")
     name = nonholo.list_scenarios()[0][0]
     code, _, err = run_cli(capsys, "run", name, "--plot", str(tmp_path))
     assert code == 0, err
@@ -156,7 +161,6 @@ def test_run_with_plots(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> N
     assert len(pngs) == 3 and all(p.stat().st_size > 1000 for p in pngs)
 
 
-@real
 @pytest.mark.parametrize("target", ["no/such/scenario.toml", "missing.toml"])
 def test_run_bad_path_exits_2(capsys: pytest.CaptureFixture[str], target: str) -> None:
     code, out, err = run_cli(capsys, "run", target)
@@ -165,7 +169,6 @@ def test_run_bad_path_exits_2(capsys: pytest.CaptureFixture[str], target: str) -
     assert err.count("\n") == 1 and "Traceback" not in err
 
 
-@real
 def test_run_bad_name_exits_2_and_lists_known(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, err = run_cli(capsys, "run", "definitely-not-a-scenario")
     assert code == 2 and out == ""
@@ -174,7 +177,6 @@ def test_run_bad_name_exits_2_and_lists_known(capsys: pytest.CaptureFixture[str]
         assert name in err
 
 
-@real
 def test_run_invalid_toml_exits_2(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     bad = tmp_path / "bad.toml"
     bad.write_text("this is [not valid toml\n")
@@ -198,9 +200,7 @@ def _check_demo(out_dir: Path, names: list[str]) -> None:
         assert f"]({png.name})" in text
 
 
-@real
 def test_demo_only_one(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    pytest.importorskip("matplotlib")
     name = nonholo.list_scenarios()[0][0]
     code, out, err = run_cli(capsys, "demo", "--out", str(tmp_path), "--only", name)
     assert code == 0, err
@@ -208,9 +208,7 @@ def test_demo_only_one(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> No
     _check_demo(tmp_path, [name])
 
 
-@real
 def test_full_demo(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    pytest.importorskip("matplotlib")
     start = time.perf_counter()
     code, _, err = run_cli(capsys, "demo", "--out", str(tmp_path), "-q")
     assert code == 0, err
@@ -218,22 +216,34 @@ def test_full_demo(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     assert time.perf_counter() - start < 120, "the full demo became slow; restrict this test with --only"
 
 
-@real
 def test_python_dash_m_list() -> None:
     env = dict(os.environ)
     src = str(Path(nonholo.__file__).resolve().parent.parent)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (src, env.get("PYTHONPATH")) if p)
-    proc = subprocess.run([sys.executable, "-m", "nonholo", "list"], capture_output=True, text=True, env=env,
-                          timeout=120, check=False)
+    proc = subprocess.run(
+        [sys.executable, "-m", "nonholo", "list"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+        check=False,
+    )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.splitlines()[0].split()[0] == nonholo.list_scenarios()[0][0]
-    proc = subprocess.run([sys.executable, "-m", "nonholo", "run", "nope"], capture_output=True, text=True,
-                          env=env, timeout=120, check=False)
+    proc = subprocess.run(
+        [sys.executable, "-m", "nonholo", "run", "nope"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+        check=False,
+    )
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
 
 
-def test_fake_run_plot_without_matplotlib(capsys: pytest.CaptureFixture[str], fake_api: dict,
-                                          monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+def test_fake_run_plot_without_matplotlib(
+    capsys: pytest.CaptureFixture[str], fake_api: dict, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
     monkeypatch.setitem(sys.modules, "matplotlib.figure", None)
     code, _, err = run_cli(capsys, "run", "circle", "--plot", str(tmp_path))
     assert code == 2

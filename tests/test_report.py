@@ -45,11 +45,17 @@ class FakeResult:
     seed: int = 7
 
     def to_json(self) -> str:
-        return json.dumps({
-            "scenario": self.name, "description": self.description, "seed": self.seed,
-            "runs": [{"controller": r.controller, "kind": r.kind, "robot": r.robot, "metrics": r.metrics}
-                     for r in self.runs],
-        })
+        return json.dumps(
+            {
+                "scenario": self.name,
+                "description": self.description,
+                "seed": self.seed,
+                "runs": [
+                    {"controller": r.controller, "kind": r.kind, "robot": r.robot, "metrics": r.metrics}
+                    for r in self.runs
+                ],
+            }
+        )
 
 
 def _metrics(scale: float) -> dict[str, float]:
@@ -59,8 +65,14 @@ def _metrics(scale: float) -> dict[str, float]:
         m[f"{stat}_ey"] = scale * (1 + i) / 100
         m[f"{stat}_v"] = scale * (1 + i) * 0.123456
         m[f"{stat}_omega"] = scale * (1 + i) * 2.0
-    m.update(final_error=scale * 1e-3, max_error=scale, settling_time=4.25, control_effort=12.3456789,
-             delta_u_rms=0.01, halted=0.0)
+    m.update(
+        final_error=scale * 1e-3,
+        max_error=scale,
+        settling_time=4.25,
+        control_effort=12.3456789,
+        delta_u_rms=0.01,
+        halted=0.0,
+    )
     return m
 
 
@@ -75,12 +87,16 @@ def _trajectory(n: int, phase: float, steps: int = 60) -> FakeTrajectory:
         x[:, r, 2] = 0.2 * t + np.pi / 2
     u = np.stack([np.full((steps, n), 0.2), 0.2 + 0.1 * np.sin(t[:-1])[:, None] * np.ones(n)], axis=2)
     err = ref[:, None, :] - x[:, :, :2]
-    return FakeTrajectory(t, x, u, np.zeros((steps, n), np.uint8), err, ref, ["x", "y", "theta"],
-                          ["v", "omega"], dt)
+    return FakeTrajectory(
+        t, x, u, np.zeros((steps, n), np.uint8), err, ref, ["x", "y", "theta"], ["v", "omega"], dt
+    )
 
 
-def fake_result(name: str = "circle", controllers: tuple[str, ...] = ("fl", "taylor"), robots: int = 1,
-                ) -> FakeResult:
+def fake_result(
+    name: str = "circle",
+    controllers: tuple[str, ...] = ("fl", "taylor"),
+    robots: int = 1,
+) -> FakeResult:
     runs, trajs = [], {}
     for ci, c in enumerate(controllers):
         trajs[c] = _trajectory(robots, 0.2 * ci)
@@ -165,14 +181,13 @@ def test_write_report_without_plots(tmp_path: Path) -> None:
     text = path.read_text()
     assert path == tmp_path / "report.md"
     assert "## circle" in text and "## formation" in text
-    assert "| RMS |" in text and "lf r1 e_x" in text
+    assert "| RMS |" in text and "robot 1**" in text
     doc = json.loads((tmp_path / "results.json").read_text())
     assert [s["scenario"] for s in doc["scenarios"]] == ["circle", "formation"]
     assert not list(tmp_path.glob("*.png"))
 
 
 def test_write_report_with_plots(tmp_path: Path) -> None:
-    pytest.importorskip("matplotlib")
     results = [fake_result("circle"), fake_result("formation", ("lf",), robots=3)]
     path = report.write_report(results, tmp_path)
     text = path.read_text()
@@ -192,3 +207,15 @@ def test_missing_matplotlib_names_the_extra(monkeypatch: pytest.MonkeyPatch, tmp
         plotting.plot_paths(fake_result(), tmp_path / "p.png")
     assert isinstance(info.value, plotting.MissingPlotDependency)
     assert not (tmp_path / "p.png").exists()
+
+
+def test_per_robot_tables_group_columns_by_controller() -> None:
+    res = fake_result(controllers=("fl", "pid"), robots=2)
+    assert report.robots(res) == [0, 1]
+    table = report.error_table(res, robot=1)
+    assert table.headers == ["", "fl e_x", "fl e_y", "pid e_x", "pid e_y"]
+    assert table.caption.endswith(", robot 1")
+    assert table.rows[0] == ["RMS", 1.1, 0.11, 1.2, 0.12]
+    assert report.input_table(res, robot=0).headers == ["", "fl v", "fl omega", "pid v", "pid omega"]
+    md = report.scenario_markdown(res)
+    assert md.count("**Tracking error") == 2 and md.count("**Inputs") == 2

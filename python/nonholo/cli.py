@@ -8,10 +8,13 @@ A library error is one line on stderr and exit code 2; see ``docs/cli.md``.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TextIO
+
+from .errors import NonholoError
 
 __all__ = ["build_parser", "main"]
 
@@ -27,14 +30,6 @@ def _api() -> Any:
     import nonholo
 
     return nonholo
-
-
-def _library_errors() -> tuple[type[BaseException], ...]:
-    try:
-        from .errors import NonholoError
-    except ImportError:  # pragma: no cover - the package core is not importable
-        return (CliError,)
-    return (CliError, NonholoError)
 
 
 def _known(api: Any) -> list[tuple[str, str]]:
@@ -56,7 +51,23 @@ def _resolve(api: Any, target: str) -> str:
 
 
 def _run_one(api: Any, target: str) -> Any:
-    return api.run_scenario(_resolve(api, target))
+    resolved = _resolve(api, target)
+    try:
+        return api.run_scenario(resolved)
+    except NonholoError as exc:
+        if resolved == target and Path(target).is_file() and target not in str(exc):
+            raise CliError(f"{target}: {_one_line(exc)}") from exc
+        raise
+
+
+def _one_line(exc: BaseException) -> str:
+    """A message on one line: a multi-line one (a TOML parser's source excerpt with a caret) keeps
+    its first and last lines of prose."""
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    prose = [line for line in lines if not re.match(r"^(\d+\s*)?\|", line)]
+    if len(prose) > 2:
+        prose = [prose[0], prose[-1]]
+    return ": ".join(prose) or type(exc).__name__
 
 
 # --- subcommands --------------------------------------------------------------------------
@@ -109,8 +120,9 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
         if not args.quiet:
             print(f"ran {name}", file=sys.stderr)
     path = report.write_report(results, args.out, plots=not args.no_plots)
-    out.write(f"report written to {path} ({len(results)} scenario(s); "
-              f"results in {path.parent / 'results.json'})\n")
+    out.write(
+        f"report written to {path} ({len(results)} scenario(s); results in {path.parent / 'results.json'})\n"
+    )
     return 0
 
 
@@ -136,30 +148,38 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
-    p = sub.add_parser("list", help="list the built-in scenarios",
-                       description="Print one built-in scenario per line: its name, then its description.")
+    p = sub.add_parser(
+        "list",
+        help="list the built-in scenarios",
+        description="Print one built-in scenario per line: its name, then its description.",
+    )
     p.set_defaults(func=cmd_list)
 
     p = sub.add_parser(
-        "run", help="run one scenario and print its metrics",
+        "run",
+        help="run one scenario and print its metrics",
         description="Run a scenario (a TOML file or a built-in name) and print a metrics table "
         "(one row per controller and robot).",
     )
     p.add_argument("scenario", metavar="FILE.toml|NAME", help="scenario file or built-in scenario name")
-    p.add_argument("--json", metavar="OUT",
-                   help="also write the result as JSON (ScenarioResult.to_json) to OUT")
+    p.add_argument(
+        "--json", metavar="OUT", help="also write the result as JSON (ScenarioResult.to_json) to OUT"
+    )
     p.add_argument("--plot", metavar="DIR", help="also write PNG plots (paths, errors, inputs) into DIR")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser(
-        "demo", help="run every built-in scenario and write a Markdown report",
+        "demo",
+        help="run every built-in scenario and write a Markdown report",
         description="Run every built-in scenario and write DIR/report.md, DIR/results.json and "
         "PNG figures (paths, tracking errors, inputs) per scenario.",
     )
-    p.add_argument("--out", metavar="DIR", default="nonholo-report",
-                   help="output directory (default: ./nonholo-report)")
-    p.add_argument("--only", metavar="NAME", action="append",
-                   help="run only this built-in scenario (repeatable)")
+    p.add_argument(
+        "--out", metavar="DIR", default="nonholo-report", help="output directory (default: ./nonholo-report)"
+    )
+    p.add_argument(
+        "--only", metavar="NAME", action="append", help="run only this built-in scenario (repeatable)"
+    )
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures (tables only)")
     p.add_argument("-q", "--quiet", action="store_true", help="do not print progress on stderr")
     p.set_defaults(func=cmd_demo)
@@ -176,17 +196,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     if getattr(args, "func", None) is None:
         parser.print_help(sys.stderr)
         return 2
-    errors = _library_errors()
     try:
         return int(args.func(args, sys.stdout))
-    except errors as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+    except (CliError, NonholoError) as exc:
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except OSError as exc:  # unwritable output, unreadable scenario file
         print(f"{PROG}: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return 2
-    except ImportError as exc:  # e.g. the native module is not built
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+    except ImportError as exc:  # e.g. an optional dependency missing
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)

@@ -19,6 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from .errors import NonholoError
+
 __all__ = [
     "MissingPlotDependency",
     "Series",
@@ -35,14 +37,8 @@ __all__ = [
     "slug",
 ]
 
-try:  # the package core defines the error hierarchy; plotting must stay importable without it
-    from .errors import NonholoError as _Base
-except ImportError:  # pragma: no cover - only while the package core is missing
-    class _Base(Exception):  # type: ignore[no-redef]
-        pass
 
-
-class MissingPlotDependency(_Base, ImportError):
+class MissingPlotDependency(NonholoError, ImportError):
     """matplotlib is not installed; plots need the ``plot`` extra."""
 
 
@@ -81,8 +77,9 @@ def _matplotlib() -> tuple[Any, Any]:
     return Figure, FigureCanvasAgg
 
 
-def _new_figure(nrows: int = 1, ncols: int = 1, *, figsize: tuple[float, float],
-                sharex: bool = False) -> tuple[Any, list[Any]]:
+def _new_figure(
+    nrows: int = 1, ncols: int = 1, *, figsize: tuple[float, float], sharex: bool = False
+) -> tuple[Any, list[Any]]:
     Figure, FigureCanvasAgg = _matplotlib()
     fig = Figure(figsize=figsize, layout="constrained")
     FigureCanvasAgg(fig)
@@ -186,10 +183,18 @@ def draw_robot_paths(ax: Any, items: Iterable[Series]) -> None:
     """One line per (controller, robot) path, with a hollow square at its end."""
     for s in items:
         xy = s.xy
-        ax.plot(xy[:, 0], xy[:, 1], color=s.color, linestyle=s.linestyle, linewidth=1.5, label=s.label,
-                zorder=3)
-        ax.plot(xy[-1, 0], xy[-1, 1], marker="s", markerfacecolor="none", color=s.color, linestyle="none",
-                zorder=4)
+        ax.plot(
+            xy[:, 0], xy[:, 1], color=s.color, linestyle=s.linestyle, linewidth=1.5, label=s.label, zorder=3
+        )
+        ax.plot(
+            xy[-1, 0],
+            xy[-1, 1],
+            marker="s",
+            markerfacecolor="none",
+            color=s.color,
+            linestyle="none",
+            zorder=4,
+        )
 
 
 def draw_start_markers(ax: Any, items: Iterable[Series]) -> None:
@@ -240,8 +245,14 @@ def draw_obstacles(ax: Any, obstacles: Iterable[Any] | None, times: Sequence[flo
 # --- figures ------------------------------------------------------------------------------
 
 
-def plot_paths(result: Any, path: str | Path, *, obstacles: Iterable[Any] | None = None,
-               obstacle_times: Sequence[float] | None = None, dpi: int = 120) -> Path:
+def plot_paths(
+    result: Any,
+    path: str | Path,
+    *,
+    obstacles: Iterable[Any] | None = None,
+    obstacle_times: Sequence[float] | None = None,
+    dpi: int = 120,
+) -> Path:
     """Cartesian paths of every robot per controller over the reference, equal aspect."""
     items = series(result)
     fig, (ax,) = _new_figure(figsize=(6.4, 5.6))
@@ -290,8 +301,7 @@ def plot_inputs(result: Any, path: str | Path, *, dpi: int = 120) -> Path:
     """Inputs against time, one panel per input name (zero-order hold, as applied)."""
     items = series(result)
     names = _input_names(items)
-    fig, axes = _new_figure(max(len(names), 1), 1, figsize=(7.0, 1.2 + 2.0 * max(len(names), 1)),
-                            sharex=True)
+    fig, axes = _new_figure(max(len(names), 1), 1, figsize=(7.0, 1.2 + 2.0 * max(len(names), 1)), sharex=True)
     for ax, name in zip(axes, names):
         unit = ""
         for s in items:
@@ -302,8 +312,15 @@ def plot_inputs(result: Any, path: str | Path, *, dpi: int = 120) -> Path:
             u = np.asarray(s.traj.u)[:, s.robot, j]
             t = np.asarray(s.traj.t)
             # u[k] holds over [t[k], t[k+1]): a staircase with the time stamps as edges
-            ax.stairs(u, t[: len(u) + 1], baseline=None, color=s.color, linestyle=s.linestyle,
-                      linewidth=1.2, label=s.label)
+            ax.stairs(
+                u,
+                t[: len(u) + 1],
+                baseline=None,
+                color=s.color,
+                linestyle=s.linestyle,
+                linewidth=1.2,
+                label=s.label,
+            )
             unit = unit or input_unit(name, s.traj)
         ax.set_ylabel(_with_unit(name, unit))
         ax.grid(True, alpha=0.3)
@@ -314,8 +331,9 @@ def plot_inputs(result: Any, path: str | Path, *, dpi: int = 120) -> Path:
     return _save(fig, path, dpi)
 
 
-def save_scenario_plots(result: Any, out_dir: str | Path, *, stem: str | None = None,
-                        dpi: int = 120) -> dict[str, Path]:
+def save_scenario_plots(
+    result: Any, out_dir: str | Path, *, stem: str | None = None, dpi: int = 120
+) -> dict[str, Path]:
     """Writes ``<stem>_paths.png``, ``<stem>_errors.png`` and ``<stem>_inputs.png`` into ``out_dir``.
 
     Returns the written files keyed by ``"paths"``, ``"errors"``, ``"inputs"``.

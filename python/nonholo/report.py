@@ -26,6 +26,7 @@ __all__ = [
     "render_markdown",
     "render_report",
     "render_text",
+    "robots",
     "run_labels",
     "run_table",
     "scenario_markdown",
@@ -137,28 +138,49 @@ def input_names(result: Any, run: Any) -> list[str]:
     return [k[4:] for k in run.metrics if k.startswith("rms_") and k[4:] not in _ERROR_KEYS]
 
 
-def error_table(result: Any) -> Table:
-    """Tracking-error statistics: rows RMS / MAE / MSE / Max, columns e_x, e_y per run (m, m²)."""
+def robots(result: Any) -> list[int]:
+    """The robot indices of a result's runs, in first-seen order."""
+    return list(dict.fromkeys(int(run.robot) for run in result.runs))
+
+
+def _selected(result: Any, robot: int | None) -> list[tuple[str, Any]]:
+    """``(column label, run)`` of every run, or of one robot's runs (then labelled by controller)."""
+    if robot is None:
+        return list(zip(run_labels(result), result.runs))
+    return [(str(run.controller), run) for run in result.runs if int(run.robot) == robot]
+
+
+def _robot_note(robot: int | None) -> str:
+    return "" if robot is None else f", robot {robot}"
+
+
+def error_table(result: Any, robot: int | None = None) -> Table:
+    """Tracking-error statistics: rows RMS / MAE / MSE / Max, columns e_x, e_y per run (m, m²).
+
+    With ``robot``, only that robot's runs, one column pair per controller (the papers' layout).
+    """
+    selected = _selected(result, robot)
     headers = [""]
-    for label in run_labels(result):
+    for label, _ in selected:
         headers += [f"{label} e_x", f"{label} e_y"]
     rows: list[list[Cell]] = []
     for row, prefix in STATISTICS:
         cells: list[Cell] = [row]
-        for run in result.runs:
+        for _, run in selected:
             cells += [_metric(run, f"{prefix}_ex"), _metric(run, f"{prefix}_ey")]
         rows.append(cells)
-    return Table(headers, rows, caption="Tracking error e = r − p [m] (MSE in m²)")
+    return Table(headers, rows, caption=f"Tracking error e = r − p [m] (MSE in m²){_robot_note(robot)}")
 
 
-def input_table(result: Any) -> Table:
-    """Input statistics: rows RMS / MAE / MSE / Max, columns each input per run."""
+def input_table(result: Any, robot: int | None = None) -> Table:
+    """Input statistics: rows RMS / MAE / MSE / Max, columns each input per run (or per controller
+    for one ``robot``)."""
     from .plotting import input_unit  # numpy only; matplotlib stays unimported
 
     headers = [""]
     columns: list[tuple[Any, str]] = []
     units: dict[str, str] = {}
-    for label, run in zip(run_labels(result), result.runs):
+    for label, run in _selected(result, robot):
         traj = getattr(result, "trajectories", {}).get(run.controller)
         for name in input_names(result, run):
             headers.append(f"{label} {name}")
@@ -166,7 +188,7 @@ def input_table(result: Any) -> Table:
             units.setdefault(name, input_unit(name, traj))
     rows = [[row] + [_metric(run, f"{prefix}_{name}") for run, name in columns] for row, prefix in STATISTICS]
     listing = ", ".join(f"{n} [{u}]" if u else n for n, u in units.items())
-    return Table(headers, rows, caption=f"Inputs: {listing} (MSE in squared units)")
+    return Table(headers, rows, caption=f"Inputs: {listing} (MSE in squared units){_robot_note(robot)}")
 
 
 def _has(result: Any, key: str) -> bool:
@@ -181,18 +203,35 @@ def _settling(value: float | None) -> Cell:
 
 def summary_table(result: Any) -> Table:
     """Per run: final / max error, settling time, control effort, Δu RMS, halted (+ obstacles)."""
-    headers = ["controller", "kind", "robot", "final error [m]", "max error [m]", "settling time [s]",
-               "control effort", "Δu RMS", "halted"]
-    extra = [(k, h) for k, h in (("collisions", "collisions"), ("min_clearance", "min clearance [m]"))
-             if _has(result, k)]
+    headers = [
+        "controller",
+        "kind",
+        "robot",
+        "final error [m]",
+        "max error [m]",
+        "settling time [s]",
+        "control effort",
+        "Δu RMS",
+        "halted",
+    ]
+    extra = [
+        (k, h)
+        for k, h in (("collisions", "collisions"), ("min_clearance", "min clearance [m]"))
+        if _has(result, k)
+    ]
     headers += [h for _, h in extra]
     rows: list[list[Cell]] = []
     for run in result.runs:
         halted = _metric(run, "halted")
         row: list[Cell] = [
-            str(run.controller), str(run.kind), int(run.robot),
-            _metric(run, "final_error"), _metric(run, "max_error"), _settling(_metric(run, "settling_time")),
-            _metric(run, "control_effort"), _metric(run, "delta_u_rms"),
+            str(run.controller),
+            str(run.kind),
+            int(run.robot),
+            _metric(run, "final_error"),
+            _metric(run, "max_error"),
+            _settling(_metric(run, "settling_time")),
+            _metric(run, "control_effort"),
+            _metric(run, "delta_u_rms"),
             None if halted is None else bool(halted),
         ]
         for key, _ in extra:
@@ -203,8 +242,20 @@ def summary_table(result: Any) -> Table:
 
 
 #: Columns of the compact table `nonholo run` prints, in order; absent keys are left out.
-RUN_COLUMNS = ("rms_ex", "rms_ey", "mae_ex", "mae_ey", "max_error", "final_error", "settling_time",
-               "control_effort", "delta_u_rms", "halted", "collisions", "min_clearance")
+RUN_COLUMNS = (
+    "rms_ex",
+    "rms_ey",
+    "mae_ex",
+    "mae_ey",
+    "max_error",
+    "final_error",
+    "settling_time",
+    "control_effort",
+    "delta_u_rms",
+    "halted",
+    "collisions",
+    "min_clearance",
+)
 
 
 def run_table(result: Any) -> Table:
@@ -237,15 +288,25 @@ def overview_table(results: Iterable[Any]) -> Table:
         scored = [(e, run) for run in res.runs if (e := _rms_position(run)) is not None and math.isfinite(e)]
         best = min(scored, key=lambda p: p[0]) if scored else None
         controllers = list(dict.fromkeys(str(run.controller) for run in res.runs))
-        rows.append([
-            f"[{res.name}](#{_anchor(res.name)})", str(res.description), ", ".join(controllers),
-            len({run.robot for run in res.runs}),
-            None if best is None else best[0],
-            None if best is None else (f"{best[1].controller} r{best[1].robot}" if _multi_robot(res)
-                                       else str(best[1].controller)),
-        ])
-    return Table(["scenario", "description", "controllers", "robots", "lowest RMS ‖e‖ [m]", "by"], rows,
-                 align=["l", "l", "l", "r", "r", "l"])
+        rows.append(
+            [
+                f"[{res.name}](#{_anchor(res.name)})",
+                str(res.description),
+                ", ".join(controllers),
+                len({run.robot for run in res.runs}),
+                None if best is None else best[0],
+                None
+                if best is None
+                else (
+                    f"{best[1].controller} r{best[1].robot}" if _multi_robot(res) else str(best[1].controller)
+                ),
+            ]
+        )
+    return Table(
+        ["scenario", "description", "controllers", "robots", "lowest RMS ‖e‖ [m]", "by"],
+        rows,
+        align=["l", "l", "l", "r", "r", "l"],
+    )
 
 
 def _anchor(name: str) -> str:
@@ -286,12 +347,15 @@ def scenario_markdown(result: Any, images: Mapping[str, str] | None = None) -> s
     parts += ["; ".join(facts) + ".", ""]
     if "paths" in images:
         parts += [f"![{result.name}: paths]({images['paths']})", ""]
-    parts += [render_markdown(error_table(result))]
+    # one table per robot when there are several: columns stay one group per controller
+    per_robot: list[int | None] = list(robots(result)) if _multi_robot(result) else [None]
+    parts += [render_markdown(error_table(result, r)) for r in per_robot]
     if "errors" in images:
         parts += [f"![{result.name}: tracking error]({images['errors']})", ""]
-    inputs = input_table(result)
-    if len(inputs.headers) > 1:
-        parts += [render_markdown(inputs)]
+    for r in per_robot:
+        inputs = input_table(result, r)
+        if len(inputs.headers) > 1:
+            parts += [render_markdown(inputs)]
     if "inputs" in images:
         parts += [f"![{result.name}: inputs]({images['inputs']})", ""]
     parts += ["**Settling time, final error, effort**", "", render_markdown(summary_table(result))]
@@ -307,17 +371,24 @@ def _steps(result: Any) -> tuple[int, float] | None:
     return None
 
 
-def render_report(results: Sequence[Any], images: Mapping[str, Mapping[str, str]] | None = None,
-                  title: str = "nonholo demo report") -> str:
+def render_report(
+    results: Sequence[Any],
+    images: Mapping[str, Mapping[str, str]] | None = None,
+    title: str = "nonholo demo report",
+) -> str:
     """The whole report: an overview table with one row per scenario, then one section each.
 
     ``images`` maps a scenario name to its ``scenario_markdown`` images.
     """
     images = images or {}
-    parts = [f"# {title}", "",
-             "Every built-in scenario, run by `nonholo demo`. Errors are e = r − p (reference minus "
-             "tracked point), in the world frame; statistics over the whole run.", "",
-             render_markdown(overview_table(results))]
+    parts = [
+        f"# {title}",
+        "",
+        "Every built-in scenario, run by `nonholo demo`. Errors are e = r − p (reference minus "
+        "tracked point), in the world frame; statistics over the whole run.",
+        "",
+        render_markdown(overview_table(results)),
+    ]
     for res in results:
         parts.append(scenario_markdown(res, images.get(res.name)))
     return "\n".join(parts)
@@ -332,8 +403,9 @@ def write_results_json(results: Sequence[Any], path: str | Path) -> Path:
     return path
 
 
-def write_report(results: Sequence[Any], out_dir: str | Path, *, plots: bool = True,
-                 title: str = "nonholo demo report") -> Path:
+def write_report(
+    results: Sequence[Any], out_dir: str | Path, *, plots: bool = True, title: str = "nonholo demo report"
+) -> Path:
     """Writes ``report.md``, ``results.json`` and (if ``plots``) the PNGs into ``out_dir``.
 
     Returns the path of ``report.md``.
