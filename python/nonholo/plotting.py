@@ -171,12 +171,15 @@ def _reference(result: Any) -> np.ndarray | None:
 
 
 def draw_reference(ax: Any, reference: np.ndarray | None) -> None:
-    """The reference path ``(T+1, 2)`` as a dashed black line with a star at its start."""
+    """The reference path ``(T+1, 2)`` as a thin dashed black line with a star at its start.
+
+    Drawn above the robot paths, so it stays visible where the tracking is exact.
+    """
     if reference is None or len(reference) == 0:
         return
     ref = np.asarray(reference)
-    ax.plot(ref[:, 0], ref[:, 1], color="k", linestyle="--", linewidth=1.2, label="reference", zorder=2)
-    ax.plot(ref[0, 0], ref[0, 1], marker="*", color="k", markersize=10, linestyle="none", zorder=4)
+    ax.plot(ref[:, 0], ref[:, 1], color="k", linestyle="--", linewidth=0.9, label="reference", zorder=4)
+    ax.plot(ref[0, 0], ref[0, 1], marker="*", color="k", markersize=10, linestyle="none", zorder=6)
 
 
 def draw_robot_paths(ax: Any, items: Iterable[Series]) -> None:
