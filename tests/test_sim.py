@@ -286,3 +286,10 @@ def test_trajectory_built_by_hand() -> None:
     tr.err = np.zeros((2, 1, 2))
     with raises_exactly(ShapeError, "`trajectory.err`", "(3, 1, 2)"):
         tr.metrics()
+
+
+def test_package_docstring_example() -> None:
+    import doctest
+
+    failures, tried = doctest.testmod(nonholo, verbose=False)
+    assert tried > 0 and failures == 0

@@ -128,11 +128,13 @@ pub(crate) fn rows<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResu
     };
     let n_rows = if batched { shape[0] } else { 1 };
     let mut out = Vec::with_capacity(n_rows);
+    // C-contiguous input (the usual case) is read as one slice; anything else element-wise.
+    let slice = view.as_slice();
     for i in 0..n_rows {
-        let mut v = SVector::<f64, N>::zeros();
-        for j in 0..N {
-            v[j] = if batched { view[[i, j]] } else { view[[j]] };
-        }
+        let v = match slice {
+            Some(s) => SVector::<f64, N>::from_column_slice(&s[i * N..(i + 1) * N]),
+            None => SVector::<f64, N>::from_fn(|j, _| if batched { view[[i, j]] } else { view[[j]] }),
+        };
         if !v.iter().all(|c| c.is_finite()) {
             let at = if batched { format!("`{name}[{i}]`") } else { format!("`{name}`") };
             return Err(ParameterError::new_err(format!("{at} contains NaN or infinity")));
