@@ -293,3 +293,39 @@ def test_package_docstring_example() -> None:
 
     failures, tried = doctest.testmod(nonholo, verbose=False)
     assert tried > 0 and failures == 0
+
+
+@pytest.mark.parametrize("parallel", [True, False])
+def test_rollouts_release_the_gil(parallel: bool) -> None:
+    """While a long rollout runs in a thread, this thread keeps running Python code."""
+    import threading
+    import time
+
+    m = Unicycle()
+    done = threading.Event()
+    took: list[float] = []
+
+    def work() -> None:
+        t0 = time.perf_counter()
+        simulate(
+            m,
+            FeedbackLinearization(m),
+            CIRCLE,
+            np.zeros((4000, 3)),
+            steps=1000,
+            stride=100,
+            parallel=parallel,
+        )
+        took.append(time.perf_counter() - t0)
+        done.set()
+
+    worker = threading.Thread(target=work)
+    stamps = [time.perf_counter()]
+    worker.start()
+    while not done.is_set():
+        stamps.append(time.perf_counter())
+    worker.join()
+    # Holding the GIL would freeze this loop for the whole call; released, it is only
+    # interrupted by the interpreter's switch interval and the short conversions.
+    assert took and took[0] > 0.05
+    assert np.diff(stamps).max() < 0.5 * took[0]
