@@ -44,6 +44,8 @@ pub mod error;
 pub mod integrate;
 pub mod math;
 pub mod models;
+#[cfg(feature = "alloc")]
+pub mod obstacles;
 pub mod reference;
 
 /// The names most programs need, in one import.
