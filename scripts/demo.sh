@@ -3,5 +3,6 @@
 # (Markdown + PNG plots + metric tables) written to ${1:-nonholo-report}/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-python3 -m pip install --quiet -e ".[plot]"
+python3 -m pip install --quiet maturin
+python3 -m pip install --quiet --no-build-isolation -e ".[plot]"
 nonholo demo --out "${1:-nonholo-report}"

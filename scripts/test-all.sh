@@ -20,8 +20,8 @@ step "no_std build of the core"
 cargo build -p nonholo --no-default-features
 
 step "Python package (release build of the extension) + test tools"
-python3 -m pip install --quiet --upgrade pip
-python3 -m pip install --quiet -e ".[test]"
+python3 -m pip install --quiet maturin
+python3 -m pip install --quiet --no-build-isolation -e ".[test]"
 
 step "Python lints"
 python3 -m ruff check python tests benches
