@@ -5,6 +5,7 @@
 #![warn(missing_docs)]
 
 pub mod batch;
+pub mod collision;
 pub mod metrics;
 pub mod scenario;
 pub mod simulator;

@@ -74,6 +74,16 @@ impl ScenarioError {
         Self::Invalid { path: path.into(), reason: reason.into() }
     }
 
+    /// The same error, with its path moved under `prefix` (for tables nested in others).
+    pub(crate) fn under(self, prefix: &str) -> Self {
+        match self {
+            Self::Core { path, source } => Self::Core { path: join(prefix, &path), source },
+            Self::Parse { path, message } => Self::Parse { path: join(prefix, &path), message },
+            Self::Invalid { path, reason } => Self::Invalid { path: join(prefix, &path), reason },
+            io @ Self::Io { .. } => io,
+        }
+    }
+
     /// A closure wrapping core errors of the table at `path`.
     pub(crate) fn core(path: &str) -> impl Fn(nonholo::error::Error) -> Self + '_ {
         move |source| Self::Core { path: path.to_owned(), source }

@@ -50,6 +50,7 @@
 
 mod builtin;
 mod error;
+mod obstacles;
 mod parse;
 mod run;
 mod schema;
@@ -62,6 +63,7 @@ use nonholo::math::Vector3;
 
 pub use builtin::builtin_scenarios;
 pub use error::ScenarioError;
+pub use obstacles::{MotionSpec, ObstacleSpec, ShapeSpec};
 pub use run::{RunResult, ScenarioResult};
 pub use schema::{
     CircleSpec, ControllerLaw, ControllerSpec, DiamondSpec, DiffDriveSpec, FlSpec, InitialSpec,
@@ -104,6 +106,10 @@ pub struct Scenario {
     pub initial: InitialSpec,
     /// Metric settings (`[metrics]`, optional).
     pub metrics: MetricSettings,
+    /// Radius of the robot's disc footprint for collision checks \[m\] (≥ 0). Default 0.
+    pub robot_radius: f64,
+    /// Obstacles (`[[obstacles]]`, optional): shape + motion each.
+    pub obstacles: Vec<ObstacleSpec>,
 }
 
 impl Scenario {
@@ -201,7 +207,12 @@ impl Scenario {
         }
         let x0 = self.initial_states()?;
         self.metrics.validate().map_err(ScenarioError::core("metrics"))?;
-        Ok(run::Built { plant, reference, controllers, x0, steps })
+        nonholo::error::check_finite("robot_radius", self.robot_radius).map_err(ScenarioError::core(""))?;
+        if self.robot_radius < 0.0 {
+            return Err(ScenarioError::invalid("robot_radius", "must be >= 0"));
+        }
+        let obstacles = obstacles::build_field(&self.obstacles)?;
+        Ok(run::Built { plant, reference, controllers, x0, steps, obstacles })
     }
 
     /// The rows of `initial.states` as plant states, checked for length and finiteness.

@@ -10,6 +10,7 @@ use serde::Deserialize;
 
 use crate::metrics::MetricSettings;
 use crate::scenario::error::{join, ScenarioError};
+use crate::scenario::obstacles::ObstacleSpec;
 use crate::scenario::schema::{ControllerLaw, ControllerSpec, InitialSpec, PlantSpec, ReferenceSpec};
 use crate::scenario::Scenario;
 
@@ -31,6 +32,10 @@ struct RawScenario {
     initial: toml::Value,
     #[serde(default)]
     metrics: Option<toml::Value>,
+    #[serde(default)]
+    robot_radius: f64,
+    #[serde(default)]
+    obstacles: Vec<toml::Value>,
 }
 
 fn default_integrator() -> String {
@@ -57,7 +62,15 @@ pub(crate) fn parse(src: &str) -> Result<Scenario, ScenarioError> {
         Some(v) => table(v, "metrics", "")?,
         None => MetricSettings::default(),
     };
+    let obstacles = raw
+        .obstacles
+        .into_iter()
+        .enumerate()
+        .map(|(i, v)| obstacle(v, &format!("obstacles[{i}]")))
+        .collect::<Result<Vec<_>, _>>()?;
     Ok(Scenario {
+        robot_radius: raw.robot_radius,
+        obstacles,
         name: raw.name,
         description: raw.description,
         dt: raw.dt,
@@ -89,6 +102,30 @@ fn controller(value: toml::Value, path: &str) -> Result<ControllerSpec, Scenario
     };
     let law: ControllerLaw = table(toml::Value::Table(t), path, "kind")?;
     Ok(ControllerSpec { name: name.unwrap_or_else(|| law.kind().to_owned()), law })
+}
+
+/// One `[[obstacles]]` entry: its `shape` and `motion` tables, each parsed under its path.
+fn obstacle(value: toml::Value, path: &str) -> Result<ObstacleSpec, ScenarioError> {
+    let toml::Value::Table(mut t) = value else {
+        return Err(ScenarioError::Parse { path: path.into(), message: "expected a table".into() });
+    };
+    let mut take = |key: &str| {
+        t.remove(key).ok_or_else(|| ScenarioError::Parse {
+            path: join(path, key),
+            message: "required field is missing".into(),
+        })
+    };
+    let (shape, motion) = (take("shape")?, take("motion")?);
+    if let Some(key) = t.keys().next() {
+        return Err(ScenarioError::Parse {
+            path: join(path, key),
+            message: "unknown field, expected `shape` or `motion`".into(),
+        });
+    }
+    Ok(ObstacleSpec {
+        shape: table(shape, &join(path, "shape"), "kind")?,
+        motion: table(motion, &join(path, "motion"), "kind")?,
+    })
 }
 
 /// Deserialises one table; `tag` is its tagging key (`kind`, `model`), empty for untagged ones.

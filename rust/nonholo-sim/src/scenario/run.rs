@@ -3,6 +3,7 @@
 use std::collections::BTreeMap;
 
 use nonholo::math::Vector3;
+use nonholo::obstacles::ObstacleField;
 use nonholo::reference::AnyReference;
 use serde::Serialize;
 
@@ -19,6 +20,7 @@ pub(crate) struct Built {
     pub(crate) controllers: Vec<PlanarController>,
     pub(crate) x0: Vec<Vector3<f64>>,
     pub(crate) steps: usize,
+    pub(crate) obstacles: ObstacleField,
 }
 
 /// The metrics of one controller on one robot.
