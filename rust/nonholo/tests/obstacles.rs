@@ -246,3 +246,33 @@ fn bad_obstacles_are_refused_with_the_field_named() {
         Error::NonFinite { field: "position" }
     );
 }
+
+#[test]
+fn outlines_lie_on_the_boundary_at_the_pose_of_time_t() {
+    let field = ObstacleField::new(vec![
+        Obstacle {
+            shape: Shape::Capsule { half_length: 1.0, radius: 0.3 },
+            motion: Motion::ConstantVelocity {
+                origin: [1.0, 2.0],
+                velocity: [0.5, 0.0],
+                t0: 0.0,
+                angle: 0.7,
+            },
+        },
+        Obstacle::fixed(Shape::Circle { radius: 0.5 }, [-2.0, 0.0]),
+        Obstacle {
+            shape: Shape::Box { half_extents: [1.0, 0.5] },
+            motion: Motion::Static { position: [0.0, -3.0], angle: 0.3 },
+        },
+    ])
+    .unwrap();
+    for i in 0..field.len() {
+        let mut out = Vec::new();
+        field.outline(i, 4.0, 64, &mut out);
+        assert!(out.len() >= 4);
+        for v in &out {
+            let d = field.contact(i, &Vector2::new(v[0], v[1]), 0.0, 4.0).distance;
+            assert!(d.abs() < 1e-9, "obstacle {i}: outline point {v:?} at distance {d}");
+        }
+    }
+}

@@ -136,6 +136,19 @@ impl ObstacleField {
         self.obstacles[i].motion.velocity_at(t)
     }
 
+    /// The outline of obstacle `i` at time `t` in world coordinates (see [`Shape::outline`]),
+    /// appended to `out`.
+    pub fn outline(&self, i: usize, t: f64, segments: usize, out: &mut Vec<[f64; 2]>) {
+        let start = out.len();
+        self.obstacles[i].shape.outline(segments, out);
+        let pose = self.pose_at(i, t);
+        let (s, c) = crate::math::sin_cos_f64(pose.angle);
+        for v in &mut out[start..] {
+            let (x, y) = (v[0], v[1]);
+            *v = [pose.position[0] + c * x - s * y, pose.position[1] + s * x + c * y];
+        }
+    }
+
     /// The contact between a disc (centre `p`, radius `r`) and obstacle `i` at time `t`.
     pub fn contact(&self, i: usize, p: &Vector2<f64>, r: f64, t: f64) -> Contact {
         disc_contact(&self.shapes[i], &to_iso(&self.pose_at(i, t)), p, r)

@@ -82,6 +82,32 @@ impl Shape {
         }
     }
 
+    /// The outline in the obstacle frame, as a closed polygon (circles and capsule caps with
+    /// `segments` points per full turn, at least 8), appended to `out`. For drawing.
+    pub fn outline(&self, segments: usize, out: &mut Vec<[f64; 2]>) {
+        let segments = segments.max(8);
+        let arc = |out: &mut Vec<[f64; 2]>, c: [f64; 2], r: f64, from: f64, span: f64, n: usize| {
+            for k in 0..=n {
+                let a = from + span * k as f64 / n as f64;
+                let (s, co) = crate::math::sin_cos_f64(a);
+                out.push([c[0] + r * co, c[1] + r * s]);
+            }
+        };
+        match self {
+            Shape::Circle { radius } => arc(out, [0.0, 0.0], *radius, 0.0, core::f64::consts::TAU, segments),
+            Shape::Box { half_extents: [hx, hy] } => {
+                out.extend_from_slice(&[[*hx, -*hy], [*hx, *hy], [-*hx, *hy], [-*hx, -*hy]])
+            }
+            Shape::ConvexPolygon { vertices } => out.extend_from_slice(vertices),
+            Shape::Capsule { half_length, radius } => {
+                let half = segments / 2;
+                let pi = core::f64::consts::PI;
+                arc(out, [*half_length, 0.0], *radius, -pi / 2.0, pi, half);
+                arc(out, [-*half_length, 0.0], *radius, pi / 2.0, pi, half);
+            }
+        }
+    }
+
     /// The parry shape (built once, at field construction).
     pub(crate) fn to_parry(&self) -> SharedShape {
         match self {
