@@ -3,8 +3,9 @@
 Models (:class:`Unicycle`, :class:`DiffDrive`), references (:class:`Circle`, :class:`Diamond`,
 :class:`Spiral`, :class:`Lemniscate`, :class:`Waypoints`), controllers
 (:class:`FeedbackLinearization`, :class:`PidHeading`), batch simulation (:func:`simulate`,
-:class:`BatchSim`, :class:`Trajectory`) and scenarios (:func:`list_scenarios`,
-:func:`run_scenario`).
+:class:`BatchSim`, :class:`Trajectory`), scenarios (:func:`list_scenarios`,
+:func:`run_scenario`) and obstacles (:class:`Obstacle`, :class:`Motion`,
+:class:`ObstacleField`).
 
 Array conventions: float64, C order, batch first. One state is ``(3,)`` (1-D in, 1-D out), a
 batch ``(N, 3)``; a trajectory has ``t (T+1,)``, ``x (T+1, N, 3)``, ``u (T, N, 2)``,
@@ -31,6 +32,9 @@ from ._native import (
     DiffDrive,
     FeedbackLinearization,
     Lemniscate,
+    Motion,
+    Obstacle,
+    ObstacleField,
     PidHeading,
     Scenario,
     Spiral,
@@ -54,7 +58,10 @@ __all__ = [
     "DiffDrive",
     "FeedbackLinearization",
     "Lemniscate",
+    "Motion",
     "NonholoError",
+    "Obstacle",
+    "ObstacleField",
     "ParameterError",
     "PidHeading",
     "RunResult",

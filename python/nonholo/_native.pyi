@@ -6,7 +6,7 @@ arrays of another dtype raise ``ShapeError``. One row ``(n,)`` gives 1-D results
 """
 
 import os
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import Literal, final
 
 import numpy as np
@@ -23,6 +23,7 @@ _Integrator: TypeAlias = Literal["euler", "rk4", "exact"]
 _Model: TypeAlias = Unicycle | DiffDrive
 _Reference: TypeAlias = Circle | Diamond | Spiral | Lemniscate | Waypoints
 _Controller: TypeAlias = FeedbackLinearization | PidHeading
+_Points: TypeAlias = _F64 | Sequence[Sequence[float]]
 
 __all__ = [
     "STATUS_NAMES",
@@ -32,6 +33,9 @@ __all__ = [
     "DiffDrive",
     "FeedbackLinearization",
     "Lemniscate",
+    "Motion",
+    "Obstacle",
+    "ObstacleField",
     "PidHeading",
     "Scenario",
     "Spiral",
@@ -338,3 +342,81 @@ class Scenario:
 def list_scenarios() -> list[tuple[str, str]]: ...
 def load_scenario(name_or_path: str | os.PathLike[str] | Scenario) -> Scenario: ...
 def run_scenario(name_or_path: str | os.PathLike[str] | Scenario) -> ScenarioResult: ...
+
+# ---- obstacles ----
+
+@final
+class Motion:
+    """How an obstacle moves: a pure function of time for its position."""
+
+    @staticmethod
+    def constant_velocity(origin: _Pair, velocity: _Pair, t0: float = 0.0) -> Motion: ...
+    @staticmethod
+    def waypoints(times: _F64 | Sequence[float], positions: _Points, looping: bool = False) -> Motion: ...
+    @staticmethod
+    def circular(center: _Pair, radius: float, omega: float, phase: float = 0.0) -> Motion: ...
+    @staticmethod
+    def sinusoid(center: _Pair, amplitude: _Pair, omega: float, phase: float = 0.0) -> Motion: ...
+    @staticmethod
+    def along_reference(
+        reference: _Reference, time_offset: float = 0.0, time_scale: float = 1.0, offset: _Pair | None = None
+    ) -> Motion: ...
+    @property
+    def kind(self) -> str: ...
+
+@final
+class Obstacle:
+    """A convex shape (circle, box, polygon, capsule), static at ``position`` or moving."""
+
+    @staticmethod
+    def circle(radius: float, position: _Pair | None = None, *, motion: Motion | None = None) -> Obstacle: ...
+    @staticmethod
+    def box(
+        half_extents: _Pair, position: _Pair | None = None, angle: float = 0.0, *, motion: Motion | None = None
+    ) -> Obstacle: ...
+    @staticmethod
+    def polygon(
+        vertices: _Points, position: _Pair | None = None, angle: float = 0.0, *, motion: Motion | None = None
+    ) -> Obstacle: ...
+    @staticmethod
+    def capsule(
+        half_length: float,
+        radius: float,
+        position: _Pair | None = None,
+        angle: float = 0.0,
+        *,
+        motion: Motion | None = None,
+    ) -> Obstacle: ...
+    @property
+    def kind(self) -> str: ...
+    @property
+    def angle(self) -> float: ...
+    @property
+    def motion(self) -> Motion | None: ...
+    @property
+    def is_static(self) -> bool: ...
+    @property
+    def bounding_radius(self) -> float: ...
+    def pose(self, t: float = 0.0) -> _F64: ...
+    def velocity(self, t: float = 0.0) -> _F64: ...
+
+@final
+class ObstacleField:
+    """Obstacles with time-dependent queries for a robot disc (batched over points)."""
+
+    def __new__(cls, obstacles: Iterable[Obstacle]) -> Self: ...
+    def signed_distance(self, points: _Rows, radius: float = 0.0, t: float = 0.0) -> float | _F64: ...
+    def nearest(
+        self, points: _Rows, radius: float = 0.0, t: float = 0.0
+    ) -> tuple[float | _F64, int | NDArray[np.int64], _F64, _F64]: ...
+    def within(self, point: _Pair, radius: float = 0.0, t: float = 0.0, *, max_distance: float) -> list[int]: ...
+    def time_to_contact(
+        self, points: _Rows, velocities: _Rows, radius: float = 0.0, t: float = 0.0, *, horizon: float
+    ) -> tuple[float | _F64, int | NDArray[np.int64]]: ...
+    def poses(self, t: float = 0.0) -> _F64: ...
+    def velocities(self, t: float = 0.0) -> _F64: ...
+    @property
+    def obstacles(self) -> list[Obstacle]: ...
+    @property
+    def has_moving(self) -> bool: ...
+    def __len__(self) -> int: ...

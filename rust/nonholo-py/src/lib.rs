@@ -11,6 +11,7 @@ mod controllers;
 mod convert;
 mod errors;
 mod models;
+mod obstacles;
 mod references;
 mod scenarios;
 mod sim;
@@ -24,6 +25,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     controllers::register_controllers(m)?;
     sim::register_sim(m)?;
     scenarios::register_scenarios(m)?;
+    obstacles::register_obstacles(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
