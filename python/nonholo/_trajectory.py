@@ -157,6 +157,8 @@ class ScenarioResult:
     trajectories: dict[str, Trajectory]
     seed: int = 0
     json: str = field(repr=False, default="")
+    obstacles: list[dict[str, Any]] = field(default_factory=list, repr=False)
+    robot_radius: float = 0.0
 
     def to_json(self) -> str:
         """The result as JSON, as written by the Rust scenario layer: ``{"scenario", "description",

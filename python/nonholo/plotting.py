@@ -210,11 +210,12 @@ def draw_start_markers(ax: Any, items: Iterable[Series]) -> None:
 def draw_obstacles(ax: Any, obstacles: Iterable[Any] | None, times: Sequence[float] | None = None) -> None:
     """Obstacles as grey patches; a moving one is drawn at each of ``times``, fading with time.
 
-    Accepted forms (mappings or objects with these attributes): ``{"circle": (cx, cy), "radius": r}``
-    or ``{"center": (cx, cy), "radius": r}`` for circles, ``{"vertices": [(x, y), ...]}`` for
-    polygons; a callable ``at(t)`` (or ``pose_at``) returning an offset ``(dx, dy)`` makes it
-    moving. This is the extension point for the obstacle issues; the scenario results do not
-    carry obstacles yet.
+    Accepted forms (mappings or objects with these attributes): ``{"outlines": [(M, 2) arrays]}``
+    — world-frame outlines at successive instants, as ``ScenarioResult.obstacles`` carries them
+    (several outlines = a moving obstacle, drawn fading from the first to the last) —,
+    ``{"circle": (cx, cy), "radius": r}`` or ``{"center": (cx, cy), "radius": r}`` for circles,
+    ``{"vertices": [(x, y), ...]}`` for polygons; a callable ``at(t)`` (or ``pose_at``) returning
+    an offset ``(dx, dy)`` makes one of the latter moving.
     """
     if not obstacles:
         return
@@ -224,6 +225,15 @@ def draw_obstacles(ax: Any, obstacles: Iterable[Any] | None, times: Sequence[flo
         return o.get(key) if isinstance(o, Mapping) else getattr(o, key, None)
 
     for ob in obstacles:
+        outlines = get(ob, "outlines")
+        if outlines is not None:
+            n = len(outlines)
+            for j, outline in enumerate(outlines):
+                alpha = 0.45 if n == 1 else 0.12 + 0.43 * (j + 1) / n
+                poly = Polygon(np.asarray(outline, dtype=float), closed=True)
+                poly.set(facecolor="0.5", edgecolor="0.25", alpha=alpha, zorder=1)
+                ax.add_patch(poly)
+            continue
         center = get(ob, "center")
         if center is None:
             center = get(ob, "circle")

@@ -177,7 +177,8 @@ fn run_to_py<'py>(py: Python<'py>, scenario: &Scenario) -> PyResult<Bound<'py, P
 
 fn result_to_py(py: Python<'_>, result: ScenarioResult) -> PyResult<Bound<'_, PyAny>> {
     let json = result.to_json();
-    let ScenarioResult { name, description, seed, runs, trajectories } = result;
+    let obstacles = obstacle_outlines(py, &result)?;
+    let ScenarioResult { name, description, seed, runs, trajectories, robot_radius, .. } = result;
     let (result_cls, run_cls) = result_classes(py)?;
     let py_runs = PyList::empty(py);
     for r in runs {
@@ -198,7 +199,41 @@ fn result_to_py(py: Python<'_>, result: ScenarioResult) -> PyResult<Bound<'_, Py
     kw.set_item("trajectories", trajs)?;
     kw.set_item("seed", seed)?;
     kw.set_item("json", json)?;
+    kw.set_item("obstacles", obstacles)?;
+    kw.set_item("robot_radius", robot_radius)?;
     result_cls.call((), Some(&kw))
+}
+
+/// Instants at which moving obstacles are drawn.
+const OUTLINE_INSTANTS: usize = 6;
+
+/// Per obstacle: `{"outlines": [(M, 2) arrays], "times": [...], "moving": bool}`, world
+/// coordinates; a static obstacle has one outline, a moving one `OUTLINE_INSTANTS` over the run.
+fn obstacle_outlines<'py>(py: Python<'py>, result: &ScenarioResult) -> PyResult<Bound<'py, PyList>> {
+    let field = &result.obstacles;
+    let t_end = result.trajectories.first().and_then(|(_, t)| t.t.last().copied()).unwrap_or(0.0);
+    let out = PyList::empty(py);
+    for i in 0..field.len() {
+        let moving = !field.obstacles()[i].motion.is_static();
+        let n = if moving { OUTLINE_INSTANTS } else { 1 };
+        let times: Vec<f64> =
+            (0..n).map(|k| if n == 1 { 0.0 } else { t_end * k as f64 / (n - 1) as f64 }).collect();
+        let outlines = PyList::empty(py);
+        for &t in &times {
+            let mut pts = Vec::new();
+            field.outline(i, t, 64, &mut pts);
+            outlines.append(numpy::PyArray2::from_vec2(
+                py,
+                &pts.iter().map(|p| p.to_vec()).collect::<Vec<_>>(),
+            )?)?;
+        }
+        let entry = PyDict::new(py);
+        entry.set_item("outlines", outlines)?;
+        entry.set_item("times", times)?;
+        entry.set_item("moving", moving)?;
+        out.append(entry)?;
+    }
+    Ok(out)
 }
 
 /// The built-in scenarios as ``(name, description)`` pairs.

@@ -49,6 +49,10 @@ pub struct ScenarioResult {
     pub runs: Vec<RunResult>,
     /// One batch trajectory per controller (label, trajectory), robots along the batch axis.
     pub trajectories: Vec<(String, Trajectory)>,
+    /// The obstacles of the scenario (empty field when there are none), e.g. for plots.
+    pub obstacles: ObstacleField,
+    /// The robot footprint radius used for collision checks \[m\].
+    pub robot_radius: f64,
 }
 
 /// The JSON view of a result (no trajectories).
@@ -121,6 +125,8 @@ impl Scenario {
             seed: self.seed,
             runs,
             trajectories,
+            obstacles: built.obstacles,
+            robot_radius: self.robot_radius,
         })
     }
 }

@@ -62,6 +62,13 @@ impl core::fmt::Debug for ObstacleField {
     }
 }
 
+impl PartialEq for ObstacleField {
+    /// Two fields are equal when they hold the same obstacles (the derived data follows).
+    fn eq(&self, other: &Self) -> bool {
+        self.obstacles == other.obstacles
+    }
+}
+
 impl Clone for ObstacleField {
     fn clone(&self) -> Self {
         Self::build(self.obstacles.clone())
