@@ -46,6 +46,7 @@ pub mod math;
 pub mod models;
 #[cfg(feature = "alloc")]
 pub mod obstacles;
+pub mod potential;
 pub mod reference;
 
 /// The names most programs need, in one import.
