@@ -9,7 +9,7 @@ use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyFloat, PyList, PyTuple};
 
-use nonholo::math::Vector2;
+use nonholo::math::{wrap_angle, Vector2};
 use nonholo::obstacles::{Motion, Nearest, Obstacle, ObstacleField, Shape};
 
 use crate::convert::{array, detached, f64_array, finite, fmt_shape, pair, rows, rows_like, type_name};
@@ -265,7 +265,7 @@ impl PyMotion {
 /// One obstacle: a convex shape in its own frame and how that frame moves. Build one with
 /// :meth:`circle`, :meth:`box`, :meth:`polygon` or :meth:`capsule`; give ``position`` (static,
 /// default the origin) or ``motion`` (a :class:`Motion`), not both. ``angle`` [rad] is the
-/// constant orientation of boxes, polygons and capsules.
+/// constant orientation of boxes, polygons and capsules (wrapped to ``(-π, π]``).
 ///
 /// Shapes are validated: radii and half extents must be ``> 0``, a capsule's ``half_length``
 /// ``>= 0``, a polygon needs at least 3 points, convex, with no three consecutive collinear and
@@ -291,6 +291,8 @@ impl PyObstacle {
         motion: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let shape = shape.validated().py()?;
+        // Angles wrap to (−π, π] like every angle of the package (NaN/inf is refused below).
+        let angle = if angle.is_finite() { wrap_angle(angle) } else { angle };
         let motion = match motion {
             None => None,
             Some(m) => Some(
