@@ -438,7 +438,7 @@ def test_time_to_contact_box_and_nearest_hit() -> None:
     assert (toi, i) == (math.inf, -1)
     assert field.time_to_contact([5.2, 0.1], [1.0, 0.0], horizon=1.0) == (0.0, 0)  # inside
     with pytest.raises(TypeError):  # horizon is keyword-only, so an old positional call cannot misfire
-        field.time_to_contact([0.0, 0.0], [1.0, 0.0], 0.25, 0.0, 10.0)  # type: ignore[misc]
+        field.time_to_contact([0.0, 0.0], [1.0, 0.0], 0.25, 0.0, 10.0)  # type: ignore[call-arg]
 
 
 # ---- moving obstacles ----

@@ -372,7 +372,11 @@ class Obstacle:
     def circle(radius: float, position: _Pair | None = None, *, motion: Motion | None = None) -> Obstacle: ...
     @staticmethod
     def box(
-        half_extents: _Pair, position: _Pair | None = None, angle: float = 0.0, *, motion: Motion | None = None
+        half_extents: _Pair,
+        position: _Pair | None = None,
+        angle: float = 0.0,
+        *,
+        motion: Motion | None = None,
     ) -> Obstacle: ...
     @staticmethod
     def polygon(
@@ -409,7 +413,9 @@ class ObstacleField:
     def nearest(
         self, points: _Rows, radius: float = 0.0, t: float = 0.0
     ) -> tuple[float | _F64, int | NDArray[np.int64], _F64, _F64]: ...
-    def within(self, point: _Pair, radius: float = 0.0, t: float = 0.0, *, max_distance: float) -> list[int]: ...
+    def within(
+        self, point: _Pair, radius: float = 0.0, t: float = 0.0, *, max_distance: float
+    ) -> list[int]: ...
     def time_to_contact(
         self, points: _Rows, velocities: _Rows, radius: float = 0.0, t: float = 0.0, *, horizon: float
     ) -> tuple[float | _F64, int | NDArray[np.int64]]: ...
