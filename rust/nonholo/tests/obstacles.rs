@@ -276,3 +276,47 @@ fn outlines_lie_on_the_boundary_at_the_pose_of_time_t() {
         }
     }
 }
+
+#[test]
+fn degenerate_points_get_finite_exact_answers() {
+    // Regressions: the centre of a disc (parry divides by zero there), points exactly on polygon
+    // edges and vertices (parry's iterative projection may pick a far vertex), the axis of a
+    // capsule, the centre of a box.
+    let field = ObstacleField::new(vec![
+        Obstacle::fixed(Shape::Circle { radius: 1.0 }, [3.0, 0.0]),
+        Obstacle {
+            shape: Shape::ConvexPolygon { vertices: vec![[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]] },
+            motion: Motion::Static { position: [-3.0, 0.0], angle: 0.3 },
+        },
+        Obstacle {
+            shape: Shape::Capsule { half_length: 1.0, radius: 0.5 },
+            motion: Motion::Static { position: [0.0, 4.0], angle: 0.2 },
+        },
+        Obstacle {
+            shape: Shape::Box { half_extents: [1.0, 0.5] },
+            motion: Motion::Static { position: [0.0, -4.0], angle: -0.4 },
+        },
+    ])
+    .unwrap();
+    let centre = field.nearest(&Vector2::new(3.0, 0.0), 0.0, 0.0).unwrap();
+    assert_eq!((centre.obstacle, centre.contact.distance), (0, -1.0));
+    assert!((centre.contact.normal.norm() - 1.0).abs() < 1e-15);
+    for (i, c) in [(1, Vector2::new(-3.0, 0.0)), (2, Vector2::new(0.0, 4.0)), (3, Vector2::new(0.0, -4.0))] {
+        let n = field.contact(i, &c, 0.0, 0.0);
+        assert!(
+            n.distance.is_finite() && n.distance < 0.0 && (n.normal.norm() - 1.0).abs() < 1e-12,
+            "{i}: {n:?}"
+        );
+    }
+    // Boundary points returned by `nearest` are on the boundary (distance 0) when queried again.
+    let mut rng = Rng(5);
+    for _ in 0..2000 {
+        let p = Vector2::new(rng.uniform(-5.0, 5.0), rng.uniform(-6.0, 6.0));
+        let n = field.nearest(&p, 0.0, 0.0).unwrap();
+        let again = field.contact(n.obstacle, &n.contact.point, 0.0, 0.0).distance;
+        assert!(again.abs() < 1e-12, "p={p}: boundary point at distance {again}");
+    }
+    // Overlapping at rest: contact now, not "never".
+    let toi = field.time_to_contact(&Vector2::new(0.0, -4.0), 0.1, &Vector2::zeros(), 0.0, 1.0).unwrap();
+    assert_eq!(toi, Some((0.0, 3)));
+}

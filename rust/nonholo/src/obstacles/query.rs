@@ -25,45 +25,103 @@ pub struct Contact {
 }
 
 /// Signed distance, nearest boundary point and outward normal for a disc of radius `r` at `p`.
+///
+/// Exact closed forms per shape in the obstacle frame (parry's iterative projection can return
+/// a vertex for points within rounding of an edge, and divides by zero at a disc's centre):
+/// every point — centre, boundary, medial axis — gets a finite answer.
 pub(crate) fn disc_contact(shape: &SharedShape, pose: &Isometry<f64>, p: &Vector2<f64>, r: f64) -> Contact {
-    let pt = Point::new(p[0], p[1]);
-    let (proj, feature) = shape.project_point_and_get_feature(pose, &pt);
-    let boundary = Vector2::new(proj.point.x, proj.point.y);
-    let delta = p - boundary;
-    let d = delta.norm();
-    let normal = if d > 1e-12 {
-        if proj.is_inside {
-            -delta / d
-        } else {
+    let local = pose.inverse_transform_point(&Point::new(p[0], p[1]));
+    let (signed, boundary, normal) = local_contact(shape, Vector2::new(local.x, local.y));
+    let b = pose * Point::new(boundary[0], boundary[1]);
+    let n = pose.rotation * Vector::new(normal[0], normal[1]);
+    Contact { distance: signed - r, point: Vector2::new(b.x, b.y), normal: Vector2::new(n.x, n.y) }
+}
+
+/// `(signed distance, boundary point, outward unit normal)` of local point `q`.
+fn local_contact(shape: &SharedShape, q: Vector2<f64>) -> (f64, Vector2<f64>, Vector2<f64>) {
+    if let Some(ball) = shape.as_ball() {
+        let d = q.norm();
+        let n = if d > 0.0 { q / d } else { Vector2::new(1.0, 0.0) };
+        return (d - ball.radius, n * ball.radius, n);
+    }
+    if let Some(capsule) = shape.as_capsule() {
+        let (a, b) = (capsule.segment.a, capsule.segment.b);
+        let (a, ab) = (Vector2::new(a.x, a.y), Vector2::new(b.x - a.x, b.y - a.y));
+        let len2 = ab.norm_squared();
+        let t = if len2 > 0.0 { ((q - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+        let c = a + ab * t;
+        let delta = q - c;
+        let d = delta.norm();
+        let n = if d > 0.0 {
             delta / d
+        } else if len2 > 0.0 {
+            Vector2::new(-ab[1], ab[0]) / len2.sqrt()
+        } else {
+            Vector2::new(1.0, 0.0)
+        };
+        return (d - capsule.radius, c + n * capsule.radius, n);
+    }
+    if let Some(cuboid) = shape.as_cuboid() {
+        let h = Vector2::new(cuboid.half_extents.x, cuboid.half_extents.y);
+        let excess = Vector2::new(q[0].abs() - h[0], q[1].abs() - h[1]);
+        if excess[0] > 0.0 || excess[1] > 0.0 {
+            let c = Vector2::new(q[0].clamp(-h[0], h[0]), q[1].clamp(-h[1], h[1]));
+            let delta = q - c;
+            let d = delta.norm();
+            return (d, c, delta / d);
+        }
+        // Inside: the nearest face.
+        let axis = if excess[0] >= excess[1] { 0 } else { 1 };
+        let sign = if q[axis] < 0.0 { -1.0 } else { 1.0 };
+        let mut c = q;
+        c[axis] = sign * h[axis];
+        let mut n = Vector2::zeros();
+        n[axis] = sign;
+        return (excess[axis], c, n);
+    }
+    if let Some(poly) = shape.as_convex_polygon() {
+        return polygon_contact(poly.points(), q);
+    }
+    unreachable!("obstacle shapes are balls, capsules, cuboids or convex polygons")
+}
+
+/// Exact projection on a counter-clockwise convex polygon, edge by edge.
+fn polygon_contact(points: &[Point<f64>], q: Vector2<f64>) -> (f64, Vector2<f64>, Vector2<f64>) {
+    let n = points.len();
+    let mut inside = true;
+    let mut best = (f64::INFINITY, Vector2::zeros(), Vector2::zeros());
+    for i in 0..n {
+        let (a, b) = (points[i], points[(i + 1) % n]);
+        let (a, ab) = (Vector2::new(a.x, a.y), Vector2::new(b.x - a.x, b.y - a.y));
+        let len2 = ab.norm_squared();
+        let edge_normal = Vector2::new(ab[1], -ab[0]) / len2.sqrt();
+        if edge_normal.dot(&(q - a)) > 0.0 {
+            inside = false;
+        }
+        let t = ((q - a).dot(&ab) / len2).clamp(0.0, 1.0);
+        let c = a + ab * t;
+        let d = (q - c).norm();
+        if d < best.0 {
+            best = (d, c, edge_normal);
+        }
+    }
+    let (d, c, edge_normal) = best;
+    let normal = if d > 1e-12 * (1.0 + q.norm()) {
+        if inside {
+            (c - q) / d
+        } else {
+            (q - c) / d
         }
     } else {
-        // On the boundary: the feature's normal, rotated into the world frame.
-        let local = pose.inverse_transform_point(&proj.point);
-        match shape.feature_normal_at_point(feature, &local) {
-            Some(n) => {
-                let w = pose.rotation * n.into_inner();
-                Vector2::new(w.x, w.y)
-            }
-            None => {
-                let c = pose.translation.vector;
-                let out = Vector2::new(p[0] - c.x, p[1] - c.y);
-                let len = out.norm();
-                if len > 0.0 {
-                    out / len
-                } else {
-                    Vector2::new(1.0, 0.0)
-                }
-            }
-        }
+        edge_normal
     };
-    let signed = if proj.is_inside { -d } else { d };
-    Contact { distance: signed - r, point: boundary, normal }
+    (if inside { -d } else { d }, c, normal)
 }
 
 /// Unsigned distance from point `p` to the solid obstacle (0 inside): the broad-phase cost.
 pub(crate) fn solid_distance(shape: &SharedShape, pose: &Isometry<f64>, p: &Vector2<f64>) -> f64 {
-    shape.distance_to_point(pose, &Point::new(p[0], p[1]), true)
+    let local = pose.inverse_transform_point(&Point::new(p[0], p[1]));
+    local_contact(shape, Vector2::new(local.x, local.y)).0.max(0.0)
 }
 
 /// First time in `[0, horizon]` at which a disc of radius `r` starting at `p` with velocity
@@ -78,6 +136,10 @@ pub(crate) fn time_to_contact(
     v: &Vector2<f64>,
     horizon: f64,
 ) -> Option<f64> {
+    // Already touching (the shape cast would miss it when the relative velocity is zero).
+    if disc_contact(shape, pose, p, r).distance <= 0.0 {
+        return Some(0.0);
+    }
     let disc = Ball::new(r);
     let robot = Isometry::translation(p[0], p[1]);
     let options = ShapeCastOptions {
