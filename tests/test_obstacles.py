@@ -221,7 +221,7 @@ def test_nearest_point_and_normal(field: ObstacleField, rng: np.random.Generator
     # p = boundary point + (signed distance + r) · outward normal, inside and outside.
     np.testing.assert_allclose(point + (d + r)[:, None] * normal, p, atol=1e-9)
     # The boundary point is on obstacle idx's boundary: just outside it along the normal, the
-    # distance is the offset (probed 1e-9 off the boundary: see the xfail test below).
+    # distance is the offset (probed 1e-9 off the boundary; exact points: see the regression tests below).
     eps = 1e-9
     off = np.array(
         [
@@ -274,7 +274,7 @@ def test_empty_field() -> None:
 )
 def test_signed_distance_is_1_lipschitz(p: tuple[float, float], q: tuple[float, float], t: float) -> None:
     # Shifted off the exact centres and vertices that hypothesis favours (known core bugs there:
-    # see the xfail tests below).
+    # see the regression tests below).
     shift = (1e-3 * math.pi, 1e-3 * math.e)
     p, q = (p[0] + shift[0], p[1] + shift[1]), (q[0] + shift[0], q[1] + shift[1])
     field = ObstacleField(mixed_obstacles())
@@ -282,38 +282,23 @@ def test_signed_distance_is_1_lipschitz(p: tuple[float, float], q: tuple[float, 
     assert abs(dp - dq) <= math.dist(p, q) + 1e-12
 
 
-# ---- known core bugs (strict xfail: they start failing once the core is fixed) ----
+# ---- regressions: degenerate points (fixed in the core's exact narrow phase) ----
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="core bug: parry's Ball projection divides by zero at the centre, so the signed "
-    "distance (and nearest point) is NaN there and `within` misses the obstacle",
-)
 def test_circle_centre_has_distance_minus_radius() -> None:
     field = ObstacleField([Obstacle.circle(1.0, (3.0, 0.0))])
     assert field.signed_distance([3.0, 0.0]) == -1.0
     assert field.within([3.0, 0.0], max_distance=0.0) == [0]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="core bug: parry's GJK/EPA point projection on a ConvexPolygon fails at some points "
-    "(on the boundary to ~1e-15, at the centre of a symmetric polygon) and reports a vertex",
-)
 def test_polygon_projection_at_degenerate_points() -> None:
     field = ObstacleField([Obstacle.polygon(TRIANGLE, (-4.0, 0.0), angle=-0.7)])
     _, _, point, _ = field.nearest(np.array([[-3.81729569, -2.56538324], [0.0, 0.0], [-3.0, 2.0]]))
-    np.testing.assert_allclose(field.signed_distance(point), 0.0, atol=1e-12)  # got about -1.8
+    np.testing.assert_allclose(field.signed_distance(point), 0.0, atol=1e-12)
     hexagon = ObstacleField([Obstacle.polygon(HEXAGON)])
-    assert hexagon.signed_distance([0.0, 0.0]) == pytest.approx(-0.8 * math.sin(np.pi / 3))  # got -1
+    assert hexagon.signed_distance([0.0, 0.0]) == pytest.approx(-0.8 * math.sin(np.pi / 3))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="core bug: time_to_contact misses an overlap when the relative velocity is zero "
-    "(parry's support-map shape cast; the ball-ball cast is right)",
-)
 def test_time_to_contact_at_rest_inside_a_box() -> None:
     field = ObstacleField([Obstacle.box((0.5, 1.0), (5.0, 0.0))])
     assert field.time_to_contact([5.2, 0.1], [0.0, 0.0], 0.25, horizon=1.0) == (0.0, 0)
