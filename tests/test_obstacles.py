@@ -273,8 +273,8 @@ def test_empty_field() -> None:
     st.floats(0.0, 20.0),
 )
 def test_signed_distance_is_1_lipschitz(p: tuple[float, float], q: tuple[float, float], t: float) -> None:
-    # Shifted off the exact centres and vertices that hypothesis favours (known core bugs there:
-    # see the regression tests below).
+    # Shifted off the exact centres and vertices that hypothesis favours (degenerate points are
+    # covered by the regression tests below).
     shift = (1e-3 * math.pi, 1e-3 * math.e)
     p, q = (p[0] + shift[0], p[1] + shift[1]), (q[0] + shift[0], q[1] + shift[1])
     field = ObstacleField(mixed_obstacles())
