@@ -4,6 +4,7 @@
 //! Run with `cargo bench -p nonholo-benches --bench batch` (release; debug builds are slow).
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use nonholo::math::{F64Lanes, Lane};
 use nonholo::prelude::*;
 use nonholo_sim::systems::{PlanarController, PlanarPlant};
 use nonholo_sim::{BatchSim, SimSettings};
@@ -79,6 +80,18 @@ fn bench_sincos(c: &mut Criterion) {
                 .sum::<f64>()
         })
     });
+    // The same kernel over 8 lanes (what the batch kernel runs; baseline SSE2 here, the batch
+    // switches to AVX2 at run time).
+    g.bench_function("nonholo_lanes8", |b| {
+        b.iter(|| {
+            xs.chunks_exact(8)
+                .map(|c| {
+                    let (s, c) = F64Lanes::<8>::load(c, 0).sin_cos();
+                    (s + c).0.iter().sum::<f64>()
+                })
+                .sum::<f64>()
+        })
+    });
     g.bench_function("libm", |b| {
         b.iter(|| {
             xs.iter()
@@ -92,5 +105,53 @@ fn bench_sincos(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_sincos, bench_single, bench_batch);
+/// A controller the batch does not recognise, so it steps one environment at a time: the scalar
+/// path the lane kernel replaces (same maths, same bits).
+#[derive(Clone)]
+struct OneAtATime<C>(C);
+
+impl<C: Controller<f64, 3, 2>> Controller<f64, 3, 2> for OneAtATime<C> {
+    fn control(&mut self, ctx: &Context<'_, f64, 3>) -> Result<Command<f64, 2>> {
+        self.0.control(ctx)
+    }
+}
+
+/// Lane kernel vs one environment at a time, serial (one core), for the combinations the
+/// kernel covers: unicycle and saturating diff-drive, RK4 and Euler.
+fn bench_lanes_vs_scalar(c: &mut Criterion) {
+    let mut g = c.benchmark_group("batch_lanes_vs_scalar");
+    g.sample_size(10);
+    let (n, steps) = (10_000usize, 200usize);
+    g.throughput(Throughput::Elements((n * steps) as u64));
+    let x0 = starts(n);
+    let reference = AnyReference::Circle(circle());
+    let plants = [
+        ("unicycle", PlanarPlant::Unicycle(Unicycle::default())),
+        ("diffdrive", PlanarPlant::DiffDrive(DiffDrive::default())),
+    ];
+    for (name, plant) in plants {
+        for integrator in [Integrator::Rk4, Integrator::Euler] {
+            let ctrl = PlanarController::feedback_linearization(plant, FlSettings::default()).unwrap();
+            let settings = SimSettings { dt: 0.01, integrator, t0: 0.0, parallel: false };
+            let id = format!("{name}_{}", integrator.name());
+            g.bench_function(BenchmarkId::new("lanes", &id), |b| {
+                b.iter(|| {
+                    let sim = BatchSim::new(plant, ctrl.clone(), reference.clone(), &x0, settings).unwrap();
+                    assert!(sim.uses_lanes());
+                    black_box({ sim }.rollout(steps, steps).unwrap())
+                })
+            });
+            g.bench_function(BenchmarkId::new("scalar", &id), |b| {
+                b.iter(|| {
+                    let one = OneAtATime(ctrl.clone());
+                    let sim = BatchSim::new(plant, one, reference.clone(), &x0, settings).unwrap();
+                    black_box({ sim }.rollout(steps, steps).unwrap())
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_sincos, bench_single, bench_batch, bench_lanes_vs_scalar);
 criterion_main!(benches);

@@ -3,8 +3,13 @@
 //! Determinism: every environment runs the same scalar code as [`crate::Simulator`], so a batch
 //! equals a loop of single simulations bit for bit, and the parallel schedule equals the serial
 //! one bit for bit (environments never interact; the split only changes who computes them).
+//! Supported plant/controller/integrator combinations run a lane kernel instead (module
+//! `kernels`): several environments per SIMD register, through the same generic maths, so the
+//! bits are still those of the scalar step.
 
-use nonholo::control::{Context, ControlStatus, Controller};
+use std::any::Any;
+
+use nonholo::control::{Command, Context, ControlStatus, Controller};
 use nonholo::error::{Error, Result};
 use nonholo::integrate::Integrator;
 use nonholo::math::{all_finite, SVector};
@@ -12,10 +17,17 @@ use nonholo::models::Dynamics;
 use nonholo::reference::{RefSample, Reference};
 use rayon::prelude::*;
 
+// The lane kernels live in `src/kernels/`; they are declared here, the only module that runs
+// them, so the crate root stays as it is.
+#[path = "kernels/mod.rs"]
+pub(crate) mod kernels;
+use kernels::PlanarFlLanes;
+
 use crate::trajectory::{Halt, Trajectory};
 
-/// Environments per rayon task: large enough to amortise scheduling, small enough to balance.
-const CHUNK: usize = 256;
+/// Environments per rayon task: large enough to amortise scheduling, small enough to balance
+/// (and to keep a lane kernel's structure-of-arrays copy of the chunk in L1).
+pub(crate) const CHUNK: usize = 256;
 
 /// Time step, integrator and start time shared by every environment of a simulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -77,12 +89,15 @@ pub struct BatchSim<P, C, R, const NX: usize, const NU: usize> {
     settings: SimSettings,
     envs: Vec<Env<C, NX>>,
     step: usize,
+    /// The lane kernel for this plant, controller and integrator, when there is one (chosen
+    /// once, at construction: none of them can change afterwards).
+    lanes: Option<PlanarFlLanes>,
 }
 
 impl<P, C, R, const NX: usize, const NU: usize> BatchSim<P, C, R, NX, NU>
 where
-    P: Dynamics<f64, NX, NU> + Sync,
-    C: Controller<f64, NX, NU> + Clone + Send,
+    P: Dynamics<f64, NX, NU> + Sync + 'static,
+    C: Controller<f64, NX, NU> + Clone + Send + 'static,
     R: Reference<f64> + Sync,
 {
     /// A batch with one environment per initial state, each with a clone of `controller`.
@@ -102,8 +117,17 @@ where
         if x0.iter().any(|x| !all_finite(x)) {
             return Err(Error::NonFinite { field: "x0" });
         }
+        let lanes =
+            PlanarFlLanes::detect::<NX, NU>(&plant as &dyn Any, &controller as &dyn Any, settings.integrator);
         let envs = x0.iter().map(|&x| Env { controller: controller.clone(), x, halted: false }).collect();
-        Ok(Self { plant, reference, settings, envs, step: 0 })
+        Ok(Self { plant, reference, settings, envs, step: 0, lanes })
+    }
+
+    /// True when [`BatchSim::rollout`] runs a lane kernel (several environments per SIMD
+    /// register: planar plants under feedback linearisation with RK4 or Euler) rather than one
+    /// environment at a time; the results are the same bits either way.
+    pub fn uses_lanes(&self) -> bool {
+        self.lanes.is_some()
     }
 
     /// Number of environments.
@@ -202,7 +226,7 @@ where
     ///
     /// Each rayon task owns a chunk of environments for the whole block (no synchronisation
     /// between steps); inside a chunk the loop runs step-major so the reference is sampled once
-    /// per step and chunk.
+    /// per step and chunk. The lane kernel, when there is one, is chosen here once per call.
     fn advance(
         &mut self,
         block: usize,
@@ -212,9 +236,23 @@ where
     ) {
         let k0 = self.step;
         let (plant, reference, settings) = (&self.plant, &self.reference, &self.settings);
+        let lanes = self.lanes.as_ref();
         type Chunk<'c, C, const NX: usize> =
             (((&'c mut [Env<C, NX>], &'c mut [f64]), &'c mut [u8]), &'c mut [Option<(usize, Error)>]);
         let work = |(((envs, us), ss), hs): Chunk<'_, C, NX>| {
+            if let Some(kernel) = lanes {
+                let out = kernels::ChunkOut { u: us, status: ss, halts: hs };
+                kernel.run_chunk::<P, C, R, NX, NU>(kernels::ChunkJob {
+                    plant,
+                    reference,
+                    settings,
+                    k0,
+                    block,
+                    envs,
+                    out,
+                });
+                return;
+            }
             for j in 0..block {
                 let k = k0 + j;
                 let t = settings.t0 + k as f64 * settings.dt;
@@ -264,6 +302,11 @@ impl<'a, R: Reference<f64>> SampledAt<'a, R> {
     pub(crate) fn new(inner: &'a R, t: f64) -> Self {
         Self { inner, t, sample: inner.sample(t) }
     }
+
+    /// The cached sample `r(t)`.
+    pub(crate) fn cached(&self) -> &RefSample<f64> {
+        &self.sample
+    }
 }
 
 impl<R: Reference<f64>> Reference<f64> for SampledAt<'_, R> {
@@ -306,9 +349,7 @@ where
             return StepOut { halt: Some(e), ..halted };
         }
     };
-    let (u, clipped) = plant.saturate(&cmd.u);
-    let status =
-        if clipped && cmd.status == ControlStatus::Ok { ControlStatus::Saturated } else { cmd.status };
+    let (u, status) = apply_plant_limits(plant, &cmd);
     let next = settings.integrator.step_unchecked(plant, t, &env.x, &u, settings.dt);
     if !all_finite(&next) {
         env.halted = true;
@@ -320,4 +361,29 @@ where
     }
     env.x = next;
     StepOut { u, status, halt: None }
+}
+
+/// The plant's own saturation of a command: the clipped input, and its status
+/// ([`plant_status`]).
+#[inline]
+pub(crate) fn apply_plant_limits<P, const NX: usize, const NU: usize>(
+    plant: &P,
+    cmd: &Command<f64, NU>,
+) -> (SVector<f64, NU>, ControlStatus)
+where
+    P: Dynamics<f64, NX, NU>,
+{
+    let (u, clipped) = plant.saturate(&cmd.u);
+    (u, plant_status(cmd.status, clipped))
+}
+
+/// The status after the plant's saturation: a clip turns [`ControlStatus::Ok`] into
+/// [`ControlStatus::Saturated`]; other outcomes are kept.
+#[inline]
+pub(crate) fn plant_status(status: ControlStatus, clipped: bool) -> ControlStatus {
+    if clipped && status == ControlStatus::Ok {
+        ControlStatus::Saturated
+    } else {
+        status
+    }
 }

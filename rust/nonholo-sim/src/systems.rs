@@ -5,8 +5,8 @@ use nonholo::control::{
     Command, Context, Controller, FeedbackLinearization, FlSettings, PidHeading, PidSettings,
 };
 use nonholo::error::Result;
-use nonholo::math::{SMatrix, Vector2, Vector3};
-use nonholo::models::{DiffDrive, Dynamics, Linearize, ModelInfo, Unicycle};
+use nonholo::math::{Lane, SMatrix, Vector2, Vector3};
+use nonholo::models::{DiffDrive, Dynamics, Linearize, ModelInfo, SaturateLanes, Unicycle};
 
 /// A planar robot with state `[x, y, θ]` and input `[v, ω]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,6 +46,25 @@ impl Dynamics<f64, 3, 2> for PlanarPlant {
         match self {
             Self::Unicycle(m) => m.exact_step(t, x, u, dt),
             Self::DiffDrive(m) => m.exact_step(t, x, u, dt),
+        }
+    }
+
+    /// The variant's fused RK4 (bitwise equal to the generic form, one sin/cos pair fewer).
+    #[inline]
+    fn rk4_step(&self, t: f64, x: &Vector3<f64>, u: &Vector2<f64>, dt: f64) -> Vector3<f64> {
+        match self {
+            Self::Unicycle(m) => m.rk4_step(t, x, u, dt),
+            Self::DiffDrive(m) => m.rk4_step(t, x, u, dt),
+        }
+    }
+}
+
+impl SaturateLanes<f64, 2> for PlanarPlant {
+    #[inline(always)]
+    fn saturate_lanes<L: Lane<f64>>(&self, u: [L; 2]) -> ([L; 2], L::Mask) {
+        match self {
+            Self::Unicycle(m) => m.saturate_lanes(u),
+            Self::DiffDrive(m) => m.saturate_lanes(u),
         }
     }
 }

@@ -3,7 +3,7 @@
 
 use crate::control::{Command, Context, ControlStatus, Controller};
 use crate::error::{check_positive, Error, Result};
-use crate::math::{all_finite, Real, Vector2, Vector3};
+use crate::math::{all_finite, Lane, Real, Vector2, Vector3};
 use crate::models::{Dynamics, Unicycle};
 
 /// Settings of [`FeedbackLinearization`].
@@ -79,16 +79,68 @@ impl<T: Real, M: Dynamics<T, 3, 2>> FeedbackLinearization<T, M> {
         Vector2::new(x[0] + self.settings.lookahead * c, x[1] + self.settings.lookahead * s)
     }
 
+    /// The controller's model (its bounds clip the command).
+    pub fn model(&self) -> &M {
+        &self.model
+    }
+
     /// The unsaturated law for a pose with precomputed `(sin θ, cos θ)` and reference
     /// position/velocity (the batch kernels call this to reuse `sin θ`, `cos θ`).
     #[inline]
     pub fn law(&self, x: &Vector3<T>, sin_cos: (T, T), r: &Vector2<T>, rdot: &Vector2<T>) -> Vector2<T> {
+        let (v, w) = self.law_lanes(x[0], x[1], sin_cos, r, rdot);
+        Vector2::new(v, w)
+    }
+
+    /// [`FeedbackLinearization::law`] over lanes: positions `x`, `y` and `(sin θ, cos θ)` of one
+    /// robot per lane, against the same reference; returns `(v, ω)`. The one definition of the
+    /// law (the scalar form calls it with one lane), so lane and scalar results agree bit for bit:
+    ///
+    /// $$\chi = \dot r + K\,(r - p),\qquad v = \cos\theta\,\chi_x + \sin\theta\,\chi_y,\qquad
+    ///   \omega = (\cos\theta\,\chi_y - \sin\theta\,\chi_x)/\ell.$$
+    #[inline(always)]
+    pub fn law_lanes<L: Lane<T>>(
+        &self,
+        x: L,
+        y: L,
+        sin_cos: (L, L),
+        r: &Vector2<T>,
+        rdot: &Vector2<T>,
+    ) -> (L, L) {
         let (s, c) = sin_cos;
-        let l = self.settings.lookahead;
-        let [k1, k2] = self.settings.gains;
-        let chi_x = rdot[0] + k1 * (r[0] - (x[0] + l * c));
-        let chi_y = rdot[1] + k2 * (r[1] - (x[1] + l * s));
-        Vector2::new(c * chi_x + s * chi_y, (c * chi_y - s * chi_x) * self.inv_lookahead)
+        let l = L::splat(self.settings.lookahead);
+        let (k1, k2) = (L::splat(self.settings.gains[0]), L::splat(self.settings.gains[1]));
+        let chi_x = L::splat(rdot[0]) + k1 * (L::splat(r[0]) - (x + l * c));
+        let chi_y = L::splat(rdot[1]) + k2 * (L::splat(r[1]) - (y + l * s));
+        (c * chi_x + s * chi_y, (c * chi_y - s * chi_x) * L::splat(self.inv_lookahead))
+    }
+
+    /// The command for an unsaturated law output `u` (what [`Controller::control`] returns after
+    /// the law): checked finite, clipped to the model's bounds (status
+    /// [`ControlStatus::Saturated`] when clipped). Batch kernels that evaluate the law over
+    /// lanes finish each robot's command here.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] (`"reference"`) when `u` is not finite (the state is checked
+    /// before the law, so only the reference can be at fault).
+    #[inline]
+    pub fn command(&self, u: &Vector2<T>) -> Result<Command<T, 2>> {
+        if !all_finite(u) {
+            return Err(Error::NonFinite { field: "reference" });
+        }
+        let (u, clipped) = self.model.saturate(u);
+        Ok(Command { u, status: self.clip_status(clipped) })
+    }
+
+    /// The status of a command whose law output the model's bounds did (`Saturated`) or did not
+    /// (`Ok`) clip; batch kernels that clip over lanes label each lane with it.
+    #[inline]
+    pub fn clip_status(&self, clipped: bool) -> ControlStatus {
+        if clipped {
+            ControlStatus::Saturated
+        } else {
+            ControlStatus::Ok
+        }
     }
 }
 
@@ -99,12 +151,7 @@ impl<T: Real, M: Dynamics<T, 3, 2>> Controller<T, 3, 2> for FeedbackLinearizatio
         }
         let r = ctx.reference.sample(ctx.t);
         let u = self.law(ctx.x, ctx.x[2].sincos(), &r.pos, &r.vel);
-        if !all_finite(&u) {
-            return Err(Error::NonFinite { field: "reference" });
-        }
-        let (u, clipped) = self.model.saturate(&u);
-        let status = if clipped { ControlStatus::Saturated } else { ControlStatus::Ok };
-        Ok(Command { u, status })
+        self.command(&u)
     }
 
     /// The look-ahead point, [`FeedbackLinearization::lookahead_point`].

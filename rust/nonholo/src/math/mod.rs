@@ -3,8 +3,10 @@
 //! Nothing else in the crate imports nalgebra directly; moving to another linear-algebra
 //! version touches this file only.
 
+mod lanes;
 mod sincos;
 
+pub use lanes::{F64Lanes, Lane, LaneMask, Mask};
 pub use nalgebra::{RealField, SMatrix, SVector};
 pub use sincos::sin_cos_f64;
 
@@ -79,10 +81,10 @@ pub type Matrix2<T> = SMatrix<T, 2, 2>;
 /// ```
 #[inline]
 pub fn wrap_angle<T: Real>(a: T) -> T {
-    let pi = T::pi();
-    if a > -pi && a <= pi {
+    if in_wrap_range(a) {
         return a;
     }
+    let pi = T::pi();
     let two_pi = T::two_pi();
     let mut w = a - two_pi * ((a - pi) / two_pi).ceil();
     // Guard the rounding at the ends of the interval.
@@ -95,6 +97,30 @@ pub fn wrap_angle<T: Real>(a: T) -> T {
     w
 }
 
+/// [`wrap_angle`] on each lane. Headings leave (−π, π] rarely (once a turn), so the lanes are
+/// tested together and only a batch with a lane outside takes the scalar wrap, lane by lane.
+///
+/// ```
+/// use nonholo::math::{wrap_angle_lanes, F64Lanes};
+/// let w = wrap_angle_lanes(F64Lanes([0.5, 7.0]));
+/// assert_eq!(w.0[0], 0.5);
+/// assert!((w.0[1] - (7.0 - core::f64::consts::TAU)).abs() < 1e-15);
+/// ```
+#[inline(always)]
+pub fn wrap_angle_lanes<T: Real, L: Lane<T>>(a: L) -> L {
+    if a.all(in_wrap_range) {
+        a
+    } else {
+        a.map(wrap_angle)
+    }
+}
+
+/// True when `a` is already in (−π, π] (so [`wrap_angle`] returns it unchanged).
+#[inline(always)]
+fn in_wrap_range<T: Real>(a: T) -> bool {
+    a > -T::pi() && a <= T::pi()
+}
+
 /// True when every component of `v` is finite.
 #[inline]
 pub fn all_finite<T: Real, const N: usize>(v: &SVector<T, N>) -> bool {
@@ -104,13 +130,15 @@ pub fn all_finite<T: Real, const N: usize>(v: &SVector<T, N>) -> bool {
 /// Clamps `v` into `[lo, hi]`, returning the value and whether it was clipped.
 #[inline]
 pub fn clamp<T: Real>(v: T, lo: T, hi: T) -> (T, bool) {
-    if v < lo {
-        (lo, true)
-    } else if v > hi {
-        (hi, true)
-    } else {
-        (v, false)
-    }
+    clamp_lanes::<T, T>(v, lo, hi)
+}
+
+/// [`clamp`] per lane: `lo` below, `hi` above, else `v` (a NaN is kept), and the lanes that
+/// were clipped. The one definition; [`clamp`] is its one-lane case.
+#[inline(always)]
+pub fn clamp_lanes<T, L: Lane<T>>(v: L, lo: L, hi: L) -> (L, L::Mask) {
+    let (below, above) = (v.lt(lo), v.gt(hi));
+    (L::select(below, lo, L::select(above, hi, v)), below | above)
 }
 
 #[cfg(test)]

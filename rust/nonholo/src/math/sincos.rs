@@ -5,6 +5,12 @@
 //! against the platform's `sin`/`cos`); larger or non-finite arguments fall back to the
 //! platform (std or libm). About 3× faster than glibc's `sincos` in the batch loop, and the
 //! same code under `no_std`, where libm is slower still.
+//!
+//! The kernel is generic over [`Lane`], so the scalar function and the lane form
+//! ([`F64Lanes::sin_cos`](super::Lane::sin_cos), `W` robots at once) are one definition and
+//! agree bit for bit.
+
+use super::{F64Lanes, Lane};
 
 /// `π/2` split in three 33-bit parts (fdlibm `pio2_1`, `pio2_2`, `pio2_3`): `n · part` is exact
 /// for `|n| < 2²⁰`.
@@ -29,39 +35,97 @@ const C4: f64 = -2.755_731_435_139_066_3e-7;
 const C5: f64 = 2.087_572_321_298_175e-9;
 const C6: f64 = -1.135_964_755_778_819_5e-11;
 
+/// `1.5 · 2⁵²`: adding it to `|y| < 2⁵¹` rounds `y` to an integer (ties to even) held in the low
+/// mantissa bits, so one addition gives both `round(y)` and its low bits, the quadrant.
+const SHIFTER: f64 = 6_755_399_441_055_744.0;
+
 /// `(sin x, cos x)`.
 #[inline(always)]
 pub fn sin_cos_f64(x: f64) -> (f64, f64) {
-    if x.is_nan() || x.abs() > REDUCE_LIMIT {
+    if !in_kernel_range(x) {
         return platform_sin_cos(x);
     }
-    let n = round_ties_even(x * TWO_OVER_PI);
-    // Cody–Waite: every product is exact, the first subtraction is exact (Sterbenz).
-    let r = (((x - n * PIO2_1) - n * PIO2_2) - n * PIO2_3) - n * PIO2_3T;
-    let z = r * r;
-    let s = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
-    let hz = 0.5 * z;
-    let w = 1.0 - hz;
-    // fdlibm's compensated form of 1 − z/2 + z²·P(z).
-    let c = w + (((1.0 - w) - hz) + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6))))));
-    // Quadrant q = n mod 4 selects (s, c), (c, −s), (−s, −c), (−c, s). Branch-free: the
-    // quadrant of a batch of headings is random, and a mispredicted branch costs more than
-    // the polynomials.
-    let q = (n as i64) as u64;
-    let swap = 0u64.wrapping_sub(q & 1);
-    let (sb, cb) = (s.to_bits(), c.to_bits());
-    let sin_bits = (sb & !swap) | (cb & swap);
-    let cos_bits = (cb & !swap) | (sb & swap);
-    let sin_sign = (q & 2) << 62;
-    let cos_sign = (q.wrapping_add(1) & 2) << 62;
-    (f64::from_bits(sin_bits ^ sin_sign), f64::from_bits(cos_bits ^ cos_sign))
+    sin_cos_kernel(x)
 }
 
-/// Round half to even without std (`x` is finite and `|x| < 2⁵¹`).
+/// `(sin x, cos x)` per lane, bit for bit [`sin_cos_f64`] on each lane. The common case (every
+/// lane in range) runs the one kernel on all lanes at once; a batch with any NaN or huge
+/// argument takes the scalar function lane by lane, which is rare and keeps the kernel
+/// branch-free.
 #[inline(always)]
-fn round_ties_even(x: f64) -> f64 {
-    const SHIFTER: f64 = 6_755_399_441_055_744.0; // 1.5 · 2⁵²
-    (x + SHIFTER) - SHIFTER
+pub(crate) fn sin_cos_lanes<const W: usize>(x: F64Lanes<W>) -> (F64Lanes<W>, F64Lanes<W>) {
+    if !x.all(in_kernel_range) {
+        let (mut s, mut c) = ([0.0; W], [0.0; W]);
+        for i in 0..W {
+            (s[i], c[i]) = sin_cos_f64(x.0[i]);
+        }
+        return (F64Lanes(s), F64Lanes(c));
+    }
+    sin_cos_kernel(x)
+}
+
+/// True when the kernel is accurate for `x` (false for NaN and `|x|` beyond [`REDUCE_LIMIT`]).
+#[inline(always)]
+fn in_kernel_range(x: f64) -> bool {
+    x.abs() <= REDUCE_LIMIT
+}
+
+/// What the kernel needs beyond [`Lane`] arithmetic: the quadrant selection on the bits.
+trait KernelLane: Lane<f64> {
+    /// `(sin, cos)` of `x` from `(s, c) = (sin r, cos r)` of the reduced argument and
+    /// `shifted = x·2/π + SHIFTER`, whose low two mantissa bits are the quadrant `n mod 4`.
+    fn by_quadrant(s: Self, c: Self, shifted: Self) -> (Self, Self);
+}
+
+impl KernelLane for f64 {
+    #[inline(always)]
+    fn by_quadrant(s: f64, c: f64, shifted: f64) -> (f64, f64) {
+        // Quadrant q = n mod 4 selects (s, c), (c, −s), (−s, −c), (−c, s). Branch-free: the
+        // quadrant of a batch of headings is random, and a mispredicted branch costs more than
+        // the polynomials; bit masks also vectorise, where a branch would not. The quadrant
+        // comes from the shifted sum's bits (two's complement in the low mantissa bits), not
+        // from an `f64 → i64` conversion, which has no packed form before AVX-512.
+        let q = shifted.to_bits();
+        let swap = 0u64.wrapping_sub(q & 1);
+        let (sb, cb) = (s.to_bits(), c.to_bits());
+        let sin_bits = (sb & !swap) | (cb & swap);
+        let cos_bits = (cb & !swap) | (sb & swap);
+        let sin_sign = (q & 2) << 62;
+        let cos_sign = (q.wrapping_add(1) & 2) << 62;
+        (f64::from_bits(sin_bits ^ sin_sign), f64::from_bits(cos_bits ^ cos_sign))
+    }
+}
+
+impl<const W: usize> KernelLane for F64Lanes<W> {
+    #[inline(always)]
+    fn by_quadrant(s: Self, c: Self, shifted: Self) -> (Self, Self) {
+        let (mut so, mut co) = ([0.0; W], [0.0; W]);
+        for i in 0..W {
+            (so[i], co[i]) = f64::by_quadrant(s.0[i], c.0[i], shifted.0[i]);
+        }
+        (F64Lanes(so), F64Lanes(co))
+    }
+}
+
+/// The branch-free kernel for arguments in range (the one definition of the maths, scalar and
+/// lanes).
+#[inline(always)]
+fn sin_cos_kernel<L: KernelLane>(x: L) -> (L, L) {
+    let k = L::splat;
+    // n = round(x·2/π), ties to even.
+    let shifted = x * k(TWO_OVER_PI) + k(SHIFTER);
+    let n = shifted - k(SHIFTER);
+    // Cody–Waite: every product is exact, the first subtraction is exact (Sterbenz).
+    let r = (((x - n * k(PIO2_1)) - n * k(PIO2_2)) - n * k(PIO2_3)) - n * k(PIO2_3T);
+    let z = r * r;
+    let s = r + r * z * (k(S1) + z * (k(S2) + z * (k(S3) + z * (k(S4) + z * (k(S5) + z * k(S6))))));
+    let hz = k(0.5) * z;
+    let w = k(1.0) - hz;
+    // fdlibm's compensated form of 1 − z/2 + z²·P(z).
+    let c = w
+        + (((k(1.0) - w) - hz)
+            + z * z * (k(C1) + z * (k(C2) + z * (k(C3) + z * (k(C4) + z * (k(C5) + z * k(C6)))))));
+    L::by_quadrant(s, c, shifted)
 }
 
 #[cfg(feature = "std")]
@@ -73,8 +137,7 @@ fn platform_sin_cos(x: f64) -> (f64, f64) {
 #[cfg(not(feature = "std"))]
 #[inline(never)]
 fn platform_sin_cos(x: f64) -> (f64, f64) {
-    use nalgebra::ComplexField;
-    x.sin_cos()
+    nalgebra::ComplexField::sin_cos(x)
 }
 
 #[cfg(all(test, feature = "std"))]

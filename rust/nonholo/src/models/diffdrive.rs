@@ -2,8 +2,8 @@
 //! (spec `formation.md` §2).
 
 use crate::error::{check_positive, Error, Result};
-use crate::math::{Real, SMatrix, Vector2, Vector3};
-use crate::models::{Dynamics, Linearize, ModelInfo, Unicycle, UnicycleBounds};
+use crate::math::{Lane, Real, SMatrix, Vector2, Vector3};
+use crate::models::{Dynamics, Linearize, ModelInfo, SaturateLanes, Unicycle, UnicycleBounds};
 
 /// Differential-drive kinematics. State `[x, y, θ]`, input `[v, ω]` (like [`Unicycle`]); the
 /// wheel speeds `[ω_R, ω_L]` [rad/s] map to and from `(v, ω)` by
@@ -59,8 +59,15 @@ impl<T: Real> DiffDrive<T> {
     /// Wheel speeds `[ω_R, ω_L]` for a body velocity `[v, ω]`.
     #[inline]
     pub fn wheel_speeds(&self, u: &Vector2<T>) -> Vector2<T> {
-        let bw = self.half_width * u[1];
-        Vector2::new((u[0] + bw) / self.wheel_radius, (u[0] - bw) / self.wheel_radius)
+        Vector2::from(self.wheel_speeds_lanes::<T>([u[0], u[1]]))
+    }
+
+    /// [`DiffDrive::wheel_speeds`] per lane (one robot per lane); the one definition.
+    #[inline(always)]
+    pub fn wheel_speeds_lanes<L: Lane<T>>(&self, u: [L; 2]) -> [L; 2] {
+        let bw = L::splat(self.half_width) * u[1];
+        let r = L::splat(self.wheel_radius);
+        [(u[0] + bw) / r, (u[0] - bw) / r]
     }
 
     /// Body velocity `[v, ω]` for wheel speeds `[ω_R, ω_L]`.
@@ -90,13 +97,8 @@ impl<T: Real> Dynamics<T, 3, 2> for DiffDrive<T> {
     /// Scales both wheel speeds by the same factor so the larger one meets the limit.
     #[inline]
     fn saturate(&self, u: &Vector2<T>) -> (Vector2<T>, bool) {
-        let w = self.wheel_speeds(u);
-        let peak = w[0].abs().max(w[1].abs());
-        if peak <= self.wheel_speed_max {
-            (*u, false)
-        } else {
-            (u * (self.wheel_speed_max / peak), true)
-        }
+        let ([v, w], clipped) = self.saturate_lanes::<T>([u[0], u[1]]);
+        (Vector2::new(v, w), clipped)
     }
 
     #[inline]
@@ -107,6 +109,20 @@ impl<T: Real> Dynamics<T, 3, 2> for DiffDrive<T> {
     #[inline]
     fn rk4_step(&self, _t: T, x: &Vector3<T>, u: &Vector2<T>, dt: T) -> Vector3<T> {
         Unicycle::rk4_fused(x, u, dt)
+    }
+}
+
+impl<T: Real> SaturateLanes<T, 2> for DiffDrive<T> {
+    /// Per lane: when the larger wheel speed `p = max(|ω_R|, |ω_L|)` exceeds the limit, both
+    /// inputs are scaled by `ω_max / p` (computed on every lane, kept where clipped).
+    #[inline(always)]
+    fn saturate_lanes<L: Lane<T>>(&self, u: [L; 2]) -> ([L; 2], L::Mask) {
+        let w = self.wheel_speeds_lanes(u);
+        let peak = w[0].abs().max(w[1].abs());
+        let limit = L::splat(self.wheel_speed_max);
+        let within = peak.le(limit);
+        let scale = limit / peak;
+        ([L::select(within, u[0], u[0] * scale), L::select(within, u[1], u[1] * scale)], !within)
     }
 }
 

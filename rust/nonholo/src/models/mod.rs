@@ -9,7 +9,7 @@ mod unicycle;
 pub use diffdrive::DiffDrive;
 pub use unicycle::{Unicycle, UnicycleBounds};
 
-use crate::math::{Real, SMatrix, SVector};
+use crate::math::{Lane, Real, SMatrix, SVector};
 
 /// Static description of a model: names, units and input bounds (for plots, docs, bindings).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,6 +55,15 @@ pub trait Dynamics<T: Real, const NX: usize, const NU: usize> {
     fn exact_step(&self, _t: T, _x: &SVector<T, NX>, _u: &SVector<T, NU>, _dt: T) -> Option<SVector<T, NX>> {
         None
     }
+}
+
+/// Input saturation over lanes ([`crate::math::Lane`]): the one definition behind
+/// [`Dynamics::saturate`] of the models that have it, so batch kernels clip `W` robots at once
+/// with the scalar bits.
+pub trait SaturateLanes<T: Real, const NU: usize> {
+    /// Clips `u` (one robot per lane) into the model's bounds and returns the lanes that were
+    /// clipped; on each lane the same numbers and flag as [`Dynamics::saturate`].
+    fn saturate_lanes<L: Lane<T>>(&self, u: [L; NU]) -> ([L; NU], L::Mask);
 }
 
 /// Analytic Jacobians `A = ∂f/∂x`, `B = ∂f/∂u` of a [`Dynamics`] model.

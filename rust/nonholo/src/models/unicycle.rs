@@ -1,8 +1,8 @@
 //! The unicycle kinematic model (spec `mpc-apf.md` §2, Eq. K).
 
 use crate::error::{Error, Result};
-use crate::math::{clamp, wrap_angle, Real, SMatrix, Vector2, Vector3};
-use crate::models::{Dynamics, Linearize, ModelInfo};
+use crate::math::{clamp_lanes, wrap_angle, Lane, Real, SMatrix, Vector2, Vector3};
+use crate::models::{Dynamics, Linearize, ModelInfo, SaturateLanes};
 
 /// Box bounds on the unicycle inputs: `v ∈ [v_min, v_max]`, `|ω| ≤ ω_max`.
 ///
@@ -48,9 +48,17 @@ impl<T: Real> UnicycleBounds<T> {
     /// Clips `[v, ω]` into the box; the flag says whether anything was clipped.
     #[inline]
     pub fn clip(&self, u: &Vector2<T>) -> (Vector2<T>, bool) {
-        let (v, sv) = clamp(u[0], self.v_min, self.v_max);
-        let (w, sw) = clamp(u[1], -self.omega_max, self.omega_max);
-        (Vector2::new(v, w), sv || sw)
+        let ([v, w], clipped) = self.clip_lanes::<T>([u[0], u[1]]);
+        (Vector2::new(v, w), clipped)
+    }
+
+    /// [`UnicycleBounds::clip`] per lane (one robot per lane), with the lanes clipped; the one
+    /// definition of the clip.
+    #[inline(always)]
+    pub fn clip_lanes<L: Lane<T>>(&self, u: [L; 2]) -> ([L; 2], L::Mask) {
+        let (v, sv) = clamp_lanes(u[0], L::splat(self.v_min), L::splat(self.v_max));
+        let (w, sw) = clamp_lanes(u[1], L::splat(-self.omega_max), L::splat(self.omega_max));
+        ([v, w], sv | sw)
     }
 }
 
@@ -116,8 +124,7 @@ impl<T: Real> Unicycle<T> {
 impl<T: Real> Dynamics<T, 3, 2> for Unicycle<T> {
     #[inline]
     fn derivative(&self, _t: T, x: &Vector3<T>, u: &Vector2<T>) -> Vector3<T> {
-        let (s, c) = x[2].sincos();
-        Vector3::new(u[0] * c, u[0] * s, u[1])
+        Vector3::from(Self::kinematics_lanes(x[2].sincos(), [u[0], u[1]]))
     }
 
     fn info(&self) -> ModelInfo<3, 2> {
@@ -153,22 +160,52 @@ impl<T: Real> Unicycle<T> {
     /// computed once (three pairs instead of four). The integrators dispatch here.
     #[inline]
     pub fn rk4_fused(x: &Vector3<T>, u: &Vector2<T>, dt: T) -> Vector3<T> {
-        let (v, w) = (u[0], u[1]);
-        let half = dt * T::c(0.5);
-        let (s1, c1) = x[2].sincos();
-        let (s2, c2) = (x[2] + w * half).sincos();
-        let (s4, c4) = (x[2] + w * dt).sincos();
-        // Stage derivatives exactly as the generic form builds them: k = (v cos, v sin, ω).
-        let (k1x, k1y) = (v * c1, v * s1);
-        let (k2x, k2y) = (v * c2, v * s2);
-        let (k4x, k4y) = (v * c4, v * s4);
-        let two = T::c(2.0);
-        let sixth = dt / T::c(6.0);
-        Vector3::new(
-            x[0] + (k1x + (k2x + k2x) * two + k4x) * sixth,
-            x[1] + (k1y + (k2y + k2y) * two + k4y) * sixth,
-            x[2] + (w + (w + w) * two + w) * sixth,
-        )
+        let next = Self::rk4_fused_lanes([x[0], x[1], x[2]], x[2].sincos(), [u[0], u[1]], dt);
+        Vector3::from(next)
+    }
+
+    /// The kinematics `[v cos θ, v sin θ, ω]` from `(sin θ, cos θ)` and `u = [v, ω]`, per lane
+    /// (the one definition: [`Dynamics::derivative`] and the fused steps call it).
+    #[inline(always)]
+    pub fn kinematics_lanes<L: Lane<T>>(sin_cos: (L, L), u: [L; 2]) -> [L; 3] {
+        let (s, c) = sin_cos;
+        [u[0] * c, u[0] * s, u[1]]
+    }
+
+    /// [`Unicycle::rk4_fused`] over lanes (one robot per lane), with the stage-1
+    /// `(sin θ, cos θ)` given, so a batch kernel shares it with the control law that already
+    /// computed it. The one definition of the fused step; bit for bit the scalar result on
+    /// each lane. The heading is not wrapped (the integrator does that).
+    #[inline(always)]
+    pub fn rk4_fused_lanes<L: Lane<T>>(x: [L; 3], sin_cos: (L, L), u: [L; 2], dt: T) -> [L; 3] {
+        let w = u[1];
+        let half = L::splat(dt * T::c(0.5));
+        let k1 = Self::kinematics_lanes(sin_cos, u);
+        // Stages 2 and 3 share the heading θ + ω·dt/2, hence one sin/cos pair for both.
+        let k2 = Self::kinematics_lanes((x[2] + w * half).sin_cos(), u);
+        let k4 = Self::kinematics_lanes((x[2] + w * L::splat(dt)).sin_cos(), u);
+        let two = L::splat(T::c(2.0));
+        let sixth = L::splat(dt / T::c(6.0));
+        // Exactly the generic form's x + (k1 + (k2 + k3)·2 + k4)·dt/6 with k3 = k2.
+        let rk = |i: usize| x[i] + (k1[i] + (k2[i] + k2[i]) * two + k4[i]) * sixth;
+        [rk(0), rk(1), rk(2)]
+    }
+
+    /// The explicit Euler step `x + f(x, u)·dt` over lanes, with `(sin θ, cos θ)` given (shared
+    /// with the control law); bit for bit [`crate::integrate::Integrator::Euler`] on each lane,
+    /// heading not wrapped.
+    #[inline(always)]
+    pub fn euler_lanes<L: Lane<T>>(x: [L; 3], sin_cos: (L, L), u: [L; 2], dt: T) -> [L; 3] {
+        let k = Self::kinematics_lanes(sin_cos, u);
+        let dt = L::splat(dt);
+        [x[0] + k[0] * dt, x[1] + k[1] * dt, x[2] + k[2] * dt]
+    }
+}
+
+impl<T: Real> SaturateLanes<T, 2> for Unicycle<T> {
+    #[inline(always)]
+    fn saturate_lanes<L: Lane<T>>(&self, u: [L; 2]) -> ([L; 2], L::Mask) {
+        self.bounds.clip_lanes(u)
     }
 }
 
