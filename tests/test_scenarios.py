@@ -134,3 +134,22 @@ def test_bad_file_names_the_field(tmp_path: Path, edit: tuple[str, str], path: s
 def test_syntax_error_is_a_parameter_error() -> None:
     with raises_exactly(ParameterError, "line"):
         Scenario.from_toml("name = ")
+
+
+def test_obstacle_scenario_carries_contacts_and_outlines() -> None:
+    result = nonholo.run_scenario("unicycle-obstacles")
+    assert len(result.obstacles) == 6
+    moving = [o for o in result.obstacles if o["moving"]]
+    assert len(moving) == 2 and all(len(o["outlines"]) > 1 for o in moving)
+    for o in result.obstacles:
+        for outline in o["outlines"]:
+            assert outline.ndim == 2 and outline.shape[1] == 2 and outline.shape[0] >= 4
+    tr = result.trajectories["FL"]
+    assert tr.contacts is not None
+    clearance = tr.contacts["clearance"]
+    assert clearance.shape == (tr.t.shape[0], 3)
+    m = tr.metrics()
+    np.testing.assert_array_equal(m["min_clearance"], clearance.min(axis=0))  # stride 1: every step
+    assert (m["min_clearance"] > 0).all() and (m["collisions"] == 0).all()
+    for run in result.runs:
+        assert run.metrics["min_clearance"] == m["min_clearance"][run.robot]

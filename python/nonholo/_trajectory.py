@@ -42,10 +42,27 @@ class Trajectory:
     - ``reference`` ``(T+1, 2)`` float64: reference positions;
     - ``dt`` float: period between recorded samples (``dt * stride``);
     - ``state_names``, ``input_names``: component names (``["x", "y", "theta"]``, ``["v", "omega"]``);
-    - ``halts``: environments the simulator halted, as ``(env, step, reason)``.
+    - ``halts``: environments the simulator halted, as ``(env, step, reason)``;
+    - ``contacts``: ``None`` without obstacles, else the collision monitor's record (every
+      simulated step is checked): ``{"robot_radius": float, "clearance": (T+1, N) float64 (signed
+      distance of the robot disc to the nearest obstacle per recorded sample), "min_clearance":
+      (N,), "collisions": (N,) contact onsets, "time_in_collision": (N,) [s], "events": [(env,
+      step, time, obstacle), ...]}``.
     """
 
-    __slots__ = ("dt", "err", "halts", "input_names", "reference", "state_names", "status", "t", "u", "x")
+    __slots__ = (
+        "contacts",
+        "dt",
+        "err",
+        "halts",
+        "input_names",
+        "reference",
+        "state_names",
+        "status",
+        "t",
+        "u",
+        "x",
+    )
 
     t: NDArray[np.float64]
     x: NDArray[np.float64]
@@ -57,6 +74,7 @@ class Trajectory:
     state_names: list[str]
     input_names: list[str]
     halts: list[tuple[int, int, str]]
+    contacts: dict[str, Any] | None
 
     def __init__(
         self,
@@ -70,6 +88,7 @@ class Trajectory:
         state_names: Sequence[str],
         input_names: Sequence[str],
         halts: Iterable[tuple[int, int, str]] = (),
+        contacts: dict[str, Any] | None = None,
     ) -> None:
         self.t = _array("t", t, np.float64, 1)
         self.x = _array("x", x, np.float64, 3)
@@ -99,6 +118,7 @@ class Trajectory:
         if len(self.input_names) != nu:
             raise ShapeError(f"`input_names`: expected {nu} names, got {len(self.input_names)}")
         self.halts = [(int(e), int(k), str(r)) for e, k, r in halts]
+        self.contacts = None if contacts is None else dict(contacts)
 
     @property
     def n_envs(self) -> int:
@@ -116,7 +136,9 @@ class Trajectory:
         Keys: ``rms_ex``, ``rms_ey``, ``mae_*``, ``mse_*``, ``max_*`` of the error components and of
         each input (``rms_v``, ``rms_omega``, ...), ``final_error``, ``max_error``,
         ``settling_time`` (time after which ``|err|`` stays below ``settle_threshold`` [m]; ``inf``
-        if never), ``control_effort``, ``delta_u_rms`` and ``halted`` (1.0 or 0.0).
+        if never), ``control_effort``, ``delta_u_rms``, ``halted`` (1.0 or 0.0), and from the
+        collision monitor ``min_clearance`` [m] (``inf`` without obstacles), ``collisions``
+        (contact onsets) and ``time_in_collision`` [s].
         """
         from ._native import trajectory_metrics
 

@@ -10,8 +10,10 @@ use pyo3::types::PyDict;
 use nonholo::integrate::Integrator;
 use nonholo::models::Dynamics;
 use nonholo::reference::AnyReference;
+use nonholo_sim::collision::Collider;
 use nonholo_sim::metrics::{trajectory_metrics as metrics_of, MetricSettings};
 use nonholo_sim::systems::{PlanarController, PlanarPlant};
+use nonholo_sim::trajectory::Contacts;
 use nonholo_sim::{BatchSim, Halt, SimSettings, Trajectory};
 
 use crate::controllers::extract_controller;
@@ -35,8 +37,22 @@ fn trajectory_class(py: Python<'_>) -> PyResult<&Bound<'_, PyAny>> {
 /// Moves a recorded Rust trajectory into a Python `Trajectory` (the buffers are handed to NumPy
 /// without a copy).
 pub(crate) fn trajectory_to_py(py: Python<'_>, traj: Trajectory) -> PyResult<Bound<'_, PyAny>> {
-    let Trajectory { n_envs, nx, nu, dt, t, x, u, status, err, reference, state_names, input_names, halts } =
-        traj;
+    let Trajectory {
+        n_envs,
+        nx,
+        nu,
+        dt,
+        t,
+        x,
+        u,
+        status,
+        err,
+        reference,
+        state_names,
+        input_names,
+        halts,
+        contacts,
+    } = traj;
     let t1 = t.len();
     let steps = t1.saturating_sub(1);
     let kw = PyDict::new(py);
@@ -51,6 +67,27 @@ pub(crate) fn trajectory_to_py(py: Python<'_>, traj: Trajectory) -> PyResult<Bou
     kw.set_item("input_names", input_names)?;
     let halts: Vec<(usize, usize, String)> = halts.into_iter().map(|h| (h.env, h.step, h.reason)).collect();
     kw.set_item("halts", halts)?;
+    if let Some(c) = contacts {
+        let d = PyDict::new(py);
+        d.set_item("robot_radius", c.robot_radius)?;
+        d.set_item("clearance", array(py, c.clearance, &[t1, n_envs])?)?;
+        d.set_item("min_clearance", array(py, c.min_clearance, &[n_envs])?)?;
+        let collisions: Vec<f64> = c.collisions.iter().map(|&k| k as f64).collect();
+        d.set_item("collisions", array(py, collisions, &[n_envs])?)?;
+        d.set_item("time_in_collision", array(py, c.time_in_collision, &[n_envs])?)?;
+        let events: Vec<(usize, usize, f64, usize)> = c
+            .events
+            .iter()
+            .map(|e| {
+                let other = match e.other {
+                    Collider::Obstacle(i) | Collider::Robot(i) => i,
+                };
+                (e.env, e.step, e.time, other)
+            })
+            .collect();
+        d.set_item("events", events)?;
+        kw.set_item("contacts", d)?;
+    }
     trajectory_class(py)?.call((), Some(&kw))
 }
 
@@ -311,7 +348,49 @@ fn trajectory_from_py(traj: &Bound<'_, PyAny>) -> PyResult<Trajectory> {
     let halts_obj = traj.getattr("halts")?;
     let halts_list: Vec<(usize, usize, String)> = halts_obj.extract()?;
     let halts = halts_list.into_iter().map(|(env, step, reason)| Halt { env, step, reason }).collect();
-    Ok(Trajectory { n_envs: n, nx, nu, dt, t, x, u, status, err, reference, state_names, input_names, halts })
+    let contacts = contacts_from_py(traj, n)?;
+    Ok(Trajectory {
+        n_envs: n,
+        nx,
+        nu,
+        dt,
+        t,
+        x,
+        u,
+        status,
+        err,
+        reference,
+        state_names,
+        input_names,
+        halts,
+        contacts,
+    })
+}
+
+/// The per-environment collision statistics of `trajectory.contacts` (what the metrics read),
+/// or `None` when it is `None`.
+fn contacts_from_py(traj: &Bound<'_, PyAny>, n: usize) -> PyResult<Option<Contacts>> {
+    let obj = traj.getattr("contacts")?;
+    if obj.is_none() {
+        return Ok(None);
+    }
+    let per_env = |key: &str| -> PyResult<Vec<f64>> {
+        let v: Vec<f64> = obj.get_item(key)?.extract()?;
+        if v.len() != n {
+            return Err(ShapeError::new_err(format!(
+                "`trajectory.contacts[{key:?}]`: expected shape ({n},), got ({},)",
+                v.len()
+            )));
+        }
+        Ok(v)
+    };
+    Ok(Some(Contacts {
+        robot_radius: obj.get_item("robot_radius")?.extract()?,
+        min_clearance: per_env("min_clearance")?,
+        collisions: per_env("collisions")?.iter().map(|&k| k as u32).collect(),
+        time_in_collision: per_env("time_in_collision")?,
+        ..Contacts::default()
+    }))
 }
 
 /// The metrics of every environment of a ``Trajectory``: a dict from metric name to a float64

@@ -23,6 +23,12 @@ use rayon::prelude::*;
 pub(crate) mod kernels;
 use kernels::PlanarFlLanes;
 
+use std::sync::Arc;
+
+use nonholo::math::Vector2;
+use nonholo::obstacles::ObstacleField;
+
+use crate::collision::ContactLog;
 use crate::trajectory::{Halt, Trajectory};
 
 /// Environments per rayon task: large enough to amortise scheduling, small enough to balance
@@ -67,6 +73,15 @@ pub(crate) struct Env<C, const NX: usize> {
     pub(crate) controller: C,
     pub(crate) x: SVector<f64, NX>,
     pub(crate) halted: bool,
+    /// Collision bookkeeping (used only when the batch has obstacles).
+    pub(crate) contacts: ContactLog,
+}
+
+impl<C, const NX: usize> Env<C, NX> {
+    /// A fresh environment at `x`.
+    pub(crate) fn new(controller: C, x: SVector<f64, NX>) -> Self {
+        Self { controller, x, halted: false, contacts: ContactLog::default() }
+    }
 }
 
 /// The result of advancing one environment by one step.
@@ -92,6 +107,8 @@ pub struct BatchSim<P, C, R, const NX: usize, const NU: usize> {
     /// The lane kernel for this plant, controller and integrator, when there is one (chosen
     /// once, at construction: none of them can change afterwards).
     lanes: Option<PlanarFlLanes>,
+    /// Obstacles checked every step, and the robot disc radius (see [`BatchSim::with_obstacles`]).
+    obstacles: Option<(Arc<ObstacleField>, f64)>,
 }
 
 impl<P, C, R, const NX: usize, const NU: usize> BatchSim<P, C, R, NX, NU>
@@ -119,8 +136,24 @@ where
         }
         let lanes =
             PlanarFlLanes::detect::<NX, NU>(&plant as &dyn Any, &controller as &dyn Any, settings.integrator);
-        let envs = x0.iter().map(|&x| Env { controller: controller.clone(), x, halted: false }).collect();
-        Ok(Self { plant, reference, settings, envs, step: 0, lanes })
+        let envs = x0.iter().map(|&x| Env::new(controller.clone(), x)).collect();
+        Ok(Self { plant, reference, settings, envs, step: 0, lanes, obstacles: None })
+    }
+
+    /// Checks every robot — a disc of `robot_radius` at the first two state components — against
+    /// `field` at every step: clearance, contact onsets and time in contact go into
+    /// [`Trajectory::contacts`]. An empty field changes nothing. Obstacle checks run on the
+    /// scalar step (no lane kernel); the dynamics are unchanged either way.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] / [`Error::InvalidParameter`] for a bad `robot_radius`.
+    pub fn with_obstacles(mut self, field: Arc<ObstacleField>, robot_radius: f64) -> Result<Self> {
+        nonholo::error::check_finite("robot_radius", robot_radius)?;
+        if robot_radius < 0.0 {
+            return Err(Error::InvalidParameter { field: "robot_radius", reason: "must be >= 0" });
+        }
+        self.obstacles = if field.is_empty() { None } else { Some((field, robot_radius)) };
+        Ok(self)
     }
 
     /// True when [`BatchSim::rollout`] runs a lane kernel (several environments per SIMD
@@ -181,8 +214,10 @@ where
             reference: Vec::with_capacity((recorded + 1) * 2),
             state_names: info.state_names.iter().map(|s| s.to_string()).collect(),
             input_names: info.input_names.iter().map(|s| s.to_string()).collect(),
+            contacts: None,
             halts: Vec::new(),
         };
+        self.begin_contact_window();
         self.record_state(&mut traj);
         // Scratch reused across blocks: last inputs, statuses and new halts of a block.
         let mut u_buf = vec![0.0; n * NU];
@@ -205,7 +240,32 @@ where
                 self.record_state(&mut traj);
             }
         }
+        self.finish_contacts(&mut traj);
         Ok(traj)
+    }
+
+    /// Opens the contact window of a rollout and observes the current states.
+    fn begin_contact_window(&mut self) {
+        let Some((field, radius)) = &self.obstacles else { return };
+        let (k, t) = (self.step, self.time());
+        for (i, env) in self.envs.iter_mut().enumerate() {
+            env.contacts.begin_window();
+            env.contacts.observe(field, i, &Vector2::new(env.x[0], env.x[1]), *radius, k, t);
+        }
+    }
+
+    /// Moves the rollout's contact statistics and events into the trajectory.
+    fn finish_contacts(&mut self, traj: &mut Trajectory) {
+        let Some((_, radius)) = &self.obstacles else { return };
+        let contacts = traj.contacts.get_or_insert_with(Default::default);
+        contacts.robot_radius = *radius;
+        for env in &mut self.envs {
+            let log = &mut env.contacts;
+            contacts.min_clearance.push(log.min_clearance);
+            contacts.collisions.push(log.collisions);
+            contacts.time_in_collision.push(log.samples_in_contact as f64 * self.settings.dt);
+            contacts.events.append(&mut log.events);
+        }
     }
 
     /// Appends the current time, states, tracking errors and reference position.
@@ -218,6 +278,12 @@ where
             traj.x.extend_from_slice(env.x.as_slice());
             let p = env.controller.tracked_point(&env.x);
             traj.err.extend_from_slice(&[r[0] - p[0], r[1] - p[1]]);
+        }
+        if let Some((field, radius)) = &self.obstacles {
+            let contacts = traj.contacts.get_or_insert_with(Default::default);
+            for env in &self.envs {
+                contacts.clearance.push(field.signed_distance(&Vector2::new(env.x[0], env.x[1]), *radius, t));
+            }
         }
     }
 
@@ -236,10 +302,14 @@ where
     ) {
         let k0 = self.step;
         let (plant, reference, settings) = (&self.plant, &self.reference, &self.settings);
-        let lanes = self.lanes.as_ref();
-        type Chunk<'c, C, const NX: usize> =
-            (((&'c mut [Env<C, NX>], &'c mut [f64]), &'c mut [u8]), &'c mut [Option<(usize, Error)>]);
-        let work = |(((envs, us), ss), hs): Chunk<'_, C, NX>| {
+        // Obstacle checks need every step of every environment: they run on the scalar path.
+        let obstacles = self.obstacles.as_ref().map(|(f, r)| (&**f, *r));
+        let lanes = if obstacles.is_some() { None } else { self.lanes.as_ref() };
+        type Chunk<'c, C, const NX: usize> = (
+            usize,
+            (((&'c mut [Env<C, NX>], &'c mut [f64]), &'c mut [u8]), &'c mut [Option<(usize, Error)>]),
+        );
+        let work = |(chunk, (((envs, us), ss), hs)): Chunk<'_, C, NX>| {
             if let Some(kernel) = lanes {
                 let out = kernels::ChunkOut { u: us, status: ss, halts: hs };
                 kernel.run_chunk::<P, C, R, NX, NU>(kernels::ChunkJob {
@@ -263,6 +333,10 @@ where
                     if let Some(e) = out.halt {
                         hs[i] = Some((k, e));
                     }
+                    if let Some((field, radius)) = obstacles {
+                        let p = Vector2::new(env.x[0], env.x[1]);
+                        env.contacts.observe(field, chunk * CHUNK + i, &p, radius, k + 1, t + settings.dt);
+                    }
                     if last {
                         us[i * NU..(i + 1) * NU].copy_from_slice(out.u.as_slice());
                         ss[i] = out.status.code();
@@ -276,6 +350,7 @@ where
                 .zip(u_buf.par_chunks_mut(CHUNK * NU))
                 .zip(s_buf.par_chunks_mut(CHUNK))
                 .zip(halts.par_chunks_mut(CHUNK))
+                .enumerate()
                 .for_each(work);
         } else {
             self.envs
@@ -283,6 +358,7 @@ where
                 .zip(u_buf.chunks_mut(CHUNK * NU))
                 .zip(s_buf.chunks_mut(CHUNK))
                 .zip(halts.chunks_mut(CHUNK))
+                .enumerate()
                 .for_each(work);
         }
         self.step += block;

@@ -71,6 +71,12 @@ impl ContactLog {
         clearance
     }
 
+    /// Starts a new reporting window (a rollout): clears the statistics and events but keeps
+    /// whether the robot is in contact, so an ongoing contact is not a new onset.
+    pub fn begin_window(&mut self) {
+        *self = Self { in_contact: self.in_contact, ..Self::default() };
+    }
+
     /// Records one clearance sample and, on a contact onset, an event against `other`.
     pub fn record(&mut self, env: usize, clearance: f64, other: Option<Collider>, step: usize, time: f64) {
         self.min_clearance = self.min_clearance.min(clearance);

@@ -14,4 +14,4 @@ pub mod trajectory;
 
 pub use batch::{BatchSim, SimSettings, StepOut};
 pub use simulator::Simulator;
-pub use trajectory::{Halt, Trajectory};
+pub use trajectory::{Contacts, Halt, Trajectory};

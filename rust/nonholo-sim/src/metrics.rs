@@ -188,6 +188,11 @@ pub fn trajectory_metrics(traj: &Trajectory, env: usize, settings: &MetricSettin
     put(&mut m, "control_effort", control_effort(&u, traj.dt));
     put(&mut m, "delta_u_rms", if traj.nu > 0 { delta_u_rms(&u, traj.nu) } else { f64::NAN });
     put(&mut m, "halted", if halted { 1.0 } else { 0.0 });
+    // Collision monitoring (every step, not only recorded samples); no obstacles: ∞, 0, 0.
+    let contacts = traj.contacts.as_ref();
+    put(&mut m, "min_clearance", contacts.map_or(f64::INFINITY, |c| c.min_clearance[env]));
+    put(&mut m, "collisions", contacts.map_or(0.0, |c| c.collisions[env] as f64));
+    put(&mut m, "time_in_collision", contacts.map_or(0.0, |c| c.time_in_collision[env]));
     m
 }
 

@@ -43,7 +43,7 @@ where
         if !all_finite(&x0) {
             return Err(Error::NonFinite { field: "x0" });
         }
-        Ok(Self { plant, reference, settings, env: Env { controller, x: x0, halted: false }, step: 0 })
+        Ok(Self { plant, reference, settings, env: Env::new(controller, x0), step: 0 })
     }
 
     /// Current state.

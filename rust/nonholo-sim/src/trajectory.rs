@@ -33,8 +33,28 @@ pub struct Trajectory {
     pub state_names: Vec<String>,
     /// Input component names (e.g. `v`, `omega`), used for metric keys.
     pub input_names: Vec<String>,
+    /// Collision monitoring, when the simulation had obstacles.
+    pub contacts: Option<Contacts>,
     /// Environments halted by the simulator: `(env, step, reason)`.
     pub halts: Vec<Halt>,
+}
+
+/// What the collision monitor saw during a rollout (the robot is a disc of `robot_radius`; every
+/// simulated step is checked, not only the recorded ones).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Contacts {
+    /// Robot disc radius \[m\].
+    pub robot_radius: f64,
+    /// Clearance (signed distance to the nearest obstacle) at each recorded sample, `(T+1) · N`.
+    pub clearance: Vec<f64>,
+    /// Per environment: smallest clearance over every step \[m\].
+    pub min_clearance: Vec<f64>,
+    /// Per environment: number of contact onsets.
+    pub collisions: Vec<u32>,
+    /// Per environment: time in contact (steps with clearance ≤ 0, times `dt`) \[s\].
+    pub time_in_collision: Vec<f64>,
+    /// Contact onsets, by environment then time.
+    pub events: Vec<crate::collision::CollisionEvent>,
 }
 
 /// Why and when the simulator halted an environment.

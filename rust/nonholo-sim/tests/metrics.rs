@@ -176,6 +176,9 @@ fn keys_are_stable() {
         "control_effort",
         "delta_u_rms",
         "halted",
+        "min_clearance",
+        "collisions",
+        "time_in_collision",
     ]
     .iter()
     .map(|s| s.to_string())

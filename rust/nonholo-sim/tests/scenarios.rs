@@ -47,6 +47,9 @@ fn metric_keys() -> BTreeSet<String> {
         "control_effort",
         "delta_u_rms",
         "halted",
+        "min_clearance",
+        "collisions",
+        "time_in_collision",
     ]
     .iter()
     .map(|s| s.to_string())
@@ -70,7 +73,8 @@ fn builtins_are_listed_parse_and_run() {
             "unicycle-lemniscate",
             "unicycle-spiral",
             "unicycle-diamond",
-            "diffdrive-waypoints"
+            "diffdrive-waypoints",
+            "unicycle-obstacles"
         ]
     );
     for (name, description) in list {
@@ -184,6 +188,8 @@ fn json_writes_non_finite_metrics_as_null() {
                 .collect(),
         }],
         trajectories: Vec::new(),
+        obstacles: nonholo::obstacles::ObstacleField::empty(),
+        robot_radius: 0.0,
     };
     let v: serde_json::Value = serde_json::from_str(&result.to_json()).unwrap();
     assert!(v["runs"][0]["metrics"]["settling_time"].is_null());

@@ -205,7 +205,7 @@ fn time_to_contact_matches_the_analytic_circle_circle_solution() {
         } else {
             let disc = qb * qb - 4.0 * qa * qc;
             let s = (-qb - disc.max(0.0).sqrt()) / (2.0 * qa);
-            (disc >= 0.0 && s >= 0.0 && s <= 5.0).then_some(s)
+            (disc >= 0.0 && (0.0..=5.0).contains(&s)).then_some(s)
         };
         let got = field.time_to_contact(&p, r, &v, 0.0, 5.0).unwrap().map(|(s, _)| s);
         match (got, analytic) {

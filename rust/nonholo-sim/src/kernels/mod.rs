@@ -331,7 +331,7 @@ mod tests {
                             10 => Vector3::new(2.0, 0.0, 40.0), // wrapped after one step
                             _ => Vector3::new(2.0 * a.cos() + 0.3, 1.5 * a.sin(), 3.0 * (3.0 * a).sin()),
                         };
-                        Env { controller: ctrl.clone(), x, halted: i == 11 }
+                        Env { halted: i == 11, ..Env::new(ctrl.clone(), x) }
                     })
                     .collect();
                 let settings = SimSettings { integrator, t0: 0.1, ..SimSettings::default() };

@@ -12,6 +12,7 @@ const SOURCES: &[(&str, &str)] = &[
     ("unicycle-spiral", include_str!("../../scenarios/unicycle-spiral.toml")),
     ("unicycle-diamond", include_str!("../../scenarios/unicycle-diamond.toml")),
     ("diffdrive-waypoints", include_str!("../../scenarios/diffdrive-waypoints.toml")),
+    ("unicycle-obstacles", include_str!("../../scenarios/unicycle-obstacles.toml")),
 ];
 
 /// The parsed built-ins, parsed once on first use.

@@ -105,8 +105,10 @@ impl Scenario {
         let settings = self.sim_settings();
         let mut runs = Vec::with_capacity(self.controllers.len() * built.x0.len());
         let mut trajectories = Vec::with_capacity(self.controllers.len());
+        let field = std::sync::Arc::new(built.obstacles.clone());
         for (spec, controller) in self.controllers.iter().zip(built.controllers) {
             let traj = BatchSim::new(built.plant, controller, built.reference.clone(), &built.x0, settings)
+                .and_then(|sim| sim.with_obstacles(field.clone(), self.robot_radius))
                 .and_then(|mut sim| sim.rollout(built.steps, 1))
                 .map_err(ScenarioError::core(""))?;
             for (robot, metrics) in batch_metrics(&traj, &self.metrics).into_iter().enumerate() {

@@ -315,4 +315,88 @@ mod tests {
         a.store(&mut xs, 1);
         assert_eq!(F64Lanes::<4>::load(&xs, 1), a);
     }
+
+    /// An endless deterministic stream over `[-range, range]`, with specials mixed in.
+    fn values(seed: u64, range: f64) -> impl Iterator<Item = f64> {
+        let specials =
+            [0.0, -0.0, f64::NAN, f64::INFINITY, 1e300, 1_647_099.0, 1_647_100.0, -core::f64::consts::PI];
+        let mut s = seed | 1;
+        (0usize..).map(move |i| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            if i % 53 == 7 {
+                specials[(s % specials.len() as u64) as usize]
+            } else {
+                ((s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * range
+            }
+        })
+    }
+
+    /// `W = 8` lanes from the stream.
+    fn lanes(it: &mut impl Iterator<Item = f64>) -> F64Lanes<8> {
+        F64Lanes(core::array::from_fn(|_| it.next().unwrap()))
+    }
+
+    fn same(a: F64Lanes<8>, scalar: impl Fn(usize) -> f64, what: &str) {
+        for i in 0..8 {
+            assert_eq!(
+                a.0[i].to_bits(),
+                scalar(i).to_bits(),
+                "{what}, lane {i}: {} vs {}",
+                a.0[i],
+                scalar(i)
+            );
+        }
+    }
+
+    /// Every lane form in the crate equals its scalar form on each lane, bit for bit (the batch
+    /// kernels' determinism rests on this).
+    #[test]
+    fn lane_forms_equal_scalar_forms_bit_for_bit() {
+        use crate::control::{FeedbackLinearization, FlSettings};
+        use crate::math::{clamp, clamp_lanes, wrap_angle, wrap_angle_lanes, Vector2, Vector3};
+        use crate::models::{DiffDrive, Dynamics, SaturateLanes, Unicycle, UnicycleBounds};
+
+        let bounds = UnicycleBounds { v_min: -0.5, v_max: 1.0, omega_max: 2.0 };
+        let uni = Unicycle::new(bounds).unwrap();
+        let dd = DiffDrive::new(0.03, 0.08, 20.0).unwrap();
+        let fl = FeedbackLinearization::new(uni, FlSettings { lookahead: 0.15, gains: [1.5, 2.5] }).unwrap();
+        let (r, rdot) = (Vector2::new(0.3, -1.2), Vector2::new(-0.4, 0.9));
+        let (mut big, mut small) = (values(7, 1e4), values(11, 4.0));
+        for _ in 0..(1 << 16) / 8 {
+            let (a, b) = (lanes(&mut big), lanes(&mut small));
+            let (s, c) = a.sin_cos();
+            same(s, |i| a.0[i].sincos().0, "sin");
+            same(c, |i| a.0[i].sincos().1, "cos");
+            same(wrap_angle_lanes(a), |i| wrap_angle(a.0[i]), "wrap");
+            let (cl, m) = clamp_lanes(a, Lane::splat(-3.0), b);
+            same(cl, |i| clamp(a.0[i], -3.0, b.0[i]).0, "clamp");
+            assert!((0..8).all(|i| m.lane(i) == clamp(a.0[i], -3.0, b.0[i]).1));
+            // Poses from the small stream, inputs from both.
+            let (x, y, th) = (b, lanes(&mut small), lanes(&mut small));
+            let sc = th.sin_cos();
+            let (v, w) = fl.law_lanes(x, y, sc, &r, &rdot);
+            let pose = |i: usize| Vector3::new(x.0[i], y.0[i], th.0[i]);
+            let law = |i: usize| fl.law(&pose(i), th.0[i].sincos(), &r, &rdot);
+            same(v, |i| law(i)[0], "law v");
+            same(w, |i| law(i)[1], "law ω");
+            let u = [v, lanes(&mut big)];
+            let input = |i: usize| Vector2::new(u[0].0[i], u[1].0[i]);
+            for (j, lane) in Unicycle::rk4_fused_lanes([x, y, th], sc, u, 0.01).into_iter().enumerate() {
+                same(lane, |i| Unicycle::rk4_fused(&pose(i), &input(i), 0.01)[j], "rk4");
+            }
+            for (j, lane) in Unicycle::euler_lanes([x, y, th], sc, u, 0.01).into_iter().enumerate() {
+                same(lane, |i| (pose(i) + uni.derivative(0.0, &pose(i), &input(i)) * 0.01)[j], "euler");
+            }
+            let (su, sm) = uni.saturate_lanes(u);
+            let (du, dm) = dd.saturate_lanes(u);
+            for j in 0..2 {
+                same(su[j], |i| uni.saturate(&input(i)).0[j], "unicycle clip");
+                same(du[j], |i| dd.saturate(&input(i)).0[j], "diff-drive scaling");
+            }
+            assert!((0..8).all(|i| sm.lane(i) == uni.saturate(&input(i)).1));
+            assert!((0..8).all(|i| dm.lane(i) == dd.saturate(&input(i)).1));
+        }
+    }
 }
