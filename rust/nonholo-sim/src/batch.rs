@@ -158,9 +158,10 @@ where
 
     /// True when [`BatchSim::rollout`] runs a lane kernel (several environments per SIMD
     /// register: planar plants under feedback linearisation with RK4 or Euler) rather than one
-    /// environment at a time; the results are the same bits either way.
+    /// environment at a time (also the case with obstacles, which are checked on the scalar
+    /// step); the results are the same bits either way.
     pub fn uses_lanes(&self) -> bool {
-        self.lanes.is_some()
+        self.lanes.is_some() && self.obstacles.is_none()
     }
 
     /// Number of environments.

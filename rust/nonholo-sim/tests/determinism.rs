@@ -278,3 +278,21 @@ fn lane_kernel_halts_like_the_scalar_step() {
     assert!(a.halts.iter().any(|h| h.reason.contains("next state")), "{:?}", a.halts);
     assert_eq!(a.halts.len(), 37);
 }
+
+#[test]
+fn obstacles_take_the_scalar_step_with_the_same_dynamics() {
+    use nonholo::obstacles::{Obstacle, ObstacleField, Shape};
+    use std::sync::Arc;
+    let (model, ctrl, circle) = setup();
+    let x0 = starts(50);
+    let field = ObstacleField::new(vec![Obstacle::fixed(Shape::Circle { radius: 0.4 }, [2.0, 0.0])]).unwrap();
+    let lanes = BatchSim::new(model, ctrl.clone(), circle, &x0, SimSettings::default()).unwrap();
+    let checked = BatchSim::new(model, ctrl, circle, &x0, SimSettings::default())
+        .unwrap()
+        .with_obstacles(Arc::new(field), 0.1)
+        .unwrap();
+    assert!(lanes.uses_lanes() && !checked.uses_lanes());
+    let (a, b) = ({ lanes }.rollout(120, 1).unwrap(), { checked }.rollout(120, 1).unwrap());
+    assert!(a.contacts.is_none() && b.contacts.is_some());
+    assert_same_bits(&a, &Trajectory { contacts: None, ..b }, "obstacle checks vs lanes");
+}
