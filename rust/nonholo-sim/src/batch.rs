@@ -280,11 +280,10 @@ where
             let p = env.controller.tracked_point(&env.x);
             traj.err.extend_from_slice(&[r[0] - p[0], r[1] - p[1]]);
         }
-        if let Some((field, radius)) = &self.obstacles {
+        if self.obstacles.is_some() {
+            // The monitor observed exactly this state last: reuse its clearance.
             let contacts = traj.contacts.get_or_insert_with(Default::default);
-            for env in &self.envs {
-                contacts.clearance.push(field.signed_distance(&Vector2::new(env.x[0], env.x[1]), *radius, t));
-            }
+            contacts.clearance.extend(self.envs.iter().map(|env| env.contacts.last_clearance));
         }
     }
 

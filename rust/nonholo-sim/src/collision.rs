@@ -37,6 +37,8 @@ pub struct ContactLog {
     pub samples_in_contact: u32,
     /// Contact onsets, in time order.
     pub events: Vec<CollisionEvent>,
+    /// The clearance of the latest sample [m] (`+∞` before the first).
+    pub last_clearance: f64,
     in_contact: bool,
 }
 
@@ -47,6 +49,7 @@ impl Default for ContactLog {
             collisions: 0,
             samples_in_contact: 0,
             events: Vec::new(),
+            last_clearance: f64::INFINITY,
             in_contact: false,
         }
     }
@@ -80,6 +83,7 @@ impl ContactLog {
     /// Records one clearance sample and, on a contact onset, an event against `other`.
     pub fn record(&mut self, env: usize, clearance: f64, other: Option<Collider>, step: usize, time: f64) {
         self.min_clearance = self.min_clearance.min(clearance);
+        self.last_clearance = clearance;
         let touching = clearance <= 0.0;
         if touching {
             self.samples_in_contact += 1;
