@@ -435,6 +435,11 @@ where
             halt: Some(Error::NonFinite { field: "next state" }),
         };
     }
+    if let Err(e) = plant.check_state(&next) {
+        // The state left the plant's valid domain: freeze the last valid state.
+        env.halted = true;
+        return StepOut { u, status: ControlStatus::Halted, halt: Some(e) };
+    }
     env.x = next;
     StepOut { u, status, halt: None }
 }

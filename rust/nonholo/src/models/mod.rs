@@ -55,6 +55,18 @@ pub trait Dynamics<T: Real, const NX: usize, const NU: usize> {
     fn exact_step(&self, _t: T, _x: &SVector<T, NX>, _u: &SVector<T, NU>, _dt: T) -> Option<SVector<T, NX>> {
         None
     }
+
+    /// Checks that `x` lies in the model's valid domain (e.g. the spherical robot's Model L
+    /// needs `|cos φ| > 0.05`). The simulator calls it after every step and halts an
+    /// environment whose state leaves the domain, reporting the error as a status (never a
+    /// NaN). Default: every finite state is valid.
+    ///
+    /// # Errors
+    /// [`crate::error::Error::Singular`] (or another variant) describing why `x` is invalid.
+    #[inline]
+    fn check_state(&self, _x: &SVector<T, NX>) -> crate::error::Result<()> {
+        Ok(())
+    }
 }
 
 /// Input saturation over lanes ([`crate::math::Lane`]): the one definition behind
