@@ -102,6 +102,15 @@ pub trait Controller<T: Real, const NX: usize, const NU: usize> {
     /// Clears internal state (integrators, previous errors). Stateless laws do nothing.
     fn reset(&mut self) {}
 
+    /// Which branch of a switching law produced the last command (e.g. a supervisor's
+    /// TRACK / AVOID mode, or the explicit law vs its online-QP fallback), as a small code the
+    /// simulator records per step (`Trajectory::mode`). Each controller documents its codes.
+    /// Default: 0 (a single law).
+    #[inline]
+    fn mode(&self) -> u8 {
+        0
+    }
+
     /// The point whose tracking error `e = r − p` this law drives to zero (default: the first
     /// two state components, the position). Metrics use it.
     #[inline]
