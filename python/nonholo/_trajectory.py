@@ -37,6 +37,8 @@ class Trajectory:
     - ``x`` ``(T+1, N, nx)`` float64: states;
     - ``u`` ``(T, N, nu)`` float64: inputs, ``u[k]`` applied over ``[t[k], t[k+1])``;
     - ``status`` ``(T, N)`` uint8: control status codes (names in ``nonholo.STATUS_NAMES``);
+    - ``mode`` ``(T, N)`` uint8: the controller's branch code per step (e.g. a supervisor's
+      TRACK / AVOID mode; each controller documents its codes); zeros for single-law controllers;
     - ``err`` ``(T+1, N, 2)`` float64: tracking error ``r - p`` of the point each controller
       tracks (the look-ahead point for feedback linearisation, the position otherwise);
     - ``reference`` ``(T+1, 2)`` float64: reference positions;
@@ -56,6 +58,7 @@ class Trajectory:
         "err",
         "halts",
         "input_names",
+        "mode",
         "reference",
         "state_names",
         "status",
@@ -68,6 +71,7 @@ class Trajectory:
     x: NDArray[np.float64]
     u: NDArray[np.float64]
     status: NDArray[np.uint8]
+    mode: NDArray[np.uint8]
     err: NDArray[np.float64]
     reference: NDArray[np.float64]
     dt: float
@@ -89,11 +93,15 @@ class Trajectory:
         input_names: Sequence[str],
         halts: Iterable[tuple[int, int, str]] = (),
         contacts: dict[str, Any] | None = None,
+        mode: NDArray[np.uint8] | None = None,
     ) -> None:
         self.t = _array("t", t, np.float64, 1)
         self.x = _array("x", x, np.float64, 3)
         self.u = _array("u", u, np.float64, 3)
         self.status = _array("status", status, np.uint8, 2)
+        self.mode = (
+            np.zeros_like(self.status) if mode is None else _array("mode", mode, np.uint8, 2)
+        )
         self.err = _array("err", err, np.float64, 3)
         self.reference = _array("reference", reference, np.float64, 2)
         t1, n, nx = self.t.shape[0], self.x.shape[1], self.x.shape[2]
@@ -102,6 +110,7 @@ class Trajectory:
             "x": (self.x.shape, (t1, n, nx)),
             "u": (self.u.shape, (t1 - 1, n, nu)),
             "status": (self.status.shape, (t1 - 1, n)),
+            "mode": (self.mode.shape, (t1 - 1, n)),
             "err": (self.err.shape, (t1, n, 2)),
             "reference": (self.reference.shape, (t1, 2)),
         }

@@ -46,6 +46,7 @@ pub(crate) fn trajectory_to_py(py: Python<'_>, traj: Trajectory) -> PyResult<Bou
         x,
         u,
         status,
+        mode,
         err,
         reference,
         state_names,
@@ -60,6 +61,7 @@ pub(crate) fn trajectory_to_py(py: Python<'_>, traj: Trajectory) -> PyResult<Bou
     kw.set_item("x", array(py, x, &[t1, n_envs, nx])?)?;
     kw.set_item("u", array(py, u, &[steps, n_envs, nu])?)?;
     kw.set_item("status", array(py, status, &[steps, n_envs])?)?;
+    kw.set_item("mode", array(py, mode, &[steps, n_envs])?)?;
     kw.set_item("err", array(py, err, &[t1, n_envs, 2])?)?;
     kw.set_item("reference", array(py, reference, &[t1, 2])?)?;
     kw.set_item("dt", dt)?;
@@ -324,18 +326,8 @@ fn trajectory_from_py(traj: &Bound<'_, PyAny>) -> PyResult<Trajectory> {
     let nu = ushape[2];
     let (err, _) = attr_f64(traj, "err", &[Some(t1), Some(n), Some(2)])?;
     let (reference, _) = attr_f64(traj, "reference", &[Some(t1), Some(2)])?;
-    let status_obj = traj.getattr("status")?;
-    let status_arr = status_obj.cast::<PyUntypedArray>().map_err(|_| {
-        ShapeError::new_err(format!(
-            "`trajectory.status`: expected a uint8 array, got {}",
-            type_name(&status_obj)
-        ))
-    })?;
-    if !status_arr.dtype().is_equiv_to(&dtype::<u8>(traj.py())) {
-        return Err(ShapeError::new_err("`trajectory.status`: expected dtype uint8"));
-    }
-    check_shape("status", status_arr.shape(), &[Some(t1 - 1), Some(n)])?;
-    let status: Vec<u8> = status_obj.cast::<PyArrayDyn<u8>>()?.to_owned_array().iter().copied().collect();
+    let status = attr_u8(traj, "status", &[Some(t1 - 1), Some(n)])?;
+    let mode = attr_u8(traj, "mode", &[Some(t1 - 1), Some(n)])?;
     let dt: f64 = traj.getattr("dt")?.extract()?;
     let state_names: Vec<String> = traj.getattr("state_names")?.extract()?;
     let input_names: Vec<String> = traj.getattr("input_names")?.extract()?;
@@ -358,6 +350,7 @@ fn trajectory_from_py(traj: &Bound<'_, PyAny>) -> PyResult<Trajectory> {
         x,
         u,
         status,
+        mode,
         err,
         reference,
         state_names,
@@ -365,6 +358,19 @@ fn trajectory_from_py(traj: &Bound<'_, PyAny>) -> PyResult<Trajectory> {
         halts,
         contacts,
     })
+}
+
+/// The uint8 array attribute `name` of a Python `Trajectory`, shape-checked, copied out.
+fn attr_u8(traj: &Bound<'_, PyAny>, name: &str, want: &[Option<usize>]) -> PyResult<Vec<u8>> {
+    let obj = traj.getattr(name)?;
+    let arr = obj.cast::<PyUntypedArray>().map_err(|_| {
+        ShapeError::new_err(format!("`trajectory.{name}`: expected a uint8 array, got {}", type_name(&obj)))
+    })?;
+    if !arr.dtype().is_equiv_to(&dtype::<u8>(traj.py())) {
+        return Err(ShapeError::new_err(format!("`trajectory.{name}`: expected dtype uint8")));
+    }
+    check_shape(name, arr.shape(), want)?;
+    Ok(obj.cast::<PyArrayDyn<u8>>()?.to_owned_array().iter().copied().collect())
 }
 
 /// The per-environment collision statistics of `trajectory.contacts` (what the metrics read),

@@ -91,6 +91,8 @@ pub struct StepOut<const NU: usize> {
     pub u: SVector<f64, NU>,
     /// How the input was obtained.
     pub status: ControlStatus,
+    /// The controller's branch code ([`Controller::mode`]) for this step (0 when halted).
+    pub mode: u8,
     /// Set on the step at which the environment was halted.
     pub halt: Option<Error>,
 }
@@ -211,6 +213,7 @@ where
             x: Vec::with_capacity((recorded + 1) * n * NX),
             u: vec![0.0; recorded * n * NU],
             status: vec![0; recorded * n],
+            mode: vec![0; recorded * n],
             err: Vec::with_capacity((recorded + 1) * n * 2),
             reference: Vec::with_capacity((recorded + 1) * 2),
             state_names: info.state_names.iter().map(|s| s.to_string()).collect(),
@@ -223,11 +226,13 @@ where
         // Scratch reused across blocks: last inputs, statuses and new halts of a block.
         let mut u_buf = vec![0.0; n * NU];
         let mut s_buf = vec![0u8; n];
+        // Lane kernels never write modes: they run feedback linearisation only, whose mode is 0.
+        let mut m_buf = vec![0u8; n];
         let mut halts: Vec<Option<(usize, Error)>> = vec![None; n];
         let mut done = 0;
         while done < steps {
             let block = stride.min(steps - done);
-            self.advance(block, &mut u_buf, &mut s_buf, &mut halts);
+            self.advance(block, &mut u_buf, &mut s_buf, &mut m_buf, &mut halts);
             for (env, h) in halts.iter_mut().enumerate() {
                 if let Some((step, e)) = h.take() {
                     traj.halts.push(Halt { env, step, reason: e.to_string() });
@@ -238,6 +243,7 @@ where
                 let row = done / stride - 1;
                 traj.u[row * n * NU..(row + 1) * n * NU].copy_from_slice(&u_buf);
                 traj.status[row * n..(row + 1) * n].copy_from_slice(&s_buf);
+                traj.mode[row * n..(row + 1) * n].copy_from_slice(&m_buf);
                 self.record_state(&mut traj);
             }
         }
@@ -298,6 +304,7 @@ where
         block: usize,
         u_buf: &mut [f64],
         s_buf: &mut [u8],
+        m_buf: &mut [u8],
         halts: &mut [Option<(usize, Error)>],
     ) {
         let k0 = self.step;
@@ -307,9 +314,12 @@ where
         let lanes = if obstacles.is_some() { None } else { self.lanes.as_ref() };
         type Chunk<'c, C, const NX: usize> = (
             usize,
-            (((&'c mut [Env<C, NX>], &'c mut [f64]), &'c mut [u8]), &'c mut [Option<(usize, Error)>]),
+            (
+                (((&'c mut [Env<C, NX>], &'c mut [f64]), &'c mut [u8]), &'c mut [u8]),
+                &'c mut [Option<(usize, Error)>],
+            ),
         );
-        let work = |(chunk, (((envs, us), ss), hs)): Chunk<'_, C, NX>| {
+        let work = |(chunk, ((((envs, us), ss), ms), hs)): Chunk<'_, C, NX>| {
             if let Some(kernel) = lanes {
                 let out = kernels::ChunkOut { u: us, status: ss, halts: hs };
                 kernel.run_chunk::<P, C, R, NX, NU>(kernels::ChunkJob {
@@ -340,6 +350,7 @@ where
                     if last {
                         us[i * NU..(i + 1) * NU].copy_from_slice(out.u.as_slice());
                         ss[i] = out.status.code();
+                        ms[i] = out.mode;
                     }
                 }
             }
@@ -349,6 +360,7 @@ where
                 .par_chunks_mut(CHUNK)
                 .zip(u_buf.par_chunks_mut(CHUNK * NU))
                 .zip(s_buf.par_chunks_mut(CHUNK))
+                .zip(m_buf.par_chunks_mut(CHUNK))
                 .zip(halts.par_chunks_mut(CHUNK))
                 .enumerate()
                 .for_each(work);
@@ -357,6 +369,7 @@ where
                 .chunks_mut(CHUNK)
                 .zip(u_buf.chunks_mut(CHUNK * NU))
                 .zip(s_buf.chunks_mut(CHUNK))
+                .zip(m_buf.chunks_mut(CHUNK))
                 .zip(halts.chunks_mut(CHUNK))
                 .enumerate()
                 .for_each(work);
@@ -413,7 +426,7 @@ where
     C: Controller<f64, NX, NU>,
     R: Reference<f64>,
 {
-    let halted = StepOut { u: SVector::zeros(), status: ControlStatus::Halted, halt: None };
+    let halted = StepOut { u: SVector::zeros(), status: ControlStatus::Halted, mode: 0, halt: None };
     if env.halted {
         return halted;
     }
@@ -426,22 +439,24 @@ where
         }
     };
     let (u, status) = apply_plant_limits(plant, &cmd);
+    let mode = env.controller.mode();
     let next = settings.integrator.step_unchecked(plant, t, &env.x, &u, settings.dt);
     if !all_finite(&next) {
         env.halted = true;
         return StepOut {
             u,
             status: ControlStatus::Halted,
+            mode,
             halt: Some(Error::NonFinite { field: "next state" }),
         };
     }
     if let Err(e) = plant.check_state(&next) {
         // The state left the plant's valid domain: freeze the last valid state.
         env.halted = true;
-        return StepOut { u, status: ControlStatus::Halted, halt: Some(e) };
+        return StepOut { u, status: ControlStatus::Halted, mode, halt: Some(e) };
     }
     env.x = next;
-    StepOut { u, status, halt: None }
+    StepOut { u, status, mode, halt: None }
 }
 
 /// The plant's own saturation of a command: the clipped input, and its status

@@ -3,7 +3,7 @@
 /// A recorded rollout of `n_envs` environments over `steps` steps, every `stride`-th step kept.
 ///
 /// Flat, C-order buffers (batch-first inside each time slice):
-/// `t (T+1)`, `x (T+1, N, nx)`, `u (T, N, nu)`, `status (T, N)`, `err (T+1, N, 2)` where
+/// `t (T+1)`, `x (T+1, N, nx)`, `u (T, N, nu)`, `status (T, N)`, `mode (T, N)`, `err (T+1, N, 2)` where
 /// `T` is the number of recorded steps. `err` is the tracking error `r(t) − p` of the point each
 /// controller tracks ([`nonholo::control::Controller::tracked_point`]); `reference (T+1, 2)` is the
 /// reference position. Input `u[k]` is the one applied over `[t[k], t[k+1])`.
@@ -25,6 +25,9 @@ pub struct Trajectory {
     pub u: Vec<f64>,
     /// Control status codes ([`nonholo::control::ControlStatus`]), `T · N`.
     pub status: Vec<u8>,
+    /// Controller branch codes ([`nonholo::control::Controller::mode`], e.g. a supervisor's
+    /// TRACK/AVOID), `T · N`; all 0 for single-law controllers.
+    pub mode: Vec<u8>,
     /// Tracking errors `r − p`, `(T+1) · N · 2`.
     pub err: Vec<f64>,
     /// Reference positions, `(T+1) · 2`.

@@ -296,3 +296,76 @@ fn obstacles_take_the_scalar_step_with_the_same_dynamics() {
     assert!(a.contacts.is_none() && b.contacts.is_some());
     assert_same_bits(&a, &Trajectory { contacts: None, ..b }, "obstacle checks vs lanes");
 }
+
+/// A law whose mode says on which side of `x = 0` the robot was when it was evaluated, and a
+/// plant domain that ends at `y = -1.5`: the recorded modes and the domain halt are checked
+/// against an independent reading of the recorded states.
+#[derive(Clone)]
+struct SideFl {
+    inner: FeedbackLinearization<f64>,
+    side: u8,
+}
+
+impl Controller<f64, 3, 2> for SideFl {
+    fn control(&mut self, ctx: &Context<'_, f64, 3>) -> nonholo::error::Result<Command<f64, 2>> {
+        self.side = u8::from(ctx.x[0] > 0.0);
+        self.inner.control(ctx)
+    }
+
+    fn mode(&self) -> u8 {
+        self.side
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Fenced(Unicycle<f64>);
+
+impl Dynamics<f64, 3, 2> for Fenced {
+    fn derivative(&self, t: f64, x: &Vector3<f64>, u: &Vector2<f64>) -> Vector3<f64> {
+        self.0.derivative(t, x, u)
+    }
+    fn info(&self) -> nonholo::models::ModelInfo<3, 2> {
+        self.0.info()
+    }
+    fn saturate(&self, u: &Vector2<f64>) -> (Vector2<f64>, bool) {
+        self.0.saturate(u)
+    }
+    fn check_state(&self, x: &Vector3<f64>) -> nonholo::error::Result<()> {
+        if x[1] < -1.5 {
+            Err(nonholo::error::Error::Singular { what: "left the fenced domain y >= -1.5" })
+        } else {
+            Ok(())
+        }
+    }
+}
+
+#[test]
+fn modes_are_recorded_and_leaving_the_domain_halts() {
+    let (model, ctrl, circle) = setup();
+    let x0 = starts(40);
+    let law = SideFl { inner: ctrl, side: 0 };
+    let s = SimSettings { parallel: false, ..SimSettings::default() };
+    let tr = BatchSim::new(Fenced(model), law, circle, &x0, s).unwrap().rollout(600, 1).unwrap();
+    let n = x0.len();
+    let halted: Vec<usize> = tr.halts.iter().map(|h| h.env).collect();
+    assert!(!halted.is_empty() && halted.len() < n, "some, not all, robots must leave the domain");
+    for h in &tr.halts {
+        assert!(h.reason.contains("fenced"), "{}", h.reason);
+    }
+    let mut ones = 0;
+    for k in 0..tr.steps() {
+        for i in 0..n {
+            let x = tr.x[(k * n + i) * 3];
+            let status = tr.status[k * n + i];
+            if status == ControlStatus::Halted.code() {
+                assert!(halted.contains(&i));
+                continue;
+            }
+            assert!(tr.x[(k * n + i) * 3 + 1] >= -1.5, "a recorded state lies outside the domain");
+            let want = u8::from(x > 0.0);
+            assert_eq!(tr.mode[k * n + i], want, "env {i} step {k}");
+            ones += usize::from(want);
+        }
+    }
+    assert!(ones > 0, "both modes must occur");
+}
