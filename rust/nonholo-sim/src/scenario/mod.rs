@@ -59,7 +59,7 @@ use std::path::Path;
 
 use nonholo::error::check_positive;
 use nonholo::integrate::Integrator;
-use nonholo::math::Vector3;
+use nonholo::math::SVector;
 
 pub use builtin::builtin_scenarios;
 pub use error::ScenarioError;
@@ -212,12 +212,15 @@ impl Scenario {
             return Err(ScenarioError::invalid("robot_radius", "must be >= 0"));
         }
         let obstacles = obstacles::build_field(&self.obstacles)?;
-        Ok(run::Built { plant, reference, controllers, x0, steps, obstacles })
+        let system = run::System::Planar { plant, controllers, x0 };
+        Ok(run::Built { system, reference, steps, obstacles })
     }
 
-    /// The rows of `initial.states` as plant states, checked for length and finiteness.
-    fn initial_states(&self) -> Result<Vec<Vector3<f64>>, ScenarioError> {
+    /// The rows of `initial.states` as plant states of `NX` components, checked for length
+    /// (the plant's [`PlantSpec::state_names`]) and finiteness.
+    fn initial_states<const NX: usize>(&self) -> Result<Vec<SVector<f64, NX>>, ScenarioError> {
         let names = self.plant.state_names();
+        debug_assert_eq!(names.len(), NX, "state_names must match the plant's state size");
         if self.initial.states.is_empty() {
             return Err(ScenarioError::invalid("initial.states", "at least one start state is required"));
         }
@@ -226,7 +229,7 @@ impl Scenario {
             .iter()
             .enumerate()
             .map(|(i, row)| {
-                if row.len() != names.len() {
+                if row.len() != NX {
                     return Err(ScenarioError::invalid(
                         format!("initial.states[{i}]"),
                         format!(
@@ -244,7 +247,7 @@ impl Scenario {
                         "must be finite (got NaN or infinity)",
                     ));
                 }
-                Ok(Vector3::new(row[0], row[1], row[2]))
+                Ok(SVector::from_column_slice(row))
             })
             .collect()
     }

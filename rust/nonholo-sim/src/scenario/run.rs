@@ -1,13 +1,16 @@
 //! The runner: one [`BatchSim`] per controller over all robots, then metrics per robot.
 
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
-use nonholo::math::Vector3;
+use nonholo::control::Controller;
+use nonholo::math::{SVector, Vector3};
+use nonholo::models::Dynamics;
 use nonholo::obstacles::ObstacleField;
 use nonholo::reference::AnyReference;
 use serde::Serialize;
 
-use crate::batch::BatchSim;
+use crate::batch::{BatchSim, SimSettings};
 use crate::metrics::batch_metrics;
 use crate::scenario::{Scenario, ScenarioError};
 use crate::systems::{PlanarController, PlanarPlant};
@@ -15,12 +18,50 @@ use crate::trajectory::Trajectory;
 
 /// The core objects of a validated scenario.
 pub(crate) struct Built {
-    pub(crate) plant: PlanarPlant,
+    pub(crate) system: System,
     pub(crate) reference: AnyReference<f64>,
-    pub(crate) controllers: Vec<PlanarController>,
-    pub(crate) x0: Vec<Vector3<f64>>,
     pub(crate) steps: usize,
     pub(crate) obstacles: ObstacleField,
+}
+
+/// The simulated plant, one controller per `[[controllers]]` entry and the start states, for
+/// each family of plants (their state and input sizes differ).
+pub(crate) enum System {
+    /// Unicycle / differential drive: state `[x, y, θ]`, input `[v, ω]`.
+    Planar { plant: PlanarPlant, controllers: Vec<PlanarController>, x0: Vec<Vector3<f64>> },
+}
+
+impl System {
+    /// Number of robots.
+    fn robots(&self) -> usize {
+        match self {
+            Self::Planar { x0, .. } => x0.len(),
+        }
+    }
+}
+
+/// One [`BatchSim`] rollout per controller over all start states, with the obstacle monitor.
+fn rollout_each<P, C, const NX: usize, const NU: usize>(
+    plant: P,
+    controllers: Vec<C>,
+    x0: &[SVector<f64, NX>],
+    reference: &AnyReference<f64>,
+    settings: SimSettings,
+    monitor: (&Arc<ObstacleField>, f64),
+    steps: usize,
+) -> nonholo::error::Result<Vec<Trajectory>>
+where
+    P: Dynamics<f64, NX, NU> + Clone + Sync + 'static,
+    C: Controller<f64, NX, NU> + Clone + Send + 'static,
+{
+    controllers
+        .into_iter()
+        .map(|controller| {
+            BatchSim::new(plant.clone(), controller, reference.clone(), x0, settings)
+                .and_then(|sim| sim.with_obstacles(monitor.0.clone(), monitor.1))
+                .and_then(|mut sim| sim.rollout(steps, 1))
+        })
+        .collect()
 }
 
 /// The metrics of one controller on one robot.
@@ -103,14 +144,19 @@ impl Scenario {
     pub fn run(&self) -> Result<ScenarioResult, ScenarioError> {
         let built = self.build()?;
         let settings = self.sim_settings();
-        let mut runs = Vec::with_capacity(self.controllers.len() * built.x0.len());
+        let field = Arc::new(built.obstacles.clone());
+        let monitor = (&field, self.robot_radius);
+        let (reference, steps) = (&built.reference, built.steps);
+        let robots = built.system.robots();
+        let trajs = match built.system {
+            System::Planar { plant, controllers, ref x0 } => {
+                rollout_each(plant, controllers, x0, reference, settings, monitor, steps)
+            }
+        }
+        .map_err(ScenarioError::core(""))?;
+        let mut runs = Vec::with_capacity(self.controllers.len() * robots);
         let mut trajectories = Vec::with_capacity(self.controllers.len());
-        let field = std::sync::Arc::new(built.obstacles.clone());
-        for (spec, controller) in self.controllers.iter().zip(built.controllers) {
-            let traj = BatchSim::new(built.plant, controller, built.reference.clone(), &built.x0, settings)
-                .and_then(|sim| sim.with_obstacles(field.clone(), self.robot_radius))
-                .and_then(|mut sim| sim.rollout(built.steps, 1))
-                .map_err(ScenarioError::core(""))?;
+        for (spec, traj) in self.controllers.iter().zip(trajs) {
             for (robot, metrics) in batch_metrics(&traj, &self.metrics).into_iter().enumerate() {
                 runs.push(RunResult {
                     controller: spec.name.clone(),
