@@ -1,4 +1,5 @@
-"""Matplotlib figures of scenario results: Cartesian paths, tracking errors, inputs.
+"""Matplotlib figures of scenario results: Cartesian paths, tracking errors, inputs, controller
+modes, and 2-D slices of an explicit-MPC partition.
 
 matplotlib is an optional dependency (``pip install nonholo[plot]``) and is imported lazily,
 inside the functions, through the object-oriented API with the Agg canvas: nothing here touches
@@ -7,6 +8,11 @@ pyplot's global state or the user's backend, and every figure is released once s
 A figure is built from *layers*, plain functions ``draw_*(ax, ...)`` that add one kind of artist
 to an axes (reference, robot paths, start markers, obstacles). A new overlay is one more
 ``draw_*`` function and one call in the ``plot_*`` function that composes the figure.
+
+Trajectories whose controller switches modes (``Trajectory.mode``, e.g. the MPC + APF supervisor
+of spec mpc-apf.md §12: 0 = TRACK with the explicit law, 1 = TRACK with the online-QP fallback,
+2 = AVOID) get the mode intervals shaded on the error and input plots and a mode timeline
+(:func:`plot_modes`).
 """
 
 from __future__ import annotations
@@ -19,22 +25,34 @@ from typing import Any
 
 import numpy as np
 
-from .errors import NonholoError
+from .errors import NonholoError, ParameterError, ShapeError
 
 __all__ = [
+    "ERROR_AXES",
+    "INPUT_UNITS",
+    "MODE_COLORS",
+    "MODE_NAMES",
+    "STATE_UNITS",
     "MissingPlotDependency",
     "Series",
+    "draw_mode_spans",
     "draw_obstacles",
     "draw_reference",
     "draw_robot_paths",
     "draw_start_markers",
     "input_unit",
+    "mode_intervals",
+    "modes_vary",
+    "partition_slice_labels",
     "plot_errors",
     "plot_inputs",
+    "plot_modes",
+    "plot_partition_slice",
     "plot_paths",
     "save_scenario_plots",
     "series",
     "slug",
+    "state_unit",
 ]
 
 
@@ -60,7 +78,35 @@ INPUT_UNITS: dict[str, str] = {
     "tau_2": "N·m",
     "tau_x": "N·m",
     "tau_y": "N·m",
+    # spherical robot (spec spherical.md §2): pendulum torques of the β and φ channels, and the
+    # rates that are the inputs of its kinematic-only mode
+    "tau_beta": "N·m",
+    "tau_phi": "N·m",
+    "beta_dot": "rad/s",
+    "phi_dot": "rad/s",
 }
+
+#: Units of common state names (unicycle pose, spherical-robot configuration and rates).
+STATE_UNITS: dict[str, str] = {
+    "x": "m",
+    "y": "m",
+    "theta": "rad",
+    "v": "m/s",
+    "omega": "rad/s",
+    "psi": "rad",
+    "beta": "rad",
+    "phi": "rad",
+    "beta_dot": "rad/s",
+    "phi_dot": "rad/s",
+}
+
+#: Names of the mode codes of ``Trajectory.mode`` for the MPC + APF supervisor (spec mpc-apf.md §12).
+MODE_NAMES: dict[int, str] = {0: "TRACK explicit", 1: "TRACK fallback QP", 2: "AVOID"}
+
+#: Shading colour per mode code; other codes cycle through ``C3``... .
+MODE_COLORS: dict[int, str] = {0: "tab:green", 1: "tab:orange", 2: "tab:red"}
+
+_MODE_ALPHA = {0: 0.08}  # TRACK explicit is the normal case: barely tinted
 
 _LINESTYLES = ("-", "--", "-.", ":")
 
@@ -110,6 +156,11 @@ def input_unit(name: str, traj: Any = None) -> str:
         if unit:
             return str(unit)
     return INPUT_UNITS.get(name, INPUT_UNITS.get(name.lower(), ""))
+
+
+def state_unit(name: str) -> str:
+    """Unit of state ``name`` from :data:`STATE_UNITS` (empty if unknown)."""
+    return STATE_UNITS.get(name, STATE_UNITS.get(name.lower(), ""))
 
 
 def _with_unit(label: str, unit: str) -> str:
@@ -255,6 +306,95 @@ def draw_obstacles(ax: Any, obstacles: Iterable[Any] | None, times: Sequence[flo
             ax.add_patch(patch)
 
 
+def mode_intervals(t: np.ndarray, mode: np.ndarray) -> list[tuple[float, float, int]]:
+    """Maximal intervals of constant mode as ``(t_start, t_end, code)``.
+
+    ``mode[k]`` holds over ``[t[k], t[k+1])``, like an input, so ``t`` has one sample more.
+    """
+    t = np.asarray(t, dtype=float)
+    mode = np.asarray(mode).astype(int).ravel()
+    if mode.size == 0:
+        return []
+    edges = np.flatnonzero(np.diff(mode)) + 1  # first step of every new mode
+    starts = np.concatenate([[0], edges])
+    ends = np.concatenate([edges, [mode.size]])
+    return [(float(t[a]), float(t[b]), int(mode[a])) for a, b in zip(starts, ends)]
+
+
+def _mode_color(code: int) -> str:
+    return MODE_COLORS.get(code, f"C{(code + 1) % 10}")
+
+
+def _mode_name(code: int, names: Mapping[int, str] | None) -> str:
+    return (names or MODE_NAMES).get(code, f"mode {code}")
+
+
+def draw_mode_spans(
+    ax: Any,
+    t: np.ndarray,
+    mode: np.ndarray,
+    *,
+    ymin: float = 0.0,
+    ymax: float = 1.0,
+    names: Mapping[int, str] | None = None,
+    labelled: set[int] | None = None,
+) -> None:
+    """Shades each constant-mode interval of ``mode`` over ``t`` between the axes fractions ``ymin``
+    and ``ymax``, in the colour of its code (:data:`MODE_COLORS`), behind the data.
+
+    A code is given a legend label (its :data:`MODE_NAMES` name) the first time it is drawn; pass
+    the same ``labelled`` set to several calls on one axes to label each code once.
+    """
+    labelled = set() if labelled is None else labelled
+    for t0, t1, code in mode_intervals(t, mode):
+        label = None if code in labelled else _mode_name(code, names)
+        labelled.add(code)
+        ax.axvspan(
+            t0,
+            t1,
+            ymin=ymin,
+            ymax=ymax,
+            color=_mode_color(code),
+            alpha=_MODE_ALPHA.get(code, 0.18),
+            linewidth=0,
+            label=label,
+            zorder=0,
+        )
+
+
+def _mode_series(items: Sequence[Series]) -> list[Series]:
+    """The series whose trajectory has a non-zero mode for its robot."""
+    out = []
+    for s in items:
+        mode = getattr(s.traj, "mode", None)
+        if mode is not None and np.any(np.asarray(mode)[:, s.robot] != 0):
+            out.append(s)
+    return out
+
+
+def _shade_modes(ax: Any, items: Sequence[Series], *, label: bool) -> None:
+    """Mode shading of every series with modes: full height for one, else one strip per series
+    along the bottom of the axes (5 % of its height each)."""
+    moded = _mode_series(items)
+    labelled: set[int] = set() if label else set(range(256))  # uint8 codes: all taken = no labels
+    for j, s in enumerate(moded):
+        lo, hi = (0.0, 1.0) if len(moded) == 1 else (0.05 * j, 0.05 * (j + 1))
+        mode = np.asarray(s.traj.mode)[:, s.robot]
+        draw_mode_spans(ax, np.asarray(s.traj.t), mode, ymin=lo, ymax=hi, labelled=labelled)
+
+
+def modes_vary(result: Any) -> bool:
+    """Whether some robot of some trajectory of ``result`` changes mode during its run."""
+    for traj in result.trajectories.values():
+        mode = getattr(traj, "mode", None)
+        if mode is None:
+            continue
+        mode = np.asarray(mode)
+        if mode.size and np.any(mode != mode[:1]):
+            return True
+    return False
+
+
 # --- figures ------------------------------------------------------------------------------
 
 
@@ -283,10 +423,11 @@ def plot_paths(
 
 
 def plot_errors(result: Any, path: str | Path, *, dpi: int = 120) -> Path:
-    """Tracking errors e_x and e_y (r − p) against time, one panel each."""
+    """Tracking errors e_x and e_y (r − p) against time, one panel each; controller modes shaded."""
     items = series(result)
     fig, axes = _new_figure(2, 1, figsize=(7.0, 5.2), sharex=True)
     for axis, (ax, name) in enumerate(zip(axes, ("e_x", "e_y"))):
+        _shade_modes(ax, items, label=axis == 0)
         for s in items:
             t = np.asarray(s.traj.t)
             e = np.asarray(s.traj.err)[:, s.robot, axis]
@@ -311,11 +452,13 @@ def _input_names(items: Sequence[Series]) -> list[str]:
 
 
 def plot_inputs(result: Any, path: str | Path, *, dpi: int = 120) -> Path:
-    """Inputs against time, one panel per input name (zero-order hold, as applied)."""
+    """Inputs against time, one panel per input name (zero-order hold, as applied), with units
+    (:func:`input_unit`); controller modes shaded."""
     items = series(result)
     names = _input_names(items)
     fig, axes = _new_figure(max(len(names), 1), 1, figsize=(7.0, 1.2 + 2.0 * max(len(names), 1)), sharex=True)
-    for ax, name in zip(axes, names):
+    for i, (ax, name) in enumerate(zip(axes, names)):
+        _shade_modes(ax, items, label=i == 0)
         unit = ""
         for s in items:
             traj_names = list(getattr(s.traj, "input_names", None) or [])
@@ -344,18 +487,186 @@ def plot_inputs(result: Any, path: str | Path, *, dpi: int = 120) -> Path:
     return _save(fig, path, dpi)
 
 
+def plot_modes(
+    result: Any, path: str | Path, *, names: Mapping[int, str] | None = None, dpi: int = 120
+) -> Path:
+    """The controller mode of every (controller, robot) against time, as a staircase over shaded
+    mode bands, y ticks named by ``names`` (default :data:`MODE_NAMES`)."""
+    items = [s for s in series(result) if getattr(s.traj, "mode", None) is not None]
+    fig, (ax,) = _new_figure(figsize=(7.0, 1.6 + 0.25 * max(len(items), 1)))
+    codes: set[int] = set()
+    for j, s in enumerate(items):
+        mode = np.asarray(s.traj.mode)[:, s.robot].astype(float)
+        t = np.asarray(s.traj.t)
+        codes.update(int(c) for c in np.unique(mode))
+        offset = 0.08 * (j - (len(items) - 1) / 2)  # overlapping staircases stay distinguishable
+        ax.stairs(
+            mode + offset,
+            t[: len(mode) + 1],
+            baseline=None,
+            color=s.color,
+            linestyle=s.linestyle,
+            linewidth=1.4,
+            label=s.label,
+        )
+    for code in sorted(codes):
+        ax.axhspan(code - 0.4, code + 0.4, color=_mode_color(code), alpha=0.12, linewidth=0, zorder=0)
+    ax.set_yticks(sorted(codes), [_mode_name(c, names) for c in sorted(codes)])
+    ax.set_ylim(min(codes, default=0) - 0.5, max(codes, default=0) + 0.5)
+    ax.set_xlabel("t [s]")
+    ax.set_title(f"{result.name}: controller mode")
+    ax.grid(True, axis="x", alpha=0.3)
+    if len(items) > 1:
+        ax.legend(loc="best", fontsize="small")
+    return _save(fig, path, dpi)
+
+
 def save_scenario_plots(
     result: Any, out_dir: str | Path, *, stem: str | None = None, dpi: int = 120
 ) -> dict[str, Path]:
-    """Writes ``<stem>_paths.png``, ``<stem>_errors.png`` and ``<stem>_inputs.png`` into ``out_dir``.
+    """Writes ``<stem>_paths.png``, ``<stem>_errors.png``, ``<stem>_inputs.png`` and, when the
+    controller mode varies (:func:`modes_vary`), ``<stem>_modes.png`` into ``out_dir``.
 
-    Returns the written files keyed by ``"paths"``, ``"errors"``, ``"inputs"``.
+    Returns the written files keyed by ``"paths"``, ``"errors"``, ``"inputs"`` (and ``"modes"``).
     """
     out = Path(out_dir)
     stem = stem or slug(result.name)
     obstacles = getattr(result, "obstacles", None)
-    return {
+    files = {
         "paths": plot_paths(result, out / f"{stem}_paths.png", obstacles=obstacles, dpi=dpi),
         "errors": plot_errors(result, out / f"{stem}_errors.png", dpi=dpi),
         "inputs": plot_inputs(result, out / f"{stem}_inputs.png", dpi=dpi),
     }
+    if modes_vary(result):
+        files["modes"] = plot_modes(result, out / f"{stem}_modes.png", dpi=dpi)
+    return files
+
+
+# --- explicit-MPC partitions (spec mpc-apf.md §10) ---------------------------------------
+
+#: Axis labels of the error coordinates e = (e₁, e₂, e₃) of the explicit MPC (spec mpc-apf.md §8.1).
+ERROR_AXES: tuple[str, ...] = ("e₁ [m]", "e₂ [m]", "e₃ [rad]")
+
+
+def _region_color(i: int) -> tuple[float, float, float]:
+    """A distinct colour per region index (tab20, tab20b, tab20c: 60 colours, then repeating)."""
+    from matplotlib import colormaps
+
+    maps = ("tab20", "tab20b", "tab20c")
+    cmap = colormaps[maps[(i // 20) % 3]]
+    r, g, b, _ = cmap(i % 20)  # an integer indexes the 20-entry table directly
+    return float(r), float(g), float(b)
+
+
+def partition_slice_labels(
+    regions_H: Sequence[Any],
+    regions_k: Sequence[Any],
+    box_lo: Sequence[float],
+    box_hi: Sequence[float],
+    fixed_axis: int,
+    fixed_value: float,
+    *,
+    resolution: int = 200,
+    tol: float = 1e-9,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The region of every point of a grid on a 2-D slice of a polyhedral partition of ℝ³.
+
+    Region ``i`` is ``{x : H_i x ≤ k_i}`` (``H_i (m_i, 3)``, ``k_i (m_i,)``), tested with slack
+    ``tol``. The slice fixes coordinate ``fixed_axis`` to ``fixed_value``; the two free axes (in
+    increasing order) are sampled at the centres of a ``resolution × resolution`` grid of cells
+    covering ``[box_lo, box_hi]``. Returns ``(a, b, labels)``: the free-axis coordinates ``a``,
+    ``b`` ``(resolution,)`` and ``labels (resolution, resolution)`` int, ``labels[j, i]`` = index
+    of the *first* region containing ``(a[i], b[j])`` or ``-1`` if none.
+
+    Raises :class:`ShapeError` for mis-shaped regions or box and :class:`ParameterError` for a bad
+    axis, an empty box, a fixed value outside it or a non-positive resolution.
+    """
+    lo = np.asarray(box_lo, dtype=float)
+    hi = np.asarray(box_hi, dtype=float)
+    if lo.shape != (3,) or hi.shape != (3,):
+        raise ShapeError(f"`box_lo`, `box_hi`: expected shape (3,), got {lo.shape} and {hi.shape}")
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo < hi)):
+        raise ParameterError("`box_lo`, `box_hi`: expected finite bounds with box_lo < box_hi")
+    if fixed_axis not in (0, 1, 2):
+        raise ParameterError(f"`fixed_axis`: expected 0, 1 or 2, got {fixed_axis!r}")
+    if not (np.isfinite(fixed_value) and lo[fixed_axis] <= fixed_value <= hi[fixed_axis]):
+        raise ParameterError(
+            f"`fixed_value`: expected a value in [{lo[fixed_axis]}, {hi[fixed_axis]}], got {fixed_value!r}"
+        )
+    if int(resolution) < 1:
+        raise ParameterError(f"`resolution`: expected a positive integer, got {resolution!r}")
+    if len(regions_H) != len(regions_k):
+        raise ShapeError(f"`regions_k`: expected {len(regions_H)} arrays (one per H), got {len(regions_k)}")
+    free = [i for i in range(3) if i != fixed_axis]
+    n = int(resolution)
+    axes = [lo[i] + (np.arange(n) + 0.5) * (hi[i] - lo[i]) / n for i in free]
+    bb, aa = np.meshgrid(axes[1], axes[0], indexing="ij")  # (n_b, n_a), row j = b[j]
+    points = np.empty((3, aa.size))
+    points[free[0]] = aa.ravel()
+    points[free[1]] = bb.ravel()
+    points[fixed_axis] = fixed_value
+    labels = np.full(aa.size, -1, dtype=int)
+    for i, (H, k) in enumerate(zip(regions_H, regions_k)):
+        H = np.asarray(H, dtype=float)
+        k = np.asarray(k, dtype=float)
+        if H.ndim != 2 or H.shape[1] != 3 or k.shape != (H.shape[0],):
+            raise ShapeError(f"region {i}: expected H (m, 3) and k (m,), got {H.shape} and {k.shape}")
+        inside = np.all(H @ points <= k[:, None] + tol, axis=0)
+        labels[(labels < 0) & inside] = i
+    return axes[0], axes[1], labels.reshape(aa.shape)
+
+
+def plot_partition_slice(
+    regions_H: Sequence[Any],
+    regions_k: Sequence[Any],
+    box_lo: Sequence[float],
+    box_hi: Sequence[float],
+    fixed_axis: int,
+    fixed_value: float,
+    path: str | Path,
+    *,
+    resolution: int = 300,
+    annotate: bool = True,
+    title: str | None = None,
+    tol: float = 1e-9,
+    dpi: int = 120,
+) -> Path:
+    """A 2-D slice of an explicit-MPC partition, each grid point coloured by its region.
+
+    The grid and the region test are :func:`partition_slice_labels`'s (the first region that
+    contains a point wins; white = no region: outside the explored set or a gap). Axes are
+    labelled e₁, e₂, e₃ (:data:`ERROR_AXES`); with ``annotate``, each region visible on the slice
+    is numbered at the centroid of its grid points. Colours: :func:`_region_color` of the index.
+    """
+    a, b, labels = partition_slice_labels(
+        regions_H, regions_k, box_lo, box_hi, fixed_axis, fixed_value, resolution=resolution, tol=tol
+    )
+    image = np.ones((*labels.shape, 3))
+    visible = [int(i) for i in np.unique(labels) if i >= 0]
+    for i in visible:
+        image[labels == i] = _region_color(i)
+    free = [i for i in range(3) if i != fixed_axis]
+    lo, hi = np.asarray(box_lo, dtype=float), np.asarray(box_hi, dtype=float)
+    fig, (ax,) = _new_figure(figsize=(6.0, 5.2))
+    ax.imshow(
+        image,
+        origin="lower",
+        extent=(lo[free[0]], hi[free[0]], lo[free[1]], hi[free[1]]),
+        interpolation="nearest",
+        aspect="auto",
+    )
+    if annotate:
+        for i in visible:
+            rows, cols = np.nonzero(labels == i)
+            centre = (float(a[cols].mean()), float(b[rows].mean()))
+            ax.text(*centre, str(i), ha="center", va="center", fontsize="x-small")
+    ax.set_xlabel(ERROR_AXES[free[0]])
+    ax.set_ylabel(ERROR_AXES[free[1]])
+    uncovered = float(np.mean(labels < 0))
+    fixed = ERROR_AXES[fixed_axis].split(" ")[0]
+    ax.set_title(
+        title
+        or f"explicit MPC partition, slice {fixed} = {fixed_value:g}: {len(visible)} of {len(regions_H)} "
+        f"regions, {100 * uncovered:.1f} % uncovered"
+    )
+    return _save(fig, path, dpi)

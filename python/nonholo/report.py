@@ -5,6 +5,14 @@ and raw cells), ``render_markdown`` / ``render_text`` format them (numbers to 4 
 digits), and :func:`write_report` writes ``report.md``, ``results.json`` and the figures of
 :mod:`nonholo.plotting`. Everything works on any object with the ``ScenarioResult`` attributes
 (``name``, ``description``, ``runs``, ``trajectories``, ``to_json``).
+
+Spherical-robot scenarios (``spherical-*``, controllers labelled ``"FLC"`` and ``"MPC"``) get
+the layout of the paper they reproduce (Keymasi-Khalaji et al., *Sci. Rep.* 15:13859, 2025;
+spec ``spherical.md`` §8): :func:`paper_table` per robot with the paper's own Table 3–5 below it
+(numbers in :mod:`nonholo.paper`), :func:`reference_table` against the spec's §10.1 reference run,
+and :func:`claims_table` / :func:`claims_summary`, which test the paper's four claims on the
+measured numbers. Scenarios whose controller switches modes (the MPC + APF supervisor) get
+:func:`mode_table`.
 """
 
 from __future__ import annotations
@@ -16,13 +24,27 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Union
 
+import numpy as np
+
 __all__ = [
+    "CLAIMS",
+    "ClaimCheck",
     "Table",
+    "check_claims",
+    "claims_markdown",
+    "claims_summary",
+    "claims_table",
     "error_table",
     "fmt",
+    "has_paper_layout",
     "input_names",
     "input_table",
+    "is_spherical",
+    "mode_table",
     "overview_table",
+    "paper_run",
+    "paper_table",
+    "reference_table",
     "render_markdown",
     "render_report",
     "render_text",
@@ -325,13 +347,395 @@ def _seed(result: Any) -> Any:
     return seed
 
 
+# --- the spherical-robot paper (spec spherical.md §8) -------------------------------------
+
+#: Controller labels of the spherical scenarios and the controller kind accepted for each when a
+#: result labels them differently: FLC = feedback linearisation (spec §3.2), MPC = the Taylor-series
+#: predictive law (§3.1), both with the torque law of §4.
+PAPER_CONTROLLERS: Mapping[str, str] = {"FLC": "spherical_fl", "MPC": "taylor_predictive"}
+
+#: The paper's eight columns as (controller label, metric suffix): τ₁ = τ_β (``tau_beta``) and
+#: τ₂ = τ_φ (``tau_phi``) by convention — the paper's own torque order is unknown (spec §8).
+PAPER_CELLS: tuple[tuple[str, str], ...] = (
+    ("FLC", "ex"),
+    ("FLC", "ey"),
+    ("MPC", "ex"),
+    ("MPC", "ey"),
+    ("FLC", "tau_beta"),
+    ("FLC", "tau_phi"),
+    ("MPC", "tau_beta"),
+    ("MPC", "tau_phi"),
+)
+
+_SPHERICAL_STATES = {"beta", "phi"}
+
+
+def is_spherical(result: Any) -> bool:
+    """Whether ``result`` is a spherical-robot scenario: its name starts with ``spherical`` or a
+    trajectory has the states ``beta`` and ``phi``."""
+    if str(result.name).startswith("spherical"):
+        return True
+    return any(
+        _SPHERICAL_STATES <= set(getattr(traj, "state_names", None) or [])
+        for traj in getattr(result, "trajectories", {}).values()
+    )
+
+
+def paper_run(result: Any, robot: int, label: str) -> Any | None:
+    """The run of controller ``label`` (``"FLC"`` / ``"MPC"``) for ``robot``: matched by label,
+    else by the kind in :data:`PAPER_CONTROLLERS`; ``None`` if there is none."""
+    runs = [run for run in result.runs if int(run.robot) == robot]
+    for run in runs:
+        if str(run.controller) == label:
+            return run
+    kind = PAPER_CONTROLLERS.get(label)
+    return next((run for run in runs if str(run.kind) == kind), None)
+
+
+def has_paper_layout(result: Any) -> bool:
+    """A spherical result with an FLC and an MPC run for every robot (so the paper's tables apply)."""
+    if not is_spherical(result) or not result.runs:
+        return False
+    return all(paper_run(result, r, c) is not None for r in robots(result) for c in PAPER_CONTROLLERS)
+
+
+def _traj_of(result: Any, run: Any) -> Any | None:
+    return getattr(result, "trajectories", {}).get(run.controller) if run is not None else None
+
+
+def _start(result: Any, robot: int) -> tuple[float, float] | None:
+    """The robot's initial position from the first trajectory that has it."""
+    for traj in getattr(result, "trajectories", {}).values():
+        x = np.asarray(traj.x)
+        if x.ndim != 3 or robot >= x.shape[1]:
+            continue
+        names = list(getattr(traj, "state_names", None) or [])
+        ix = names.index("x") if "x" in names else 0
+        iy = names.index("y") if "y" in names else 1
+        return float(x[0, robot, ix]), float(x[0, robot, iy])
+    return None
+
+
+def _point(p: tuple[float, float] | None) -> str:
+    return "—" if p is None else f"({fmt(float(p[0]), 3)}, {fmt(float(p[1]), 3)})"
+
+
+def paper_table(result: Any, robot: int, *, include_paper: bool = True) -> Table:
+    """The measured numbers of one robot in the layout of the paper's Tables 3–5 (spec §8).
+
+    Rows RMS / MAE / MSE; columns e_x FLC, e_y FLC, e_x MPC, e_y MPC, τ₁ FLC, τ₂ FLC, τ₁ MPC,
+    τ₂ MPC with **τ₁ = τ_β** (``tau_beta``) and **τ₂ = τ_φ** (``tau_phi``) — which torque the paper
+    lists first is unknown. A missing run or metric is an empty cell. With ``include_paper`` and a
+    paper table for the scenario (:data:`nonholo.paper.PAPER_TABLES`), its rows follow, labelled
+    ``paper RMS`` / ``paper MAE`` / ``paper MSE``.
+    """
+    from .paper import PAPER_COLUMNS, PAPER_ROWS, paper_table_for
+
+    rows: list[list[Cell]] = []
+    for row, prefix in PAPER_ROWS:
+        cells: list[Cell] = [row]
+        for label, suffix in PAPER_CELLS:
+            run = paper_run(result, robot, label)
+            cells.append(None if run is None else _metric(run, f"{prefix}_{suffix}"))
+        rows.append(cells)
+    published = paper_table_for(str(result.name)) if include_paper else None
+    caption = (
+        f"{result.name}, robot {robot} (start {_point(_start(result, robot))}) in the paper's layout: "
+        "e = r − p [m] (MSE in m²), τ₁ = τ_β, τ₂ = τ_φ [N·m]"
+    )
+    if published is not None:
+        rows += [[f"paper {row}", *published.rows[row]] for row, _ in PAPER_ROWS]
+        caption += (
+            f"; 'paper' rows: the paper's Table {published.number} ({published.title}; start point "
+            "not stated, its τ₁/τ₂ order unknown)"
+        )
+    return Table(["", *PAPER_COLUMNS], rows, caption=caption)
+
+
+def reference_table(result: Any) -> Table | None:
+    """Measured runs beside spec spherical.md §10.1 (the reconstruction's own Model O runs), one
+    ``measured`` and one ``spec §10.1`` row per robot and controller; ``None`` without reference.
+
+    The spec's clearance is min(d_i − D_i) of the robot *centre*; the measured ``min_clearance`` is
+    the collision monitor's signed distance of the robot disc, smaller by the robot radius. Max |τ|
+    measured = the larger of ``max_tau_beta`` and ``max_tau_phi``.
+    """
+    from .paper import reference_runs_for
+
+    reference = reference_runs_for(str(result.name))
+    if reference is None:
+        return None
+    rows: list[list[Cell]] = []
+    for robot in robots(result):
+        for label in PAPER_CONTROLLERS:
+            run = paper_run(result, robot, label)
+            spec = reference.get(robot, {}).get(label)
+            if run is None and spec is None:
+                continue
+            if run is not None:
+                peaks = [v for k in ("max_tau_beta", "max_tau_phi") if (v := _metric(run, k)) is not None]
+                rows.append(
+                    [
+                        robot,
+                        _point(_start(result, robot)),
+                        label,
+                        "measured",
+                        _metric(run, "min_clearance"),
+                        _metric(run, "final_error"),
+                        _metric(run, "rms_ex"),
+                        _metric(run, "rms_ey"),
+                        _metric(run, "rms_tau_beta"),
+                        _metric(run, "rms_tau_phi"),
+                        max(peaks) if peaks else None,
+                    ]
+                )
+            if spec is not None:
+                rows.append(
+                    [
+                        robot,
+                        _point(spec.start),
+                        label,
+                        "spec §10.1",
+                        spec.clearance,
+                        f"< {fmt(spec.final_error_max)}",
+                        spec.rms_ex,
+                        spec.rms_ey,
+                        spec.rms_tau_beta,
+                        spec.rms_tau_phi,
+                        spec.max_abs_tau,
+                    ]
+                )
+    radius = getattr(result, "robot_radius", None)
+    note = f" (robot radius {fmt(float(radius))} m)" if radius else ""
+    return Table(
+        [
+            "robot",
+            "start",
+            "controller",
+            "source",
+            "clearance [m]",
+            "final ‖e‖ [m]",
+            "RMS e_x [m]",
+            "RMS e_y [m]",
+            "RMS τ_β [N·m]",
+            "RMS τ_φ [N·m]",
+            "max |τ| [N·m]",
+        ],
+        rows,
+        caption="Against the reconstruction's reference runs (spec spherical.md §10.1, Model O); "
+        f"spec clearance is centre-based, measured clearance is of the robot disc{note}",
+        align=["r", "l", "l", "l"] + ["r"] * 7,
+    )
+
+
+#: The paper's claims tested by :func:`check_claims`: key, statement, compared quantity.
+CLAIMS: tuple[tuple[str, str, str], ...] = (
+    ("a", "lower position-error RMS for MPC than FLC", "√(RMS e_x² + RMS e_y²) [m]"),
+    ("b", "lower torques for MPC than FLC", "√(RMS τ_β² + RMS τ_φ²) [N·m]"),
+    ("c", "faster convergence for MPC than FLC", "settling time [s]"),
+    ("d", "no collision for either controller", "min clearance [m]"),
+)
+
+
+@dataclass(frozen=True)
+class ClaimCheck:
+    """One claim tested on one robot of one scenario.
+
+    ``flc`` and ``mpc`` are the compared quantity of :data:`CLAIMS` (``inf`` = never settled /
+    no obstacle); ``holds`` is ``None`` when a number is missing; ``note`` names halted runs and,
+    for claim (d), the collision counts.
+    """
+
+    scenario: str
+    robot: int
+    claim: str
+    flc: float | None
+    mpc: float | None
+    holds: bool | None
+    note: str = ""
+
+    @property
+    def verdict(self) -> str:
+        """``"holds"``, ``"does not hold"`` or ``"n/a"``."""
+        return "n/a" if self.holds is None else ("holds" if self.holds else "does not hold")
+
+
+def _norm(run: Any, a: str, b: str) -> float | None:
+    va, vb = _metric(run, a), _metric(run, b)
+    return None if va is None or vb is None else math.hypot(va, vb)
+
+
+def _lower(mpc: float | None, flc: float | None) -> bool | None:
+    """``mpc < flc`` strictly (``inf < inf`` is false: neither settled); ``None`` if unknown/NaN."""
+    if mpc is None or flc is None or math.isnan(mpc) or math.isnan(flc):
+        return None
+    return mpc < flc
+
+
+def _collision_free(run: Any) -> bool | None:
+    clearance, collisions = _metric(run, "min_clearance"), _metric(run, "collisions")
+    if clearance is None or math.isnan(clearance):
+        return None
+    return clearance > 0.0 and (collisions is None or collisions == 0.0)
+
+
+def _halt_note(result: Any, label: str, run: Any) -> str:
+    halted = _metric(run, "halted")
+    if not halted:
+        return ""
+    traj = _traj_of(result, run)
+    for env, step, reason in getattr(traj, "halts", None) or []:
+        if int(env) == int(run.robot):
+            return f"{label} halted at step {step} ({reason})"
+    return f"{label} halted"
+
+
+def check_claims(results: Iterable[Any]) -> list[ClaimCheck]:
+    """The paper's claims (:data:`CLAIMS`) on every robot of every spherical result with FLC and MPC.
+
+    (a) MPC has the lower √(rms_ex² + rms_ey²); (b) MPC has the lower √(rms_tau_beta² +
+    rms_tau_phi²), the RMS of the torque vector; (c) MPC has the shorter settling time (an
+    unsettled run counts as ∞; two unsettled runs do not make the claim hold); (d) both runs have
+    ``collisions == 0`` and ``min_clearance > 0``. Comparisons are strict.
+    """
+    checks: list[ClaimCheck] = []
+    for res in results:
+        if not has_paper_layout(res):
+            continue
+        for robot in robots(res):
+            flc, mpc = paper_run(res, robot, "FLC"), paper_run(res, robot, "MPC")
+            halts = "; ".join(n for n in (_halt_note(res, "FLC", flc), _halt_note(res, "MPC", mpc)) if n)
+            name = str(res.name)
+            pos = (_norm(flc, "rms_ex", "rms_ey"), _norm(mpc, "rms_ex", "rms_ey"))
+            tau = (_norm(flc, "rms_tau_beta", "rms_tau_phi"), _norm(mpc, "rms_tau_beta", "rms_tau_phi"))
+            settle = (_metric(flc, "settling_time"), _metric(mpc, "settling_time"))
+            for key, (f, m) in (("a", pos), ("b", tau), ("c", settle)):
+                checks.append(ClaimCheck(name, robot, key, f, m, _lower(m, f), halts))
+            free = (_collision_free(flc), _collision_free(mpc))
+            holds = None if None in free else all(free)
+            counts = [_metric(r, "collisions") for r in (flc, mpc)]
+            parts = [halts] if halts else []
+            if None not in counts:
+                parts.insert(0, f"collisions FLC {fmt(counts[0])}, MPC {fmt(counts[1])}")
+            clear = (_metric(flc, "min_clearance"), _metric(mpc, "min_clearance"))
+            checks.append(ClaimCheck(name, robot, "d", clear[0], clear[1], holds, "; ".join(parts)))
+    return checks
+
+
+def _claim_cell(claim: str, value: float | None) -> Cell:
+    return _settling(value) if claim == "c" else value
+
+
+def claims_table(results: Iterable[Any]) -> Table:
+    """One row per spherical scenario, robot and claim: the FLC and MPC numbers and the verdict."""
+    quantity = {key: q for key, _, q in CLAIMS}
+    rows: list[list[Cell]] = [
+        [
+            c.scenario,
+            c.robot,
+            f"({c.claim})",
+            quantity[c.claim],
+            _claim_cell(c.claim, c.flc),
+            _claim_cell(c.claim, c.mpc),
+            c.verdict,
+            c.note,
+        ]
+        for c in check_claims(results)
+    ]
+    return Table(
+        ["scenario", "robot", "claim", "quantity", "FLC", "MPC", "result", "note"],
+        rows,
+        caption="The paper's claims, measured per scenario and robot",
+        align=["l", "r", "l", "l", "r", "r", "l", "l"],
+    )
+
+
+def claims_summary(results: Iterable[Any]) -> list[str]:
+    """One line per claim: in how many (scenario, robot) cases it holds, does not hold, or is n/a."""
+    checks = check_claims(results)
+    lines = []
+    for key, statement, _ in CLAIMS:
+        mine = [c for c in checks if c.claim == key]
+        held = sum(c.holds is True for c in mine)
+        failed = sum(c.holds is False for c in mine)
+        line = f"({key}) {statement}: holds in {held} of {len(mine)} cases, does not hold in {failed}"
+        unknown = len(mine) - held - failed
+        lines.append(line + (f", not measurable in {unknown}" if unknown else ""))
+    return lines
+
+
+CLAIMS_HEADING = "The paper's claims in this reproduction"
+
+
+def claims_markdown(results: Sequence[Any]) -> str:
+    """The report section testing the paper's claims on the measured numbers (empty without any
+    spherical result with FLC and MPC). Every verdict and count is computed from the metrics."""
+    table = claims_table(results)
+    if not table.rows:
+        return ""
+    scenarios = list(dict.fromkeys(str(row[0]) for row in table.rows))
+    parts = [
+        f"## {CLAIMS_HEADING}",
+        "",
+        "Keymasi-Khalaji, Mokhtari & Bathaei (*Sci. Rep.* 15:13859, 2025) compare their Taylor-series "
+        "predictive controller (MPC) with feedback linearisation (FLC), both driving a torque law, and "
+        "state that MPC tracks more closely (a), needs less torque (b) and converges faster (c), and "
+        "that the robot avoids every obstacle (d). Each claim is tested below on every robot "
+        f"(starting point) of {len(scenarios)} scenario(s): {', '.join(scenarios)}. Settling time: "
+        "the time after which ‖e‖ stays below 0.05 m. A case is one (scenario, robot) pair.",
+        "",
+    ]
+    parts += [f"- {line}" for line in claims_summary(results)]
+    parts += ["", render_markdown(table)]
+    return "\n".join(parts)
+
+
+# --- controller modes (switching supervisors) ---------------------------------------------
+
+
+def mode_table(result: Any, names: Mapping[int, str] | None = None) -> Table | None:
+    """Per controller and robot with a non-zero ``mode``: time spent in each mode [s], the number of
+    episodes (entries) of each non-zero mode and the number of switches; ``None`` if every mode
+    is 0. ``names`` maps codes to names (default: the MPC + APF supervisor's, spec mpc-apf.md §12).
+    """
+    from .plotting import MODE_NAMES, mode_intervals
+
+    names = MODE_NAMES if names is None else names
+    per_run: list[tuple[str, int, list[tuple[float, float, int]]]] = []
+    for label, traj in getattr(result, "trajectories", {}).items():
+        mode = getattr(traj, "mode", None)
+        if mode is None:
+            continue
+        mode = np.asarray(mode)
+        for r in range(mode.shape[1]):
+            if np.any(mode[:, r] != 0):
+                per_run.append((str(label), r, mode_intervals(np.asarray(traj.t), mode[:, r])))
+    if not per_run:
+        return None
+    codes = sorted({code for _, _, spans in per_run for _, _, code in spans})
+    label_of = {c: names.get(c, f"mode {c}") for c in codes}
+    headers = ["controller", "robot"] + [f"{label_of[c]} [s]" for c in codes]
+    headers += [f"{label_of[c]} episodes" for c in codes if c != 0] + ["switches"]
+    rows: list[list[Cell]] = []
+    for label, r, spans in per_run:
+        row: list[Cell] = [label, r]
+        row += [sum(t1 - t0 for t0, t1, code in spans if code == c) for c in codes]
+        row += [sum(code == c for _, _, code in spans) for c in codes if c != 0]
+        rows.append([*row, len(spans) - 1])
+    return Table(headers, rows, caption="Controller modes", align=["l"] + ["r"] * (len(headers) - 1))
+
+
 # --- documents ----------------------------------------------------------------------------
 
 
 def scenario_markdown(result: Any, images: Mapping[str, str] | None = None) -> str:
-    """The Markdown section of one scenario: description, figures and its three tables.
+    """The Markdown section of one scenario: description, figures and its tables.
 
-    ``images`` maps ``"paths"`` / ``"errors"`` / ``"inputs"`` to paths relative to the report.
+    ``images`` maps ``"paths"`` / ``"errors"`` / ``"inputs"`` (and ``"modes"``) to paths relative to
+    the report. A spherical result with FLC and MPC runs (:func:`has_paper_layout`) gets, per robot,
+    :func:`paper_table` (with the paper's own table when there is one) in place of the generic error
+    and input tables, then :func:`reference_table`; any other result gets :func:`error_table` and
+    :func:`input_table` per robot. A result with controller modes also gets :func:`mode_table`.
     """
     images = images or {}
     parts = [f"## {result.name}", ""]
@@ -347,17 +751,30 @@ def scenario_markdown(result: Any, images: Mapping[str, str] | None = None) -> s
     parts += ["; ".join(facts) + ".", ""]
     if "paths" in images:
         parts += [f"![{result.name}: paths]({images['paths']})", ""]
+    paper = has_paper_layout(result)
     # one table per robot when there are several: columns stay one group per controller
     per_robot: list[int | None] = list(robots(result)) if _multi_robot(result) else [None]
-    parts += [render_markdown(error_table(result, r)) for r in per_robot]
+    if paper:
+        parts += [render_markdown(paper_table(result, r)) for r in robots(result)]
+    else:
+        parts += [render_markdown(error_table(result, r)) for r in per_robot]
     if "errors" in images:
         parts += [f"![{result.name}: tracking error]({images['errors']})", ""]
-    for r in per_robot:
-        inputs = input_table(result, r)
-        if len(inputs.headers) > 1:
-            parts += [render_markdown(inputs)]
+    if not paper:
+        for r in per_robot:
+            inputs = input_table(result, r)
+            if len(inputs.headers) > 1:
+                parts += [render_markdown(inputs)]
     if "inputs" in images:
         parts += [f"![{result.name}: inputs]({images['inputs']})", ""]
+    modes = mode_table(result)
+    if modes is not None:
+        parts += [render_markdown(modes)]
+    if "modes" in images:
+        parts += [f"![{result.name}: controller modes]({images['modes']})", ""]
+    reference = reference_table(result) if paper else None
+    if reference is not None:
+        parts += [render_markdown(reference)]
     parts += ["**Settling time, final error, effort**", "", render_markdown(summary_table(result))]
     return "\n".join(parts)
 
@@ -376,7 +793,9 @@ def render_report(
     images: Mapping[str, Mapping[str, str]] | None = None,
     title: str = "nonholo demo report",
 ) -> str:
-    """The whole report: an overview table with one row per scenario, then one section each.
+    """The whole report: an overview table with one row per scenario, the section testing the
+    paper's claims (:func:`claims_markdown`, when there are spherical results), then one section
+    per scenario.
 
     ``images`` maps a scenario name to its ``scenario_markdown`` images.
     """
@@ -389,6 +808,9 @@ def render_report(
         "",
         render_markdown(overview_table(results)),
     ]
+    claims = claims_markdown(results)
+    if claims:
+        parts.append(claims)
     for res in results:
         parts.append(scenario_markdown(res, images.get(res.name)))
     return "\n".join(parts)
