@@ -666,7 +666,7 @@ def plot_partition_slice(
     fixed = ERROR_AXES[fixed_axis].split(" ")[0]
     ax.set_title(
         title
-        or f"explicit MPC partition, slice {fixed} = {fixed_value:g}: {len(visible)} of {len(regions_H)} "
-        f"regions, {100 * uncovered:.1f} % uncovered"
+        or f"explicit MPC partition, slice {fixed} = {fixed_value:g}\n{len(visible)} of {len(regions_H)} "
+        f"regions visible, {100 * uncovered:.1f} % uncovered"
     )
     return _save(fig, path, dpi)
