@@ -682,7 +682,8 @@ def claims_markdown(results: Sequence[Any]) -> str:
         "state that MPC tracks more closely (a), needs less torque (b) and converges faster (c), and "
         "that the robot avoids every obstacle (d). Each claim is tested below on every robot "
         f"(starting point) of {len(scenarios)} scenario(s): {', '.join(scenarios)}. Settling time: "
-        "the time after which ‖e‖ stays below 0.05 m. A case is one (scenario, robot) pair.",
+        "the time after which ‖e‖ stays below the scenario's settling threshold (0.05 m unless the "
+        "scenario sets another). A case is one (scenario, robot) pair.",
         "",
     ]
     parts += [f"- {line}" for line in claims_summary(results)]
