@@ -321,10 +321,10 @@ def test_modes_shaded_on_errors_and_inputs_and_timeline_saved(
     for p in files.values():
         assert p.exists() and p.stat().st_size > 1000
     by_name = {s["path"]: s for s in seen}
-    names = {"TRACK explicit", "TRACK fallback QP", "AVOID"}
     for kind in ("errors", "inputs"):
         info = by_name[f"mpc-apf-circle_{kind}.png"]
-        assert names <= set(info["legends"][0])  # each mode once in the legend
+        # each mode once in the legend, in code order, before the data series
+        assert info["legends"][0] == ["TRACK explicit", "TRACK fallback QP", "AVOID", "supervisor"]
         assert all(n == 5 for n in info["spans"])  # five intervals shaded in every panel
     assert by_name["mpc-apf-circle_inputs.png"]["ylabels"] == ["v [m/s]", "omega [rad/s]"]
     modes = by_name["mpc-apf-circle_modes.png"]

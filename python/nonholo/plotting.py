@@ -383,6 +383,14 @@ def _shade_modes(ax: Any, items: Sequence[Series], *, label: bool) -> None:
         draw_mode_spans(ax, np.asarray(s.traj.t), mode, ymin=lo, ymax=hi, labelled=labelled)
 
 
+def _legend(ax: Any) -> None:
+    """The axes legend with the mode entries first, in code order, then the data series."""
+    handles, labels = ax.get_legend_handles_labels()
+    rank = {name: code for code, name in MODE_NAMES.items()}
+    order = sorted(range(len(labels)), key=lambda i: (0, rank[labels[i]]) if labels[i] in rank else (1, i))
+    ax.legend([handles[i] for i in order], [labels[i] for i in order], loc="best", fontsize="small")
+
+
 def modes_vary(result: Any) -> bool:
     """Whether some robot of some trajectory of ``result`` changes mode during its run."""
     for traj in result.trajectories.values():
@@ -437,7 +445,7 @@ def plot_errors(result: Any, path: str | Path, *, dpi: int = 120) -> Path:
         ax.grid(True, alpha=0.3)
     axes[-1].set_xlabel("t [s]")
     axes[0].set_title(f"{result.name}: tracking error")
-    axes[0].legend(loc="best", fontsize="small")
+    _legend(axes[0])
     return _save(fig, path, dpi)
 
 
@@ -483,7 +491,7 @@ def plot_inputs(result: Any, path: str | Path, *, dpi: int = 120) -> Path:
     axes[-1].set_xlabel("t [s]")
     axes[0].set_title(f"{result.name}: inputs")
     if names:
-        axes[0].legend(loc="best", fontsize="small")
+        _legend(axes[0])
     return _save(fig, path, dpi)
 
 
