@@ -99,9 +99,7 @@ class Trajectory:
         self.x = _array("x", x, np.float64, 3)
         self.u = _array("u", u, np.float64, 3)
         self.status = _array("status", status, np.uint8, 2)
-        self.mode = (
-            np.zeros_like(self.status) if mode is None else _array("mode", mode, np.uint8, 2)
-        )
+        self.mode = np.zeros_like(self.status) if mode is None else _array("mode", mode, np.uint8, 2)
         self.err = _array("err", err, np.float64, 3)
         self.reference = _array("reference", reference, np.float64, 2)
         t1, n, nx = self.t.shape[0], self.x.shape[1], self.x.shape[2]
