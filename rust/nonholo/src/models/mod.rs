@@ -4,9 +4,13 @@
 //! are separate, so the plant simulated and the model inside a controller can differ.
 
 mod diffdrive;
+mod spherical;
 mod unicycle;
 
 pub use diffdrive::DiffDrive;
+pub use spherical::{
+    SphericalDynamic, SphericalKinematic, SphericalModel, SphericalParams, SphericalRobot, VALID_LEAN_MARGIN,
+};
 pub use unicycle::{Unicycle, UnicycleBounds};
 
 use crate::math::{Lane, Real, SMatrix, SVector};
