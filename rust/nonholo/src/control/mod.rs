@@ -6,9 +6,17 @@
 
 mod feedback_linearization;
 mod pid_heading;
+mod spherical;
 
 pub use feedback_linearization::{FeedbackLinearization, FlSettings};
 pub use pid_heading::{PidHeading, PidSettings, PidState};
+#[cfg(feature = "alloc")]
+pub use spherical::Avoidance;
+pub use spherical::{
+    velocity_lyapunov, CascadeRecord, KinematicLaw, LawOutput, ObstacleFeedback, SphericalFl,
+    SphericalFlSettings, SphericalLaw, TaylorPredictive, TaylorSettings, TorqueCascade, TorqueSettings,
+    TrackingPoint, FIELD_ACTIVE_THRESHOLD,
+};
 
 use crate::error::Result;
 use crate::math::{Real, SVector, Vector2};

@@ -1,0 +1,420 @@
+//! Controllers of the pendulum-driven spherical robot (spec `spherical.md` §3–§5).
+//!
+//! Kinematic laws `v_d = κ(t, q)` ([`KinematicLaw`]): [`TaylorPredictive`] (the paper's
+//! "MPC", §3.1) and [`SphericalFl`] (feedback linearisation, §3.2), each with the optional
+//! obstacle modification of §5 ([`Avoidance`], feature `alloc`). Each is a
+//! `Controller<T, 5, 2>` for the velocity-driven [`SphericalKinematic`] plant and the outer loop
+//! of [`TorqueCascade`] (§4), the `Controller<T, 7, 2>` of the torque-driven
+//! [`SphericalDynamic`] plant.
+//!
+//! Both laws invert the 2×2 map from `v = [β̇, φ̇]` to the velocity of the tracked point. With
+//! [`TrackingPoint::Centre`] (the paper's laws, the default) that point is the centre; with
+//! [`TrackingPoint::LeanAware`] it is a point ahead of the centre along the heading, which damps
+//! Model L's lean (see its documentation).
+//!
+//! [`SphericalKinematic`]: crate::models::SphericalKinematic
+//! [`SphericalDynamic`]: crate::models::SphericalDynamic
+
+#[cfg(feature = "alloc")]
+mod avoidance;
+mod flc;
+mod taylor;
+mod torque;
+
+#[cfg(feature = "alloc")]
+pub use avoidance::Avoidance;
+pub use flc::{ObstacleFeedback, SphericalFl, SphericalFlSettings};
+pub use taylor::{TaylorPredictive, TaylorSettings};
+pub use torque::{velocity_lyapunov, CascadeRecord, TorqueCascade, TorqueSettings};
+
+use crate::control::{Command, Context, ControlStatus, Controller};
+use crate::error::{check_positive, Error, Result};
+use crate::math::{all_finite, Matrix2, Real, SVector, Vector2};
+use crate::models::{SphericalModel, SphericalRobot};
+use crate::reference::Reference;
+
+/// `|F|` above which the repulsive field counts as active ([`LawOutput::mode`] = 1) \[m\].
+pub const FIELD_ACTIVE_THRESHOLD: f64 = 1e-3;
+
+/// What a kinematic law returns: the desired velocity and the repulsive force it used.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LawOutput<T: Real> {
+    /// `v_d = [β̇_d, φ̇_d]` \[rad/s\].
+    pub velocity: Vector2<T>,
+    /// The repulsive force `F` of §5 added to the error \[m\] (zero without avoidance).
+    pub force: Vector2<T>,
+}
+
+impl<T: Real> LawOutput<T> {
+    /// 0 when no obstacle force acts, 1 when the repulsive field is active
+    /// (`|F| > FIELD_ACTIVE_THRESHOLD`).
+    #[inline]
+    pub fn mode(&self) -> u8 {
+        u8::from(self.force.norm() > T::c(FIELD_ACTIVE_THRESHOLD))
+    }
+}
+
+/// A kinematic law `v_d = κ(t, q)` of the spherical robot: pure in `(t, q)` (the torque
+/// cascade differentiates it numerically).
+pub trait KinematicLaw<T: Real> {
+    /// Evaluates the law: desired velocity and the repulsive force used.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] for a non-finite `q` (`"state"`) or reference (`"reference"`);
+    /// [`Error::Singular`] outside the robot's valid domain (Model L, `|cos φ| ≤ 0.05`).
+    fn evaluate(&self, t: T, q: &SVector<T, 5>, reference: &dyn Reference<T>) -> Result<LawOutput<T>>;
+
+    /// The desired velocity `v_d = [β̇_d, φ̇_d]` (see [`KinematicLaw::evaluate`]).
+    ///
+    /// # Errors
+    /// As [`KinematicLaw::evaluate`].
+    #[inline]
+    fn desired_velocity(&self, t: T, q: &SVector<T, 5>, reference: &dyn Reference<T>) -> Result<Vector2<T>> {
+        Ok(self.evaluate(t, q, reference)?.velocity)
+    }
+
+    /// The robot model the law inverts.
+    fn robot(&self) -> &SphericalRobot<T>;
+}
+
+/// Which point of the robot a law drives onto the reference.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum TrackingPoint<T> {
+    /// The shell's centre `p = [x, y]` tracks `r` (the paper's position-only laws, spec §3;
+    /// default). For Model L the heading and lean are then internal dynamics with the neutrally
+    /// stable behaviour of spec §2.1.7: with obstacles they can drive `φ` to ±π/2.
+    #[default]
+    Centre,
+    /// Model L only (NEW, not in the paper; see `docs/spherical.md`): the point
+    /// `p_ℓ = p + ℓ(cos ψ, sin ψ)` a distance `ℓ = lookahead` ahead of the centre along the
+    /// heading tracks the reference shifted by `ℓ` along its direction,
+    /// `r_ℓ = r + ℓ σ(D)`, with `D ≈ ṙ` the Richardson central-chord estimate of the reference
+    /// velocity over the half-width `T_w = window`,
+    /// `D = (8[r(t+T_w/2) − r(t−T_w/2)] − [r(t+T_w) − r(t−T_w)])/(6T_w) = ṙ + O(T_w⁴)`
+    /// (exactly `∥ ṙ` on straight stretches, turning before the reference at corners; only `r`
+    /// and `ṙ` enter, so `v_d` stays continuous where the acceleration jumps), and
+    /// `σ(D) = (D/|D|)(1 − e^{−|D|²/v_f²})` (no shift for a reference at rest).
+    ///
+    /// For Model L, `ṗ_ℓ = Rβ̇c_φ e_ψ + (−ℓβ̇s_φ − Rφ̇) n_ψ` (`e_ψ = (c_ψ, s_ψ)`,
+    /// `n_ψ = (−s_ψ, c_ψ)`), so `G_ℓ = G + ℓ n_ψ [−s_φ, 0]` (still `det G_ℓ = −R² c_φ`). For a
+    /// demanded `ṗ_ℓ = w_f e_ψ + w_n n_ψ` the inversion gives `β̇ = w_f/(R c_φ)` and
+    ///
+    /// $$\dot\phi = -\frac{\ell\, w_f}{R^2}\tan\phi - \frac{w_n}{R}:$$
+    ///
+    /// while the demand points forward (`w_f > 0`) the lean relaxes to
+    /// `tan φ_eq = −(R/ℓ) w_n/w_f`. On a straight reference at speed `V`, heading `θ`, in scaled
+    /// time `ϑ = Vt/R` with `δ = ψ − θ`, exact tracking leaves the internal dynamics
+    ///
+    /// $$\frac{d\delta}{d\vartheta} = -\cos\delta\tan\phi,\qquad
+    ///   \frac{d\phi}{d\vartheta} = \sin\delta - \frac{\ell}{R}\cos\delta\tan\phi,$$
+    ///
+    /// spec §2.1.7's neutrally stable lean oscillator with the damping `ℓ/R` (damping ratio
+    /// `ℓ/(2R)` at the origin); `H = cos δ cos φ` is no longer conserved but non-decreasing,
+    /// `dH/dϑ = (ℓ/R) cos²δ sin²φ / cos φ`. The damping only acts forward: for `|δ| > π/2` it is
+    /// negative, and `δ = ±π/2` (a demand purely sideways, as after a stop-and-turn vertex of
+    /// the diamond) is invariant, with `φ → ±π/2`. Hence the demand is limited to the forward
+    /// cone `|∠(χ, e_ψ)| ≤ α_max` (`max_angle`; `χ` rotated onto the nearer edge), which bounds the lean
+    /// equilibrium:
+    ///
+    /// $$|\phi_{eq}| \le \arctan\!\Big(\frac{R}{\ell}\tan\alpha_{max}\Big)$$
+    ///
+    /// (60° = 1.047 rad for `ℓ = R`, `α_max = 60°`; the measured peak is 1.05 rad). A backward
+    /// demand turns the robot round on a forward arc instead of reversing it. At perfect
+    /// tracking (`p = r`, `ψ` along the reference) `p_ℓ = r_ℓ` and the cone is inactive, so the
+    /// tracking error still converges on smooth references; at stop-and-turn corners the
+    /// centre leaves the reference briefly (≤ 0.28 m on the §6 diamond).
+    LeanAware {
+        /// `ℓ` \[m\], > 0.
+        lookahead: T,
+        /// Half-width `T_w` \[s\] (> 0) of the central-chord estimate of the reference direction
+        /// (anticipates corners by `T_w`).
+        window: T,
+        /// Half-angle `α_max` \[rad\] of the forward cone the demand is limited to, in `(0, π/2)`.
+        max_angle: T,
+        /// `v_f` \[m/s\], > 0: below this estimated reference speed the shift shrinks to 0.
+        speed_floor: T,
+    },
+}
+
+impl<T: Real> TrackingPoint<T> {
+    /// The lean-aware point with the measured defaults (see `docs/spherical.md`):
+    /// `ℓ = 0.15 m` (`ℓ = R` at the default radius: damping ratio ½, lean bound = `α_max`;
+    /// larger `ℓ` damps more but lets the centre cut closer to obstacles), `T_w = 1 s`,
+    /// `α_max = 60°`, `v_f = 0.01 m/s`.
+    pub fn lean_aware() -> Self {
+        Self::LeanAware {
+            lookahead: T::c(0.15),
+            window: T::c(1.0),
+            max_angle: T::c(60f64.to_radians()),
+            speed_floor: T::c(0.01),
+        }
+    }
+
+    /// Checks `lookahead`, `window`, `speed_floor` finite and > 0, `max_angle` in `(0, π/2)`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] / [`Error::NonFinite`] naming the field.
+    pub fn validate(&self) -> Result<()> {
+        if let Self::LeanAware { lookahead, window, max_angle, speed_floor } = *self {
+            check_positive("lookahead", lookahead)?;
+            check_positive("window", window)?;
+            check_positive("max_angle", max_angle)?;
+            if max_angle >= T::frac_pi_2() {
+                return Err(Error::InvalidParameter { field: "max_angle", reason: "must be < pi/2" });
+            }
+            check_positive("speed_floor", speed_floor)?;
+        }
+        Ok(())
+    }
+}
+
+/// The tracked point's error, reference velocity and input map at one `(t, q)`, with the
+/// repulsive force; the common first half of both laws.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct TrackFrame<T: Real> {
+    /// `r_t − p_t` (unmodified).
+    pub error: Vector2<T>,
+    /// `ṙ_t`.
+    pub rdot: Vector2<T>,
+    /// `G_t = ∂ṗ_t/∂v`.
+    pub map: Matrix2<T>,
+    /// The repulsive force `F` on the centre (zero without avoidance).
+    pub force: Vector2<T>,
+}
+
+/// Robot, tracking point and optional obstacle term: what both kinematic laws share.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Tracker<T: Real> {
+    pub robot: SphericalRobot<T>,
+    pub point: TrackingPoint<T>,
+    #[cfg(feature = "alloc")]
+    pub avoidance: Option<Avoidance>,
+}
+
+impl<T: Real> Tracker<T> {
+    pub fn new(robot: SphericalRobot<T>) -> Self {
+        Self {
+            robot,
+            point: TrackingPoint::Centre,
+            #[cfg(feature = "alloc")]
+            avoidance: None,
+        }
+    }
+
+    /// Sets the tracking point (refused for Model O, whose heading never turns).
+    pub fn set_point(&mut self, point: TrackingPoint<T>) -> Result<()> {
+        point.validate()?;
+        if matches!(point, TrackingPoint::LeanAware { .. }) && self.robot.model() == SphericalModel::Level {
+            return Err(Error::Unsupported {
+                what: "lean-aware tracking point with Model O (level platform)",
+            });
+        }
+        self.point = point;
+        Ok(())
+    }
+
+    /// True when an obstacle term is attached.
+    #[inline]
+    pub fn has_avoidance(&self) -> bool {
+        #[cfg(feature = "alloc")]
+        {
+            self.avoidance.is_some()
+        }
+        #[cfg(not(feature = "alloc"))]
+        {
+            false
+        }
+    }
+
+    /// The repulsive force on the centre `p` at `t` (zero without avoidance).
+    #[inline]
+    fn force(&self, p: &Vector2<T>, t: T) -> Vector2<T> {
+        #[cfg(feature = "alloc")]
+        if let Some(a) = &self.avoidance {
+            return a.force(p, t);
+        }
+        let _ = (p, t);
+        Vector2::zeros()
+    }
+
+    /// Checks `q`, samples the reference and forms the tracked point's frame.
+    pub fn frame(&self, t: T, q: &SVector<T, 5>, reference: &dyn Reference<T>) -> Result<TrackFrame<T>> {
+        self.robot.check_configuration(q)?;
+        let r = reference.sample(t);
+        if !(all_finite(&r.pos) && all_finite(&r.vel) && all_finite(&r.acc)) {
+            return Err(Error::NonFinite { field: "reference" });
+        }
+        let p = Vector2::new(q[0], q[1]);
+        let force = self.force(&p, t);
+        let g = self.robot.position_map(q);
+        Ok(match self.point {
+            TrackingPoint::Centre => TrackFrame { error: r.pos - p, rdot: r.vel, map: g, force },
+            TrackingPoint::LeanAware { lookahead: l, window, speed_floor, .. } => {
+                let (sp, cp) = q[2].sincos();
+                let sf = q[4].sin();
+                let p_l = p + Vector2::new(cp, sp) * l;
+                // G_ℓ = G + ℓ n_ψ [−s_φ, 0]: only the β̇ column changes.
+                let mut map = g;
+                map[(0, 0)] += l * sp * sf;
+                map[(1, 0)] -= l * cp * sf;
+                let (d, d_rate) = chord_direction(reference, t, window);
+                let (shift, shift_rate) = tangent_shift(&d, &d_rate, speed_floor);
+                let r_l = r.pos + shift * l;
+                let rdot_l = r.vel + shift_rate * l;
+                TrackFrame { error: r_l - p_l, rdot: rdot_l, map, force }
+            }
+        })
+    }
+
+    /// Limits the demanded velocity `χ` of the tracked point to the forward cone
+    /// `|∠(χ, e_ψ)| ≤ α_max` ([`TrackingPoint::LeanAware`]; the centre point is not limited).
+    /// Outside the cone `χ` is rotated onto its nearer edge, keeping `|χ|`.
+    #[inline]
+    pub fn limit_demand(&self, q: &SVector<T, 5>, chi: Vector2<T>) -> Vector2<T> {
+        match self.point {
+            TrackingPoint::Centre => chi,
+            TrackingPoint::LeanAware { max_angle, .. } => {
+                let (sp, cp) = q[2].sincos();
+                let (wf, wn) = (cp * chi[0] + sp * chi[1], -sp * chi[0] + cp * chi[1]);
+                let norm = chi.norm();
+                let (sa, ca) = max_angle.sincos();
+                // Inside the cone: wf ≥ |χ| cos α_max and wf > 0.
+                if wf >= norm * ca {
+                    return chi;
+                }
+                let side = if wn >= T::zero() { T::one() } else { -T::one() };
+                let (bf, bn) = (norm * ca, side * norm * sa);
+                Vector2::new(cp * bf - sp * bn, sp * bf + cp * bn)
+            }
+        }
+    }
+
+    /// `G_t⁻¹` of a frame (`q` already checked valid, so `|det G_t| = R²|cos φ| > 0.05 R²`).
+    #[inline]
+    pub fn inverse_map(&self, q: &SVector<T, 5>, frame: &TrackFrame<T>) -> Result<Matrix2<T>> {
+        match self.point {
+            TrackingPoint::Centre => self.robot.position_map_inverse(q),
+            TrackingPoint::LeanAware { .. } => {
+                let g = frame.map;
+                let det = g[(0, 0)] * g[(1, 1)] - g[(0, 1)] * g[(1, 0)];
+                Ok(Matrix2::new(g[(1, 1)], -g[(0, 1)], -g[(1, 0)], g[(0, 0)]) / det)
+            }
+        }
+    }
+}
+
+/// The reference direction estimate of [`TrackingPoint::LeanAware`]: the Richardson
+/// combination of two central chords of half-widths `T_w/2` and `T_w`,
+///
+/// $$D(t) = \frac{8\,[r(t + T_w/2) - r(t - T_w/2)] - [r(t + T_w) - r(t - T_w)]}{6\,T_w}
+///   = \dot r(t) + O(T_w^4),$$
+///
+/// and its rate `Ḋ` (the same combination of `ṙ`). On straight stretches `D ∥ ṙ` exactly; near a
+/// corner `D` turns before the reference does (by up to `T_w`). Only `r` and `ṙ` enter, so `D`
+/// is C¹ wherever `ṙ` is continuous (the diamond's acceleration jumps do not reach `v_d`).
+#[inline]
+fn chord_direction<T: Real>(reference: &dyn Reference<T>, t: T, window: T) -> (Vector2<T>, Vector2<T>) {
+    let half = window * T::c(0.5);
+    let (a, b) = (reference.sample(t + half), reference.sample(t - half));
+    let (c, d) = (reference.sample(t + window), reference.sample(t - window));
+    let scale = T::one() / (T::c(6.0) * window);
+    let eight = T::c(8.0);
+    let dir = ((a.pos - b.pos) * eight - (c.pos - d.pos)) * scale;
+    let rate = ((a.vel - b.vel) * eight - (c.vel - d.vel)) * scale;
+    (dir, rate)
+}
+
+/// The unit shift of [`TrackingPoint::LeanAware`] along a direction estimate `d` (a velocity)
+/// and its time derivative from `ḋ`: `σ(d) = (d/|d|)(1 − e^{−|d|²/v_f²})`, `σ̇ = Dσ(d) ḋ`.
+/// `σ → d/|d|` above a few `v_f` (bias `e^{−(|d|/v_f)²}`), and `σ ≈ d|d|/v_f²` near rest, so
+/// `Dσ(0) = 0`: a reference at rest gets no shift, and the shift stays C¹.
+#[inline]
+fn tangent_shift<T: Real>(rdot: &Vector2<T>, rddot: &Vector2<T>, speed_floor: T) -> (Vector2<T>, Vector2<T>) {
+    let s2 = rdot.norm_squared();
+    let inv_v2 = T::one() / (speed_floor * speed_floor);
+    let x = s2 * inv_v2;
+    // σ = ṙ g(s), g(s) = (1 − e^{−s²/v²})/s; Dσ a = g a + s g'(s) t̂ (t̂·a) = g a + k ṙ (ṙ·a)
+    // with k = g'(s)/s. Near rest use the series g ≈ (s/v²)(1 − x/2), k ≈ (1/v²)(1 − 3x/2)/s.
+    let (g, k) = if x < T::c(1e-4) {
+        let s = s2.sqrt();
+        let half = T::c(0.5);
+        let g = s * inv_v2 * (T::one() - half * x);
+        // k·s = (1/v²)(1 − 3x/2) + O(x²); k = that / s (s > 0), and k ṙ(ṙ·a) → 0 as s → 0.
+        let ks = inv_v2 * (T::one() - T::c(1.5) * x);
+        (g, if s > T::zero() { ks / s } else { T::zero() })
+    } else {
+        let s = s2.sqrt();
+        let ex = (-x).exp();
+        let one_minus = -(-x).exp_m1();
+        let g = one_minus / s;
+        // g'(s) = [2x e^{−x} − (1 − e^{−x})]/s², k = g'(s)/s.
+        let k = (T::c(2.0) * x * ex - one_minus) / (s2 * s);
+        (g, k)
+    };
+    let shift = rdot * g;
+    let rate = rddot * g + rdot * (k * rdot.dot(rddot));
+    (shift, rate)
+}
+
+/// The command of a kinematic law for the velocity-driven plant (no input bounds: status Ok).
+#[inline]
+fn kinematic_command<T: Real>(out: &LawOutput<T>) -> Result<Command<T, 2>> {
+    if !all_finite(&out.velocity) {
+        return Err(Error::NonFinite { field: "reference" });
+    }
+    Ok(Command { u: out.velocity, status: ControlStatus::Ok })
+}
+
+/// Either kinematic law, as one type (dispatch once per call in the simulator and bindings).
+#[derive(Debug, Clone, PartialEq)]
+pub enum SphericalLaw<T: Real> {
+    /// See [`TaylorPredictive`].
+    Taylor(TaylorPredictive<T>),
+    /// See [`SphericalFl`].
+    Fl(SphericalFl<T>),
+}
+
+impl<T: Real> From<TaylorPredictive<T>> for SphericalLaw<T> {
+    fn from(l: TaylorPredictive<T>) -> Self {
+        Self::Taylor(l)
+    }
+}
+
+impl<T: Real> From<SphericalFl<T>> for SphericalLaw<T> {
+    fn from(l: SphericalFl<T>) -> Self {
+        Self::Fl(l)
+    }
+}
+
+impl<T: Real> KinematicLaw<T> for SphericalLaw<T> {
+    #[inline]
+    fn evaluate(&self, t: T, q: &SVector<T, 5>, reference: &dyn Reference<T>) -> Result<LawOutput<T>> {
+        match self {
+            Self::Taylor(l) => l.evaluate(t, q, reference),
+            Self::Fl(l) => l.evaluate(t, q, reference),
+        }
+    }
+
+    fn robot(&self) -> &SphericalRobot<T> {
+        match self {
+            Self::Taylor(l) => l.robot(),
+            Self::Fl(l) => l.robot(),
+        }
+    }
+}
+
+impl<T: Real> Controller<T, 5, 2> for SphericalLaw<T> {
+    fn control(&mut self, ctx: &Context<'_, T, 5>) -> Result<Command<T, 2>> {
+        match self {
+            Self::Taylor(l) => l.control(ctx),
+            Self::Fl(l) => l.control(ctx),
+        }
+    }
+
+    fn mode(&self) -> u8 {
+        match self {
+            Self::Taylor(l) => Controller::mode(l),
+            Self::Fl(l) => Controller::mode(l),
+        }
+    }
+}

@@ -1,0 +1,217 @@
+//! The Lyapunov-based torque layer of the spherical robot (spec `spherical.md` §4, Eq. 26–33).
+
+use super::{KinematicLaw, LawOutput};
+use crate::control::{Command, Context, ControlStatus, Controller};
+use crate::error::{check_positive, Error, Result};
+use crate::math::{all_finite, clamp, Real, SVector, Vector2};
+use crate::models::{SphericalDynamic, SphericalRobot};
+use crate::reference::Reference;
+
+/// Settings of [`TorqueCascade`] (spec §4, §9).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TorqueSettings<T> {
+    /// Kinetic gains `K = diag(k_β, k_φ)` \[1/s\] (> 0). Default `[10, 10]` (RECONSTRUCTED).
+    pub gains: [T; 2],
+    /// Central-difference step `ε` of `v̇_d` (> 0). Default `1e-6` for `f64` (spec §4); for
+    /// `f32`, `ε_mach^{1/3} ≈ 5e-3` (a `1e-6` step would cancel every digit).
+    pub fd_step: T,
+    /// Torque limit `|τ_j| ≤ tau_max` \[N·m\] (> 0; default `∞` = off, as in the paper).
+    pub tau_max: T,
+}
+
+impl<T: Real> Default for TorqueSettings<T> {
+    fn default() -> Self {
+        let eps = T::default_epsilon();
+        let fd_step = if eps < T::c(1e-10) { T::c(1e-6) } else { eps.cbrt() };
+        Self { gains: [T::c(10.0), T::c(10.0)], fd_step, tau_max: T::c(f64::INFINITY) }
+    }
+}
+
+impl<T: Real> TorqueSettings<T> {
+    /// Checks the gains and `fd_step` finite and > 0, `tau_max > 0` (may be `∞`).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] / [`Error::NonFinite`] naming the field.
+    pub fn validate(&self) -> Result<()> {
+        check_positive("gains", self.gains[0])?;
+        check_positive("gains", self.gains[1])?;
+        check_positive("fd_step", self.fd_step)?;
+        if self.tau_max.is_nan() || self.tau_max <= T::zero() {
+            return Err(Error::InvalidParameter { field: "tau_max", reason: "must be > 0 (inf = off)" });
+        }
+        Ok(())
+    }
+}
+
+/// The velocity-error Lyapunov function `V₂ = ½ e_vᵀ e_v`, `e_v = v_d − v` (Eq. 27).
+#[inline]
+pub fn velocity_lyapunov<T: Real>(desired: &Vector2<T>, v: &Vector2<T>) -> T {
+    T::c(0.5) * (desired - v).norm_squared()
+}
+
+/// What the cascade computed at its last evaluation (for logs and plots).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CascadeRecord<T: Real> {
+    /// `v_d` \[rad/s\].
+    pub desired_velocity: Vector2<T>,
+    /// `v̇_d` \[rad/s²\].
+    pub desired_acceleration: Vector2<T>,
+    /// The repulsive force of the kinematic law \[m\].
+    pub force: Vector2<T>,
+    /// The torque before the clamp \[N·m\].
+    pub torque: Vector2<T>,
+    /// `V₂ = ½|v_d − v|²`.
+    pub lyapunov: T,
+}
+
+impl<T: Real> Default for CascadeRecord<T> {
+    fn default() -> Self {
+        let z = Vector2::zeros();
+        Self { desired_velocity: z, desired_acceleration: z, force: z, torque: z, lyapunov: T::zero() }
+    }
+}
+
+/// The torque cascade of spec §4: a [`KinematicLaw`] `K` gives `v_d = κ(t, q)`, and the
+/// Lyapunov-based kinetic law (Eq. 26–33) tracks it through the reduced dynamics
+/// `M̄ v̇ + n̄ = B̄ τ`, `B̄ = I₂`:
+///
+/// $$e_v = v_d - v,\qquad \tau = \bar B^{-1}\big[\bar M(q)(\dot v_d + K e_v) + \bar n(q, v)\big],$$
+///
+/// so with the exact model `ė_v = −K e_v`, `V₂ = ½e_vᵀe_v` and `V̇₂ = −e_vᵀKe_v < 0`
+/// (Eq. 33). The total derivative of `v_d` along the motion (RECONSTRUCTED procedure, spec §4)
+/// is taken by central differences with step `ε`:
+///
+/// $$\dot v_d \approx \frac{\kappa(t+\varepsilon, q) - \kappa(t-\varepsilon, q)}{2\varepsilon} +
+///   \frac{\kappa(t, q+\varepsilon\dot q) - \kappa(t, q-\varepsilon\dot q)}{2\varepsilon},
+///   \qquad \dot q = S(q)\,v.$$
+///
+/// The cascade's own robot model (`M̄`, `n̄`, `S`) is a separate value from the plant's (and by
+/// default a copy of the law's; see [`TorqueCascade::with_robot`] for model-mismatch runs). A
+/// clamp `|τ_j| ≤ tau_max` reports [`ControlStatus::Saturated`]. A singular position map (Model
+/// L leaving its valid domain) is an `Err` (the simulator halts the run).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TorqueCascade<K, T: Real = f64> {
+    law: K,
+    robot: SphericalRobot<T>,
+    settings: TorqueSettings<T>,
+    last: CascadeRecord<T>,
+    last_mode: u8,
+}
+
+impl<T: Real, K: KinematicLaw<T>> TorqueCascade<K, T> {
+    /// The cascade of `law`, with a copy of the law's robot model for `M̄`, `n̄`, `S`.
+    ///
+    /// # Errors
+    /// When `settings` do not [validate](TorqueSettings::validate).
+    pub fn new(law: K, settings: TorqueSettings<T>) -> Result<Self> {
+        settings.validate()?;
+        let robot = *law.robot();
+        Ok(Self { law, robot, settings, last: CascadeRecord::default(), last_mode: 0 })
+    }
+
+    /// The same cascade with another internal robot model for the torque layer (the kinematic
+    /// law keeps its own).
+    pub fn with_robot(mut self, robot: SphericalRobot<T>) -> Self {
+        self.robot = robot;
+        self
+    }
+
+    /// The kinematic law.
+    pub fn law(&self) -> &K {
+        &self.law
+    }
+
+    /// The torque layer's robot model.
+    pub fn robot(&self) -> &SphericalRobot<T> {
+        &self.robot
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &TorqueSettings<T> {
+        &self.settings
+    }
+
+    /// The record of the last [`Controller::control`] call.
+    pub fn last_record(&self) -> &CascadeRecord<T> {
+        &self.last
+    }
+
+    /// `V₂ = ½|v_d − v|²` at the last [`Controller::control`] call (Eq. 27).
+    pub fn last_lyapunov(&self) -> T {
+        self.last.lyapunov
+    }
+
+    /// `v_d = κ(t, q)` and its total derivative `v̇_d` along `q̇ = S(q) v` (central differences,
+    /// see the type's documentation).
+    ///
+    /// # Errors
+    /// As [`KinematicLaw::evaluate`], at `(t, q)` or at a perturbed point.
+    pub fn desired_motion(
+        &self,
+        t: T,
+        q: &SVector<T, 5>,
+        v: &Vector2<T>,
+        reference: &dyn Reference<T>,
+    ) -> Result<(LawOutput<T>, Vector2<T>)> {
+        let out = self.law.evaluate(t, q, reference)?;
+        let eps = self.settings.fd_step;
+        let two_eps = eps + eps;
+        let k = |t: T, q: &SVector<T, 5>| self.law.desired_velocity(t, q, reference);
+        let d_t = (k(t + eps, q)? - k(t - eps, q)?) / two_eps;
+        let dq = self.robot.s_matrix(q) * v * eps;
+        let d_q = (k(t, &(q + dq))? - k(t, &(q - dq))?) / two_eps;
+        Ok((out, d_t + d_q))
+    }
+
+    /// The unclamped torque (Eq. 31) and the record, for state `z = [q, v]` at `t`.
+    ///
+    /// # Errors
+    /// As [`TorqueCascade::desired_motion`]; [`Error::NonFinite`] for a non-finite state.
+    pub fn torque(&self, t: T, z: &SVector<T, 7>, reference: &dyn Reference<T>) -> Result<CascadeRecord<T>> {
+        if !all_finite(z) {
+            return Err(Error::NonFinite { field: "state" });
+        }
+        let (q, v) = SphericalDynamic::split(z);
+        let (out, vd_dot) = self.desired_motion(t, &q, &v, reference)?;
+        let e_v = out.velocity - v;
+        let [kb, kf] = self.settings.gains;
+        let m = self.robot.reduced_mass_diagonal(&q);
+        let n = self.robot.reduced_bias(&q, &v);
+        let torque = Vector2::new(m[0] * (vd_dot[0] + kb * e_v[0]), m[1] * (vd_dot[1] + kf * e_v[1])) + n;
+        Ok(CascadeRecord {
+            desired_velocity: out.velocity,
+            desired_acceleration: vd_dot,
+            force: out.force,
+            torque,
+            lyapunov: T::c(0.5) * e_v.norm_squared(),
+        })
+    }
+}
+
+impl<T: Real, K: KinematicLaw<T>> Controller<T, 7, 2> for TorqueCascade<K, T> {
+    /// The torque for the [`SphericalDynamic`] plant, clamped to `tau_max`
+    /// ([`ControlStatus::Saturated`] when clipped).
+    fn control(&mut self, ctx: &Context<'_, T, 7>) -> Result<Command<T, 2>> {
+        let rec = self.torque(ctx.t, ctx.x, ctx.reference)?;
+        if !all_finite(&rec.torque) {
+            return Err(Error::NonFinite { field: "reference" });
+        }
+        let lim = self.settings.tau_max;
+        let (a, ca) = clamp(rec.torque[0], -lim, lim);
+        let (b, cb) = clamp(rec.torque[1], -lim, lim);
+        self.last = rec;
+        self.last_mode = LawOutput { velocity: rec.desired_velocity, force: rec.force }.mode();
+        let status = if ca || cb { ControlStatus::Saturated } else { ControlStatus::Ok };
+        Ok(Command { u: Vector2::new(a, b), status })
+    }
+
+    fn reset(&mut self) {
+        self.last = CascadeRecord::default();
+        self.last_mode = 0;
+    }
+
+    /// 0: no obstacle force; 1: the repulsive field is active (`|F| > 1e-3`).
+    fn mode(&self) -> u8 {
+        self.last_mode
+    }
+}
