@@ -7,6 +7,7 @@ use nonholo::control::{
 use nonholo::error::Result;
 use nonholo::math::{Lane, SMatrix, Vector2, Vector3};
 use nonholo::models::{DiffDrive, Dynamics, Linearize, ModelInfo, SaturateLanes, Unicycle};
+use nonholo_mpc::supervisor::{AnyTrackLaw, Obstacles, Supervisor, SupervisorSettings};
 
 /// A planar robot with state `[x, y, θ]` and input `[v, ω]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -90,6 +91,9 @@ pub enum PlanarController {
     FeedbackLinearization(FeedbackLinearization<f64, PlanarPlant>),
     /// [`PidHeading`] pursuit of the reference point.
     PidHeading(PidHeading<f64, PlanarPlant>),
+    /// The MPC + APF avoidance [`Supervisor`] (spec `mpc-apf.md` §12); boxed, it is much larger
+    /// than the closed-form laws. Mode codes: see [`Supervisor`].
+    MpcApf(Box<Supervisor<AnyTrackLaw, PlanarPlant>>),
 }
 
 impl PlanarController {
@@ -109,11 +113,26 @@ impl PlanarController {
         Ok(Self::PidHeading(PidHeading::new(model, settings)?))
     }
 
+    /// The MPC + APF supervisor for `model` with TRACK law `law`, `settings` and point
+    /// `obstacles`.
+    ///
+    /// # Errors
+    /// Invalid settings or obstacle points.
+    pub fn mpc_apf(
+        model: PlanarPlant,
+        law: AnyTrackLaw,
+        settings: SupervisorSettings,
+        obstacles: Obstacles,
+    ) -> Result<Self> {
+        Ok(Self::MpcApf(Box::new(Supervisor::new(law, model, settings, obstacles)?)))
+    }
+
     /// The controller kind as written in scenario files.
     pub fn kind(&self) -> &'static str {
         match self {
             Self::FeedbackLinearization(_) => "feedback_linearization",
             Self::PidHeading(_) => "pid_heading",
+            Self::MpcApf(_) => "mpc_apf",
         }
     }
 }
@@ -124,6 +143,7 @@ impl Controller<f64, 3, 2> for PlanarController {
         match self {
             Self::FeedbackLinearization(c) => c.control(ctx),
             Self::PidHeading(c) => c.control(ctx),
+            Self::MpcApf(c) => c.control(ctx),
         }
     }
 
@@ -131,6 +151,16 @@ impl Controller<f64, 3, 2> for PlanarController {
         match self {
             Self::FeedbackLinearization(c) => c.reset(),
             Self::PidHeading(c) => c.reset(),
+            Self::MpcApf(c) => c.reset(),
+        }
+    }
+
+    #[inline]
+    fn mode(&self) -> u8 {
+        match self {
+            Self::FeedbackLinearization(c) => c.mode(),
+            Self::PidHeading(c) => c.mode(),
+            Self::MpcApf(c) => c.mode(),
         }
     }
 
@@ -139,6 +169,7 @@ impl Controller<f64, 3, 2> for PlanarController {
         match self {
             Self::FeedbackLinearization(c) => c.tracked_point(x),
             Self::PidHeading(c) => c.tracked_point(x),
+            Self::MpcApf(c) => c.tracked_point(x),
         }
     }
 }

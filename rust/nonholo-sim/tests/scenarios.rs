@@ -74,7 +74,8 @@ fn builtins_are_listed_parse_and_run() {
             "unicycle-spiral",
             "unicycle-diamond",
             "diffdrive-waypoints",
-            "unicycle-obstacles"
+            "unicycle-obstacles",
+            "mpc-apf-circle"
         ]
     );
     for (name, description) in list {
@@ -336,7 +337,7 @@ fn diamond_timing_and_waypoints_map_to_the_core() {
     assert_eq!(sc.reference.kind(), "diamond");
     assert!(sc.run().is_ok());
     let e = Scenario::from_toml_str(&diamond.replace("constant_speed", "fast")).unwrap_err();
-    assert_names(&e, "reference", "unknown variant `fast`");
+    assert_names(&e, "reference.timing", "unknown variant `fast`");
     let e = Scenario::from_toml_str(&diamond.replace("omega = 0.4", "omega = 0.0")).unwrap_err();
     assert_names(&e, "reference.omega", "nonzero");
     let waypoints = MINIMAL.replace(

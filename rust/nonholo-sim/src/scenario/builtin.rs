@@ -13,6 +13,7 @@ const SOURCES: &[(&str, &str)] = &[
     ("unicycle-diamond", include_str!("../../scenarios/unicycle-diamond.toml")),
     ("diffdrive-waypoints", include_str!("../../scenarios/diffdrive-waypoints.toml")),
     ("unicycle-obstacles", include_str!("../../scenarios/unicycle-obstacles.toml")),
+    ("mpc-apf-circle", include_str!("../../scenarios/mpc-apf-circle.toml")),
 ];
 
 /// The parsed built-ins, parsed once on first use.

@@ -56,6 +56,7 @@ mod run;
 mod schema;
 
 use std::path::Path;
+use std::sync::Arc;
 
 use nonholo::error::check_positive;
 use nonholo::integrate::Integrator;
@@ -66,8 +67,9 @@ pub use error::ScenarioError;
 pub use obstacles::{MotionSpec, ObstacleSpec, ShapeSpec};
 pub use run::{RunResult, ScenarioResult};
 pub use schema::{
-    CircleSpec, ControllerLaw, ControllerSpec, DiamondSpec, DiffDriveSpec, FlSpec, InitialSpec,
-    LemniscateSpec, PidSpec, PlantSpec, ReferenceSpec, SpiralSpec, TimingSpec, UnicycleSpec, WaypointsSpec,
+    CircleSpec, ControllerEnv, ControllerLaw, ControllerSpec, DiamondSpec, DiffDriveSpec, DiscretizationSpec,
+    FlSpec, InitialSpec, LemniscateSpec, MpcApfSpec, PidSpec, PlantSpec, ReferenceSpec, SpiralSpec,
+    TimingSpec, TrackLawSpec, UnicycleSpec, WaypointsSpec,
 };
 
 use crate::batch::SimSettings;
@@ -193,6 +195,8 @@ impl Scenario {
         if self.controllers.is_empty() {
             return Err(ScenarioError::invalid("controllers", "at least one controller is required"));
         }
+        let obstacles = Arc::new(obstacles::build_field(&self.obstacles)?);
+        let env = ControllerEnv { reference: &reference, dt: self.dt, obstacles: &obstacles };
         let mut controllers = Vec::with_capacity(self.controllers.len());
         for (i, c) in self.controllers.iter().enumerate() {
             let path = format!("controllers[{i}]");
@@ -203,7 +207,7 @@ impl Scenario {
                     format!("duplicate label `{}`", c.name),
                 ));
             }
-            controllers.push(c.law.build(plant, &path)?);
+            controllers.push(c.law.build(plant, &env, &path)?);
         }
         let x0 = self.initial_states()?;
         self.metrics.validate().map_err(ScenarioError::core("metrics"))?;
@@ -211,7 +215,6 @@ impl Scenario {
         if self.robot_radius < 0.0 {
             return Err(ScenarioError::invalid("robot_radius", "must be >= 0"));
         }
-        let obstacles = obstacles::build_field(&self.obstacles)?;
         Ok(run::Built { plant, reference, controllers, x0, steps, obstacles })
     }
 

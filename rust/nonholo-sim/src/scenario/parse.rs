@@ -135,7 +135,22 @@ fn table<T: serde::de::DeserializeOwned>(
     tag: &str,
 ) -> Result<T, ScenarioError> {
     let tag_value = value.get(tag).and_then(|v| v.as_str()).map(str::to_owned);
-    T::deserialize(value).map_err(|e| refine(path, tag, tag_value.as_deref(), e.message()))
+    T::deserialize(value.clone()).map_err(|e| {
+        let err = refine(path, tag, tag_value.as_deref(), e.message());
+        // An unknown variant of an enum-valued field (a diamond's `timing`, a controller's
+        // `track_law`): name the field holding that string.
+        match (quoted(e.message(), "unknown variant `"), &err) {
+            (Some(variant), ScenarioError::Parse { path: p, message }) if p == path => {
+                match value.as_table().and_then(|t| {
+                    t.iter().find(|(k, v)| k.as_str() != tag && v.as_str() == Some(variant))
+                }) {
+                    Some((key, _)) => ScenarioError::Parse { path: join(path, key), message: message.clone() },
+                    None => err,
+                }
+            }
+            _ => err,
+        }
+    })
 }
 
 /// Moves the key named by serde's standard messages into the path.

@@ -20,7 +20,7 @@ pub(crate) struct Built {
     pub(crate) controllers: Vec<PlanarController>,
     pub(crate) x0: Vec<Vector3<f64>>,
     pub(crate) steps: usize,
-    pub(crate) obstacles: ObstacleField,
+    pub(crate) obstacles: std::sync::Arc<ObstacleField>,
 }
 
 /// The metrics of one controller on one robot.
@@ -105,7 +105,7 @@ impl Scenario {
         let settings = self.sim_settings();
         let mut runs = Vec::with_capacity(self.controllers.len() * built.x0.len());
         let mut trajectories = Vec::with_capacity(self.controllers.len());
-        let field = std::sync::Arc::new(built.obstacles.clone());
+        let field = built.obstacles.clone();
         for (spec, controller) in self.controllers.iter().zip(built.controllers) {
             let traj = BatchSim::new(built.plant, controller, built.reference.clone(), &built.x0, settings)
                 .and_then(|sim| sim.with_obstacles(field.clone(), self.robot_radius))
@@ -127,7 +127,7 @@ impl Scenario {
             seed: self.seed,
             runs,
             trajectories,
-            obstacles: built.obstacles,
+            obstacles: (*built.obstacles).clone(),
             robot_radius: self.robot_radius,
         })
     }

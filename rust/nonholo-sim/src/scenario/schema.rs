@@ -5,9 +5,18 @@
 //! structs: a new plant, reference or controller is one variant plus one `build` arm, and a
 //! misspelt field or kind is an error, never silently ignored. Defaults are the core `Default`s.
 
+use std::sync::Arc;
+
 use nonholo::control::{FlSettings, PidSettings};
 use nonholo::models::{DiffDrive, Unicycle, UnicycleBounds};
-use nonholo::reference::{AnyReference, Circle, Diamond, DiamondTiming, Lemniscate, Spiral, Waypoints};
+use nonholo::obstacles::ObstacleField;
+use nonholo::potential::{AttractiveWell, EllipseRepulsion, VirtualGoalSettings};
+use nonholo::reference::{
+    AnyReference, Circle, Diamond, DiamondTiming, Lemniscate, Reference, Spiral, Waypoints,
+};
+use nonholo_mpc::condensed::MpcWeights;
+use nonholo_mpc::error_model::Discretization;
+use nonholo_mpc::supervisor::{AnyTrackLaw, Obstacles, SupervisorSettings, UnconstrainedMpc};
 use serde::Deserialize;
 
 use crate::scenario::error::ScenarioError;
@@ -255,6 +264,9 @@ pub enum ControllerLaw {
     FeedbackLinearization(FlSpec),
     /// `kind = "pid_heading"`: [`nonholo::control::PidHeading`] pursuit at constant speed.
     PidHeading(PidSpec),
+    /// `kind = "mpc_apf"`: [`nonholo_mpc::supervisor::Supervisor`], MPC tracking switched to a
+    /// potential-field heading loop around the scenario's obstacles (spec `mpc-apf.md` §12).
+    MpcApf(MpcApfSpec),
 }
 
 /// Parameters of `kind = "feedback_linearization"`; defaults: [`FlSettings::default`].
@@ -298,20 +310,245 @@ impl Default for PidSpec {
     }
 }
 
+/// `track_law` of `kind = "mpc_apf"`: the TRACK-mode law. Only `"unconstrained"` exists yet;
+/// the explicit MPC and the online QP join as new values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum TrackLawSpec {
+    /// [`UnconstrainedMpc`]: `u = F_∅ e`, the first block of `−H⁻¹Fᵀe` (optionally clipped to
+    /// the input box, `box_clip`).
+    #[default]
+    Unconstrained,
+}
+
+/// `discretization` of `kind = "mpc_apf"` (spec `mpc-apf.md` §8.5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DiscretizationSpec {
+    /// `"euler"`: `A = I + T A_c`, `B = T B_c` (the spec's default).
+    #[default]
+    Euler,
+    /// `"zoh"`: exact zero-order hold.
+    Zoh,
+}
+
+/// Parameters of `kind = "mpc_apf"`; every default is the spec's `mpc-apf.md` §13 value. The
+/// MPC period is the scenario's `dt`; the obstacles are the centres of the scenario's
+/// `[[obstacles]]` (point obstacles, §4).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MpcApfSpec {
+    /// TRACK law. Default `"unconstrained"`.
+    pub track_law: TrackLawSpec,
+    /// Clip the unconstrained law's `u` to `[u_min, u_max]` (a stopgap toward the constrained
+    /// law; closer to the explicit MPC in the default run). Default `true`.
+    pub box_clip: bool,
+    /// Reference speed `v_r` \[m/s\] of the MPC model. Default: the reference's speed at `t = 0`.
+    pub v_r: Option<f64>,
+    /// Reference turn rate `ω_r` \[rad/s\] of the MPC model. Default: the reference's turn rate
+    /// at `t = 0`.
+    pub omega_r: Option<f64>,
+    /// Discretisation of the error model. Default `"euler"`.
+    pub discretization: DiscretizationSpec,
+    /// Horizon `N` (≥ 1). Default 10.
+    pub horizon: usize,
+    /// Diagonal of `Q` (≥ 0). Default `[1, 1, 0.5]`.
+    pub q: [f64; 3],
+    /// Diagonal of `R` (> 0). Default `[1, 1]`.
+    pub r: [f64; 2],
+    /// Diagonal of the terminal weight `P` (≥ 0). Default `[20, 100, 15]`.
+    pub p: [f64; 3],
+    /// Lower bound `u̲` of the auxiliary input. Default (unicycle plant) `(v_r − v_max, ω_r −
+    /// ω_max)` (§9.1); `−inf` for a diffdrive plant.
+    pub u_min: Option<[f64; 2]>,
+    /// Upper bound `ū`. Default (unicycle plant) `(v_r − v_min, ω_r + ω_max)`; `inf` for a
+    /// diffdrive plant.
+    pub u_max: Option<[f64; 2]>,
+    /// Ellipse eigenvalue `a` along the heading \[1/m²\]. Default 1.5625 (0.8 m).
+    pub a: f64,
+    /// Ellipse eigenvalue `b` across the heading \[1/m²\]. Default 4.0 (0.5 m).
+    pub b: f64,
+    /// Repulsion gain `η`. Default 0.5.
+    pub eta: f64,
+    /// Influence level `ρ₀`. Default 1.
+    pub rho0: f64,
+    /// Guard `ρ_min`. Default 10⁻³.
+    pub rho_min: f64,
+    /// Attraction gain `ξ`. Default 1.0.
+    pub xi: f64,
+    /// Goal distance beyond the obstacle `d_f` \[m\]. Default 0.6.
+    pub d_f: f64,
+    /// Sideways goal offset `d_l` \[m\]. Default 0.45.
+    pub d_l: f64,
+    /// Smallest goal ellipse distance `ρ_g` (≥ `rho0`). Default 1.05.
+    pub rho_g: f64,
+    /// PID `K_p` \[1/s\]. Default 4.0.
+    pub kp: f64,
+    /// PID `K_i` \[1/s²\]. Default 0.2.
+    pub ki: f64,
+    /// PID `K_d`. Default 0.05.
+    pub kd: f64,
+    /// PID integral clamp `I_max` \[rad·s\]. Default 0.5.
+    pub i_max: f64,
+    /// AVOID speed `v_c` \[m/s\] (> 0). Default 0.45.
+    pub v_c: f64,
+    /// Arrival tolerance `ε_g` \[m\]. Default 0.08.
+    pub arrival_tolerance: f64,
+    /// AVOID timeout `T_apf,max` \[s\]. Default 15.
+    pub avoid_timeout: f64,
+    /// Safety radius `r_s` \[m\] (recorded per episode, not enforced). Default 0.30.
+    pub safety_radius: f64,
+}
+
+impl Default for MpcApfSpec {
+    fn default() -> Self {
+        let w = MpcWeights::default();
+        let s = SupervisorSettings::default();
+        Self {
+            track_law: TrackLawSpec::default(),
+            box_clip: true,
+            v_r: None,
+            omega_r: None,
+            discretization: DiscretizationSpec::default(),
+            horizon: w.horizon,
+            q: w.q,
+            r: w.r,
+            p: w.p,
+            u_min: None,
+            u_max: None,
+            a: s.repulsion.a,
+            b: s.repulsion.b,
+            eta: s.repulsion.eta,
+            rho0: s.repulsion.rho0,
+            rho_min: s.repulsion.rho_min,
+            xi: s.attraction.xi,
+            d_f: s.goal.d_f,
+            d_l: s.goal.d_l,
+            rho_g: s.goal.rho_g,
+            kp: s.pid.kp,
+            ki: s.pid.ki,
+            kd: s.pid.kd,
+            i_max: s.pid.i_max,
+            v_c: s.pid.speed,
+            arrival_tolerance: s.arrival_tolerance,
+            avoid_timeout: s.avoid_timeout,
+            safety_radius: s.safety_radius,
+        }
+    }
+}
+
+impl MpcApfSpec {
+    /// The supervisor settings.
+    pub fn settings(&self) -> SupervisorSettings {
+        SupervisorSettings {
+            repulsion: EllipseRepulsion {
+                a: self.a,
+                b: self.b,
+                eta: self.eta,
+                rho0: self.rho0,
+                rho_min: self.rho_min,
+            },
+            attraction: AttractiveWell { xi: self.xi },
+            goal: VirtualGoalSettings { d_f: self.d_f, d_l: self.d_l, rho_g: self.rho_g },
+            pid: PidSettings { kp: self.kp, ki: self.ki, kd: self.kd, i_max: self.i_max, speed: self.v_c },
+            arrival_tolerance: self.arrival_tolerance,
+            avoid_timeout: self.avoid_timeout,
+            safety_radius: self.safety_radius,
+        }
+    }
+
+    /// The MPC weights, horizon and input box for model `(v_r, ω_r)` on `plant` (§9.1 mapping of
+    /// the plant's limits when `u_min` / `u_max` are not given).
+    pub fn weights(&self, plant: &PlanarPlant, v_r: f64, w_r: f64) -> MpcWeights {
+        let inf = f64::INFINITY;
+        let (lo, hi) = match plant {
+            PlanarPlant::Unicycle(m) => {
+                let b = m.bounds;
+                ([v_r - b.v_max, w_r - b.omega_max], [v_r - b.v_min, w_r + b.omega_max])
+            }
+            PlanarPlant::DiffDrive(_) => ([-inf, -inf], [inf, inf]),
+        };
+        MpcWeights {
+            horizon: self.horizon,
+            q: self.q,
+            r: self.r,
+            p: self.p,
+            u_min: self.u_min.unwrap_or(lo),
+            u_max: self.u_max.unwrap_or(hi),
+        }
+    }
+
+    /// The supervisor for `plant` in the scenario `env`.
+    ///
+    /// # Errors
+    /// [`nonholo::error::Error`] naming the field (as spelt in the file: `v_c` for the AVOID
+    /// speed).
+    pub fn build(
+        &self,
+        plant: PlanarPlant,
+        env: &ControllerEnv<'_>,
+    ) -> nonholo::error::Result<PlanarController> {
+        let at0 = env.reference.sample(0.0);
+        let v_r = self.v_r.unwrap_or_else(|| at0.speed());
+        let w_r = self.omega_r.unwrap_or_else(|| at0.turn_rate());
+        let method = match self.discretization {
+            DiscretizationSpec::Euler => Discretization::Euler,
+            DiscretizationSpec::Zoh => Discretization::ZeroOrderHold,
+        };
+        let law: AnyTrackLaw = match self.track_law {
+            TrackLawSpec::Unconstrained => {
+                UnconstrainedMpc::new(v_r, w_r, env.dt, method, &self.weights(&plant, v_r, w_r))?
+                    .with_box_clip(self.box_clip)
+                    .into()
+            }
+        };
+        let obstacles = Obstacles::Field(env.obstacles.clone());
+        PlanarController::mpc_apf(plant, law, self.settings(), obstacles).map_err(|e| match e {
+            nonholo::error::Error::InvalidParameter { field: "speed", reason } => {
+                nonholo::error::Error::InvalidParameter { field: "v_c", reason }
+            }
+            nonholo::error::Error::NonFinite { field: "speed" } => {
+                nonholo::error::Error::NonFinite { field: "v_c" }
+            }
+            e => e,
+        })
+    }
+}
+
+/// What a controller is built against besides the plant: the scenario's reference, step and
+/// obstacles (used by `kind = "mpc_apf"`).
+#[derive(Debug, Clone, Copy)]
+pub struct ControllerEnv<'a> {
+    /// The scenario's reference.
+    pub reference: &'a AnyReference<f64>,
+    /// The scenario's step `dt` \[s\] (the MPC period).
+    pub dt: f64,
+    /// The scenario's obstacles.
+    pub obstacles: &'a Arc<ObstacleField>,
+}
+
 impl ControllerLaw {
     /// The `kind` tag as written in scenario files.
     pub fn kind(&self) -> &'static str {
         match self {
             Self::FeedbackLinearization(_) => "feedback_linearization",
             Self::PidHeading(_) => "pid_heading",
+            Self::MpcApf(_) => "mpc_apf",
         }
     }
 
-    /// The core controller for `plant` (which it uses as its internal model).
+    /// The core controller for `plant` (which it uses as its internal model) in the scenario
+    /// `env`.
     ///
     /// # Errors
     /// [`ScenarioError::Core`] at `path` (e.g. `controllers[0]`) when the settings do not validate.
-    pub fn build(&self, plant: PlanarPlant, path: &str) -> Result<PlanarController, ScenarioError> {
+    pub fn build(
+        &self,
+        plant: PlanarPlant,
+        env: &ControllerEnv<'_>,
+        path: &str,
+    ) -> Result<PlanarController, ScenarioError> {
         let err = ScenarioError::core(path);
         match *self {
             Self::FeedbackLinearization(s) => PlanarController::feedback_linearization(
@@ -324,6 +561,7 @@ impl ControllerLaw {
                 PidSettings { kp: s.kp, ki: s.ki, kd: s.kd, i_max: s.i_max, speed: s.speed },
             )
             .map_err(err),
+            Self::MpcApf(s) => s.build(plant, env).map_err(err),
         }
     }
 }
