@@ -1,7 +1,7 @@
 //! The TRACK-mode law of the supervisor: the [`TrackLaw`] trait, its output, and the laws that
 //! implement it now ([`UnconstrainedMpc`]), gathered in [`AnyTrackLaw`] for run-time choice.
 
-use nonholo::control::{ControlStatus, Context};
+use nonholo::control::{Context, ControlStatus};
 use nonholo::error::{check_finite, check_positive, Error, Result};
 use nonholo::math::{clamp, SMatrix, Vector2, Vector3};
 use nonholo::reference::RefSample;
@@ -132,7 +132,9 @@ impl UnconstrainedMpc {
     pub fn from_qp(qp: &CondensedQp, weights: &MpcWeights) -> Result<Self> {
         for i in 0..NU {
             if weights.u_min[i].is_nan() || weights.u_max[i].is_nan() {
-                return Err(Error::NonFinite { field: if weights.u_min[i].is_nan() { "u_min" } else { "u_max" } });
+                return Err(Error::NonFinite {
+                    field: if weights.u_min[i].is_nan() { "u_min" } else { "u_max" },
+                });
             }
         }
         let chol = qp.h.clone().cholesky().ok_or(Error::Singular { what: "MPC Hessian H" })?;
@@ -141,7 +143,13 @@ impl UnconstrainedMpc {
         if !gain.iter().all(|v| v.is_finite()) {
             return Err(Error::Singular { what: "MPC Hessian H" });
         }
-        Ok(Self { gain, u_min: weights.u_min, u_max: weights.u_max, box_clip: false, model: (f64::NAN, f64::NAN, f64::NAN) })
+        Ok(Self {
+            gain,
+            u_min: weights.u_min,
+            u_max: weights.u_max,
+            box_clip: false,
+            model: (f64::NAN, f64::NAN, f64::NAN),
+        })
     }
 
     /// The same law, with the first block clipped to the input box `[u̲, ū]` (`true`) or not.
@@ -182,7 +190,12 @@ impl UnconstrainedMpc {
 
 impl TrackLaw for UnconstrainedMpc {
     #[inline]
-    fn track(&mut self, e: &Vector3<f64>, _sample: &RefSample<f64>, _ctx: &Context<'_, f64, 3>) -> TrackOutput {
+    fn track(
+        &mut self,
+        e: &Vector3<f64>,
+        _sample: &RefSample<f64>,
+        _ctx: &Context<'_, f64, 3>,
+    ) -> TrackOutput {
         let (u, clipped) = self.evaluate(e);
         let status = if clipped { ControlStatus::Saturated } else { ControlStatus::Ok };
         TrackOutput { u, source: TrackSource::Unconstrained, status }

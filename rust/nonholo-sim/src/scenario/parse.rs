@@ -141,10 +141,13 @@ fn table<T: serde::de::DeserializeOwned>(
         // `track_law`): name the field holding that string.
         match (quoted(e.message(), "unknown variant `"), &err) {
             (Some(variant), ScenarioError::Parse { path: p, message }) if p == path => {
-                match value.as_table().and_then(|t| {
-                    t.iter().find(|(k, v)| k.as_str() != tag && v.as_str() == Some(variant))
-                }) {
-                    Some((key, _)) => ScenarioError::Parse { path: join(path, key), message: message.clone() },
+                match value
+                    .as_table()
+                    .and_then(|t| t.iter().find(|(k, v)| k.as_str() != tag && v.as_str() == Some(variant)))
+                {
+                    Some((key, _)) => {
+                        ScenarioError::Parse { path: join(path, key), message: message.clone() }
+                    }
                     None => err,
                 }
             }

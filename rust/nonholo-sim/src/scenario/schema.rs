@@ -256,6 +256,9 @@ pub struct ControllerSpec {
 }
 
 /// A control law, tagged by `kind`. The controller's internal model is the plant.
+// Plain configuration, parsed once per scenario: the size of the `mpc_apf` variant does not
+// matter, and keeping the enum `Copy` keeps the builders simple.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum ControllerLaw {

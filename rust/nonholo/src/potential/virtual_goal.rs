@@ -109,7 +109,7 @@ pub fn virtual_goal<T: Real>(
     let side = pass_side(theta, &d);
     let mut offset = d_hat * settings.d_f + n_hat * (side * settings.d_l);
     let mut rho = ellipse_distance(m_star, &offset, &Vector2::zeros());
-    if !(rho > T::zero()) {
+    if rho <= T::zero() {
         offset = d_hat;
         rho = ellipse_distance(m_star, &offset, &Vector2::zeros());
     }
@@ -117,5 +117,142 @@ pub fn virtual_goal<T: Real>(
         p_o + offset * (settings.rho_g / rho)
     } else {
         p_o + offset
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::Error;
+    use crate::potential::ellipse_matrix;
+
+    /// xorshift64*, uniform in `[lo, hi)`.
+    struct Rng(u64);
+    impl Rng {
+        fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            let u = (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64;
+            lo + (hi - lo) * u
+        }
+    }
+
+    /// The §6 rule written out independently: angles instead of vectors, and `ρ*` from the
+    /// semi-axis projections `ρ² = a·along² + b·across²` instead of the matrix.
+    /// Returns the goal and `ρ*(g₀)`.
+    fn by_hand(
+        p: [f64; 2],
+        theta: f64,
+        p_o: [f64; 2],
+        a: f64,
+        b: f64,
+        s: &VirtualGoalSettings<f64>,
+    ) -> ([f64; 2], f64) {
+        let alpha = (p_o[1] - p[1]).atan2(p_o[0] - p[0]);
+        let left = (alpha - theta).sin() > 0.0; // obstacle left of the heading
+        let side = if left { -1.0 } else { 1.0 };
+        let beta = alpha + side * core::f64::consts::FRAC_PI_2;
+        let off = [s.d_f * alpha.cos() + s.d_l * beta.cos(), s.d_f * alpha.sin() + s.d_l * beta.sin()];
+        let along = off[0] * theta.cos() + off[1] * theta.sin();
+        let across = -off[0] * theta.sin() + off[1] * theta.cos();
+        let rho = (a * along * along + b * across * across).sqrt();
+        let k = if rho < s.rho_g { s.rho_g / rho } else { 1.0 };
+        ([p_o[0] + k * off[0], p_o[1] + k * off[1]], rho)
+    }
+
+    #[test]
+    fn goal_follows_the_rule_written_by_hand_and_stays_outside_rho_g() {
+        let s = VirtualGoalSettings::<f64>::default();
+        let (a, b) = (1.5625, 4.0);
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let mut scaled = 0;
+        for _ in 0..2000 {
+            let p = [rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0)];
+            let theta = rng.uniform(-3.1, 3.1);
+            // An obstacle in the forward detection ellipse (the case the supervisor sees).
+            let (along, across) = (rng.uniform(0.05, 0.8), rng.uniform(-0.5, 0.5));
+            let p_o = [
+                p[0] + along * theta.cos() - across * theta.sin(),
+                p[1] + along * theta.sin() + across * theta.cos(),
+            ];
+            let m = ellipse_matrix(a, b, theta);
+            let (pv, ov) = (Vector2::new(p[0], p[1]), Vector2::new(p_o[0], p_o[1]));
+            let g = virtual_goal(&pv, theta, &ov, &m, &s);
+            let (want, raw) = by_hand(p, theta, p_o, a, b, &s);
+            assert!((g - Vector2::new(want[0], want[1])).norm() < 1e-12, "{g:?} vs {want:?}");
+            // ρ*(g) >= ρ_g, with equality exactly when the scaling applied.
+            let rho = ellipse_distance(&m, &g, &ov);
+            assert!(rho >= s.rho_g - 1e-12, "rho*(g) = {rho}");
+            if raw < s.rho_g {
+                scaled += 1;
+                assert!((rho - s.rho_g).abs() < 1e-12);
+            }
+            // Beyond the obstacle along d, and on the side of the rule.
+            let d = ov - pv;
+            let rel = g - ov;
+            assert!(rel.dot(&d) > 0.0);
+            let cross = d[0] * rel[1] - d[1] * rel[0]; // > 0: goal left of the line p → p_o
+            assert_eq!(cross > 0.0, pass_side(theta, &d) > 0.0);
+            // Deterministic, bit for bit.
+            assert_eq!(virtual_goal(&pv, theta, &ov, &m, &s), g);
+        }
+        assert!(scaled > 100 && scaled < 1900, "both branches of step 4 are exercised ({scaled} scaled)");
+    }
+
+    #[test]
+    fn side_rule_of_section_6() {
+        // θ = 0: left is +y.
+        assert_eq!(pass_side(0.0, &Vector2::new(0.5, 0.1)), -1.0); // left: pass on the right
+        assert_eq!(pass_side(0.0, &Vector2::new(0.5, -0.1)), 1.0); // right: pass on the left
+        assert_eq!(pass_side(0.0, &Vector2::new(0.5, 0.0)), 1.0); // dead ahead: left
+        assert_eq!(pass_side(0.0, &Vector2::new(0.5, 5e-10)), 1.0); // within the tie band
+                                                                    // Heading north: an obstacle at −x is on the left.
+        assert_eq!(pass_side(core::f64::consts::FRAC_PI_2, &Vector2::new(-0.2, 0.6)), -1.0);
+        // Dead ahead, θ = 0, p_o = (0.7, 0): g₀ = (1.3, 0.45), ρ*(g₀)² = 1.5625·0.36 + 4·0.2025.
+        let m = ellipse_matrix(1.5625, 4.0, 0.0);
+        let g = virtual_goal(
+            &Vector2::zeros(),
+            0.0,
+            &Vector2::new(0.7, 0.0),
+            &m,
+            &VirtualGoalSettings::default(),
+        );
+        assert!((g - Vector2::new(1.3, 0.45)).norm() < 1e-15);
+        // Obstacle left at 45°: the goal is right of the line and scaled onto ρ* = 1.05.
+        let p_o = Vector2::new(0.3, 0.3);
+        let g = virtual_goal(&Vector2::zeros(), 0.0, &p_o, &m, &VirtualGoalSettings::default());
+        let h = core::f64::consts::FRAC_1_SQRT_2;
+        let off = Vector2::new(0.6 * h + 0.45 * h, 0.6 * h - 0.45 * h); // d_f d̂ − d_l n̂
+        let rho = (1.5625 * off[0] * off[0] + 4.0 * off[1] * off[1]).sqrt();
+        assert!(rho < 1.05);
+        assert!((g - (p_o + off * (1.05 / rho))).norm() < 1e-15);
+    }
+
+    #[test]
+    fn degenerate_inputs_stay_finite() {
+        let m = ellipse_matrix(1.5625, 4.0, 0.3);
+        let p = Vector2::new(1.0, 2.0);
+        let g: Vector2<f64> = virtual_goal(&p, 0.3, &p, &m, &VirtualGoalSettings::default());
+        assert!(g.iter().all(|v| v.is_finite()));
+        assert!((g - p).dot(&Vector2::new(0.3f64.cos(), 0.3f64.sin())) > 0.0); // along the heading
+        let zero = VirtualGoalSettings { d_f: 0.0, d_l: 0.0, rho_g: 1.05 };
+        let g: Vector2<f64> = virtual_goal(&Vector2::zeros(), 0.0, &Vector2::new(0.5, 0.0), &m, &zero);
+        assert!(g.iter().all(|v| v.is_finite()));
+        assert!(zero.validate().is_err());
+    }
+
+    #[test]
+    fn validate_names_the_field() {
+        let d = VirtualGoalSettings::<f64>::default();
+        assert!(d.validate().is_ok());
+        let field = |s: VirtualGoalSettings<f64>| match s.validate() {
+            Err(Error::InvalidParameter { field, .. } | Error::NonFinite { field }) => field,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(field(VirtualGoalSettings { d_f: 0.0, ..d }), "d_f");
+        assert_eq!(field(VirtualGoalSettings { d_l: -0.1, ..d }), "d_l");
+        assert_eq!(field(VirtualGoalSettings { rho_g: f64::NAN, ..d }), "rho_g");
+        assert!(VirtualGoalSettings::<f32>::default().validate().is_ok());
     }
 }
