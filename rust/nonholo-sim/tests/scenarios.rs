@@ -275,7 +275,7 @@ fn bad_files_name_the_field() {
     assert_names(&error_of("model = \"unicycle\"", "model = \"tricycle\""), "plant.model", "`tricycle`");
     assert_names(&error_of("\"feedback_linearization\"", "\"mpc\""), "controllers[0].kind", "`mpc`");
     assert_names(&error_of("duration = 2.0", "duration = 2.0\nintegrator = \"rk5\""), "integrator", "`rk5`");
-    assert_names(&error_of("omega = 0.5", "omega = 0.5\ncenter = [0, 0, 0]"), "reference", "length");
+    assert_names(&error_of("omega = 0.5", "omega = 0.5\ncenter = [0, 0, 0]"), "reference.center", "length");
     // missing fields
     assert_names(&error_of("kind = \"circle\"\n", ""), "reference.kind", "missing");
     assert_names(&error_of("radius = 2\n", ""), "reference.radius", "missing");

@@ -135,25 +135,29 @@ fn table<T: serde::de::DeserializeOwned>(
     tag: &str,
 ) -> Result<T, ScenarioError> {
     let tag_value = value.get(tag).and_then(|v| v.as_str()).map(str::to_owned);
-    T::deserialize(value.clone()).map_err(|e| {
-        let err = refine(path, tag, tag_value.as_deref(), e.message());
-        // An unknown variant of an enum-valued field (a diamond's `timing`, a controller's
-        // `track_law`): name the field holding that string.
-        match (quoted(e.message(), "unknown variant `"), &err) {
-            (Some(variant), ScenarioError::Parse { path: p, message }) if p == path => {
-                match value
-                    .as_table()
-                    .and_then(|t| t.iter().find(|(k, v)| k.as_str() != tag && v.as_str() == Some(variant)))
-                {
-                    Some((key, _)) => {
-                        ScenarioError::Parse { path: join(path, key), message: message.clone() }
-                    }
-                    None => err,
-                }
-            }
-            _ => err,
+    T::deserialize(value.clone()).map_err(|e| match refine(path, tag, tag_value.as_deref(), e.message()) {
+        // serde's message names no key (a wrong type, an unknown variant of an enum-valued
+        // field such as a diamond's `timing`): find the key it is about.
+        ScenarioError::Parse { path: p, message } if p == path => {
+            let path = culprit::<T>(&value, tag, e.message()).map_or(p, |key| join(path, &key));
+            ScenarioError::Parse { path, message }
         }
+        refined => refined,
     })
+}
+
+/// The key of `value` an error `message` is about: the first key (other than the tag) whose
+/// removal changes the outcome of deserialising the table. Only runs on the error path.
+fn culprit<T: serde::de::DeserializeOwned>(value: &toml::Value, tag: &str, message: &str) -> Option<String> {
+    let t = value.as_table()?;
+    t.keys()
+        .filter(|k| k.as_str() != tag)
+        .find(|k| {
+            let mut rest = t.clone();
+            rest.remove(k.as_str());
+            T::deserialize(toml::Value::Table(rest)).map_or_else(|e| e.message() != message, |_| true)
+        })
+        .cloned()
 }
 
 /// Moves the key named by serde's standard messages into the path.
