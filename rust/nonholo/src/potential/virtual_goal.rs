@@ -11,10 +11,10 @@ const SIDE_TIE: f64 = 1e-9;
 /// Settings of [`virtual_goal`]; defaults are the spec's `mpc-apf.md` §6 values (RECONSTRUCTED).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VirtualGoalSettings<T> {
-    /// Distance `d_f` [m] of the goal beyond the obstacle, along the obstacle vector (`> 0`, so
+    /// Distance `d_f` \[m\] of the goal beyond the obstacle, along the obstacle vector (`> 0`, so
     /// the obstacle is behind the robot at the hand-over). Default 0.6 m.
     pub d_f: T,
-    /// Sideways offset `d_l` [m] of the goal (`>= 0`). Default 0.45 m.
+    /// Sideways offset `d_l` \[m\] of the goal (`>= 0`). Default 0.45 m.
     pub d_l: T,
     /// Smallest ellipse distance `ρ_g` of the goal from the obstacle in the frozen metric
     /// (`> 0`; the supervisor requires `ρ_g >= ρ₀`, outside the repulsive ellipse, so the
