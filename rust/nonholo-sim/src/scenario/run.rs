@@ -21,7 +21,7 @@ pub(crate) struct Built {
     pub(crate) system: System,
     pub(crate) reference: AnyReference<f64>,
     pub(crate) steps: usize,
-    pub(crate) obstacles: ObstacleField,
+    pub(crate) obstacles: std::sync::Arc<ObstacleField>,
 }
 
 /// The simulated plant, one controller per `[[controllers]]` entry and the start states, for
@@ -144,8 +144,7 @@ impl Scenario {
     pub fn run(&self) -> Result<ScenarioResult, ScenarioError> {
         let built = self.build()?;
         let settings = self.sim_settings();
-        let field = Arc::new(built.obstacles.clone());
-        let monitor = (&field, self.robot_radius);
+        let monitor = (&built.obstacles, self.robot_radius);
         let (reference, steps) = (&built.reference, built.steps);
         let robots = built.system.robots();
         let trajs = match built.system {
@@ -173,7 +172,7 @@ impl Scenario {
             seed: self.seed,
             runs,
             trajectories,
-            obstacles: built.obstacles,
+            obstacles: (*built.obstacles).clone(),
             robot_radius: self.robot_radius,
         })
     }
