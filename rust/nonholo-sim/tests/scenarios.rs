@@ -31,7 +31,7 @@ kind = "feedback_linearization"
 states = [[2.5, 0.0, 1.0], [0.0, 0.0, 0.0]]
 "#;
 
-fn metric_keys() -> BTreeSet<String> {
+fn metric_keys(inputs: &[String]) -> BTreeSet<String> {
     let mut keys: BTreeSet<String> = [
         "rms_ex",
         "rms_ey",
@@ -54,7 +54,7 @@ fn metric_keys() -> BTreeSet<String> {
     .iter()
     .map(|s| s.to_string())
     .collect();
-    for n in ["v", "omega"] {
+    for n in inputs {
         for s in ["rms", "mae", "mse", "max"] {
             keys.insert(format!("{s}_{n}"));
         }
@@ -75,7 +75,15 @@ fn builtins_are_listed_parse_and_run() {
             "unicycle-diamond",
             "diffdrive-waypoints",
             "unicycle-obstacles",
-            "mpc-apf-circle"
+            "mpc-apf-circle",
+            "spherical-diamond-static",
+            "spherical-spiral-static",
+            "spherical-diamond-moving",
+            "spherical-spiral-moving",
+            "spherical-lean-diamond-static",
+            "spherical-lean-spiral-static",
+            "spherical-lean-diamond-moving",
+            "spherical-lean-spiral-moving",
         ]
     );
     for (name, description) in list {
@@ -88,17 +96,20 @@ fn builtins_are_listed_parse_and_run() {
         assert_eq!(sc.name, name, "registry key and file name differ");
         assert_eq!(sc.description, description);
         assert_eq!(Scenario::from_toml_str(Scenario::builtin_source(name).unwrap()).unwrap(), sc);
-        assert_eq!(sc.initial.states.len(), 3, "{name}: three start poses");
+        // Three start poses (the spec's moving-obstacle cases use two).
+        let robots = sc.initial.states.len();
+        assert!(robots == 3 || (name.ends_with("-moving") && robots == 2), "{name}: {robots} start poses");
         let result = sc.run().unwrap();
-        assert_eq!(result.runs.len(), sc.controllers.len() * 3);
+        assert_eq!(result.runs.len(), sc.controllers.len() * robots);
         assert_eq!(result.trajectories.len(), sc.controllers.len());
+        let inputs = result.trajectories[0].1.input_names.clone();
         for (label, traj) in &result.trajectories {
-            assert_eq!(traj.n_envs, 3);
+            assert_eq!(traj.n_envs, robots);
             assert_eq!(traj.steps(), sc.steps());
             assert!(traj.halts.is_empty(), "{name}/{label}: {:?}", traj.halts);
         }
         for run in &result.runs {
-            assert_eq!(run.metrics.keys().cloned().collect::<BTreeSet<_>>(), metric_keys());
+            assert_eq!(run.metrics.keys().cloned().collect::<BTreeSet<_>>(), metric_keys(&inputs));
             assert_eq!(run.metrics["halted"], 0.0);
             assert!(run.metrics["rms_ex"].is_finite() && run.metrics["control_effort"].is_finite());
         }
@@ -167,7 +178,10 @@ fn json_report_has_stable_keys() {
         assert_eq!(run["controller"], rust.controller.as_str());
         assert_eq!(run["robot"], rust.robot);
         let metrics = run["metrics"].as_object().unwrap();
-        assert_eq!(metrics.keys().cloned().collect::<BTreeSet<_>>(), metric_keys());
+        assert_eq!(
+            metrics.keys().cloned().collect::<BTreeSet<_>>(),
+            metric_keys(&["v".into(), "omega".into()])
+        );
         // serde_json's default float parser is not correctly rounded; the writer is (ryu).
         let back = metrics["rms_ex"].as_f64().unwrap();
         assert!((back - rust.metrics["rms_ex"]).abs() <= 1e-15 * back.abs());

@@ -14,6 +14,14 @@ const SOURCES: &[(&str, &str)] = &[
     ("diffdrive-waypoints", include_str!("../../scenarios/diffdrive-waypoints.toml")),
     ("unicycle-obstacles", include_str!("../../scenarios/unicycle-obstacles.toml")),
     ("mpc-apf-circle", include_str!("../../scenarios/mpc-apf-circle.toml")),
+    ("spherical-diamond-static", include_str!("../../scenarios/spherical-diamond-static.toml")),
+    ("spherical-spiral-static", include_str!("../../scenarios/spherical-spiral-static.toml")),
+    ("spherical-diamond-moving", include_str!("../../scenarios/spherical-diamond-moving.toml")),
+    ("spherical-spiral-moving", include_str!("../../scenarios/spherical-spiral-moving.toml")),
+    ("spherical-lean-diamond-static", include_str!("../../scenarios/spherical-lean-diamond-static.toml")),
+    ("spherical-lean-spiral-static", include_str!("../../scenarios/spherical-lean-spiral-static.toml")),
+    ("spherical-lean-diamond-moving", include_str!("../../scenarios/spherical-lean-diamond-moving.toml")),
+    ("spherical-lean-spiral-moving", include_str!("../../scenarios/spherical-lean-spiral-moving.toml")),
 ];
 
 /// The parsed built-ins, parsed once on first use.

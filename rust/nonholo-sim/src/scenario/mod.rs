@@ -54,6 +54,7 @@ mod obstacles;
 mod parse;
 mod run;
 mod schema;
+mod spherical;
 
 use std::path::Path;
 use std::sync::Arc;
@@ -61,15 +62,22 @@ use std::sync::Arc;
 use nonholo::error::check_positive;
 use nonholo::integrate::Integrator;
 use nonholo::math::SVector;
+use nonholo::models::SphericalRobot;
+use nonholo::obstacles::ObstacleField;
 
 pub use builtin::builtin_scenarios;
 pub use error::ScenarioError;
 pub use obstacles::{MotionSpec, ObstacleSpec, ShapeSpec};
 pub use run::{RunResult, ScenarioResult};
+pub use schema::BuiltPlant;
 pub use schema::{
     CircleSpec, ControllerEnv, ControllerLaw, ControllerSpec, DiamondSpec, DiffDriveSpec, DiscretizationSpec,
     FlSpec, InitialSpec, LemniscateSpec, MpcApfSpec, PidSpec, PlantSpec, ReferenceSpec, SpiralSpec,
     TimingSpec, TrackLawSpec, UnicycleSpec, WaypointsSpec,
+};
+pub use spherical::{
+    FeedbackSpec, InputsSpec, RepulsionSpec, SphericalController, SphericalFlSpec, SphericalPlant,
+    SphericalSpec, TaylorSpec, TorqueSpec, TrackingPointSpec, VariantSpec,
 };
 
 use crate::batch::SimSettings;
@@ -190,33 +198,69 @@ impl Scenario {
             ));
         }
         let plant = self.plant.build()?;
-        self.integrator.check_model(&plant).map_err(ScenarioError::core("integrator"))?;
         let reference = self.reference.build()?;
         if self.controllers.is_empty() {
             return Err(ScenarioError::invalid("controllers", "at least one controller is required"));
         }
-        let obstacles = Arc::new(obstacles::build_field(&self.obstacles)?);
-        let env = ControllerEnv { reference: &reference, dt: self.dt, obstacles: &obstacles };
-        let mut controllers = Vec::with_capacity(self.controllers.len());
         for (i, c) in self.controllers.iter().enumerate() {
-            let path = format!("controllers[{i}]");
-            one_line(&format!("{path}.name"), &c.name)?;
+            let path = format!("controllers[{i}].name");
+            one_line(&path, &c.name)?;
             if self.controllers[..i].iter().any(|o| o.name == c.name) {
-                return Err(ScenarioError::invalid(
-                    format!("{path}.name"),
-                    format!("duplicate label `{}`", c.name),
-                ));
+                return Err(ScenarioError::invalid(path, format!("duplicate label `{}`", c.name)));
             }
-            controllers.push(c.law.build(plant, &env, &path)?);
         }
-        let x0 = self.initial_states()?;
         self.metrics.validate().map_err(ScenarioError::core("metrics"))?;
         nonholo::error::check_finite("robot_radius", self.robot_radius).map_err(ScenarioError::core(""))?;
         if self.robot_radius < 0.0 {
             return Err(ScenarioError::invalid("robot_radius", "must be >= 0"));
         }
-        let system = run::System::Planar { plant, controllers, x0 };
+        let obstacles = Arc::new(obstacles::build_field(&self.obstacles)?);
+        let env = ControllerEnv { reference: &reference, dt: self.dt, obstacles: &obstacles };
+        let paths = (0..self.controllers.len()).map(|i| format!("controllers[{i}]"));
+        let laws = || self.controllers.iter().zip(paths.clone());
+        let integrator = ScenarioError::core("integrator");
+        let system = match plant {
+            BuiltPlant::Planar(plant) => {
+                self.integrator.check_model(&plant).map_err(integrator)?;
+                let controllers =
+                    laws().map(|(c, path)| c.law.build(plant, &env, &path)).collect::<Result<_, _>>()?;
+                run::System::Planar { plant, controllers, x0: self.initial_states()? }
+            }
+            BuiltPlant::Spherical(SphericalPlant::Kinematic(plant)) => {
+                self.integrator.check_model(&plant).map_err(integrator)?;
+                let cx = self.law_context(plant.robot, &obstacles, false);
+                let controllers = laws()
+                    .map(|(c, path)| match c.law.build_spherical(&cx, &path)? {
+                        SphericalController::Kinematic(law) => Ok(law),
+                        SphericalController::Torque(_) => unreachable_law(&path),
+                    })
+                    .collect::<Result<_, _>>()?;
+                run::System::SphericalKinematic { plant, controllers, x0: self.initial_states()? }
+            }
+            BuiltPlant::Spherical(SphericalPlant::Dynamic(plant)) => {
+                self.integrator.check_model(&plant).map_err(integrator)?;
+                let cx = self.law_context(*plant.robot(), &obstacles, true);
+                let controllers = laws()
+                    .map(|(c, path)| match c.law.build_spherical(&cx, &path)? {
+                        SphericalController::Torque(law) => Ok(law),
+                        SphericalController::Kinematic(_) => unreachable_law(&path),
+                    })
+                    .collect::<Result<_, _>>()?;
+                run::System::SphericalDynamic { plant, controllers, x0: self.initial_states()? }
+            }
+        };
         Ok(run::Built { system, reference, steps, obstacles })
+    }
+
+    /// What a spherical law is built against: the robot, the obstacles and the robot radius,
+    /// and whether the torque layer wraps it.
+    fn law_context<'a>(
+        &self,
+        robot: SphericalRobot<f64>,
+        obstacles: &'a Arc<ObstacleField>,
+        torque: bool,
+    ) -> spherical::LawContext<'a> {
+        spherical::LawContext { robot, field: obstacles, robot_radius: self.robot_radius, torque }
     }
 
     /// The rows of `initial.states` as plant states of `NX` components, checked for length
@@ -254,6 +298,12 @@ impl Scenario {
             })
             .collect()
     }
+}
+
+/// A law built for the wrong spherical plant: `build_spherical` wraps exactly when `torque`
+/// is set, so this is a broken invariant of this module, reported rather than panicking.
+fn unreachable_law<T>(path: &str) -> Result<T, ScenarioError> {
+    Err(ScenarioError::invalid(path, "internal error: controller built for the other spherical plant"))
 }
 
 /// Non-empty and without line breaks.

@@ -3,9 +3,9 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use nonholo::control::Controller;
+use nonholo::control::{Controller, SphericalLaw, TorqueCascade};
 use nonholo::math::{SVector, Vector3};
-use nonholo::models::Dynamics;
+use nonholo::models::{Dynamics, SphericalDynamic, SphericalKinematic};
 use nonholo::obstacles::ObstacleField;
 use nonholo::reference::AnyReference;
 use serde::Serialize;
@@ -29,6 +29,18 @@ pub(crate) struct Built {
 pub(crate) enum System {
     /// Unicycle / differential drive: state `[x, y, θ]`, input `[v, ω]`.
     Planar { plant: PlanarPlant, controllers: Vec<PlanarController>, x0: Vec<Vector3<f64>> },
+    /// Spherical robot, velocity inputs: state `[x, y, ψ, β, φ]`, input `[β̇, φ̇]`.
+    SphericalKinematic {
+        plant: SphericalKinematic<f64>,
+        controllers: Vec<SphericalLaw<f64>>,
+        x0: Vec<SVector<f64, 5>>,
+    },
+    /// Spherical robot, torque inputs: state `[x, y, ψ, β, φ, β̇, φ̇]`, input `[τ_β, τ_φ]`.
+    SphericalDynamic {
+        plant: SphericalDynamic<f64>,
+        controllers: Vec<TorqueCascade<SphericalLaw<f64>>>,
+        x0: Vec<SVector<f64, 7>>,
+    },
 }
 
 impl System {
@@ -36,6 +48,8 @@ impl System {
     fn robots(&self) -> usize {
         match self {
             Self::Planar { x0, .. } => x0.len(),
+            Self::SphericalKinematic { x0, .. } => x0.len(),
+            Self::SphericalDynamic { x0, .. } => x0.len(),
         }
     }
 }
@@ -149,6 +163,12 @@ impl Scenario {
         let robots = built.system.robots();
         let trajs = match built.system {
             System::Planar { plant, controllers, ref x0 } => {
+                rollout_each(plant, controllers, x0, reference, settings, monitor, steps)
+            }
+            System::SphericalKinematic { plant, controllers, ref x0 } => {
+                rollout_each(plant, controllers, x0, reference, settings, monitor, steps)
+            }
+            System::SphericalDynamic { plant, controllers, ref x0 } => {
                 rollout_each(plant, controllers, x0, reference, settings, monitor, steps)
             }
         }

@@ -20,7 +20,11 @@ use nonholo_mpc::supervisor::{AnyTrackLaw, Obstacles, SupervisorSettings, Uncons
 use serde::Deserialize;
 
 use crate::scenario::error::ScenarioError;
+use crate::scenario::spherical::{
+    LawContext, SphericalController, SphericalFlSpec, SphericalPlant, SphericalSpec, TaylorSpec,
+};
 use crate::systems::{PlanarController, PlanarPlant};
+use nonholo::models::Dynamics;
 
 /// The `[plant]` table, tagged by `model`: the robot that is simulated.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
@@ -32,6 +36,10 @@ pub enum PlantSpec {
     /// `model = "diffdrive"`: [`DiffDrive`], a unicycle driven by two wheel speeds.
     #[serde(rename = "diffdrive")]
     DiffDrive(DiffDriveSpec),
+    /// `model = "spherical"`: the pendulum-driven spherical robot (spec `spherical.md` §2),
+    /// torque or velocity inputs.
+    #[serde(rename = "spherical")]
+    Spherical(SphericalSpec),
 }
 
 /// Parameters of `model = "unicycle"`; defaults: unbounded (`±inf`, TOML `inf`).
@@ -79,6 +87,7 @@ impl PlantSpec {
         match self {
             Self::Unicycle(_) => "unicycle",
             Self::DiffDrive(_) => "diffdrive",
+            Self::Spherical(_) => "spherical",
         }
     }
 
@@ -86,6 +95,7 @@ impl PlantSpec {
     pub fn state_names(&self) -> &'static [&'static str] {
         match self {
             Self::Unicycle(_) | Self::DiffDrive(_) => &["x", "y", "theta"],
+            Self::Spherical(s) => s.state_names(),
         }
     }
 
@@ -93,18 +103,28 @@ impl PlantSpec {
     ///
     /// # Errors
     /// [`ScenarioError::Core`] at `plant` when the core constructor refuses a parameter.
-    pub fn build(&self) -> Result<PlanarPlant, ScenarioError> {
+    pub fn build(&self) -> Result<BuiltPlant, ScenarioError> {
         let err = ScenarioError::core("plant");
         Ok(match *self {
-            Self::Unicycle(s) => PlanarPlant::Unicycle(
+            Self::Spherical(s) => BuiltPlant::Spherical(s.build()?),
+            Self::Unicycle(s) => BuiltPlant::Planar(PlanarPlant::Unicycle(
                 Unicycle::new(UnicycleBounds { v_min: s.v_min, v_max: s.v_max, omega_max: s.omega_max })
                     .map_err(err)?,
-            ),
-            Self::DiffDrive(s) => PlanarPlant::DiffDrive(
+            )),
+            Self::DiffDrive(s) => BuiltPlant::Planar(PlanarPlant::DiffDrive(
                 DiffDrive::new(s.wheel_radius, s.half_width, s.wheel_speed_max).map_err(err)?,
-            ),
+            )),
         })
     }
+}
+
+/// A built `[plant]`, by family (the families have different state and input sizes).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BuiltPlant {
+    /// A unicycle or differential drive.
+    Planar(PlanarPlant),
+    /// The spherical robot.
+    Spherical(SphericalPlant),
 }
 
 /// The `[reference]` table, tagged by `kind`: the trajectory to track. Lengths in m, rates in
@@ -270,6 +290,12 @@ pub enum ControllerLaw {
     /// `kind = "mpc_apf"`: [`nonholo_mpc::supervisor::Supervisor`], MPC tracking switched to a
     /// potential-field heading loop around the scenario's obstacles (spec `mpc-apf.md` §12).
     MpcApf(MpcApfSpec),
+    /// `kind = "taylor_predictive"`: the spherical robot's Taylor-series predictive law
+    /// ([`nonholo::control::TaylorPredictive`], spec `spherical.md` §3.1; the paper's "MPC").
+    TaylorPredictive(TaylorSpec),
+    /// `kind = "spherical_fl"`: the spherical robot's feedback linearisation
+    /// ([`nonholo::control::SphericalFl`], spec `spherical.md` §3.2; the paper's "FLC").
+    SphericalFl(SphericalFlSpec),
 }
 
 /// Parameters of `kind = "feedback_linearization"`; defaults: [`FlSettings::default`].
@@ -538,7 +564,44 @@ impl ControllerLaw {
             Self::FeedbackLinearization(_) => "feedback_linearization",
             Self::PidHeading(_) => "pid_heading",
             Self::MpcApf(_) => "mpc_apf",
+            Self::TaylorPredictive(_) => "taylor_predictive",
+            Self::SphericalFl(_) => "spherical_fl",
         }
+    }
+
+    /// The plant family the law is for (`"planar"` or `"spherical"`), for error messages.
+    fn family(&self) -> &'static str {
+        match self {
+            Self::FeedbackLinearization(_) | Self::PidHeading(_) | Self::MpcApf(_) => {
+                "a unicycle or diffdrive plant"
+            }
+            Self::TaylorPredictive(_) | Self::SphericalFl(_) => "model = \"spherical\"",
+        }
+    }
+
+    /// The core controller for a spherical robot (`cx`: its model, the obstacles, the torque
+    /// layer or not).
+    ///
+    /// # Errors
+    /// [`ScenarioError::Invalid`] at `path.kind` for a planar law, [`ScenarioError::Core`] at
+    /// `path` when the settings do not validate.
+    pub(crate) fn build_spherical(
+        &self,
+        cx: &LawContext<'_>,
+        path: &str,
+    ) -> Result<SphericalController, ScenarioError> {
+        match self {
+            Self::TaylorPredictive(s) => s.build(cx, path),
+            Self::SphericalFl(s) => s.build(cx, path),
+            _ => Err(self.wrong_family(path, "spherical")),
+        }
+    }
+
+    fn wrong_family(&self, path: &str, plant: &str) -> ScenarioError {
+        ScenarioError::invalid(
+            format!("{path}.kind"),
+            format!("`{}` needs {}, but the plant is `{plant}`", self.kind(), self.family()),
+        )
     }
 
     /// The core controller for `plant` (which it uses as its internal model) in the scenario
@@ -554,6 +617,9 @@ impl ControllerLaw {
     ) -> Result<PlanarController, ScenarioError> {
         let err = ScenarioError::core(path);
         match *self {
+            Self::TaylorPredictive(_) | Self::SphericalFl(_) => {
+                Err(self.wrong_family(path, plant.info().name))
+            }
             Self::FeedbackLinearization(s) => PlanarController::feedback_linearization(
                 plant,
                 FlSettings { lookahead: s.lookahead, gains: s.gains },

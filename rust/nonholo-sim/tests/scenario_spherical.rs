@@ -1,0 +1,175 @@
+//! The spherical robot's built-in scenarios (spec `spherical.md` §6): no collision, no halt,
+//! the reconstruction's reference numbers of §10.1 for Model O, and the Model L fix.
+
+use nonholo_sim::scenario::{Scenario, ScenarioError, ScenarioResult};
+
+fn run(name: &str) -> ScenarioResult {
+    Scenario::builtin(name).unwrap_or_else(|| panic!("{name} is not built in")).run().unwrap()
+}
+
+fn metric(res: &ScenarioResult, controller: &str, robot: usize, key: &str) -> f64 {
+    res.metrics(controller, robot).unwrap_or_else(|| panic!("{controller}/{robot}"))[key]
+}
+
+/// Every spherical built-in (both models): both controllers finish every run without a halt
+/// or a contact, with a positive clearance, and converge once the obstacles are passed.
+#[test]
+fn every_spherical_builtin_is_collision_free_and_completes() {
+    for variant in ["", "lean-"] {
+        for case in ["diamond-static", "spiral-static", "diamond-moving", "spiral-moving"] {
+            let name = format!("spherical-{variant}{case}");
+            let res = run(&name);
+            for (label, traj) in &res.trajectories {
+                assert!(traj.halts.is_empty(), "{name}/{label}: {:?}", traj.halts);
+                assert_eq!(traj.input_names, ["tau_beta", "tau_phi"]);
+            }
+            for r in &res.runs {
+                let m = &r.metrics;
+                assert_eq!(m["collisions"], 0.0, "{name}/{}/{}", r.controller, r.robot);
+                assert!(
+                    m["min_clearance"] > 0.05,
+                    "{name}/{}/{}: {}",
+                    r.controller,
+                    r.robot,
+                    m["min_clearance"]
+                );
+                assert_eq!(m["halted"], 0.0);
+                // Model O ends on the reference; Model L's lean-aware point leaves the centre
+                // behind the diamond's final vertex (where the reference stops), by less than ℓ.
+                let bound = if variant.is_empty() { 1e-3 } else { 0.15 };
+                assert!(
+                    m["final_error"] < bound,
+                    "{name}/{}/{}: {}",
+                    r.controller,
+                    r.robot,
+                    m["final_error"]
+                );
+            }
+        }
+    }
+}
+
+/// Model O against the reconstruction's own numbers (spec §10.1, RK4 dt = 5 ms): clearance,
+/// RMS errors and RMS torques of the diamond with six static obstacles and of the spiral.
+#[test]
+fn model_o_reproduces_the_reconstruction_reference_numbers() {
+    // (scenario, controller, robot, clearance, rms_ex, rms_ey, rms τ_β, rms τ_φ, max |τ|)
+    let table = [
+        ("spherical-diamond-static", "FLC", 0, 0.123, 0.377, 0.359, 0.318, 0.319, 7.9),
+        ("spherical-diamond-static", "MPC", 0, 0.126, 0.329, 0.309, 0.610, 0.610, 23.7),
+        ("spherical-diamond-static", "FLC", 1, 0.123, 0.310, 0.287, 0.31, 0.31, 7.6),
+        ("spherical-diamond-static", "MPC", 1, 0.126, 0.295, 0.272, 0.45, 0.45, 15.7),
+        ("spherical-diamond-static", "FLC", 2, 0.123, 0.268, 0.251, 0.24, 0.28, 6.0),
+        ("spherical-diamond-static", "MPC", 2, 0.126, 0.264, 0.248, 0.25, 0.31, 7.9),
+        ("spherical-spiral-static", "FLC", 0, 0.153, 0.273, 0.402, 0.36, 0.41, 8.4),
+        ("spherical-spiral-static", "MPC", 0, 0.158, 0.246, 0.379, 0.58, 0.63, 16.8),
+        ("spherical-diamond-moving", "FLC", 0, 0.314, 0.315, 0.323, 0.22, 0.22, 7.9),
+        ("spherical-diamond-moving", "MPC", 0, 0.314, 0.260, 0.268, 0.56, 0.56, 23.7),
+        ("spherical-spiral-moving", "FLC", 0, 0.237, 0.264, 0.276, 0.34, 0.38, 8.4),
+        ("spherical-spiral-moving", "MPC", 0, 0.240, 0.235, 0.247, 0.55, 0.60, 16.8),
+    ];
+    let mut last: Option<(&str, ScenarioResult)> = None;
+    for (name, ctrl, robot, clearance, ex, ey, tb, tp, tmax) in table {
+        if last.as_ref().is_none_or(|(n, _)| *n != name) {
+            last = Some((name, run(name)));
+        }
+        let res = &last.as_ref().unwrap().1;
+        let got = |k: &str| metric(res, ctrl, robot, k);
+        let close = |k: &str, want: f64, rel: f64| {
+            let g = got(k);
+            assert!((g - want).abs() <= rel * want + 6e-3, "{name}/{ctrl}/{robot} {k}: {g} vs spec {want}");
+        };
+        // The spec rounds to 3 digits (2 for some torques); our ZOH control (the spec evaluates
+        // the law inside every RK stage) moves the torque RMS by ~1 %.
+        close("min_clearance", clearance, 0.02);
+        close("rms_ex", ex, 0.02);
+        close("rms_ey", ey, 0.02);
+        close("rms_tau_beta", tb, 0.05);
+        close("rms_tau_phi", tp, 0.05);
+        let peak = got("max_tau_beta").max(got("max_tau_phi"));
+        assert!((peak - tmax).abs() < 0.05 * tmax + 0.05, "{name}/{ctrl}/{robot} max |τ|: {peak} vs {tmax}");
+    }
+}
+
+/// The paper's claim that MPC tracks better than FLC holds in every Model O obstacle run of
+/// this reproduction; its claim of lower torques does not (spec §10.1 says the same).
+#[test]
+fn mpc_has_lower_error_but_not_lower_torque_than_flc() {
+    for case in ["diamond-static", "spiral-static", "diamond-moving", "spiral-moving"] {
+        let res = run(&format!("spherical-{case}"));
+        let robots = res.runs.iter().map(|r| r.robot).max().unwrap() + 1;
+        for robot in 0..robots {
+            let e = |c: &str| metric(&res, c, robot, "rms_ex").hypot(metric(&res, c, robot, "rms_ey"));
+            let tau =
+                |c: &str| metric(&res, c, robot, "rms_tau_beta").hypot(metric(&res, c, robot, "rms_tau_phi"));
+            assert!(e("MPC") < e("FLC"), "{case}/{robot}: MPC {} vs FLC {}", e("MPC"), e("FLC"));
+            if robot == 0 {
+                assert!(tau("MPC") > tau("FLC"), "{case}/{robot}: MPC {} vs FLC {}", tau("MPC"), tau("FLC"));
+            }
+        }
+    }
+}
+
+fn spherical_file(plant_extra: &str, controller: &str, state: &str) -> String {
+    format!(
+        r#"
+name = "s"
+description = "d"
+dt = 0.005
+duration = 1.0
+[plant]
+model = "spherical"
+{plant_extra}
+[reference]
+kind = "spiral"
+r0 = 1.0
+c = 0.15
+omega = 0.2
+[[controllers]]
+{controller}
+[initial]
+states = [{state}]
+"#
+    )
+}
+
+#[test]
+fn spherical_files_are_checked_field_by_field() {
+    let full = "[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]";
+    let ok = spherical_file("", "kind = \"taylor_predictive\"", full);
+    assert!(Scenario::from_toml_str(&ok).unwrap().run().is_ok());
+    // velocity inputs: five states
+    let kin = spherical_file("inputs = \"velocity\"", "kind = \"spherical_fl\"", "[1.0, 0.0, 0.0, 0.0, 0.0]");
+    let res = Scenario::from_toml_str(&kin).unwrap().run().unwrap();
+    assert_eq!(res.trajectories[0].1.input_names, ["beta_dot", "phi_dot"]);
+    let cases: [(String, &str, &str); 6] = [
+        (
+            spherical_file("", "kind = \"taylor_predictive\"", "[1.0, 0.0, 0.0]"),
+            "initial.states[0]",
+            "expected 7",
+        ),
+        (spherical_file("radius = -1.0", "kind = \"spherical_fl\"", full), "plant.radius", "> 0"),
+        (spherical_file("variant = \"tilted\"", "kind = \"spherical_fl\"", full), "plant.variant", "tilted"),
+        (
+            spherical_file("", "kind = \"taylor_predictive\"\nhorizon = 0.0", full),
+            "controllers[0].horizon",
+            "",
+        ),
+        (spherical_file("", "kind = \"feedback_linearization\"", full), "controllers[0].kind", "spherical"),
+        (
+            spherical_file("", "kind = \"spherical_fl\"\ntorque = { gains = [1.0, -1.0] }", full),
+            "controllers[0].torque",
+            "",
+        ),
+    ];
+    for (src, path, text) in cases {
+        let err: ScenarioError = Scenario::from_toml_str(&src).unwrap_err();
+        let msg = err.to_string();
+        assert!(msg.starts_with(path), "{msg} should start with {path}");
+        assert!(msg.contains(text), "{msg} should mention {text}");
+    }
+    // A planar file naming a spherical law.
+    let planar = ok.replace("model = \"spherical\"", "model = \"unicycle\"").replace(full, "[1.0, 0.0, 0.0]");
+    let msg = Scenario::from_toml_str(&planar).unwrap_err().to_string();
+    assert!(msg.starts_with("controllers[0].kind") && msg.contains("spherical"), "{msg}");
+}
