@@ -9,7 +9,7 @@ use nonholo::math::Vector3;
 use nonholo::obstacles::{Obstacle, ObstacleField, Shape};
 use nonholo_mpc::condensed::MpcWeights;
 use nonholo_mpc::supervisor::{EpisodeEnd, SupervisorSettings, MODE_AVOID};
-use nonholo_sim::scenario::{ControllerEnv, ControllerLaw, MpcApfSpec, Scenario, TrackLawSpec};
+use nonholo_sim::scenario::{BuiltPlant, ControllerEnv, ControllerLaw, MpcApfSpec, Scenario, TrackLawSpec};
 use nonholo_sim::systems::PlanarController;
 use nonholo_sim::Simulator;
 
@@ -72,7 +72,7 @@ fn builtin_runs_without_collision_and_converges() {
 #[test]
 fn simulator_run_reproduces_the_default_episode() {
     let sc = Scenario::builtin("mpc-apf-circle").unwrap();
-    let plant = sc.plant.build().unwrap();
+    let BuiltPlant::Planar(plant) = sc.plant.build().unwrap() else { panic!("a planar plant") };
     let reference = sc.reference.build().unwrap();
     let field = Arc::new(
         ObstacleField::new(vec![Obstacle::fixed(Shape::Circle { radius: 0.15 }, [0.0, -1.5])]).unwrap(),
