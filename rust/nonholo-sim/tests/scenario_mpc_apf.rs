@@ -110,7 +110,8 @@ fn omitted_fields_take_the_spec_defaults() {
     assert!(spec.box_clip);
     assert_eq!(spec.settings(), SupervisorSettings::default());
     // §9.1: the input box derived from the plant, (v_r − v_max, ω_r − ω_max) … (v_r − v_min, ω_r + ω_max).
-    let w = spec.weights(&sc.plant.build().unwrap(), 0.45, -0.3);
+    let BuiltPlant::Planar(plant) = sc.plant.build().unwrap() else { panic!("a planar plant") };
+    let w = spec.weights(&plant, 0.45, -0.3);
     let d = MpcWeights::default();
     assert_eq!((w.horizon, w.q, w.r, w.p), (d.horizon, d.q, d.r, d.p));
     for i in 0..2 {

@@ -51,6 +51,8 @@ fn every_spherical_builtin_is_collision_free_and_completes() {
 
 /// Model O against the reconstruction's own numbers (spec §10.1, RK4 dt = 5 ms): clearance,
 /// RMS errors and RMS torques of the diamond with six static obstacles and of the spiral.
+// 0.318 is the spec's measured torque RMS, not an approximation of 1/π.
+#[allow(clippy::approx_constant)]
 #[test]
 fn model_o_reproduces_the_reconstruction_reference_numbers() {
     // (scenario, controller, robot, clearance, rms_ex, rms_ey, rms τ_β, rms τ_φ, max |τ|)
