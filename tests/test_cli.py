@@ -194,7 +194,15 @@ def _check_demo(out_dir: Path, names: list[str]) -> None:
     doc = json.loads((out_dir / "results.json").read_text())
     assert [s["scenario"] for s in doc["scenarios"]] == names
     pngs = list(out_dir.glob("*.png"))
-    assert len(pngs) == 3 * len(names)
+    # paths, errors, inputs per scenario; a mode timeline where a controller switches modes
+    for name in names:
+        for kind in ("paths", "errors", "inputs"):
+            assert (out_dir / f"{name}_{kind}.png").is_file(), f"{name}_{kind}.png"
+    modes = {p.name[: -len("_modes.png")] for p in pngs if p.name.endswith("_modes.png")}
+    assert len(pngs) == 3 * len(names) + len(modes)
+    assert modes <= set(names)
+    if "mpc-apf-circle" in names:
+        assert "mpc-apf-circle" in modes, "the supervisor switches TRACK -> AVOID -> TRACK"
     for png in pngs:
         assert png.stat().st_size > 1000
         assert f"]({png.name})" in text

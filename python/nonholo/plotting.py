@@ -30,6 +30,7 @@ from .errors import NonholoError, ParameterError, ShapeError
 __all__ = [
     "ERROR_AXES",
     "INPUT_UNITS",
+    "KIND_MODE_NAMES",
     "MODE_COLORS",
     "MODE_NAMES",
     "STATE_UNITS",
@@ -42,6 +43,7 @@ __all__ = [
     "draw_start_markers",
     "input_unit",
     "mode_intervals",
+    "mode_names",
     "modes_vary",
     "partition_slice_labels",
     "plot_errors",
@@ -101,7 +103,32 @@ STATE_UNITS: dict[str, str] = {
 }
 
 #: Names of the mode codes of ``Trajectory.mode`` for the MPC + APF supervisor (spec mpc-apf.md §12).
-MODE_NAMES: dict[int, str] = {0: "TRACK explicit", 1: "TRACK fallback QP", 2: "AVOID"}
+MODE_NAMES: dict[int, str] = {
+    0: "TRACK explicit",
+    1: "TRACK fallback QP",
+    2: "AVOID",
+    3: "TRACK online QP",
+    4: "TRACK unconstrained",
+}
+
+#: Mode names per controller kind (``Controller::mode`` codes as each law documents them); kinds
+#: not listed use :data:`MODE_NAMES` (the MPC + APF supervisor's, spec mpc-apf.md §12).
+KIND_MODE_NAMES: dict[str, dict[int, str]] = {
+    "mpc_apf": MODE_NAMES,
+    "taylor_predictive": {0: "no repulsion", 1: "repulsion active"},
+    "spherical_fl": {0: "no repulsion", 1: "repulsion active"},
+}
+
+
+def mode_names(result: Any) -> dict[int, str]:
+    """The mode names of ``result``'s controllers (:data:`KIND_MODE_NAMES` of their kinds, merged
+    in run order; :data:`MODE_NAMES` when no kind is known)."""
+    names: dict[int, str] = {}
+    for run in getattr(result, "runs", []) or []:
+        for code, name in KIND_MODE_NAMES.get(str(getattr(run, "kind", "")), {}).items():
+            names.setdefault(code, name)
+    return names or dict(MODE_NAMES)
+
 
 #: Shading colour per mode code; other codes cycle through ``C3``... .
 MODE_COLORS: dict[int, str] = {0: "tab:green", 1: "tab:orange", 2: "tab:red"}
@@ -372,7 +399,7 @@ def _mode_series(items: Sequence[Series]) -> list[Series]:
     return out
 
 
-def _shade_modes(ax: Any, items: Sequence[Series], *, label: bool) -> None:
+def _shade_modes(ax: Any, items: Sequence[Series], *, label: bool, names: Mapping[int, str]) -> None:
     """Mode shading of every series with modes: full height for one, else one strip per series
     along the bottom of the axes (5 % of its height each)."""
     moded = _mode_series(items)
@@ -380,13 +407,13 @@ def _shade_modes(ax: Any, items: Sequence[Series], *, label: bool) -> None:
     for j, s in enumerate(moded):
         lo, hi = (0.0, 1.0) if len(moded) == 1 else (0.05 * j, 0.05 * (j + 1))
         mode = np.asarray(s.traj.mode)[:, s.robot]
-        draw_mode_spans(ax, np.asarray(s.traj.t), mode, ymin=lo, ymax=hi, labelled=labelled)
+        draw_mode_spans(ax, np.asarray(s.traj.t), mode, ymin=lo, ymax=hi, names=names, labelled=labelled)
 
 
-def _legend(ax: Any) -> None:
+def _legend(ax: Any, names: Mapping[int, str]) -> None:
     """The axes legend with the mode entries first, in code order, then the data series."""
     handles, labels = ax.get_legend_handles_labels()
-    rank = {name: code for code, name in MODE_NAMES.items()}
+    rank = {name: code for code, name in names.items()}
     order = sorted(range(len(labels)), key=lambda i: (0, rank[labels[i]]) if labels[i] in rank else (1, i))
     ax.legend([handles[i] for i in order], [labels[i] for i in order], loc="best", fontsize="small")
 
@@ -435,7 +462,7 @@ def plot_errors(result: Any, path: str | Path, *, dpi: int = 120) -> Path:
     items = series(result)
     fig, axes = _new_figure(2, 1, figsize=(7.0, 5.2), sharex=True)
     for axis, (ax, name) in enumerate(zip(axes, ("e_x", "e_y"))):
-        _shade_modes(ax, items, label=axis == 0)
+        _shade_modes(ax, items, label=axis == 0, names=mode_names(result))
         for s in items:
             t = np.asarray(s.traj.t)
             e = np.asarray(s.traj.err)[:, s.robot, axis]
@@ -445,7 +472,7 @@ def plot_errors(result: Any, path: str | Path, *, dpi: int = 120) -> Path:
         ax.grid(True, alpha=0.3)
     axes[-1].set_xlabel("t [s]")
     axes[0].set_title(f"{result.name}: tracking error")
-    _legend(axes[0])
+    _legend(axes[0], mode_names(result))
     return _save(fig, path, dpi)
 
 
@@ -466,7 +493,7 @@ def plot_inputs(result: Any, path: str | Path, *, dpi: int = 120) -> Path:
     names = _input_names(items)
     fig, axes = _new_figure(max(len(names), 1), 1, figsize=(7.0, 1.2 + 2.0 * max(len(names), 1)), sharex=True)
     for i, (ax, name) in enumerate(zip(axes, names)):
-        _shade_modes(ax, items, label=i == 0)
+        _shade_modes(ax, items, label=i == 0, names=mode_names(result))
         unit = ""
         for s in items:
             traj_names = list(getattr(s.traj, "input_names", None) or [])
@@ -491,7 +518,7 @@ def plot_inputs(result: Any, path: str | Path, *, dpi: int = 120) -> Path:
     axes[-1].set_xlabel("t [s]")
     axes[0].set_title(f"{result.name}: inputs")
     if names:
-        _legend(axes[0])
+        _legend(axes[0], mode_names(result))
     return _save(fig, path, dpi)
 
 
@@ -499,7 +526,8 @@ def plot_modes(
     result: Any, path: str | Path, *, names: Mapping[int, str] | None = None, dpi: int = 120
 ) -> Path:
     """The controller mode of every (controller, robot) against time, as a staircase over shaded
-    mode bands, y ticks named by ``names`` (default :data:`MODE_NAMES`)."""
+    mode bands, y ticks named by ``names`` (default :func:`mode_names` of the result)."""
+    names = mode_names(result) if names is None else names
     items = [s for s in series(result) if getattr(s.traj, "mode", None) is not None]
     fig, (ax,) = _new_figure(figsize=(7.0, 1.6 + 0.25 * max(len(items), 1)))
     codes: set[int] = set()
