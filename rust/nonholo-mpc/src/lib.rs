@@ -7,5 +7,10 @@
 #![warn(missing_docs)]
 
 pub mod condensed;
+mod dense;
 pub mod error_model;
 pub mod linalg;
+pub mod online;
+pub mod polish;
+pub mod prediction;
+pub mod qp;

@@ -1,0 +1,268 @@
+//! Exact polish of an interior-point answer (spec `mpc-apf.md` §10.1 law for one active set).
+//!
+//! An interior-point solver stops a few orders of magnitude short of the exact optimum
+//! (clarabel at its default tolerances: ~1e-6 on `u` where the active set changes). Its duals
+//! and slacks identify the active set `𝒜` reliably, and for a strictly convex QP
+//!
+//! $$\min_U\ \tfrac12 U^\top H U + c^\top U\quad\text{s.t.}\quad G U \le w$$
+//!
+//! the KKT system of `𝒜` is linear and solved exactly:
+//!
+//! $$\lambda_{\mathcal A} = \big(G_{\mathcal A} H^{-1} G_{\mathcal A}^\top\big)^{-1}
+//!   \big(G_{\mathcal A} U_\emptyset - w_{\mathcal A}\big),\qquad
+//!   U = U_\emptyset - H^{-1} G_{\mathcal A}^\top \lambda_{\mathcal A},\qquad U_\emptyset = -H^{-1}c .$$
+//!
+//! The candidate is accepted only if it is primal feasible (`G_ℐ U ≤ w_ℐ`) and dual feasible
+//! (`λ_𝒜 ≥ 0`): then it satisfies every KKT condition and is *the* optimum, exact to rounding.
+//! When the check fails, a few primal–dual active-set corrections are tried (drop the most
+//! negative multiplier, else add the most violated row); if none passes, the caller keeps the
+//! interior-point answer.
+
+use crate::linalg::DMatrix;
+
+/// Primal feasibility tolerance of the polish check: `G_i U − w_i ≤ tol · (1 + |w_i|)`.
+pub const POLISH_PRIMAL_TOL: f64 = 1e-9;
+/// Dual feasibility tolerance of the polish check: `λ_a ≥ −tol · (1 + ‖c‖_∞)`.
+pub const POLISH_DUAL_TOL: f64 = 1e-9;
+/// Active-set corrections tried after the first candidate fails its check.
+pub const POLISH_MAX_CORRECTIONS: usize = 4;
+
+/// One inequality row `Σ val_k U_{idx_k} ≤ w` with one or two nonzeros (input bounds have one,
+/// input-rate bounds `±(u_k − u_{k−1})` two).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row {
+    /// Column indices of the nonzeros (only the first `len` are used).
+    pub idx: [usize; 2],
+    /// Values of the nonzeros.
+    pub val: [f64; 2],
+    /// Number of nonzeros (1 or 2).
+    pub len: usize,
+}
+
+impl Row {
+    /// The row `v · U_i`.
+    pub fn single(i: usize, v: f64) -> Self {
+        Self { idx: [i, i], val: [v, 0.0], len: 1 }
+    }
+
+    /// The row `vi · U_i + vj · U_j` (`i ≠ j`).
+    pub fn pair(i: usize, vi: f64, j: usize, vj: f64) -> Self {
+        Self { idx: [i, j], val: [vi, vj], len: 2 }
+    }
+
+    /// The nonzeros as `(index, value)` pairs.
+    #[inline]
+    pub fn entries(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
+        self.idx.iter().copied().zip(self.val.iter().copied()).take(self.len)
+    }
+
+    /// `G_i · u`.
+    #[inline]
+    pub fn dot(&self, u: &[f64]) -> f64 {
+        self.entries().map(|(i, v)| v * u[i]).sum()
+    }
+}
+
+/// Outcome of [`Polisher::polish`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PolishOutcome {
+    /// A KKT point was found: [`Polisher::solution`] is the exact optimum.
+    Exact {
+        /// Active-set corrections needed after the first candidate (0: the guess was right).
+        corrections: usize,
+    },
+    /// More active rows than variables, or `G_𝒜 H⁻¹ G_𝒜ᵀ` singular (LICQ fails).
+    Degenerate,
+    /// No candidate passed the feasibility checks within [`POLISH_MAX_CORRECTIONS`].
+    NotVerified,
+}
+
+/// Workspace of the polish step for `n` variables and `m` rows; [`Polisher::polish`] does not
+/// allocate.
+#[derive(Debug, Clone)]
+pub struct Polisher {
+    n: usize,
+    active: Vec<usize>,
+    is_active: Vec<bool>,
+    /// `H⁻¹ G_𝒜ᵀ`, `n × |𝒜|` column-major (capacity `n × n`).
+    hg: Vec<f64>,
+    /// `G_𝒜 H⁻¹ G_𝒜ᵀ` and its factor, `|𝒜| × |𝒜|`.
+    mm: Vec<f64>,
+    lambda: Vec<f64>,
+    u_free: Vec<f64>,
+    u: Vec<f64>,
+}
+
+impl Polisher {
+    /// A workspace for `n` variables and `m` inequality rows.
+    pub fn new(n: usize, m: usize) -> Self {
+        Self {
+            n,
+            active: Vec::with_capacity(m),
+            is_active: vec![false; m],
+            hg: vec![0.0; n * n],
+            mm: vec![0.0; n * n],
+            lambda: vec![0.0; n],
+            u_free: vec![0.0; n],
+            u: vec![0.0; n],
+        }
+    }
+
+    /// The polished minimiser (valid after [`PolishOutcome::Exact`]).
+    pub fn solution(&self) -> &[f64] {
+        &self.u
+    }
+
+    /// The active rows of the last candidate, sorted (valid after [`PolishOutcome::Exact`]).
+    pub fn active_set(&self) -> &[usize] {
+        &self.active
+    }
+
+    /// The multipliers `λ_𝒜 ≥ 0` of [`Polisher::active_set`], in the same order.
+    pub fn multipliers(&self) -> &[f64] {
+        &self.lambda[..self.active.len()]
+    }
+
+    /// Solves the KKT system of the active set `guess` (row `i` active when `guess(i)`) of
+    /// `min ½ UᵀHU + cᵀU s.t. rows·U ≤ w`, given `h_inv = H⁻¹`, and verifies it (module docs).
+    pub fn polish(
+        &mut self,
+        h_inv: &DMatrix<f64>,
+        c: &[f64],
+        rows: &[Row],
+        w: &[f64],
+        guess: impl Fn(usize) -> bool,
+    ) -> PolishOutcome {
+        let n = self.n;
+        debug_assert_eq!(rows.len(), self.is_active.len());
+        let h = h_inv.as_slice();
+        for i in 0..n {
+            self.u_free[i] = -(0..n).map(|k| h[i + k * n] * c[k]).sum::<f64>();
+        }
+        self.active.clear();
+        for (i, flag) in self.is_active.iter_mut().enumerate() {
+            *flag = guess(i);
+            if *flag {
+                self.active.push(i);
+            }
+        }
+        let c_scale = 1.0 + c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        for corrections in 0..=POLISH_MAX_CORRECTIONS {
+            if !self.solve_active(h, rows, w) {
+                return PolishOutcome::Degenerate;
+            }
+            let ma = self.active.len();
+            let (mut worst_dual, mut worst_dual_at) = (-POLISH_DUAL_TOL * c_scale, None);
+            for a in 0..ma {
+                if self.lambda[a] < worst_dual {
+                    (worst_dual, worst_dual_at) = (self.lambda[a], Some(a));
+                }
+            }
+            let (mut worst_primal, mut worst_primal_at) = (0.0, None);
+            for (i, row) in rows.iter().enumerate() {
+                if !self.is_active[i] {
+                    let excess = (row.dot(&self.u) - w[i]) / (1.0 + w[i].abs());
+                    if excess > POLISH_PRIMAL_TOL && excess > worst_primal {
+                        (worst_primal, worst_primal_at) = (excess, Some(i));
+                    }
+                }
+            }
+            match (worst_dual_at, worst_primal_at) {
+                (None, None) => return PolishOutcome::Exact { corrections },
+                (Some(a), _) => {
+                    let i = self.active.remove(a);
+                    self.is_active[i] = false;
+                }
+                (None, Some(i)) => {
+                    let at = self.active.partition_point(|&r| r < i);
+                    self.active.insert(at, i);
+                    self.is_active[i] = true;
+                }
+            }
+        }
+        PolishOutcome::NotVerified
+    }
+
+    /// Fills `u`, `lambda` for the current active set; `false` when degenerate.
+    fn solve_active(&mut self, h: &[f64], rows: &[Row], w: &[f64]) -> bool {
+        let n = self.n;
+        let ma = self.active.len();
+        if ma > n {
+            return false;
+        }
+        for (a, &r) in self.active.iter().enumerate() {
+            let col = &mut self.hg[a * n..(a + 1) * n];
+            col.fill(0.0);
+            for (j, v) in rows[r].entries() {
+                for (i, ci) in col.iter_mut().enumerate() {
+                    *ci += v * h[i + j * n];
+                }
+            }
+        }
+        for b in 0..ma {
+            for (a, &r) in self.active.iter().enumerate() {
+                self.mm[a + b * ma] = rows[r].entries().map(|(j, v)| v * self.hg[j + b * n]).sum();
+            }
+        }
+        if !crate::dense::cholesky_in_place(&mut self.mm[..ma * ma], ma, 1e-12) {
+            return false;
+        }
+        for (a, &r) in self.active.iter().enumerate() {
+            self.lambda[a] = rows[r].dot(&self.u_free) - w[r];
+        }
+        crate::dense::cholesky_solve(&self.mm[..ma * ma], ma, &mut self.lambda[..ma]);
+        self.u.copy_from_slice(&self.u_free);
+        for a in 0..ma {
+            let la = self.lambda[a];
+            for (ui, hi) in self.u.iter_mut().zip(&self.hg[a * n..(a + 1) * n]) {
+                *ui -= la * hi;
+            }
+        }
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `min ½|U − t|²` over the box `[lo, hi]`: the answer is the clip of `t`.
+    #[test]
+    fn identity_hessian_box_qp_is_the_clip_even_from_a_wrong_guess() {
+        let n = 6;
+        let t: [f64; 6] = [0.3, -2.0, 1.7, 0.0, 0.99, -1.01];
+        let c: Vec<f64> = t.iter().map(|v| -v).collect();
+        let mut rows = Vec::new();
+        let mut w = Vec::new();
+        for i in 0..n {
+            rows.push(Row::single(i, 1.0));
+            w.push(1.0);
+        }
+        for i in 0..n {
+            rows.push(Row::single(i, -1.0));
+            w.push(1.0);
+        }
+        let h_inv = DMatrix::identity(n, n);
+        let mut p = Polisher::new(n, 2 * n);
+        // Right guess: row 2 (upper of U_2), rows n + 1, n + 5 (lower of U_1, U_5).
+        let out = p.polish(&h_inv, &c, &rows, &w, |i| i == 2 || i == n + 1 || i == n + 5);
+        assert_eq!(out, PolishOutcome::Exact { corrections: 0 });
+        let want: Vec<f64> = t.iter().map(|v| v.clamp(-1.0, 1.0)).collect();
+        for (a, b) in p.solution().iter().zip(&want) {
+            assert!((a - b).abs() < 1e-15);
+        }
+        assert_eq!(p.active_set(), &[2, n + 1, n + 5]);
+        for (l, want) in p.multipliers().iter().zip([0.7, 1.0, 0.01]) {
+            assert!((l - want).abs() < 1e-15, "{l} vs {want}");
+        }
+        // Wrong guess (one extra, one missing): the corrections recover it.
+        let out = p.polish(&h_inv, &c, &rows, &w, |i| i == 2 || i == 0);
+        assert!(matches!(out, PolishOutcome::Exact { corrections } if corrections > 0));
+        for (a, b) in p.solution().iter().zip(&want) {
+            assert!((a - b).abs() < 1e-15);
+        }
+        // Contradictory rows on one variable (both bounds active): degenerate.
+        let out = p.polish(&h_inv, &c, &rows, &w, |i| i == 0 || i == n);
+        assert_eq!(out, PolishOutcome::Degenerate);
+    }
+}
