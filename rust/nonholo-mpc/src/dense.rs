@@ -17,7 +17,8 @@ pub(crate) fn cholesky_in_place(a: &mut [f64], n: usize, rel_pivot: f64) -> bool
         for k in 0..j {
             d -= a[j + k * n] * a[j + k * n];
         }
-        if !(d > floor) {
+        // NaN fails too.
+        if d.is_nan() || d <= floor {
             return false;
         }
         let d = d.sqrt();

@@ -142,7 +142,10 @@ impl MpcSettings {
         if self.input_bounds == InputBounds::FromLimits {
             let l = &self.limits;
             if !(l.v_min.is_finite() && l.v_max.is_finite() && l.omega_max.is_finite()) {
-                return Err(Error::InvalidParameter { field: "limits", reason: "must be finite for FromLimits" });
+                return Err(Error::InvalidParameter {
+                    field: "limits",
+                    reason: "must be finite for FromLimits",
+                });
             }
         }
         if self.max_iter == 0 {
@@ -313,7 +316,8 @@ impl LinearMpc {
             &mpc_w,
             &Vector3::zeros(),
         );
-        let opts = SolverOptions { max_iter: settings.max_iter, tol: settings.tol, time_limit: settings.time_limit };
+        let opts =
+            SolverOptions { max_iter: settings.max_iter, tol: settings.tol, time_limit: settings.time_limit };
         let qp = ClarabelQp::new(&std_qp, slots, horizon, opts)?;
         let n = NU * horizon;
         Ok(Self {
@@ -473,7 +477,10 @@ impl LinearMpc {
 
     /// Moves `next_refs` into the models (`models`) and/or the input box (`bounds`).
     fn apply_next_refs(&mut self, models: bool, bounds: bool) {
-        if bounds && self.settings.input_bounds == InputBounds::FromLimits && self.bound_refs != self.next_refs {
+        if bounds
+            && self.settings.input_bounds == InputBounds::FromLimits
+            && self.bound_refs != self.next_refs
+        {
             self.bound_refs.copy_from_slice(&self.next_refs);
             self.refresh_rhs();
         }
@@ -533,7 +540,8 @@ impl LinearMpc {
         if self.settings.polish && pred_current && status != QpStatus::Infeasible {
             let (z, s) = (self.qp.duals(), self.qp.slacks());
             if z.iter().chain(s).all(|v| v.is_finite()) {
-                let out = self.polisher.polish(&self.pred.h_inv, &self.c, &self.rows, &self.w, |i| z[i] > s[i]);
+                let out =
+                    self.polisher.polish(&self.pred.h_inv, &self.c, &self.rows, &self.w, |i| z[i] > s[i]);
                 if let PolishOutcome::Exact { .. } = out {
                     sol.u.copy_from_slice(self.polisher.solution());
                     sol.active.extend_from_slice(self.polisher.active_set());
@@ -577,7 +585,8 @@ impl LinearMpc {
 /// `−(U_i − U_{i−2}) ≤ Δ` (`U_{−2}, U_{−1}` = `u_{−1}` on the right-hand side).
 fn inequality_rows(horizon: usize, du: bool) -> Vec<Row> {
     let n = NU * horizon;
-    let mut rows: Vec<Row> = (0..n).map(|i| Row::single(i, 1.0)).chain((0..n).map(|i| Row::single(i, -1.0))).collect();
+    let mut rows: Vec<Row> =
+        (0..n).map(|i| Row::single(i, 1.0)).chain((0..n).map(|i| Row::single(i, -1.0))).collect();
     if du {
         for sign in [1.0, -1.0] {
             for i in 0..n {
@@ -667,7 +676,8 @@ impl Controller<f64, 3, 2> for LinearMpc {
             self.solve_inner(&Vector3::from_element(f64::NAN));
         }
         let usable = self.solution.is_usable();
-        let (u_aux, fallback) = if usable { (self.solution.first(), false) } else { (self.fallback_input(), true) };
+        let (u_aux, fallback) =
+            if usable { (self.solution.first(), false) } else { (self.fallback_input(), true) };
         // Safe stand-ins for non-finite data (the fallback must stay finite).
         let (v_rs, w_rs) = (if v_r.is_finite() { v_r } else { 0.0 }, if w_r.is_finite() { w_r } else { 0.0 });
         let cos_e3 = if e[2].is_finite() { e[2].cos() } else { 1.0 };

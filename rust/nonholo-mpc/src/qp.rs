@@ -14,9 +14,9 @@
 //! decomposition are off, as clarabel's `update_*` require).
 
 use crate::condensed::{MpcWeights, NU, NX};
+use crate::linalg::{DMatrix, SMatrix};
 use crate::polish::Row;
 use crate::prediction::{Prediction, StageModel};
-use crate::linalg::{DMatrix, SMatrix};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nonholo::error::{Error, Result};
@@ -162,8 +162,8 @@ pub(crate) fn standard_qp(
                     tp.push((NU * k + i, NU * k + i, 2.0 * weights.r[i]));
                 }
                 let d = if k + 1 == horizon { &weights.p } else { &weights.q };
-                for i in 0..NX {
-                    tp.push((e_col(k) + i, e_col(k) + i, 2.0 * d[i]));
+                for (i, di) in d.iter().enumerate() {
+                    tp.push((e_col(k) + i, e_col(k) + i, 2.0 * di));
                 }
             }
             let (p, _) = Csc::from_triplets(n, n, &tp);
@@ -198,7 +198,8 @@ pub(crate) fn standard_qp(
             b[..NX].copy_from_slice(ax.as_slice());
             b[m_eq..].copy_from_slice(w);
             let cost_offset = (0..NX).map(|i| weights.q[i] * x[i] * x[i]).sum();
-            let qp = StandardQp { formulation, p, q: vec![0.0; n], a, b, n_eq: m_eq, n_ineq: m_in, cost_offset };
+            let qp =
+                StandardQp { formulation, p, q: vec![0.0; n], a, b, n_eq: m_eq, n_ineq: m_in, cost_offset };
             (qp, Slots { p: Vec::new(), a_model, b_model })
         }
     }
@@ -298,8 +299,12 @@ impl ClarabelQp {
         } else {
             vec![SupportedConeT::NonnegativeConeT(qp.n_ineq)]
         };
-        let solver = DefaultSolver::new(&qp.p.to_clarabel(), &qp.q, &qp.a.to_clarabel(), &qp.b, &cones, settings)
-            .map_err(|_| Error::InvalidParameter { field: "settings", reason: "clarabel refused the QP" })?;
+        let solver =
+            DefaultSolver::new(&qp.p.to_clarabel(), &qp.q, &qp.a.to_clarabel(), &qp.b, &cones, settings)
+                .map_err(|_| Error::InvalidParameter {
+                    field: "settings",
+                    reason: "clarabel refused the QP",
+                })?;
         if !solver.is_data_update_allowed() {
             return Err(Error::Unsupported { what: "clarabel data updates with these settings" });
         }
