@@ -235,9 +235,10 @@ pub const MODE_FALLBACK: u8 = 2;
 /// then `v = v_r cos e₃ − u*₁`, `ω = ω_r − u*₂` (§11.2) clipped to [`MpcSettings::limits`].
 ///
 /// The QP is built once (clarabel, presolve/zero-dropping off) and updated in place. After
-/// construction, [`Controller::control`] and [`LinearMpc::solve`] allocate nothing in this crate;
-/// clarabel 0.11's `solve` itself does not allocate either after its first call (the allocation
-/// test in `tests/online_mpc.rs` counts zero allocations per step).
+/// construction, [`Controller::control`] and [`LinearMpc::solve`] allocate nothing in this crate.
+/// clarabel 0.11's `solve` itself makes one small heap allocation per call (its timer tree:
+/// `reset_timer("solve")` drops the nested sub-timer maps, which the iteration loop re-creates);
+/// `tests/online_mpc.rs` counts allocations per step and checks that this is the only one.
 ///
 /// Statuses of [`Controller::control`]: `Ok`; `Saturated` (the physical clip changed the command,
 /// or `u*₀` lies on its box); `SolverMaxIter` (clarabel's iteration limit, its last iterate

@@ -22,14 +22,29 @@ use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, S
 use nonholo::error::{Error, Result};
 
 /// How the QP is posed to the solver.
+///
+/// Measured (`benches/benches/mpc.rs`, clarabel 0.11, one step incl. polish): condensed is faster
+/// up to `N ≈ 15` (≈ 1.4× at the spec's `N = 10`), sparse beyond (≈ 2× at `N = 30`); see
+/// [`Formulation::fastest_for`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Formulation {
-    /// Inputs only (`2N` variables, dense `H`, §9.2). The default: it measured faster for
-    /// `N = 10` and `N = 30` (see `benches/benches/mpc.rs`).
+    /// Inputs only (`2N` variables, dense `H`, §9.2). The default (faster at the spec's `N = 10`).
     #[default]
     Condensed,
     /// Inputs and predicted errors (`5N` variables), dynamics as equalities; sparse `P`, `A`.
     Sparse,
+}
+
+impl Formulation {
+    /// The measured faster formulation for horizon `horizon`: condensed for `N ≤ 16`, sparse
+    /// above (the dense `H` makes clarabel's KKT factorisation grow as `N³`, the sparse one as `N`).
+    pub fn fastest_for(horizon: usize) -> Self {
+        if horizon <= 16 {
+            Self::Condensed
+        } else {
+            Self::Sparse
+        }
+    }
 }
 
 /// A sparse matrix in compressed-sparse-column form (the layout clarabel, OSQP and

@@ -92,25 +92,50 @@ fn spec_condensed(horizon: usize) -> CondensedQp {
     CondensedQp::new(&a, &b, &MpcWeights { horizon, ..MpcWeights::default() }).unwrap()
 }
 
-/// Exact box QP `min ½UᵀHU + xᵀFU, lo ≤ U ≤ hi` by projected Gauss–Seidel run to a fixed point
-/// (a fixed point of the projected sweep satisfies the KKT conditions; `H` ≈ 2I converges fast).
+/// Exact box QP `min ½UᵀHU + xᵀFU, lo ≤ U ≤ hi`, independent of the crate's solver: projected
+/// Gauss–Seidel (which clamps variables exactly onto their bounds) until the set of clamped
+/// variables settles, then an exact solve of the free variables (nalgebra Cholesky), accepted
+/// once it passes the KKT check (free variables inside the box, gradient signs on the clamped).
 fn box_qp_gauss_seidel(qp: &CondensedQp, x: &Vector3<f64>, lo: &[f64], hi: &[f64]) -> Vec<f64> {
     let n = qp.h.nrows();
     let c = qp.f.transpose() * DVector::from_column_slice(x.as_slice());
     let mut u = vec![0.0; n];
-    for _ in 0..100_000 {
-        let mut change: f64 = 0.0;
-        for i in 0..n {
-            let g: f64 = (0..n).map(|j| qp.h[(i, j)] * u[j]).sum::<f64>() + c[i];
-            let new = (u[i] - g / qp.h[(i, i)]).clamp(lo[i], hi[i]);
-            change = change.max((new - u[i]).abs());
-            u[i] = new;
+    for round in 0..1000 {
+        for _ in 0..20 {
+            for i in 0..n {
+                let g: f64 = (0..n).map(|j| qp.h[(i, j)] * u[j]).sum::<f64>() + c[i];
+                u[i] = (u[i] - g / qp.h[(i, i)]).clamp(lo[i], hi[i]);
+            }
         }
-        if change < 1e-16 {
-            break;
+        let free: Vec<usize> = (0..n).filter(|&i| u[i] != lo[i] && u[i] != hi[i]).collect();
+        let mut v = DVector::from_column_slice(&u);
+        if !free.is_empty() {
+            let hff = DMatrix::from_fn(free.len(), free.len(), |a, b| qp.h[(free[a], free[b])]);
+            let rhs = DVector::from_fn(free.len(), |a, _| {
+                let i = free[a];
+                -c[i] - (0..n).filter(|j| !free.contains(j)).map(|j| qp.h[(i, j)] * u[j]).sum::<f64>()
+            });
+            let vf = hff.cholesky().unwrap().solve(&rhs);
+            for (a, &i) in free.iter().enumerate() {
+                v[i] = vf[a];
+            }
         }
+        let g = &qp.h * &v + &c;
+        let ok = (0..n).all(|i| {
+            if free.contains(&i) {
+                v[i] >= lo[i] - 1e-13 && v[i] <= hi[i] + 1e-13
+            } else if u[i] == lo[i] {
+                g[i] >= -1e-13
+            } else {
+                g[i] <= 1e-13
+            }
+        });
+        if ok {
+            return v.iter().copied().collect();
+        }
+        assert!(round < 999, "Gauss–Seidel oracle did not settle");
     }
-    u
+    unreachable!()
 }
 
 fn spec_box(horizon: usize) -> (Vec<f64>, Vec<f64>) {
