@@ -644,6 +644,8 @@ fn sparse_cost(weights: &MpcWeights, x: &Vector3<f64>, z: &[f64], horizon: usize
 impl Controller<f64, 3, 2> for LinearMpc {
     /// One MPC step (type docs): error (§8.1), re-linearisation, solve + polish, `(v, ω)`
     /// (§11.2), physical clip (§2). Never returns `Err`: every failure is a fallback command.
+    /// The prediction uses [`MpcSettings::period`]; `ctx.dt` is not read (call the controller
+    /// every `period` seconds, as the spec's zero-order hold assumes).
     fn control(&mut self, ctx: &Context<'_, f64, 3>) -> Result<Command<f64, 2>> {
         let start = Instant::now();
         let r = ctx.reference.sample(ctx.t);

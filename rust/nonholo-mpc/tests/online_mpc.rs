@@ -495,6 +495,47 @@ fn ltv_models_follow_the_reference_along_the_horizon() {
 }
 
 #[test]
+fn ltv_prediction_follows_the_nonlinear_error_better_than_lti() {
+    // Roll the true robot (exact arcs) and reference forward under an input sequence, and compare
+    // the true Kanayama error with the LTV and the LTI (frozen at t) linear predictions.
+    let r = Lemniscate::new(1.5, 0.2, [0.0, 0.0]).unwrap();
+    let horizon = 30;
+    let mut ltv = LinearMpc::new(MpcSettings {
+        linearization: Linearization::AlongHorizon,
+        weights: MpcWeights { horizon, ..MpcWeights::default() },
+        ..MpcSettings::default()
+    })
+    .unwrap();
+    let mut worst_ratio: f64 = 0.0;
+    for t0 in [2.0, 5.0, 9.0, 13.0] {
+        let p = pose(&r, t0);
+        let mut q = Vector3::new(p[0] - 0.03, p[1] + 0.04, p[2] + 0.05);
+        ltv.control(&Context::new(t0, &q, &r).with_dt(T)).unwrap();
+        let models = ltv.models().to_vec();
+        let s0 = r.sample(t0);
+        let (a0, b0) = discretize(s0.speed(), s0.turn_rate(), T, Discretization::Euler);
+        let mut e_true = tracking_error(&q, &pose(&r, t0));
+        let (mut e_ltv, mut e_lti) = (e_true, e_true);
+        let (mut err_ltv, mut err_lti): (f64, f64) = (0.0, 0.0);
+        for (k, m) in models.iter().enumerate() {
+            let t = t0 + k as f64 * T;
+            let u = Vector2::new(0.02 * (k as f64 * 0.3).sin(), 0.05 * (k as f64 * 0.2).cos());
+            let s = r.sample(t);
+            let cmd = Vector2::new(s.speed() * e_true[2].cos() - u[0], s.turn_rate() - u[1]);
+            q = Unicycle::arc_step(&q, &cmd, T);
+            e_true = tracking_error(&q, &pose(&r, t + T));
+            e_ltv = m.a * e_ltv + m.b * u;
+            e_lti = a0 * e_lti + b0 * u;
+            err_ltv = err_ltv.max((e_ltv - e_true).norm());
+            err_lti = err_lti.max((e_lti - e_true).norm());
+        }
+        println!("t0 = {t0}: max prediction error LTV {err_ltv:.2e}, LTI {err_lti:.2e}");
+        worst_ratio = worst_ratio.max(err_ltv / err_lti);
+    }
+    assert!(worst_ratio < 0.8, "LTV must predict better than the frozen model: ratio {worst_ratio}");
+}
+
+#[test]
 fn ltv_tracks_a_lemniscate_in_closed_loop() {
     let r = Lemniscate::new(1.5, 0.2, [0.0, 0.0]).unwrap();
     let p0 = pose(&r, 0.0);
