@@ -76,17 +76,20 @@ fn bench_step(c: &mut Criterion) {
                 if polish { format!("mpc_step/{name}") } else { format!("mpc_step_no_polish/{name}") };
             let mut group = c.benchmark_group(group_name);
             for n in [10usize, 30] {
-                let states = record(&reference, q0, settings(n, Formulation::Condensed, linearization, polish));
+                let states =
+                    record(&reference, q0, settings(n, Formulation::Condensed, linearization, polish));
                 for formulation in [Formulation::Condensed, Formulation::Sparse] {
-                    let mut mpc =
-                        LinearMpc::new(settings(n, formulation, linearization, polish)).expect("valid settings");
+                    let mut mpc = LinearMpc::new(settings(n, formulation, linearization, polish))
+                        .expect("valid settings");
                     let id = BenchmarkId::new(format!("{formulation:?}").to_lowercase(), format!("N{n}"));
                     let mut k = 0;
                     group.bench_function(id, |b| {
                         b.iter(|| {
                             let (t, q) = &states[k];
                             k = (k + 1) % STEPS;
-                            black_box(mpc.control(&Context::new(*t, q, &reference).with_dt(T)).expect("control"))
+                            black_box(
+                                mpc.control(&Context::new(*t, q, &reference).with_dt(T)).expect("control"),
+                            )
                         })
                     });
                 }
