@@ -2,7 +2,8 @@
 //! re-linearise about the reference + update the clarabel QP in place + solve (+ polish) + map
 //! to `(v, ω)`. Horizons `N = 10` (the spec) and `N = 30`; condensed and sparse formulations;
 //! LTI-at-`t` on the spec's circle and LTV along the horizon on a lemniscate; with and without
-//! the exact polish.
+//! the exact polish, and with the active-set hot start (clarabel only when the previous active
+//! set fails its KKT check).
 //!
 //! The states replay a recorded closed loop (first 10 s from the spec's initial pose, when the
 //! input bounds are active, then converged tracking), so the solver sees realistic active sets.
@@ -22,12 +23,26 @@ use std::time::Duration;
 const T: f64 = 0.02;
 const STEPS: usize = 500;
 
-fn settings(n: usize, formulation: Formulation, linearization: Linearization, polish: bool) -> MpcSettings {
+/// Variant of the step: polish on, polish off, or polish + active-set hot start.
+#[derive(Clone, Copy, PartialEq)]
+enum Variant {
+    Polish,
+    NoPolish,
+    HotStart,
+}
+
+fn settings(
+    n: usize,
+    formulation: Formulation,
+    linearization: Linearization,
+    variant: Variant,
+) -> MpcSettings {
     MpcSettings {
         weights: MpcWeights { horizon: n, ..MpcWeights::default() },
         formulation,
         linearization,
-        polish,
+        polish: variant != Variant::NoPolish,
+        hot_start: variant == Variant::HotStart,
         input_bounds: if linearization == Linearization::AlongHorizon {
             InputBounds::FromLimits
         } else {
@@ -68,18 +83,21 @@ fn scenarios() -> Vec<(&'static str, AnyReference<f64>, Vector3<f64>, Linearizat
 
 fn bench_step(c: &mut Criterion) {
     for (name, reference, q0, linearization) in scenarios() {
-        for polish in [true, false] {
-            if !polish && linearization == Linearization::AlongHorizon {
+        for variant in [Variant::Polish, Variant::NoPolish, Variant::HotStart] {
+            if variant == Variant::NoPolish && linearization == Linearization::AlongHorizon {
                 continue;
             }
-            let group_name =
-                if polish { format!("mpc_step/{name}") } else { format!("mpc_step_no_polish/{name}") };
-            let mut group = c.benchmark_group(group_name);
+            let prefix = match variant {
+                Variant::Polish => "mpc_step",
+                Variant::NoPolish => "mpc_step_no_polish",
+                Variant::HotStart => "mpc_step_hot_start",
+            };
+            let mut group = c.benchmark_group(format!("{prefix}/{name}"));
             for n in [10usize, 30] {
                 let states =
-                    record(&reference, q0, settings(n, Formulation::Condensed, linearization, polish));
+                    record(&reference, q0, settings(n, Formulation::Condensed, linearization, variant));
                 for formulation in [Formulation::Condensed, Formulation::Sparse] {
-                    let mut mpc = LinearMpc::new(settings(n, formulation, linearization, polish))
+                    let mut mpc = LinearMpc::new(settings(n, formulation, linearization, variant))
                         .expect("valid settings");
                     let id = BenchmarkId::new(format!("{formulation:?}").to_lowercase(), format!("N{n}"));
                     let mut k = 0;

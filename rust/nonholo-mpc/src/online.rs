@@ -73,6 +73,10 @@ pub struct MpcSettings {
     pub limits: UnicycleBounds<f64>,
     /// Polish clarabel's answer to the exact optimum (default `true`).
     pub polish: bool,
+    /// Active-set hot start (default `false`): first try the exact KKT solve of the previous
+    /// step's active set (with the polish's corrections); when it verifies, clarabel is skipped
+    /// (`iterations = 0`). The answer is the same exact optimum; only the work changes.
+    pub hot_start: bool,
     /// clarabel iteration limit. Default 100.
     pub max_iter: u32,
     /// clarabel gap and feasibility tolerances (`tol_gap_abs = tol_gap_rel = tol_feas`). Default
@@ -95,6 +99,7 @@ impl Default for MpcSettings {
             du_max: None,
             limits: UnicycleBounds { v_min: 0.0, v_max: 0.6, omega_max: 1.2 },
             polish: true,
+            hot_start: false,
             max_iter: 100,
             tol: 1e-8,
             time_limit: f64::INFINITY,
@@ -270,6 +275,9 @@ pub struct LinearMpc {
     qp: ClarabelQp,
     polisher: Polisher,
     c: Vec<f64>,
+    /// Active set of the last exact answer (hot start), and whether there is one.
+    hot_mask: Vec<bool>,
+    hot_valid: bool,
     solution: QpSolution,
     info: SolveInfo,
     /// `u_{−1}` of the `Δu` rows (auxiliary coordinates).
@@ -332,6 +340,8 @@ impl LinearMpc {
             pred_ok,
             polisher: Polisher::new(n, rows.len()),
             solution: QpSolution::empty(horizon, rows.len()),
+            hot_mask: vec![false; rows.len()],
+            hot_valid: false,
             w: mpc_w,
             w_dirty: false,
             rows,
@@ -473,7 +483,7 @@ impl LinearMpc {
 
     /// The prediction data are needed every step (condensed QP data, or the polish).
     fn needs_prediction(&self) -> bool {
-        self.settings.formulation == Formulation::Condensed || self.settings.polish
+        self.settings.formulation == Formulation::Condensed || self.settings.polish || self.settings.hot_start
     }
 
     /// Moves `next_refs` into the models (`models`) and/or the input box (`bounds`).
@@ -523,6 +533,20 @@ impl LinearMpc {
         if !self.pred_stale {
             self.pred.gradient(x, &mut self.c);
         }
+        if self.settings.hot_start && pred_current && self.hot_valid {
+            let mask = &self.hot_mask;
+            let out = self.polisher.polish(&self.pred.h_inv, &self.c, &self.rows, &self.w, |i| mask[i]);
+            if let PolishOutcome::Exact { .. } = out {
+                sol.u.copy_from_slice(self.polisher.solution());
+                sol.active.extend_from_slice(self.polisher.active_set());
+                sol.polished = true;
+                sol.status = QpStatus::Solved;
+                sol.iterations = 0;
+                sol.cost = self.pred.cost(x, &sol.u);
+                self.remember_active_set();
+                return;
+            }
+        }
         self.qp.set_x(x, &self.c, &self.models[0].a);
         if self.w_dirty {
             self.qp.set_w(&self.w);
@@ -557,6 +581,18 @@ impl LinearMpc {
         } else {
             sparse_cost(&self.settings.weights, x, self.qp.iterate(), self.horizon)
         };
+        self.remember_active_set();
+    }
+
+    /// Stores the last exact answer's active set for the hot start (none if not polished).
+    fn remember_active_set(&mut self) {
+        self.hot_valid = self.solution.polished;
+        if self.hot_valid {
+            self.hot_mask.fill(false);
+            for &i in &self.solution.active {
+                self.hot_mask[i] = true;
+            }
+        }
     }
 
     /// The fallback auxiliary input: the previous plan shifted by the steps since it was
@@ -733,6 +769,7 @@ impl Controller<f64, 3, 2> for LinearMpc {
 
     fn reset(&mut self) {
         self.has_plan = false;
+        self.hot_valid = false;
         self.plan_age = 0;
         self.mode = MODE_QP;
         if self.u_prev.is_some() {

@@ -430,6 +430,37 @@ fn fixed_and_at_time_linearisations_agree_on_the_circle() {
     assert!(dev < 1e-10, "{dev}");
 }
 
+#[test]
+fn hot_start_gives_the_same_exact_answers_and_mostly_skips_clarabel() {
+    let circle = spec_circle();
+    let lem = Lemniscate::new(1.5, 0.2, [0.0, 0.0]).unwrap();
+    type Case<'a> = (&'a dyn Reference<f64>, Vector3<f64>, Linearization, Option<[f64; 2]>);
+    let cases: [Case; 2] = [
+        (&circle, Vector3::new(-0.3, 1.2, 0.0), Linearization::AtTime, None),
+        (&lem, Vector3::new(-0.2, 0.25, 0.9), Linearization::AlongHorizon, Some([0.01, 0.02])),
+    ];
+    for (r, q0, linearization, du_max) in cases {
+        for formulation in [Formulation::Condensed, Formulation::Sparse] {
+            let base = MpcSettings { formulation, linearization, du_max, ..MpcSettings::default() };
+            let mut cold = LinearMpc::new(base.clone()).unwrap();
+            let mut hot = LinearMpc::new(MpcSettings { hot_start: true, ..base }).unwrap();
+            let a = closed_loop(&mut cold, r, q0, 400);
+            let mut q = q0;
+            let mut skipped = 0;
+            for (k, s) in a[..400].iter().enumerate() {
+                let cmd = hot.control(&Context::new(k as f64 * T, &q, r).with_dt(T)).unwrap();
+                assert!((q - s.q).norm() < 1e-11, "step {k}");
+                assert!(max_abs_diff(&hot.last_solution().u, &s.plan) < 1e-11);
+                assert_eq!(cmd.status, s.status);
+                skipped += usize::from(hot.last_solve().iterations == 0);
+                q = Unicycle::arc_step(&q, &cmd.u, T);
+            }
+            println!("{linearization:?} {formulation:?}: hot start skipped clarabel on {skipped}/400 steps");
+            assert!(skipped > 350, "{skipped}");
+        }
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // LTV (§11.3).
 
@@ -880,17 +911,21 @@ fn standard_form_matrices_describe_the_same_qp() {
 
 #[test]
 fn control_does_not_allocate_after_construction() {
-    for (formulation, linearization, du) in [
-        (Formulation::Condensed, Linearization::AtTime, None),
-        (Formulation::Sparse, Linearization::AtTime, None),
-        (Formulation::Condensed, Linearization::AlongHorizon, Some([0.05, 0.05])),
-        (Formulation::Sparse, Linearization::AlongHorizon, Some([0.05, 0.05])),
+    let per_solve = bare_clarabel_allocations_per_solve();
+    assert!(per_solve <= 1, "clarabel allocates {per_solve} times per solve");
+    for (formulation, linearization, du, hot_start) in [
+        (Formulation::Condensed, Linearization::AtTime, None, false),
+        (Formulation::Sparse, Linearization::AtTime, None, false),
+        (Formulation::Condensed, Linearization::AlongHorizon, Some([0.05, 0.05]), false),
+        (Formulation::Sparse, Linearization::AlongHorizon, Some([0.05, 0.05]), false),
+        (Formulation::Condensed, Linearization::AlongHorizon, Some([0.05, 0.05]), true),
     ] {
         let r = Lemniscate::new(1.5, 0.2, [0.0, 0.0]).unwrap();
         let mut m = LinearMpc::new(MpcSettings {
             formulation,
             linearization,
             du_max: du,
+            hot_start,
             input_bounds: InputBounds::FromLimits,
             ..MpcSettings::default()
         })
@@ -899,18 +934,24 @@ fn control_does_not_allocate_after_construction() {
         // One warm-up step (clarabel's timers register their names on the first solve).
         let cmd = m.control(&Context::new(0.0, &q, &r).with_dt(T)).unwrap();
         q = Unicycle::arc_step(&q, &cmd.u, T);
-        let before = allocations();
+        let mut clarabel_calls = 0;
+        let mut ours = 0;
         for k in 1..200 {
+            let before = allocations();
             let cmd = m.control(&Context::new(k as f64 * T, &q, &r).with_dt(T)).unwrap();
+            let n = allocations() - before;
+            let called = m.last_solve().iterations > 0;
+            clarabel_calls += usize::from(called);
+            // clarabel 0.11 itself allocates once per `solve` (its timer tree:
+            // `reset_timer("solve")` drops the nested sub-timer maps, which the iteration loop
+            // re-creates). Everything above it must add nothing.
+            ours += n - if called { per_solve } else { 0 };
             q = Unicycle::arc_step(&q, &cmd.u, T);
         }
-        let n = allocations() - before;
-        // clarabel 0.11 itself allocates once per `solve` (its timer tree: `reset_timer("solve")`
-        // drops the nested sub-timer maps, which the next iteration re-creates). Measure a bare
-        // clarabel solve of the same kind and require that this crate adds nothing to it.
-        let per_solve = bare_clarabel_allocations_per_solve();
-        assert_eq!(n, 199 * per_solve, "{formulation:?} {linearization:?}: {n} allocations in 199 steps");
-        assert!(per_solve <= 1, "clarabel allocates {per_solve} times per solve");
+        assert_eq!(ours, 0, "{formulation:?} {linearization:?} hot {hot_start}: {ours} allocations of ours");
+        if hot_start {
+            assert!(clarabel_calls < 20, "{clarabel_calls}");
+        }
     }
 }
 
