@@ -174,7 +174,7 @@ pub struct QpSolution {
     pub cost: f64,
     /// clarabel's outcome.
     pub status: QpStatus,
-    /// clarabel iterations.
+    /// clarabel iterations (0 when the hot start verified the previous active set).
     pub iterations: u32,
     /// `U` is the polished, KKT-verified exact optimum.
     pub polished: bool,
@@ -252,6 +252,9 @@ pub const MODE_FALLBACK: u8 = 2;
 /// command: the previous plan shifted by the steps since it was computed, else `u = 0` (pure
 /// feed-forward `v = v_r cos e₃`, `ω = ω_r`), clipped. Never NaN, never a panic. A non-finite
 /// state is a `Fallback` status (not an `Err`), so a supervisor can keep the robot moving safely.
+///
+/// With [`MpcSettings::hot_start`], the exact KKT solve of the previous step's active set is
+/// tried first and clarabel runs only when it fails its check (same answers, far less work).
 ///
 /// Modes ([`Controller::mode`]): [`MODE_QP`], [`MODE_POLISHED`], [`MODE_FALLBACK`].
 pub struct LinearMpc {
