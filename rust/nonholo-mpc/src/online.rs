@@ -54,7 +54,7 @@ pub enum InputBounds {
 pub struct MpcSettings {
     /// Horizon, weights and the constant input box.
     pub weights: MpcWeights,
-    /// Sampling period `T` [s] of the model (the controller should be called every `T`).
+    /// Sampling period `T` \[s\] of the model (the controller should be called every `T`).
     pub period: f64,
     /// Euler (default) or exact zero-order hold (§8.5).
     pub discretization: Discretization,
@@ -82,7 +82,7 @@ pub struct MpcSettings {
     /// clarabel gap and feasibility tolerances (`tol_gap_abs = tol_gap_rel = tol_feas`). Default
     /// `1e-8` (clarabel's own default).
     pub tol: f64,
-    /// clarabel time limit per solve [s]. Default `∞`.
+    /// clarabel time limit per solve \[s\]. Default `∞`.
     pub time_limit: f64,
 }
 
@@ -214,7 +214,7 @@ pub struct SolveInfo {
     pub status: QpStatus,
     /// clarabel iterations.
     pub iterations: u32,
-    /// Wall time of update + solve + polish [ns].
+    /// Wall time \[ns\] of the step: linearise (in `control`) + update + solve + polish.
     pub solve_time_ns: u64,
     /// The answer was polished to the exact optimum.
     pub polished: bool,
