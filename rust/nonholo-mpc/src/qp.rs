@@ -24,7 +24,7 @@ use nonholo::error::{Error, Result};
 /// How the QP is posed to the solver.
 ///
 /// Measured (`benches/benches/mpc.rs`, clarabel 0.11, one step incl. polish): condensed is faster
-/// up to `N ≈ 15` (≈ 1.4× at the spec's `N = 10`), sparse beyond (≈ 2× at `N = 30`); see
+/// up to `N ≈ 15` (≈ 1.3× at the spec's `N = 10`), sparse beyond (1.7–2.3× at `N = 30`); see
 /// [`Formulation::fastest_for`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Formulation {
