@@ -314,7 +314,7 @@ impl LinearMpc {
         let (a, b) = discretize(nominal[0], nominal[1], settings.period, settings.discretization);
         let models = vec![StageModel { a, b }; horizon];
         let mut pred = Prediction::new(horizon);
-        let pred_ok = pred.update(&models, &settings.weights);
+        let pred_ok = pred.update(&models, &settings.weights).is_ok();
         let rows = inequality_rows(horizon, settings.du_max.is_some());
         let mut mpc_w = vec![0.0; rows.len()];
         let bound_refs = vec![nominal; horizon];
@@ -479,7 +479,7 @@ impl LinearMpc {
 
     fn refresh_prediction(&mut self) {
         if self.pred_stale {
-            self.pred_ok = self.pred.update(&self.models, &self.settings.weights);
+            self.pred_ok = self.pred.update(&self.models, &self.settings.weights).is_ok();
             self.pred_stale = false;
         }
     }
@@ -508,7 +508,7 @@ impl LinearMpc {
             *m = StageModel { a, b };
         }
         if self.needs_prediction() {
-            self.pred_ok = self.pred.update(&self.models, &self.settings.weights);
+            self.pred_ok = self.pred.update(&self.models, &self.settings.weights).is_ok();
             self.pred_stale = false;
         } else {
             self.pred_stale = true;

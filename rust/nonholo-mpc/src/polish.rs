@@ -75,6 +75,8 @@ pub enum PolishOutcome {
     Degenerate,
     /// No candidate passed the feasibility checks within [`POLISH_MAX_CORRECTIONS`].
     NotVerified,
+    /// The data do not match the workspace (sizes, row indices); nothing was computed.
+    InvalidInput,
 }
 
 /// Workspace of the polish step for `n` variables and `m` rows; [`Polisher::polish`] does not
@@ -134,7 +136,17 @@ impl Polisher {
         guess: impl Fn(usize) -> bool,
     ) -> PolishOutcome {
         let n = self.n;
-        debug_assert_eq!(rows.len(), self.is_active.len());
+        let m = self.is_active.len();
+        let rows_ok = rows.iter().all(|r| r.len >= 1 && r.len <= 2 && r.entries().all(|(j, _)| j < n));
+        if h_inv.nrows() != n
+            || h_inv.ncols() != n
+            || c.len() != n
+            || rows.len() != m
+            || w.len() != m
+            || !rows_ok
+        {
+            return PolishOutcome::InvalidInput;
+        }
         let h = h_inv.as_slice();
         for i in 0..n {
             self.u_free[i] = -(0..n).map(|k| h[i + k * n] * c[k]).sum::<f64>();
@@ -264,5 +276,8 @@ mod tests {
         // Contradictory rows on one variable (both bounds active): degenerate.
         let out = p.polish(&h_inv, &c, &rows, &w, |i| i == 0 || i == n);
         assert_eq!(out, PolishOutcome::Degenerate);
+        // Mismatched sizes are refused, not a panic.
+        assert_eq!(p.polish(&h_inv, &c[1..], &rows, &w, |_| false), PolishOutcome::InvalidInput);
+        assert_eq!(p.polish(&h_inv, &c, &rows[1..], &w[1..], |_| false), PolishOutcome::InvalidInput);
     }
 }

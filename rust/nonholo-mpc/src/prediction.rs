@@ -18,6 +18,7 @@
 use crate::condensed::{MpcWeights, NU, NX};
 use crate::dense::{cholesky_in_place, spd_inverse};
 use crate::linalg::{DMatrix, SMatrix};
+use nonholo::error::{Error, Result};
 
 /// One stage of the prediction model: `e_{k+1} = A e_k + B u_k` (§8.5).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -66,12 +67,18 @@ impl Prediction {
         self.horizon
     }
 
-    /// Rebuilds `H, F, Y, H⁻¹` for `models` (`N` stages) and `weights` (their `q, r, p`; the
-    /// horizon must equal `N`). Returns `false` when `H` is not numerically positive definite
-    /// (then `h_inv` is stale and must not be used). Does not allocate.
-    pub fn update(&mut self, models: &[StageModel], weights: &MpcWeights) -> bool {
+    /// Rebuilds `H, F, Y, H⁻¹` for `models` (`N` stages) and `weights` (their `q, r, p`; their
+    /// horizon is not read). Does not allocate.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] (`"models"`) unless there are `N` models (nothing changed);
+    /// [`Error::Singular`] (`"H"`) when `H` is not numerically positive definite (then `H, F, Y`
+    /// are updated but `h_inv` is stale and must not be used).
+    pub fn update(&mut self, models: &[StageModel], weights: &MpcWeights) -> Result<()> {
         let n = self.horizon;
-        assert_eq!(models.len(), n, "one StageModel per stage");
+        if models.len() != n {
+            return Err(Error::InvalidParameter { field: "models", reason: "needs one model per stage" });
+        }
         let q = SMatrix::<f64, NX, NX>::from_diagonal(&weights.q.into());
         let p = SMatrix::<f64, NX, NX>::from_diagonal(&weights.p.into());
         let r = SMatrix::<f64, NU, NU>::from_diagonal(&weights.r.into());
@@ -99,22 +106,28 @@ impl Prediction {
         self.chol.copy_from(&self.h);
         let dim = NU * n;
         if !cholesky_in_place(self.chol.as_mut_slice(), dim, 1e-13) {
-            return false;
+            return Err(Error::Singular { what: "H" });
         }
         spd_inverse(self.chol.as_slice(), dim, self.h_inv.as_mut_slice());
-        true
+        Ok(())
     }
 
-    /// Writes the gradient at `U = 0`, `c = Fᵀ x`, into `c` (length `2N`).
+    /// Writes the gradient at `U = 0`, `c = Fᵀ x`, into `c` (its first `min(len, 2N)` entries).
     pub fn gradient(&self, x: &SMatrix<f64, NX, 1>, c: &mut [f64]) {
+        let len = c.len().min(self.f.ncols());
+        let c = &mut c[..len];
         for (j, cj) in c.iter_mut().enumerate() {
             *cj = (0..NX).map(|i| self.f[(i, j)] * x[i]).sum();
         }
     }
 
-    /// The cost `J = ½ Uᵀ H U + xᵀ F U + ½ xᵀ Y x` of input sequence `u` from error `x`.
+    /// The cost `J = ½ Uᵀ H U + xᵀ F U + ½ xᵀ Y x` of input sequence `u` (`2N`) from error `x`;
+    /// `+∞` when `u` has the wrong length.
     pub fn cost(&self, x: &SMatrix<f64, NX, 1>, u: &[f64]) -> f64 {
         let dim = NU * self.horizon;
+        if u.len() != dim {
+            return f64::INFINITY;
+        }
         let mut quad = 0.0;
         for j in 0..dim {
             let hu: f64 = (0..dim).map(|i| self.h[(i, j)] * u[i]).sum();
@@ -149,7 +162,7 @@ mod tests {
                 let (a, b) = discretize(0.45, -0.3, 0.02, disc);
                 let want = CondensedQp::new(&a, &b, &w).unwrap();
                 let mut pred = Prediction::new(horizon);
-                assert!(pred.update(&vec![StageModel { a, b }; horizon], &w));
+                assert!(pred.update(&vec![StageModel { a, b }; horizon], &w).is_ok());
                 assert!((&pred.h - &want.h).abs().max() < 1e-13);
                 assert!((&pred.f - &want.f).abs().max() < 1e-13);
                 let y = DMatrix::from_iterator(3, 3, pred.y.iter().copied());
@@ -167,7 +180,8 @@ mod tests {
         let w = MpcWeights { horizon, q: [1.0, 2.0, 0.5], r: [0.3, 0.7], ..MpcWeights::default() };
         let models = ltv_models(horizon, Discretization::ZeroOrderHold);
         let mut pred = Prediction::new(horizon);
-        assert!(pred.update(&models, &w));
+        assert!(pred.update(&models, &w).is_ok());
+        assert!(pred.update(&models[1..], &w).is_err());
         let rollout = |x: &SMatrix<f64, 3, 1>, u: &[f64]| {
             let mut e = *x;
             let mut j = 0.0;

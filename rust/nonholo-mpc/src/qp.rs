@@ -87,15 +87,23 @@ impl Csc {
         (Self { nrows, ncols, colptr, rowval, nzval }, slot)
     }
 
-    /// The dense matrix (for tests and small exports).
-    pub fn to_dense(&self) -> DMatrix<f64> {
+    /// The dense matrix (for tests and small exports); `None` when the arrays are inconsistent.
+    pub fn to_dense(&self) -> Option<DMatrix<f64>> {
+        let nnz = self.rowval.len();
+        if self.colptr.len() != self.ncols + 1 || self.nzval.len() != nnz || self.colptr[self.ncols] != nnz {
+            return None;
+        }
         let mut m = DMatrix::zeros(self.nrows, self.ncols);
         for c in 0..self.ncols {
-            for k in self.colptr[c]..self.colptr[c + 1] {
-                m[(self.rowval[k], c)] = self.nzval[k];
+            let (lo, hi) = (self.colptr[c], self.colptr[c + 1]);
+            if lo > hi || hi > nnz {
+                return None;
+            }
+            for k in lo..hi {
+                *m.get_mut((self.rowval[k], c))? = self.nzval[k];
             }
         }
-        m
+        Some(m)
     }
 
     fn to_clarabel(&self) -> CscMatrix<f64> {

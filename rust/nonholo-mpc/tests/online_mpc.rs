@@ -882,8 +882,8 @@ fn standard_form_matrices_describe_the_same_qp() {
     let cost = m.last_solution().cost;
     for formulation in [Formulation::Condensed, Formulation::Sparse] {
         let qp = m.standard_qp(formulation, &x);
-        let p = qp.p.to_dense();
-        let a = qp.a.to_dense();
+        let p = qp.p.to_dense().unwrap();
+        let a = qp.a.to_dense().unwrap();
         assert!((0..p.nrows()).all(|i| (0..i).all(|j| p[(i, j)] == 0.0)), "P is upper triangular");
         let p_full = &p + p.transpose() - DMatrix::from_diagonal(&p.diagonal());
         // The decision vector of the optimum: U, then (sparse) the predicted errors.
