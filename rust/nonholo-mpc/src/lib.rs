@@ -8,4 +8,5 @@
 
 pub mod condensed;
 pub mod error_model;
+pub mod explicit;
 pub mod linalg;

@@ -41,6 +41,7 @@ extern crate std;
 
 pub mod control;
 pub mod error;
+pub mod explicit;
 pub mod integrate;
 pub mod math;
 pub mod models;
