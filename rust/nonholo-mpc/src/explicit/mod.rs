@@ -380,7 +380,8 @@ impl Explorer<'_> {
         Ok(())
     }
 
-    /// Uniform samples plus both step-out points of every facet centre that no region covers.
+    /// Uniform samples plus both step-out points (at `min(ε_step, 100·tol_in)`) of every facet
+    /// centre, those that no region covers.
     fn uncovered(&mut self) -> Vec<[f64; NX]> {
         let mut pts = Vec::new();
         for _ in 0..self.settings.coverage_samples {
@@ -389,11 +390,12 @@ impl Explorer<'_> {
             });
             pts.push(x);
         }
+        // A step far below ε_step: it lands in a thin neighbour that ε_step jumps over.
+        let step = self.settings.eps_step.min(100.0 * self.settings.tol_in);
         for r in &self.regions {
             for (j, xf, _) in &r.facets {
                 for s in [1.0, -1.0] {
-                    let p: [f64; NX] =
-                        core::array::from_fn(|i| xf[i] + s * self.settings.eps_step * r.rows[*j].a[i]);
+                    let p: [f64; NX] = core::array::from_fn(|i| xf[i] + s * step * r.rows[*j].a[i]);
                     if self.x_box.contains(&p) {
                         pts.push(p);
                     }

@@ -173,16 +173,14 @@ pub fn region_rows(
         true
     };
     let row = |m: &DMatrix<f64>, i: usize| -> [f64; NP] { core::array::from_fn(|j| m[(i, j)]) };
-    for i in 0..n {
-        if !fixed[i] {
-            // Primal: K_i x + k_i ≤ ū_i and −K_i x − k_i ≤ −u̲_i.
-            let k = row(&law.gain, i);
-            if !push(k, qp.upper()[i] - law.offset[i], RowTag::Primal(i)) {
-                return None;
-            }
-            if !push(k.map(|v| -v), law.offset[i] - qp.lower()[i], RowTag::Primal(n + i)) {
-                return None;
-            }
+    for i in (0..n).filter(|&i| !fixed[i]) {
+        // Primal: K_i x + k_i ≤ ū_i and −K_i x − k_i ≤ −u̲_i.
+        let k = row(&law.gain, i);
+        if !push(k, qp.upper()[i] - law.offset[i], RowTag::Primal(i)) {
+            return None;
+        }
+        if !push(k.map(|v| -v), law.offset[i] - qp.lower()[i], RowTag::Primal(n + i)) {
+            return None;
         }
     }
     for &r in active {

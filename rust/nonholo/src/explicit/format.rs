@@ -402,8 +402,8 @@ impl<const NX: usize, const NU: usize> PiecewiseAffineLaw<NX, NU> for ExplicitLa
     fn contains(&self, region: usize, x: &[f64; NX]) -> bool {
         let b = self.bytes;
         let bb = self.layout.bbox + 16 * NX * region;
-        for c in 0..NX {
-            if x[c] < f64_at(b, bb + 8 * c) || x[c] > f64_at(b, bb + 8 * (NX + c)) {
+        for (c, &xc) in x.iter().enumerate() {
+            if xc < f64_at(b, bb + 8 * c) || xc > f64_at(b, bb + 8 * (NX + c)) {
                 return false;
             }
         }
