@@ -385,8 +385,12 @@ fn core_evaluator_on_the_binary_equals_the_builder_law() {
     // Re-encoding the JSON round trip gives the same bytes.
     let back = ExplicitMpcLaw::from_json(&law.to_json().unwrap()).unwrap();
     assert_eq!(back.to_binary().unwrap(), bytes);
-    // Outside the box the core asks for the fallback too.
+    // On the box boundary (tolerance 1e-12) both answer, identically; outside, both fall back.
+    for x in [[1.5 + 0.9e-12, 0.0, 0.0], [-1.5, -1.5 - 0.9e-12, -core::f64::consts::FRAC_PI_2]] {
+        assert_eq!(law.evaluate(&x).unwrap(), view.evaluate(&x).unwrap());
+    }
     assert_eq!(view.evaluate(&[2.0, 0.0, 0.0]), Err(Fallback::OutsideBox));
+    assert_eq!(view.evaluate(&[1.5 + 1e-11, 0.0, 0.0]), Err(Fallback::OutsideBox));
 }
 
 #[test]
