@@ -400,18 +400,22 @@ impl<const NX: usize, const NU: usize> PiecewiseAffineLaw<NX, NU> for ExplicitLa
 
     #[inline]
     fn contains(&self, region: usize, x: &[f64; NX]) -> bool {
+        // Slices of known length first, so the per-value decoding needs no bounds checks.
         let b = self.bytes;
         let bb = self.layout.bbox + 16 * NX * region;
+        let bbox = &b[bb..bb + 16 * NX];
+        let (lo, hi) = bbox.split_at(8 * NX);
         for (c, &xc) in x.iter().enumerate() {
-            if xc < f64_at(b, bb + 8 * c) || xc > f64_at(b, bb + 8 * (NX + c)) {
+            if xc < f64_at(lo, 8 * c) || xc > f64_at(hi, 8 * c) {
                 return false;
             }
         }
         let (r0, r1) = self.row_range(region);
-        let (h, k) = (self.layout.h, self.layout.k);
-        for j in r0..r1 {
-            let a: [f64; NX] = vec_at(b, h + 8 * NX * j);
-            if dot(&a, x) - f64_at(b, k + 8 * j) > REGION_TOL {
+        let h = &b[self.layout.h + 8 * NX * r0..self.layout.h + 8 * NX * r1];
+        let k = &b[self.layout.k + 8 * r0..self.layout.k + 8 * r1];
+        for (hj, kj) in h.chunks_exact(8 * NX).zip(k.chunks_exact(8)) {
+            let a: [f64; NX] = vec_at(hj, 0);
+            if dot(&a, x) - f64_at(kj, 0) > REGION_TOL {
                 return false;
             }
         }

@@ -1,0 +1,108 @@
+//! Explicit MPC (spec `mpc-apf.md` §10–§11): one evaluation of the default 66-region law at
+//! seeded random points of the box, by the no_std core reading the binary format (plain table
+//! scan, and the warm-start order "last region, its neighbours, then the table" along a smooth
+//! error trajectory), the builder's in-memory law, the exact online QP it replaces (the
+//! fallback's cost), and the off-line build of the default law.
+//!
+//! Run with `cargo bench -p nonholo-benches --bench explicit` (release).
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
+use nonholo::explicit::ExplicitLaw;
+use nonholo_mpc::explicit::{build, BuildSettings, ExactBoxQp, ExplicitProblem};
+
+/// SplitMix64: a seeded, dependency-free stream of uniforms in [0, 1).
+struct Rng(u64);
+
+impl Rng {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+fn bench_evaluate(c: &mut Criterion) {
+    let problem = ExplicitProblem::default();
+    let law = build(&problem, &BuildSettings::default(), |_| {}).expect("default law").law;
+    let bytes = law.to_binary().expect("binary");
+    let view = ExplicitLaw::<3, 2>::from_bytes(&bytes).expect("valid binary");
+    let mut rng = Rng(2024);
+    let (lo, hi) = (problem.box_lo, problem.box_hi);
+    let points: Vec<[f64; 3]> =
+        (0..4096).map(|_| core::array::from_fn(|i| lo[i] + (hi[i] - lo[i]) * rng.uniform())).collect();
+    // A smooth trajectory (closed-loop-like): small steps of a decaying spiral in the box.
+    let walk: Vec<[f64; 3]> = (0..4096)
+        .map(|k| {
+            let t = k as f64 * 0.02;
+            let a = (-0.05 * t).exp();
+            [1.2 * a * (0.7 * t).cos(), 1.2 * a * (0.5 * t).sin(), 1.3 * a * (0.3 * t).cos()]
+        })
+        .collect();
+
+    let mut g = c.benchmark_group("explicit_evaluate_66_regions");
+    g.throughput(Throughput::Elements(1));
+    let mut i = 0;
+    g.bench_function("core_table_scan_random", |b| {
+        b.iter(|| {
+            i = (i + 1) & 4095;
+            black_box(view.evaluate(black_box(&points[i])))
+        })
+    });
+    let (mut i, mut last) = (0, None);
+    g.bench_function("core_warm_start_random", |b| {
+        b.iter(|| {
+            i = (i + 1) & 4095;
+            let e = view.evaluate_from(black_box(&points[i]), last);
+            last = e.ok().map(|e| e.region);
+            black_box(e)
+        })
+    });
+    let mut i = 0;
+    g.bench_function("core_table_scan_trajectory", |b| {
+        b.iter(|| {
+            i = (i + 1) & 4095;
+            black_box(view.evaluate(black_box(&walk[i])))
+        })
+    });
+    let (mut i, mut last) = (0, None);
+    g.bench_function("core_warm_start_trajectory", |b| {
+        b.iter(|| {
+            i = (i + 1) & 4095;
+            let e = view.evaluate_from(black_box(&walk[i]), last);
+            last = e.ok().map(|e| e.region);
+            black_box(e)
+        })
+    });
+    let mut i = 0;
+    g.bench_function("builder_law_table_scan_random", |b| {
+        b.iter(|| {
+            i = (i + 1) & 4095;
+            black_box(law.evaluate(black_box(&points[i])))
+        })
+    });
+    let qp = ExactBoxQp::new(&problem.condensed().expect("condensed")).expect("H > 0");
+    let mut i = 0;
+    g.bench_function("exact_qp_oracle_random", |b| {
+        b.iter(|| {
+            i = (i + 1) & 4095;
+            black_box(qp.solve(black_box(&points[i])).map(|s| s.u[0]))
+        })
+    });
+    g.finish();
+}
+
+fn bench_build(c: &mut Criterion) {
+    let mut g = c.benchmark_group("explicit_build");
+    g.sample_size(10);
+    g.bench_function("default_law_66_regions", |b| {
+        b.iter(|| {
+            black_box(build(&ExplicitProblem::default(), &BuildSettings::default(), |_| {}).map(|o| o.law))
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_evaluate, bench_build);
+criterion_main!(benches);
