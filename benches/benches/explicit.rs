@@ -1,7 +1,7 @@
 //! Explicit MPC (spec `mpc-apf.md` §10–§11): one evaluation of the default 66-region law at
 //! seeded random points of the box, by the no_std core reading the binary format (plain table
 //! scan, and the warm-start order "last region, its neighbours, then the table" along a smooth
-//! error trajectory), the builder's in-memory law, the exact online QP it replaces (the
+//! error trajectory; the scan without the bounding-box pre-check), the builder's in-memory law, the exact online QP it replaces (the
 //! fallback's cost), and the off-line build of the default law.
 //!
 //! Run with `cargo bench -p nonholo-benches --bench explicit` (release).
@@ -73,6 +73,22 @@ fn bench_evaluate(c: &mut Criterion) {
             let e = view.evaluate_from(black_box(&walk[i]), last);
             last = e.ok().map(|e| e.region);
             black_box(e)
+        })
+    });
+    // The same table with every bounding box widened to the whole box: the cost of the row
+    // tests alone (why the bounding boxes are stored).
+    let mut wide = law.clone();
+    for r in &mut wide.regions {
+        r.bbox_lo = lo.map(|v| v - 1.0);
+        r.bbox_hi = hi.map(|v| v + 1.0);
+    }
+    let wide_bytes = wide.to_binary().expect("binary");
+    let wide_view = ExplicitLaw::<3, 2>::from_bytes(&wide_bytes).expect("valid binary");
+    let mut i = 0;
+    g.bench_function("core_table_scan_random_no_bbox", |b| {
+        b.iter(|| {
+            i = (i + 1) & 4095;
+            black_box(wide_view.evaluate(black_box(&points[i])))
         })
     });
     let mut i = 0;

@@ -154,6 +154,17 @@ fn vec_at<const N: usize>(b: &[u8], off: usize) -> [f64; N] {
     core::array::from_fn(|c| f64_at(b, off + 8 * c))
 }
 
+/// Decodes the first `N` reals of `s` (`s.len() ≥ 8N` after validation) by fixed-size chunks,
+/// which compiles without per-value bounds checks.
+#[inline(always)]
+fn chunk_vec<const N: usize>(s: &[u8]) -> [f64; N] {
+    let mut out = [0.0; N];
+    for (o, c) in out.iter_mut().zip(s.chunks_exact(8)) {
+        *o = f64::from_le_bytes(c.try_into().unwrap_or([0; 8]));
+    }
+    out
+}
+
 /// Byte offsets of the sections of a validated buffer.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Layout<const NX: usize> {
@@ -405,17 +416,17 @@ impl<const NX: usize, const NU: usize> PiecewiseAffineLaw<NX, NU> for ExplicitLa
         let bb = self.layout.bbox + 16 * NX * region;
         let bbox = &b[bb..bb + 16 * NX];
         let (lo, hi) = bbox.split_at(8 * NX);
-        for (c, &xc) in x.iter().enumerate() {
-            if xc < f64_at(lo, 8 * c) || xc > f64_at(hi, 8 * c) {
-                return false;
-            }
+        let (lo, hi): ([f64; NX], [f64; NX]) = (chunk_vec(lo), chunk_vec(hi));
+        if (0..NX).any(|c| x[c] < lo[c] || x[c] > hi[c]) {
+            return false;
         }
         let (r0, r1) = self.row_range(region);
         let h = &b[self.layout.h + 8 * NX * r0..self.layout.h + 8 * NX * r1];
         let k = &b[self.layout.k + 8 * r0..self.layout.k + 8 * r1];
         for (hj, kj) in h.chunks_exact(8 * NX).zip(k.chunks_exact(8)) {
-            let a: [f64; NX] = vec_at(hj, 0);
-            if dot(&a, x) - f64_at(kj, 0) > REGION_TOL {
+            let a: [f64; NX] = chunk_vec(hj);
+            let [kj]: [f64; 1] = chunk_vec(kj);
+            if dot(&a, x) - kj > REGION_TOL {
                 return false;
             }
         }
