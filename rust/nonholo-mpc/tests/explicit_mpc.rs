@@ -2,11 +2,14 @@
 //! agreement with the exact online QP, coverage, disjointness, continuity, structure, fallback
 //! and serialisation (JSON and the core's binary format).
 
-use nonholo::explicit::{ExplicitLaw, Fallback, PiecewiseAffineLaw};
+use nonholo::explicit::{
+    ExplicitLaw, Fallback, OperatingPoint, PiecewiseAffineLaw, ScheduledLaw, SchedulingGrid,
+};
 use nonholo_mpc::condensed::CondensedQp;
 use nonholo_mpc::error_model::Discretization;
 use nonholo_mpc::explicit::{
-    build, BuildOutput, BuildSettings, ExactBoxQp, ExplicitMpcLaw, ExplicitProblem, LawIoError, Progress,
+    build, build_schedule, BuildOutput, BuildSettings, ExactBoxQp, ExplicitMpcLaw, ExplicitProblem,
+    InputLimits, LawIoError, Progress,
 };
 use nonholo_mpc::linalg::DVector;
 use std::sync::OnceLock;
@@ -403,4 +406,48 @@ fn bad_problems_and_settings_are_refused() {
     assert!(build(&ExplicitProblem::default(), &s, |_| {}).is_err());
     let s = BuildSettings { r_min: f64::NAN, ..BuildSettings::default() };
     assert!(build(&ExplicitProblem::default(), &s, |_| {}).is_err());
+}
+
+#[test]
+fn a_scheduling_grid_of_laws_matches_each_nodes_exact_qp_and_falls_back_off_grid() {
+    // §11.3 / §15 item 13: v_r ∈ {0.3, 0.45}, ω_r ∈ {−0.3, 0}; the bounds follow each node.
+    let grid = SchedulingGrid::new(0.3, 0.15, 2, -0.3, 0.3, 2).unwrap();
+    let template = ExplicitProblem::default();
+    let limits = InputLimits::default();
+    let (lb, ub) = limits.aux_bounds(0.45, -0.3);
+    assert!((0..2).all(|i| (lb[i] - template.weights.u_min[i]).abs() < 1e-15
+        && (ub[i] - template.weights.u_max[i]).abs() < 1e-15));
+    let mut nodes_seen = std::collections::BTreeSet::new();
+    let laws = build_schedule(&grid, &template, &limits, &BuildSettings::default(), |i, _| {
+        nodes_seen.insert(i);
+    })
+    .unwrap();
+    assert_eq!(nodes_seen.len(), 4);
+    let node = grid.locate(0.45, -0.3).unwrap();
+    assert_eq!(laws[node.index].regions.len(), 66);
+    let bytes: Vec<Vec<u8>> = laws.iter().map(|l| l.to_binary().unwrap()).collect();
+    let views: Vec<ExplicitLaw<'_, 3, 2>> =
+        bytes.iter().map(|b| ExplicitLaw::from_bytes(b).unwrap()).collect();
+    let sched = ScheduledLaw::new(grid, &views).unwrap();
+    let mut rng = Rng(8);
+    for i in 0..4 {
+        let (v, w) = grid.node(i).unwrap();
+        let problem = template.at_operating_point(v, w, &limits);
+        let qp = ExactBoxQp::new(&problem.condensed().unwrap()).unwrap();
+        assert_eq!(views[i].operating_point(), (v, w));
+        for _ in 0..500 {
+            let x = rng.in_box(&problem.box_lo, &problem.box_hi);
+            let e = sched.evaluate(v + 0.03, w - 0.05, &x, None).unwrap();
+            assert_eq!(e.node.index, i);
+            let s = qp.solve(&x).unwrap();
+            assert!((e.eval.u[0] - s.u[0]).abs() < 1e-10 && (e.eval.u[1] - s.u[1]).abs() < 1e-10);
+        }
+    }
+    // Between nodes (normalised distance > 1) or beyond the envelope: fall back.
+    assert_eq!(sched.evaluate(0.375, -0.15, &[0.0; 3], None).unwrap_err(), Fallback::OffGrid);
+    assert_eq!(sched.evaluate(0.45, -0.8, &[0.0; 3], None).unwrap_err(), Fallback::OffGrid);
+    // Laws in the wrong order are refused.
+    let mut swapped = views.clone();
+    swapped.swap(1, 2);
+    assert!(ScheduledLaw::new(grid, &swapped).is_err());
 }

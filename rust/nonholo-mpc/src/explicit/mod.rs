@@ -148,6 +148,62 @@ impl ExplicitProblem {
     }
 }
 
+/// Physical input limits (§2) from which the auxiliary-input bounds of an operating point follow
+/// (§9.1, with `cos e₃ ≈ 1`): `u̲ = (v_r − v_max, ω_r − ω_max)`, `ū = (v_r − v_min, ω_r + ω_max)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputLimits {
+    /// Minimum linear velocity (m/s). Default 0.
+    pub v_min: f64,
+    /// Maximum linear velocity (m/s). Default 0.6.
+    pub v_max: f64,
+    /// Maximum turn rate magnitude (rad/s). Default 1.2.
+    pub w_max: f64,
+}
+
+impl Default for InputLimits {
+    fn default() -> Self {
+        Self { v_min: 0.0, v_max: 0.6, w_max: 1.2 }
+    }
+}
+
+impl InputLimits {
+    /// `(u̲, ū)` at `(v_r, ω_r)`.
+    pub fn aux_bounds(&self, v_r: f64, w_r: f64) -> ([f64; NU], [f64; NU]) {
+        ([v_r - self.v_max, w_r - self.w_max], [v_r - self.v_min, w_r + self.w_max])
+    }
+}
+
+impl ExplicitProblem {
+    /// This problem moved to the operating point `(v_r, ω_r)`: the model and the auxiliary
+    /// bounds (from `limits`) follow the velocities; weights, horizon, period and box stay.
+    pub fn at_operating_point(&self, v_r: f64, w_r: f64, limits: &InputLimits) -> Self {
+        let (u_min, u_max) = limits.aux_bounds(v_r, w_r);
+        Self { v_r, w_r, weights: MpcWeights { u_min, u_max, ..self.weights.clone() }, ..self.clone() }
+    }
+}
+
+/// Builds one law per node of `grid` (§11.3 option 1), node `i` at
+/// `template.at_operating_point(grid.node(i), limits)`, in node order (as
+/// [`nonholo::explicit::ScheduledLaw`] expects). `progress(node, p)` reports each build.
+///
+/// # Errors
+/// The first node's [`BuildError`].
+pub fn build_schedule(
+    grid: &nonholo::explicit::SchedulingGrid,
+    template: &ExplicitProblem,
+    limits: &InputLimits,
+    settings: &BuildSettings,
+    mut progress: impl FnMut(usize, Progress),
+) -> Result<Vec<ExplicitMpcLaw>, BuildError> {
+    (0..grid.n_nodes())
+        .map(|i| {
+            let (v_r, w_r) = grid.node(i).unwrap_or((template.v_r, template.w_r));
+            let problem = template.at_operating_point(v_r, w_r, limits);
+            build(&problem, settings, |p| progress(i, p)).map(|o| o.law)
+        })
+        .collect()
+}
+
 /// Tolerances and budgets of the builder (§10.2 defaults).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BuildSettings {
