@@ -430,11 +430,11 @@ fn a_scheduling_grid_of_laws_matches_each_nodes_exact_qp_and_falls_back_off_grid
         bytes.iter().map(|b| ExplicitLaw::from_bytes(b).unwrap()).collect();
     let sched = ScheduledLaw::new(grid, &views).unwrap();
     let mut rng = Rng(8);
-    for i in 0..4 {
+    for (i, view) in views.iter().enumerate() {
         let (v, w) = grid.node(i).unwrap();
         let problem = template.at_operating_point(v, w, &limits);
         let qp = ExactBoxQp::new(&problem.condensed().unwrap()).unwrap();
-        assert_eq!(views[i].operating_point(), (v, w));
+        assert_eq!(view.operating_point(), (v, w));
         for _ in 0..500 {
             let x = rng.in_box(&problem.box_lo, &problem.box_hi);
             let e = sched.evaluate(v + 0.03, w - 0.05, &x, None).unwrap();
