@@ -451,3 +451,47 @@ fn a_scheduling_grid_of_laws_matches_each_nodes_exact_qp_and_falls_back_off_grid
     swapped.swap(1, 2);
     assert!(ScheduledLaw::new(grid, &swapped).is_err());
 }
+
+#[test]
+fn heavier_spec_variants_reproduce_their_region_counts() {
+    // §10.3: ω_max = 0.6 on the box [±1, ±1, ±1.5] gives 1357 regions [PROTO].
+    let small_box =
+        ExplicitProblem { box_lo: [-1.0, -1.0, -1.5], box_hi: [1.0, 1.0, 1.5], ..ExplicitProblem::default() };
+    let limits = InputLimits { w_max: 0.6, ..InputLimits::default() };
+    let p = small_box.at_operating_point(0.45, -0.3, &limits);
+    let out = build(&p, &BuildSettings::default(), |_| {}).unwrap();
+    assert_eq!(out.law.regions.len(), 1357);
+    assert_eq!(out.stats.uncovered_after_repair, 0);
+}
+
+#[test]
+fn t50_variant_has_821_regions_where_the_prototype_reports_813() {
+    // §8.5 variant "T50" on [±1, ±1, ±1.5]: the spec's prototype reports 813 regions. The
+    // exploration with ε_step = 1e-5 finds exactly those 813 here too; the coverage repair then
+    // finds 8 more, thinner than ε_step (Chebyshev radii 2.3e-6 … 6.2e-6 < 1e-5, so a 1e-5
+    // step out of a facet jumps over them). They are genuine: full-dimensional (r ≫ r_min), the
+    // oracle's active set at their centres, and an exploration with ε_step = 1e-6 finds all 821
+    // without any repair. So 821 is the count; 813 undercounts (ε_step above the thinnest
+    // region, which §10.2 itself warns against).
+    let p = ExplicitProblem {
+        period: 0.05,
+        box_lo: [-1.0, -1.0, -1.5],
+        box_hi: [1.0, 1.0, 1.5],
+        ..ExplicitProblem::default()
+    };
+    let out = build(&p, &BuildSettings::default(), |_| {}).unwrap();
+    assert_eq!(out.stats.regions_before_repair, 813);
+    assert_eq!(out.law.regions.len(), 821);
+    let qp = ExactBoxQp::new(&p.condensed().unwrap()).unwrap();
+    for r in &out.law.regions[813..] {
+        assert!(r.cheb_radius > 1e-6 && r.cheb_radius < 1e-5, "{}", r.cheb_radius);
+        assert_eq!(qp.solve(&r.cheb_center).unwrap().active, r.active);
+    }
+    // The spec's repair (step-outs at ε_step) misses them: the spec's 813.
+    let spec_repair = BuildSettings { repair_step: 1e-5, ..BuildSettings::default() };
+    assert_eq!(build(&p, &spec_repair, |_| {}).unwrap().law.regions.len(), 813);
+    let fine = BuildSettings { eps_step: 1e-6, r_min: 1e-8, ..BuildSettings::default() };
+    let out_fine = build(&p, &fine, |_| {}).unwrap();
+    assert_eq!(out_fine.stats.regions_before_repair, 821);
+    assert_eq!(out_fine.law.regions.len(), 821);
+}

@@ -14,6 +14,11 @@
 //! 5. a mandatory **coverage repair** samples the box uniformly (plus both sides of every facet
 //!    centre) and restarts the exploration from any uncovered point.
 //!
+//! Reference counts reproduced (tests in `tests/explicit_mpc.rs`): 66 regions for the default
+//! problem (Euler and ZOH, three tolerance pairs), 1357 for `ω_max = 0.6`. For the T50 variant
+//! the exploration finds the prototype's 813 and the repair 8 thinner ones (821): see
+//! [`BuildSettings::repair_step`].
+//!
 //! Regions are deduplicated by active set; for this strictly convex mpQP with LICQ the
 //! full-dimensional regions are unique, so their count (66 for the default problem, §10.3) is an
 //! implementation-independent regression value.
@@ -219,6 +224,12 @@ pub struct BuildSettings {
     pub facet_min_radius: f64,
     /// Perturbation scale for a dual-degenerate seed (3 points, Gaussian). Default `1e-6`.
     pub perturbation: f64,
+    /// Step of the repair's facet step-out points (both sides of every facet centre). Default
+    /// `1e-7`. The spec's text steps by `ε_step`; a step far below it lands in regions thinner
+    /// than `ε_step`, which the exploration jumps over (variant T50: 8 regions of radius
+    /// 2–6·10⁻⁶, so 821 regions where the prototype reports 813). `repair_step = eps_step`
+    /// restores the spec's version.
+    pub repair_step: f64,
     /// Uniform samples of the coverage repair (`M_cov`). Default `100_000`.
     pub coverage_samples: usize,
     /// Rounds of coverage repair at most. Default 5.
@@ -238,6 +249,7 @@ impl Default for BuildSettings {
             tol_red: 1e-9,
             facet_min_radius: 1e-9,
             perturbation: 1e-6,
+            repair_step: 1e-7,
             coverage_samples: 100_000,
             max_coverage_rounds: 5,
             max_regions: 20_000,
@@ -265,6 +277,7 @@ impl BuildSettings {
         pos("tol_red", self.tol_red)?;
         pos("facet_min_radius", self.facet_min_radius)?;
         pos("perturbation", self.perturbation)?;
+        pos("repair_step", self.repair_step)?;
         if self.eps_step <= self.tol_in {
             return Err(BuildError::InvalidParameter { field: "eps_step", reason: "must exceed tol_in" });
         }
@@ -436,8 +449,8 @@ impl Explorer<'_> {
         Ok(())
     }
 
-    /// Uniform samples plus both step-out points (at `min(ε_step, 100·tol_in)`) of every facet
-    /// centre, those that no region covers.
+    /// Uniform samples plus both step-out points (at `repair_step`) of every facet centre, those
+    /// that no region covers.
     fn uncovered(&mut self) -> Vec<[f64; NX]> {
         let mut pts = Vec::new();
         for _ in 0..self.settings.coverage_samples {
@@ -446,8 +459,8 @@ impl Explorer<'_> {
             });
             pts.push(x);
         }
-        // A step far below ε_step: it lands in a thin neighbour that ε_step jumps over.
-        let step = self.settings.eps_step.min(100.0 * self.settings.tol_in);
+        // A step far below ε_step lands in a thin neighbour that ε_step jumps over.
+        let step = self.settings.repair_step;
         for r in &self.regions {
             for (j, xf, _) in &r.facets {
                 for s in [1.0, -1.0] {
