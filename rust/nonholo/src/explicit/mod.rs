@@ -9,8 +9,10 @@
 //!   with `max(H_i x − k_i) ≤ 1e-9` wins (the tie rule on shared facets: first match). Each
 //!   region carries a bounding box (of the region relaxed by the tolerance), so most regions
 //!   are rejected by six comparisons. A binary search tree over the hyperplanes pays off only
-//!   above ~10³ regions (§11.1); the default law has 66, and a table scan of them measures well
-//!   under a microsecond (see `benches/benches/explicit.rs`), so no tree is built.
+//!   above ~10³ regions (§11.1); the default law has 66, and a table scan of them measures
+//!   ≈ 0.2 µs at random points of the box (≈ 0.35 µs without the bounding boxes) and ≈ 50 ns
+//!   along a smooth error trajectory with the hint (`benches/benches/explicit.rs`), so no tree
+//!   is built.
 //! - `x` outside the parameter box (tolerance `1e-12`) or in no region gives
 //!   [`Fallback`]: the caller must solve the online QP. `x` is never clipped into the box.
 //! - [`SchedulingGrid`] / [`ScheduledLaw`]: one law per node of a `(v_r, ω_r)` grid (§11.3);
