@@ -11,6 +11,7 @@
 pub mod condensed;
 mod dense;
 pub mod error_model;
+pub mod explicit;
 pub mod linalg;
 pub mod online;
 pub mod polish;
