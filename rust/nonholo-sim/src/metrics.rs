@@ -89,6 +89,31 @@ pub fn settling_time(t: &[f64], err_norm: &[f64], threshold: f64) -> f64 {
     t.get(settled_from).copied().unwrap_or(f64::INFINITY)
 }
 
+/// Reach time: the first sample time at which `err_norm` is strictly below `threshold`
+/// (how fast the start-up error is removed, whatever happens later, e.g. near obstacles),
+///
+/// $$t_r = \min\{\,t_k : \|e_k\| < \varepsilon\,\}.$$
+///
+/// `f64::INFINITY` if no sample is below it, `NaN` for empty series.
+///
+/// ```
+/// use nonholo_sim::metrics::reach_time;
+/// let t = [0.0, 1.0, 2.0, 3.0];
+/// assert_eq!(reach_time(&t, &[1.0, 0.01, 0.2, 0.01], 0.05), 1.0);
+/// assert_eq!(reach_time(&t, &[1.0, 0.5, 0.2, 0.1], 0.05), f64::INFINITY);
+/// ```
+///
+/// # Panics
+/// If `t` and `err_norm` have different lengths.
+pub fn reach_time(t: &[f64], err_norm: &[f64], threshold: f64) -> f64 {
+    assert_eq!(t.len(), err_norm.len(), "reach_time: t and err_norm lengths differ");
+    if t.is_empty() {
+        return f64::NAN;
+    }
+    let below = |e: &f64| e.partial_cmp(&threshold) == Some(Ordering::Less);
+    err_norm.iter().position(below).map_or(f64::INFINITY, |k| t[k])
+}
+
 /// Control effort of an input series, $\sum_k \|u_k\|^2\,\Delta t$ (a left Riemann sum of
 /// $\int \|u\|^2 dt$; `0` for an empty series).
 ///
@@ -151,6 +176,7 @@ impl MetricSettings {
 /// | `final_error` | `‖e‖` at the last sample \[m\] |
 /// | `max_error` | largest `‖e‖` over the run \[m\] |
 /// | `settling_time` | [`settling_time`] of `‖e‖` with [`MetricSettings::settle_threshold`] \[s\] (`inf` = never) |
+/// | `reach_time` | [`reach_time`] of `‖e‖` with the same threshold: first time below it \[s\] (`inf` = never) |
 /// | `rms_<n>`, `mae_<n>`, `mse_<n>`, `max_<n>` | the same statistics of input component `n` for every name in [`Trajectory::input_names`] (`v`, `omega`, …; `T` samples) |
 /// | `control_effort` | [`control_effort`] of the inputs with the trajectory's sample period |
 /// | `delta_u_rms` | [`delta_u_rms`] of the inputs |
@@ -182,6 +208,7 @@ pub fn trajectory_metrics(traj: &Trajectory, env: usize, settings: &MetricSettin
     put(&mut m, "final_error", norm.last().copied().unwrap_or(f64::NAN));
     put(&mut m, "max_error", max_abs(&norm));
     put(&mut m, "settling_time", settling_time(&traj.t, &norm, settings.settle_threshold));
+    put(&mut m, "reach_time", reach_time(&traj.t, &norm, settings.settle_threshold));
     for (name, series) in traj.input_names.iter().zip(&inputs) {
         put_stats(&mut m, name, series);
     }

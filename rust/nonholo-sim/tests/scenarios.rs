@@ -44,6 +44,7 @@ fn metric_keys(inputs: &[String]) -> BTreeSet<String> {
         "final_error",
         "max_error",
         "settling_time",
+        "reach_time",
         "control_effort",
         "delta_u_rms",
         "halted",
