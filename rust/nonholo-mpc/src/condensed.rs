@@ -67,6 +67,24 @@ impl core::fmt::Display for CondensedError {
 
 impl std::error::Error for CondensedError {}
 
+impl From<CondensedError> for nonholo::error::Error {
+    /// The core error naming the same field (`horizon`, the weight, or `u_min`).
+    fn from(e: CondensedError) -> Self {
+        use nonholo::error::Error;
+        match e {
+            CondensedError::ZeroHorizon => {
+                Error::InvalidParameter { field: "horizon", reason: "must be >= 1" }
+            }
+            CondensedError::BadWeight(field) => {
+                Error::InvalidParameter { field, reason: "weights must be finite, Q and P >= 0, R > 0" }
+            }
+            CondensedError::BadBounds => {
+                Error::InvalidParameter { field: "u_min", reason: "must be <= u_max" }
+            }
+        }
+    }
+}
+
 /// The condensed QP data for one `(A, B)` (§9.2).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CondensedQp {

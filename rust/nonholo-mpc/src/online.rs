@@ -18,6 +18,7 @@ use nonholo::control::{Command, Context, ControlStatus, Controller};
 use nonholo::error::{check_finite, check_positive, Error, Result};
 use nonholo::math::{all_finite, Vector2, Vector3};
 use nonholo::models::UnicycleBounds;
+use nonholo::reference::{RefSample, Reference};
 use std::time::Instant;
 
 /// Which `(v_r, ω_r)` the prediction model is linearised about (§8.4, §11.3).
@@ -458,6 +459,35 @@ impl LinearMpc {
         &self.solution
     }
 
+    /// Re-linearises the prediction as [`MpcSettings::linearization`] says, for the reference
+    /// `reference` at time `t` whose sample there is `r` (§8.4, §11.3): [`Linearization::Fixed`]
+    /// keeps the models (only the `InputBounds::FromLimits` box follows `r`),
+    /// [`Linearization::AtTime`] uses `(v_r, ω_r)` of `r` for every stage,
+    /// [`Linearization::AlongHorizon`] samples the reference at `t + kT`. No allocation. Returns
+    /// `false` (nothing changed) when a sampled `(v_r, ω_r)` is not finite.
+    pub fn relinearize(&mut self, reference: &dyn Reference<f64>, t: f64, r: &RefSample<f64>) -> bool {
+        let (v_r, w_r) = (r.speed(), r.turn_rate());
+        if !(v_r.is_finite() && w_r.is_finite()) {
+            return false;
+        }
+        match self.settings.linearization {
+            Linearization::AlongHorizon => {
+                let period = self.settings.period;
+                for (k, slot) in self.next_refs.iter_mut().enumerate() {
+                    let s = if k == 0 { *r } else { reference.sample(t + k as f64 * period) };
+                    *slot = [s.speed(), s.turn_rate()];
+                }
+                if !self.next_refs.iter().flatten().all(|v| v.is_finite()) {
+                    return false;
+                }
+            }
+            _ => self.next_refs.fill([v_r, w_r]),
+        }
+        let models = self.settings.linearization != Linearization::Fixed;
+        self.apply_next_refs(models, true);
+        true
+    }
+
     /// [`LinearMpc::solve`] returning an owned copy (allocates): the exact condensed-QP answer
     /// `U*(x)` for a given error parameter `x`, as the explicit-MPC tests compare against.
     pub fn solve_condensed(&mut self, x: &Vector3<f64>) -> QpSolution {
@@ -693,23 +723,7 @@ impl Controller<f64, 3, 2> for LinearMpc {
         let e = tracking_error(ctx.x, &q_r);
         let data_ok = all_finite(&e) && v_r.is_finite() && w_r.is_finite();
         if data_ok {
-            let horizon_refs_ok = match self.settings.linearization {
-                Linearization::AlongHorizon => {
-                    let period = self.settings.period;
-                    for (k, slot) in self.next_refs.iter_mut().enumerate() {
-                        let s = if k == 0 { r } else { ctx.reference.sample(ctx.t + k as f64 * period) };
-                        *slot = [s.speed(), s.turn_rate()];
-                    }
-                    self.next_refs.iter().flatten().all(|v| v.is_finite())
-                }
-                _ => {
-                    self.next_refs.fill([v_r, w_r]);
-                    true
-                }
-            };
-            if horizon_refs_ok {
-                let models = self.settings.linearization != Linearization::Fixed;
-                self.apply_next_refs(models, true);
+            if self.relinearize(ctx.reference, ctx.t, &r) {
                 self.solve_inner(&e);
             } else {
                 self.solve_inner(&Vector3::from_element(f64::NAN));

@@ -106,7 +106,7 @@ fn omitted_fields_take_the_spec_defaults() {
     let ControllerLaw::MpcApf(spec) = sc.controllers[0].law else { panic!("not mpc_apf") };
     assert_eq!(sc.controllers[0].name, "mpc_apf");
     assert_eq!(spec, MpcApfSpec::default());
-    assert_eq!(spec.track_law, TrackLawSpec::Unconstrained);
+    assert_eq!(spec.track_law, TrackLawSpec::Explicit);
     assert!(spec.box_clip);
     assert_eq!(spec.settings(), SupervisorSettings::default());
     // §9.1: the input box derived from the plant, (v_r − v_max, ω_r − ω_max) … (v_r − v_min, ω_r + ω_max).
@@ -152,17 +152,23 @@ fn bad_fields_name_the_field() {
     assert_error(k, &with("etta = 0.5"), "controllers[0].etta", "unknown field");
     assert_error(
         k,
-        &with("track_law = \"explicit\""),
+        &with("track_law = \"implicit\""),
         "controllers[0].track_law",
-        "unknown variant `explicit`",
+        "unknown variant `implicit`",
     );
     assert_error(k, &with("discretization = \"rk4\""), "controllers[0].discretization", "`euler`");
+    assert_error(k, &with("box_lo = [2.0, -1.5, -1.0]"), "controllers[0].box_lo", "");
     assert_error(k, &with("box_clip = 1"), "controllers[0].box_clip", "");
 }
 
 #[test]
 fn zoh_and_the_plain_unconstrained_law_run_too() {
-    for extra in ["discretization = \"zoh\"", "box_clip = false", "v_r = 0.45\nomega_r = -0.3"] {
+    for extra in [
+        "discretization = \"zoh\"",
+        "track_law = \"unconstrained\"\nbox_clip = false",
+        "track_law = \"online\"",
+        "v_r = 0.45\nomega_r = -0.3",
+    ] {
         let src = MINIMAL.replacen("kind = \"mpc_apf\"", &format!("kind = \"mpc_apf\"\n{extra}"), 1);
         let result = Scenario::from_toml_str(&src).unwrap().run().unwrap();
         let m = &result.runs[0].metrics;

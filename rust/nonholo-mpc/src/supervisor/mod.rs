@@ -8,8 +8,10 @@
 //!   it as variants);
 //! - [`Episode`]: the log of one avoidance episode, read with [`Supervisor::episodes`].
 
+mod laws;
 mod track;
 
+pub use laws::{ExplicitTrack, OnlineTrack, OPERATING_POINT_TOL};
 pub use track::{AnyTrackLaw, TrackLaw, TrackOutput, TrackSource, UnconstrainedMpc};
 
 use std::sync::Arc;

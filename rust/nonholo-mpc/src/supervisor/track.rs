@@ -6,7 +6,8 @@ use nonholo::error::{check_finite, check_positive, Error, Result};
 use nonholo::math::{clamp, SMatrix, Vector2, Vector3};
 use nonholo::reference::RefSample;
 
-use crate::condensed::{CondensedError, CondensedQp, MpcWeights, NU, NX};
+use super::laws::{ExplicitTrack, OnlineTrack};
+use crate::condensed::{CondensedQp, MpcWeights, NU, NX};
 use crate::error_model::{discretize, Discretization};
 
 /// Which path produced a TRACK sample (spec `mpc-apf.md` §11.1 item 3: report the path of every
@@ -118,7 +119,7 @@ impl UnconstrainedMpc {
         check_finite("omega_r", w_r)?;
         check_positive("period", period)?;
         let (a, b) = discretize(v_r, w_r, period, method);
-        let qp = CondensedQp::new(&a, &b, weights).map_err(core_error)?;
+        let qp = CondensedQp::new(&a, &b, weights).map_err(Error::from)?;
         let mut law = Self::from_qp(&qp, weights)?;
         law.model = (v_r, w_r, period);
         Ok(law)
@@ -211,6 +212,10 @@ impl TrackLaw for UnconstrainedMpc {
 pub enum AnyTrackLaw {
     /// [`UnconstrainedMpc`].
     Unconstrained(UnconstrainedMpc),
+    /// [`OnlineTrack`]: the clarabel QP every sample.
+    Online(Box<OnlineTrack>),
+    /// [`ExplicitTrack`]: the explicit law, online QP as fallback.
+    Explicit(Box<ExplicitTrack>),
 }
 
 impl AnyTrackLaw {
@@ -218,6 +223,8 @@ impl AnyTrackLaw {
     pub fn name(&self) -> &'static str {
         match self {
             Self::Unconstrained(_) => "unconstrained",
+            Self::Online(_) => "online",
+            Self::Explicit(_) => "explicit",
         }
     }
 }
@@ -228,28 +235,33 @@ impl From<UnconstrainedMpc> for AnyTrackLaw {
     }
 }
 
+impl From<OnlineTrack> for AnyTrackLaw {
+    fn from(law: OnlineTrack) -> Self {
+        Self::Online(Box::new(law))
+    }
+}
+
+impl From<ExplicitTrack> for AnyTrackLaw {
+    fn from(law: ExplicitTrack) -> Self {
+        Self::Explicit(Box::new(law))
+    }
+}
+
 impl TrackLaw for AnyTrackLaw {
     #[inline]
     fn track(&mut self, e: &Vector3<f64>, sample: &RefSample<f64>, ctx: &Context<'_, f64, 3>) -> TrackOutput {
         match self {
             Self::Unconstrained(l) => l.track(e, sample, ctx),
+            Self::Online(l) => l.track(e, sample, ctx),
+            Self::Explicit(l) => l.track(e, sample, ctx),
         }
     }
 
     fn reset(&mut self) {
         match self {
             Self::Unconstrained(l) => l.reset(),
+            Self::Online(l) => l.reset(),
+            Self::Explicit(l) => l.reset(),
         }
-    }
-}
-
-/// A [`CondensedError`] as the core error naming the same field.
-pub(crate) fn core_error(e: CondensedError) -> Error {
-    match e {
-        CondensedError::ZeroHorizon => Error::InvalidParameter { field: "horizon", reason: "must be >= 1" },
-        CondensedError::BadWeight(field) => {
-            Error::InvalidParameter { field, reason: "weights must be finite, Q and P >= 0, R > 0" }
-        }
-        CondensedError::BadBounds => Error::InvalidParameter { field: "u_min", reason: "must be <= u_max" },
     }
 }

@@ -16,7 +16,11 @@ use nonholo::reference::{
 };
 use nonholo_mpc::condensed::MpcWeights;
 use nonholo_mpc::error_model::Discretization;
-use nonholo_mpc::supervisor::{AnyTrackLaw, Obstacles, SupervisorSettings, UnconstrainedMpc};
+use nonholo_mpc::explicit::{self, BuildError, BuildSettings, ExplicitProblem};
+use nonholo_mpc::online::MpcSettings;
+use nonholo_mpc::supervisor::{
+    AnyTrackLaw, ExplicitTrack, Obstacles, OnlineTrack, SupervisorSettings, UnconstrainedMpc,
+};
 use serde::Deserialize;
 
 use crate::scenario::error::ScenarioError;
@@ -339,15 +343,19 @@ impl Default for PidSpec {
     }
 }
 
-/// `track_law` of `kind = "mpc_apf"`: the TRACK-mode law. Only `"unconstrained"` exists yet;
-/// the explicit MPC and the online QP join as new values.
+/// `track_law` of `kind = "mpc_apf"`: the TRACK-mode law.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "snake_case")]
 #[non_exhaustive]
 pub enum TrackLawSpec {
-    /// [`UnconstrainedMpc`]: `u = F_∅ e`, the first block of `−H⁻¹Fᵀe` (optionally clipped to
-    /// the input box, `box_clip`).
+    /// `"explicit"` (default, the spec's method): the explicit MPC built for the model over the
+    /// parameter box `box_lo … box_hi` ([`ExplicitTrack`], §10–§11), the online QP as fallback.
     #[default]
+    Explicit,
+    /// `"online"`: the clarabel QP every sample ([`OnlineTrack`], §9).
+    Online,
+    /// `"unconstrained"`: [`UnconstrainedMpc`], `u = F_∅ e`, the first block of `−H⁻¹Fᵀe`
+    /// (optionally clipped to the input box, `box_clip`): equal to the MPC only inside `CR_∅`.
     Unconstrained,
 }
 
@@ -368,11 +376,15 @@ pub enum DiscretizationSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MpcApfSpec {
-    /// TRACK law. Default `"unconstrained"`.
+    /// TRACK law. Default `"explicit"`.
     pub track_law: TrackLawSpec,
-    /// Clip the unconstrained law's `u` to `[u_min, u_max]` (a stopgap toward the constrained
-    /// law; closer to the explicit MPC in the default run). Default `true`.
+    /// `track_law = "unconstrained"` only: clip its `u` to `[u_min, u_max]`. Default `true`.
     pub box_clip: bool,
+    /// `track_law = "explicit"`: lower corner of the explored error box \[m, m, rad\].
+    /// Default `[-1.5, -1.5, -π/2]` (§10.1).
+    pub box_lo: [f64; 3],
+    /// `track_law = "explicit"`: upper corner. Default `[1.5, 1.5, π/2]`.
+    pub box_hi: [f64; 3],
     /// Reference speed `v_r` \[m/s\] of the MPC model. Default: the reference's speed at `t = 0`.
     pub v_r: Option<f64>,
     /// Reference turn rate `ω_r` \[rad/s\] of the MPC model. Default: the reference's turn rate
@@ -437,6 +449,8 @@ impl Default for MpcApfSpec {
         Self {
             track_law: TrackLawSpec::default(),
             box_clip: true,
+            box_lo: ExplicitProblem::default().box_lo,
+            box_hi: ExplicitProblem::default().box_hi,
             v_r: None,
             omega_r: None,
             discretization: DiscretizationSpec::default(),
@@ -508,6 +522,24 @@ impl MpcApfSpec {
         }
     }
 
+    /// The online MPC of `track_law = "online"`: the same model, weights and box, linearised at
+    /// the reference each sample, the plant's bounds as the physical clip.
+    fn online_settings(
+        &self,
+        plant: &PlanarPlant,
+        weights: MpcWeights,
+        v_r: f64,
+        w_r: f64,
+        period: f64,
+        discretization: Discretization,
+    ) -> MpcSettings {
+        let limits = match plant {
+            PlanarPlant::Unicycle(m) => m.bounds,
+            PlanarPlant::DiffDrive(_) => UnicycleBounds::default(),
+        };
+        MpcSettings { weights, period, discretization, nominal: [v_r, w_r], limits, ..MpcSettings::default() }
+    }
+
     /// The supervisor for `plant` in the scenario `env`.
     ///
     /// # Errors
@@ -525,11 +557,27 @@ impl MpcApfSpec {
             DiscretizationSpec::Euler => Discretization::Euler,
             DiscretizationSpec::Zoh => Discretization::ZeroOrderHold,
         };
+        let weights = self.weights(&plant, v_r, w_r);
         let law: AnyTrackLaw = match self.track_law {
             TrackLawSpec::Unconstrained => {
-                UnconstrainedMpc::new(v_r, w_r, env.dt, method, &self.weights(&plant, v_r, w_r))?
-                    .with_box_clip(self.box_clip)
-                    .into()
+                UnconstrainedMpc::new(v_r, w_r, env.dt, method, &weights)?.with_box_clip(self.box_clip).into()
+            }
+            TrackLawSpec::Online => {
+                OnlineTrack::new(self.online_settings(&plant, weights, v_r, w_r, env.dt, method))?.into()
+            }
+            TrackLawSpec::Explicit => {
+                let problem = ExplicitProblem {
+                    v_r,
+                    w_r,
+                    period: env.dt,
+                    discretization: method,
+                    weights,
+                    box_lo: self.box_lo,
+                    box_hi: self.box_hi,
+                };
+                let law =
+                    explicit::build(&problem, &BuildSettings::default(), |_| {}).map_err(build_error)?.law;
+                ExplicitTrack::new(&law)?.into()
             }
         };
         let obstacles = Obstacles::Field(env.obstacles.clone());
@@ -643,4 +691,19 @@ pub struct InitialSpec {
     /// ([`PlantSpec::state_names`]; `[x, y, θ]` in m, m, rad for planar robots). Required,
     /// at least one row.
     pub states: Vec<Vec<f64>>,
+}
+
+/// An explicit-MPC build failure as the core error naming the field.
+fn build_error(e: BuildError) -> nonholo::error::Error {
+    use nonholo::error::Error;
+    match e {
+        // The builder calls the box `box`; the file spells its corners `box_lo` / `box_hi`.
+        BuildError::InvalidParameter { field: "box", reason } => {
+            Error::InvalidParameter { field: "box_lo", reason }
+        }
+        BuildError::InvalidParameter { field, reason } => Error::InvalidParameter { field, reason },
+        BuildError::Condensed(e) => e.into(),
+        BuildError::Oracle { .. } => Error::Singular { what: "explicit MPC build: the QP oracle failed" },
+        BuildError::TooManyRegions(_) => Error::Unsupported { what: "explicit MPC build: too many regions" },
+    }
 }
