@@ -1,14 +1,16 @@
 //! # nonholo — core
 //!
 //! Models, integrators, references and closed-form controllers for nonholonomic mobile robots
-//! (unicycle / differential-drive robots, and later the pendulum-driven spherical robot).
+//! (unicycle / differential-drive robots and the pendulum-driven spherical robot).
 //!
 //! The crate is `#![no_std]`; the `alloc` and `std` features (default) only add conveniences.
 //! Every type is generic over the scalar [`math::Real`] (`f32` or `f64`).
 //!
 //! Layers (see `ARCHITECTURE.md`):
 //! - [`math`]: the one math vocabulary (scalar bound, vector aliases, angle wrapping);
-//! - [`models`]: plant models ([`models::Unicycle`], [`models::DiffDrive`]) behind [`models::Dynamics`];
+//! - [`models`]: plant models ([`models::Unicycle`], [`models::DiffDrive`], the spherical robot
+//!   [`models::SphericalRobot`] as [`models::SphericalKinematic`] / [`models::SphericalDynamic`])
+//!   behind [`models::Dynamics`];
 //! - [`integrate`]: Euler, RK4 and exact unicycle arcs;
 //! - [`reference`]: time-parameterised trajectories with analytic derivatives;
 //! - [`control`]: controllers behind [`control::Controller`], returning a [`control::Command`]
@@ -52,13 +54,17 @@ pub mod reference;
 /// The names most programs need, in one import.
 pub mod prelude {
     pub use crate::control::{
-        Command, Context, ControlStatus, Controller, FeedbackLinearization, FlSettings, PidHeading,
-        PidSettings,
+        Command, Context, ControlStatus, Controller, FeedbackLinearization, FlSettings, KinematicLaw,
+        PidHeading, PidSettings, SphericalFl, SphericalFlSettings, TaylorPredictive, TaylorSettings,
+        TorqueCascade, TorqueSettings, TrackingPoint,
     };
     pub use crate::error::{Error, Result};
     pub use crate::integrate::Integrator;
     pub use crate::math::{Real, Vector2, Vector3};
-    pub use crate::models::{DiffDrive, Dynamics, Linearize, Unicycle, UnicycleBounds};
+    pub use crate::models::{
+        DiffDrive, Dynamics, Linearize, SphericalDynamic, SphericalKinematic, SphericalModel,
+        SphericalParams, SphericalRobot, Unicycle, UnicycleBounds,
+    };
     pub use crate::reference::{
         AnyReference, Circle, Diamond, DiamondTiming, Lemniscate, RefSample, Reference, Spiral, Waypoints,
     };

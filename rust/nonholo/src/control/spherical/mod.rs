@@ -418,3 +418,55 @@ impl<T: Real> Controller<T, 5, 2> for SphericalLaw<T> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reference::RefSample;
+
+    /// `r(t) = a t⁴ + b t³ + c t` per axis: the Richardson chord is exact up to degree 4.
+    struct Quartic;
+    impl Reference<f64> for Quartic {
+        fn sample(&self, t: f64) -> RefSample<f64> {
+            let pos = Vector2::new(0.3 * t.powi(4) - t.powi(3) + 2.0 * t, -0.2 * t.powi(4) + 0.5 * t);
+            let vel = Vector2::new(1.2 * t.powi(3) - 3.0 * t * t + 2.0, -0.8 * t.powi(3) + 0.5);
+            let acc = Vector2::new(3.6 * t * t - 6.0 * t, -2.4 * t * t);
+            RefSample { pos, vel, acc }
+        }
+    }
+
+    #[test]
+    fn chord_direction_is_exact_for_quartics_and_its_rate_is_its_derivative() {
+        for t in [-1.0, 0.0, 0.4, 1.7] {
+            for w in [0.1, 0.5, 1.0] {
+                let (d, rate) = chord_direction(&Quartic, t, w);
+                let s = Quartic.sample(t);
+                assert!((d - s.vel).norm() < 1e-12 * (1.0 + s.vel.norm()), "t={t}, w={w}: {d} vs {}", s.vel);
+                // D(t) = ṙ(t) exactly, so Ḋ = r̈.
+                assert!((rate - s.acc).norm() < 1e-11 * (1.0 + s.acc.norm()));
+            }
+        }
+    }
+
+    #[test]
+    fn tangent_shift_rate_is_the_time_derivative() {
+        // A direction estimate d(t) passing through rest (|d| → 0 at t = 0) and speeds ≫ v_f.
+        let d = |t: f64| Vector2::new(0.02 * t + 0.3 * t * t, -0.01 * t + 0.05 * t.powi(3));
+        let dd = |t: f64| Vector2::new(0.02 + 0.6 * t, -0.01 + 0.15 * t * t);
+        let vf = 0.01;
+        for t in [-2.0, -0.3, -1e-3, -1e-5, 0.0, 2e-6, 0.05, 0.4, 3.0] {
+            let (s, rate) = tangent_shift(&d(t), &dd(t), vf);
+            let h = 1e-7;
+            let fd = (tangent_shift(&d(t + h), &dd(t + h), vf).0
+                - tangent_shift(&d(t - h), &dd(t - h), vf).0)
+                / (2.0 * h);
+            assert!((rate - fd).norm() < 1e-5 * (1.0 + fd.norm()), "t={t}: {rate} vs {fd}");
+            assert!(s.norm() <= 1.0);
+            if d(t).norm() > 5.0 * vf {
+                assert!((s - d(t).normalize()).norm() < 1e-10, "t={t}");
+            }
+        }
+        let (s, rate) = tangent_shift(&Vector2::zeros(), &Vector2::new(1.0, 2.0), vf);
+        assert_eq!((s, rate), (Vector2::zeros(), Vector2::zeros()));
+    }
+}
