@@ -7,12 +7,28 @@
 use super::params::SphericalParams;
 use crate::math::{Matrix2, Real, SMatrix, SVector, Vector2};
 
-/// `(sin ψ, cos ψ, sin φ, cos φ)` of a configuration.
+/// `(sin ψ, cos ψ, sin φ, cos φ)` of a configuration, computed once per evaluation.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Trig<T> {
+    sp: T,
+    cp: T,
+    sf: T,
+    cf: T,
+}
+
+impl<T: Real> Trig<T> {
+    #[inline]
+    pub(super) fn of(q: &SVector<T, 5>) -> Self {
+        let (sp, cp) = q[2].sincos();
+        let (sf, cf) = q[4].sincos();
+        Self { sp, cp, sf, cf }
+    }
+}
+
 #[inline]
 fn trig<T: Real>(q: &SVector<T, 5>) -> (T, T, T, T) {
-    let (sp, cp) = q[2].sincos();
-    let (sf, cf) = q[4].sincos();
-    (sp, cp, sf, cf)
+    let t = Trig::of(q);
+    (t.sp, t.cp, t.sf, t.cf)
 }
 
 /// Eq. 4–5: `q̇ = S(q) v`.
@@ -21,7 +37,13 @@ fn trig<T: Real>(q: &SVector<T, 5>) -> (T, T, T, T) {
 ///   1 & 0\\ 0 & 1\end{bmatrix}$$
 #[inline]
 pub(super) fn s_matrix<T: Real>(p: &SphericalParams<T>, q: &SVector<T, 5>) -> SMatrix<T, 5, 2> {
-    let (sp, cp, sf, cf) = trig(q);
+    s_matrix_trig(p, &Trig::of(q))
+}
+
+/// [`s_matrix`] from precomputed trigonometry.
+#[inline]
+pub(super) fn s_matrix_trig<T: Real>(p: &SphericalParams<T>, t: &Trig<T>) -> SMatrix<T, 5, 2> {
+    let (sp, cp, sf, cf) = (t.sp, t.cp, t.sf, t.cf);
     let r = p.radius;
     let (z, o) = (T::zero(), T::one());
     SMatrix::<T, 5, 2>::new(r * cp * cf, r * sp, r * sp * cf, -r * cp, -sf, z, o, z, z, o)
@@ -112,7 +134,13 @@ pub(super) fn bias<T: Real>(p: &SphericalParams<T>, q: &SVector<T, 5>, qd: &SVec
 ///   \bar M_{22} = I_s + I_f + mR^2 - 2 m_p R l\, c + m_p l^2$$
 #[inline]
 pub(super) fn reduced_mass_diag<T: Real>(p: &SphericalParams<T>, q: &SVector<T, 5>) -> Vector2<T> {
-    let (s, c) = q[4].sincos();
+    reduced_mass_diag_trig(p, &Trig::of(q))
+}
+
+/// [`reduced_mass_diag`] from precomputed trigonometry.
+#[inline]
+pub(super) fn reduced_mass_diag_trig<T: Real>(p: &SphericalParams<T>, t: &Trig<T>) -> Vector2<T> {
+    let (s, c) = (t.sf, t.cf);
     let (r, l, mp) = (p.radius, p.pendulum_offset, p.pendulum_mass);
     let j0 = p.rolling_inertia();
     let s2 = s * s;
@@ -130,7 +158,13 @@ pub(super) fn reduced_mass_diag<T: Real>(p: &SphericalParams<T>, q: &SVector<T, 
 ///   + m_pRl\,\dot\phi^2 + m_p g l\big]$$
 #[inline]
 pub(super) fn reduced_bias<T: Real>(p: &SphericalParams<T>, q: &SVector<T, 5>, v: &Vector2<T>) -> Vector2<T> {
-    let (s, c) = q[4].sincos();
+    reduced_bias_trig(p, &Trig::of(q), v)
+}
+
+/// [`reduced_bias`] from precomputed trigonometry.
+#[inline]
+pub(super) fn reduced_bias_trig<T: Real>(p: &SphericalParams<T>, t: &Trig<T>, v: &Vector2<T>) -> Vector2<T> {
+    let (s, c) = (t.sf, t.cf);
     let (r, l, mp) = (p.radius, p.pendulum_offset, p.pendulum_mass);
     let j0 = p.rolling_inertia();
     let (bd, fd) = (v[0], v[1]);

@@ -252,6 +252,26 @@ impl<T: Real> SphericalRobot<T> {
         Vector2::new(rhs[0] / m[0], rhs[1] / m[1])
     }
 
+    /// `q̇ = S(q) v` and `v̇ = M̄⁻¹(τ − n̄)` together (the torque plant's derivative), sharing one
+    /// evaluation of the trigonometric functions between `S`, `M̄` and `n̄`.
+    #[inline]
+    pub fn state_rates(
+        &self,
+        q: &SVector<T, 5>,
+        v: &Vector2<T>,
+        tau: &Vector2<T>,
+    ) -> (SVector<T, 5>, Vector2<T>) {
+        match self.model {
+            SphericalModel::Level => (self.s_matrix(q) * v, self.reduced_acceleration(q, v, tau)),
+            SphericalModel::Lean => {
+                let t = lean::Trig::of(q);
+                let m = lean::reduced_mass_diag_trig(&self.params, &t);
+                let rhs = tau - lean::reduced_bias_trig(&self.params, &t, v);
+                (lean::s_matrix_trig(&self.params, &t) * v, Vector2::new(rhs[0] / m[0], rhs[1] / m[1]))
+            }
+        }
+    }
+
     /// Kinetic energy `½ vᵀ M̄ v` (= `½ q̇ᵀ M q̇` at `q̇ = S v`).
     #[inline]
     pub fn kinetic_energy(&self, q: &SVector<T, 5>, v: &Vector2<T>) -> T {

@@ -157,8 +157,7 @@ impl<T: Real> Dynamics<T, 7, 2> for SphericalDynamic<T> {
     #[inline]
     fn derivative(&self, _t: T, x: &SVector<T, 7>, u: &Vector2<T>) -> SVector<T, 7> {
         let (q, v) = Self::split(x);
-        let qd = self.robot.s_matrix(&q) * v;
-        let vd = self.robot.reduced_acceleration(&q, &v, u);
+        let (qd, vd) = self.robot.state_rates(&q, &v, u);
         Self::join(&qd, &vd)
     }
 
