@@ -10,9 +10,10 @@ use crate::math::{Matrix2, Real, SMatrix, SVector, Vector2};
 
 /// `q̇ = S v`, constant:
 /// $$S = \begin{bmatrix} R c_{\psi_0} & R s_{\psi_0}\\ R s_{\psi_0} & -R c_{\psi_0}\\ 0&0\\ 1&0\\ 0&1\end{bmatrix}$$
+/// `sc = (sin ψ₀, cos ψ₀)`, settled at construction.
 #[inline]
-pub(super) fn s_matrix<T: Real>(p: &SphericalParams<T>) -> SMatrix<T, 5, 2> {
-    let (s, c) = p.platform_heading.sincos();
+pub(super) fn s_matrix<T: Real>(p: &SphericalParams<T>, sc: (T, T)) -> SMatrix<T, 5, 2> {
+    let (s, c) = sc;
     let r = p.radius;
     let (z, o) = (T::zero(), T::one());
     SMatrix::<T, 5, 2>::new(r * c, r * s, r * s, -r * c, z, z, o, z, z, o)
@@ -21,8 +22,8 @@ pub(super) fn s_matrix<T: Real>(p: &SphericalParams<T>) -> SMatrix<T, 5, 2> {
 /// `A q̇ = 0`: rolling without slip and `ψ̇ = 0`.
 /// $$A = \begin{bmatrix}1&0&0&-R c_{\psi_0}&-R s_{\psi_0}\\0&1&0&-R s_{\psi_0}&R c_{\psi_0}\\0&0&1&0&0\end{bmatrix}$$
 #[inline]
-pub(super) fn constraint_matrix<T: Real>(p: &SphericalParams<T>) -> SMatrix<T, 3, 5> {
-    let (s, c) = p.platform_heading.sincos();
+pub(super) fn constraint_matrix<T: Real>(p: &SphericalParams<T>, sc: (T, T)) -> SMatrix<T, 3, 5> {
+    let (s, c) = sc;
     let r = p.radius;
     let (z, o) = (T::zero(), T::one());
     SMatrix::<T, 3, 5>::new(o, z, z, -r * c, -r * s, z, o, z, -r * s, r * c, z, z, o, z, z)

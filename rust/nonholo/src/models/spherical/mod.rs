@@ -83,12 +83,15 @@ impl SphericalModel {
 pub struct SphericalRobot<T> {
     model: SphericalModel,
     params: SphericalParams<T>,
+    /// `(sin ψ₀, cos ψ₀)` of `platform_heading`, settled at construction (Model O's maps).
+    platform_sin_cos: (T, T),
 }
 
 impl<T: Real> Default for SphericalRobot<T> {
     /// Model O with the §9 parameters.
     fn default() -> Self {
-        Self { model: SphericalModel::Level, params: SphericalParams::default() }
+        let params = SphericalParams::default();
+        Self { model: SphericalModel::Level, params, platform_sin_cos: params.platform_heading.sincos() }
     }
 }
 
@@ -99,7 +102,7 @@ impl<T: Real> SphericalRobot<T> {
     /// When `params` do not [validate](SphericalParams::validate).
     pub fn new(model: SphericalModel, params: SphericalParams<T>) -> Result<Self> {
         params.validate()?;
-        Ok(Self { model, params })
+        Ok(Self { model, params, platform_sin_cos: params.platform_heading.sincos() })
     }
 
     /// The plant model.
@@ -128,7 +131,7 @@ impl<T: Real> SphericalRobot<T> {
     #[inline]
     pub fn s_matrix(&self, q: &SVector<T, 5>) -> SMatrix<T, 5, 2> {
         match self.model {
-            SphericalModel::Level => level::s_matrix(&self.params),
+            SphericalModel::Level => level::s_matrix(&self.params, self.platform_sin_cos),
             SphericalModel::Lean => lean::s_matrix(&self.params, q),
         }
     }
@@ -176,7 +179,7 @@ impl<T: Real> SphericalRobot<T> {
     #[inline]
     pub fn constraint_matrix(&self, q: &SVector<T, 5>) -> SMatrix<T, 3, 5> {
         match self.model {
-            SphericalModel::Level => level::constraint_matrix(&self.params),
+            SphericalModel::Level => level::constraint_matrix(&self.params, self.platform_sin_cos),
             SphericalModel::Lean => lean::constraint_matrix(&self.params, q),
         }
     }
