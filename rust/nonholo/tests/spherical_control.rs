@@ -1048,6 +1048,20 @@ fn laws_refuse_singular_and_non_finite_states() {
         cascade.control(&Context::new(0.0, &z, &Broken)),
         Err(Error::NonFinite { field: "reference" })
     );
+    // The lean-aware chord samples the reference one window ahead: NaN there is an error too.
+    struct NanAfter5;
+    impl Reference<f64> for NanAfter5 {
+        fn sample(&self, t: f64) -> RefSample<f64> {
+            let v = if t > 5.0 { f64::NAN } else { 0.1 };
+            RefSample { pos: Vector2::new(v * t, 0.0), vel: Vector2::new(v, 0.0), acc: Vector2::zeros() }
+        }
+    }
+    let law = SphericalFl::new(robot, SphericalFlSettings::default())
+        .unwrap()
+        .with_tracking_point(TrackingPoint::lean_aware())
+        .unwrap();
+    assert!(law.evaluate(3.0, &Q::zeros(), &NanAfter5).is_ok());
+    assert_eq!(law.evaluate(4.5, &Q::zeros(), &NanAfter5), Err(Error::NonFinite { field: "reference" }));
 }
 
 #[test]

@@ -139,7 +139,7 @@ impl<T: Real> KinematicLaw<T> for SphericalFl<T> {
         };
         let chi = self.tracker.limit_demand(q, f.rdot + Vector2::new(k1 * fb[0], k2 * fb[1]));
         let velocity = self.tracker.inverse_map(q, &f)? * chi;
-        Ok(LawOutput { velocity, force: f.force })
+        self.tracker.output(velocity, f.force)
     }
 
     fn robot(&self) -> &SphericalRobot<T> {

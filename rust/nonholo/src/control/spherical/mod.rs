@@ -289,6 +289,17 @@ impl<T: Real> Tracker<T> {
         }
     }
 
+    /// The law's output, checked finite (a reference sampled at another time, e.g. by the
+    /// lean-aware chord, may be non-finite).
+    #[inline]
+    pub fn output(&self, velocity: Vector2<T>, force: Vector2<T>) -> Result<LawOutput<T>> {
+        if all_finite(&velocity) {
+            Ok(LawOutput { velocity, force })
+        } else {
+            Err(Error::NonFinite { field: "reference" })
+        }
+    }
+
     /// `G_t⁻¹` of a frame (`q` already checked valid, so `|det G_t| = R²|cos φ| > 0.05 R²`).
     #[inline]
     pub fn inverse_map(&self, q: &SVector<T, 5>, frame: &TrackFrame<T>) -> Result<Matrix2<T>> {
@@ -356,12 +367,10 @@ fn tangent_shift<T: Real>(rdot: &Vector2<T>, rddot: &Vector2<T>, speed_floor: T)
     (shift, rate)
 }
 
-/// The command of a kinematic law for the velocity-driven plant (no input bounds: status Ok).
+/// The command of a kinematic law for the velocity-driven plant (no input bounds: status Ok;
+/// the law's output is already checked finite).
 #[inline]
 fn kinematic_command<T: Real>(out: &LawOutput<T>) -> Result<Command<T, 2>> {
-    if !all_finite(&out.velocity) {
-        return Err(Error::NonFinite { field: "reference" });
-    }
     Ok(Command { u: out.velocity, status: ControlStatus::Ok })
 }
 

@@ -142,7 +142,7 @@ impl<T: Real> KinematicLaw<T> for TaylorPredictive<T> {
             let det = normal[(0, 0)] * normal[(1, 1)] - normal[(0, 1)] * normal[(1, 0)];
             Matrix2::new(normal[(1, 1)], -normal[(0, 1)], -normal[(1, 0)], normal[(0, 0)]) * rhs / det
         };
-        Ok(LawOutput { velocity, force: f.force })
+        self.tracker.output(velocity, f.force)
     }
 
     fn robot(&self) -> &SphericalRobot<T> {
