@@ -138,7 +138,7 @@ impl<T: Real> KinematicLaw<T> for SphericalFl<T> {
             e
         };
         let chi = self.tracker.limit_demand(q, f.rdot + Vector2::new(k1 * fb[0], k2 * fb[1]));
-        let velocity = self.tracker.inverse_map(q, &f)? * chi;
+        let velocity = self.tracker.inverse_map(&f) * chi;
         self.tracker.output(velocity, f.force)
     }
 

@@ -300,17 +300,13 @@ impl<T: Real> Tracker<T> {
         }
     }
 
-    /// `G_t⁻¹` of a frame (`q` already checked valid, so `|det G_t| = R²|cos φ| > 0.05 R²`).
+    /// `G_t⁻¹` of a frame by the explicit 2×2 inverse (`q` was checked valid, so
+    /// `|det G_t| = R²|cos φ| > 0.05 R²` for both points).
     #[inline]
-    pub fn inverse_map(&self, q: &SVector<T, 5>, frame: &TrackFrame<T>) -> Result<Matrix2<T>> {
-        match self.point {
-            TrackingPoint::Centre => self.robot.position_map_inverse(q),
-            TrackingPoint::LeanAware { .. } => {
-                let g = frame.map;
-                let det = g[(0, 0)] * g[(1, 1)] - g[(0, 1)] * g[(1, 0)];
-                Ok(Matrix2::new(g[(1, 1)], -g[(0, 1)], -g[(1, 0)], g[(0, 0)]) / det)
-            }
-        }
+    pub fn inverse_map(&self, frame: &TrackFrame<T>) -> Matrix2<T> {
+        let g = frame.map;
+        let det = g[(0, 0)] * g[(1, 1)] - g[(0, 1)] * g[(1, 0)];
+        Matrix2::new(g[(1, 1)], -g[(0, 1)], -g[(1, 0)], g[(0, 0)]) / det
     }
 }
 

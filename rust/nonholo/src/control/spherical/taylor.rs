@@ -133,7 +133,7 @@ impl<T: Real> KinematicLaw<T> for TaylorPredictive<T> {
         let w = self.settings.control_weight;
         let velocity = if w == T::zero() {
             // (h²GᵀG)⁻¹hGᵀĒ = G⁻¹Ē/h: the same formula, without squaring the condition number.
-            self.tracker.inverse_map(q, &f)? * chi
+            self.tracker.inverse_map(&f) * chi
         } else {
             let g = f.map;
             let normal = g.transpose() * g * (h * h) + Matrix2::identity() * w;
