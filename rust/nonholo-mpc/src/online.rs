@@ -50,7 +50,7 @@ pub enum InputBounds {
 
 /// Settings of [`LinearMpc`]. `Default` is the spec's problem (§9.1, §13): `N = 10`, `T = 0.02`,
 /// Euler, `Q = diag(1, 1, 0.5)`, `R = I`, `P = diag(20, 100, 15)`, box `(−0.15, −1.5) … (0.45, 0.9)`,
-/// `v ∈ [0, 0.6]`, `|ω| ≤ 1.2`, no `Δu` bound, polish on.
+/// `v ∈ [0, 0.6]`, `|ω| ≤ 1.2`, no `Δu` bound, polish and hot start on.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MpcSettings {
     /// Horizon, weights and the constant input box.
@@ -74,9 +74,12 @@ pub struct MpcSettings {
     pub limits: UnicycleBounds<f64>,
     /// Polish clarabel's answer to the exact optimum (default `true`).
     pub polish: bool,
-    /// Active-set hot start (default `false`): first try the exact KKT solve of the previous
-    /// step's active set (with the polish's corrections); when it verifies, clarabel is skipped
-    /// (`iterations = 0`). The answer is the same exact optimum; only the work changes.
+    /// Active-set hot start (default `true`): first try the exact KKT solve of the previous
+    /// step's active set (with the polish's corrections); when it verifies (primal and dual
+    /// feasible: the exact optimum), clarabel is skipped and the step reports `iterations = 0`;
+    /// otherwise clarabel solves as usual. The answer is the same exact optimum either way
+    /// (`tests/online_mpc.rs`); only the work changes (~20× less on a closed loop, where the
+    /// active set rarely changes between steps). `false` runs clarabel every step.
     pub hot_start: bool,
     /// clarabel iteration limit. Default 100.
     pub max_iter: u32,
@@ -100,7 +103,7 @@ impl Default for MpcSettings {
             du_max: None,
             limits: UnicycleBounds { v_min: 0.0, v_max: 0.6, omega_max: 1.2 },
             polish: true,
-            hot_start: false,
+            hot_start: true,
             max_iter: 100,
             tol: 1e-8,
             time_limit: f64::INFINITY,

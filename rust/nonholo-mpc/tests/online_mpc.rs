@@ -441,7 +441,13 @@ fn hot_start_gives_the_same_exact_answers_and_mostly_skips_clarabel() {
     ];
     for (r, q0, linearization, du_max) in cases {
         for formulation in [Formulation::Condensed, Formulation::Sparse] {
-            let base = MpcSettings { formulation, linearization, du_max, ..MpcSettings::default() };
+            let base = MpcSettings {
+                formulation,
+                linearization,
+                du_max,
+                hot_start: false,
+                ..MpcSettings::default()
+            };
             let mut cold = LinearMpc::new(base.clone()).unwrap();
             let mut hot = LinearMpc::new(MpcSettings { hot_start: true, ..base }).unwrap();
             let a = closed_loop(&mut cold, r, q0, 400);
