@@ -97,9 +97,8 @@ fn builtins_are_listed_parse_and_run() {
         assert_eq!(sc.name, name, "registry key and file name differ");
         assert_eq!(sc.description, description);
         assert_eq!(Scenario::from_toml_str(Scenario::builtin_source(name).unwrap()).unwrap(), sc);
-        // Three start poses (the spec's moving-obstacle cases use two).
         let robots = sc.initial.states.len();
-        assert!(robots == 3 || (name.ends_with("-moving") && robots == 2), "{name}: {robots} start poses");
+        assert_eq!(robots, 3, "{name}: three start poses");
         let result = sc.run().unwrap();
         assert_eq!(result.runs.len(), sc.controllers.len() * robots);
         assert_eq!(result.trajectories.len(), sc.controllers.len());
