@@ -119,6 +119,14 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
         results.append(api.run_scenario(name))
         if not args.quiet:
             print(f"ran {name}", file=sys.stderr)
+    from . import studies
+
+    # The Model L study reruns the lean static scenarios with the paper's laws (spec §10.3).
+    cases = [n for n in studies.PAPER_LAW_CASES if n in names]
+    if cases:
+        results += studies.paper_laws_on_model_l(cases)
+        if not args.quiet:
+            print("ran the paper's laws on Model L", file=sys.stderr)
     path = report.write_report(results, args.out, plots=not args.no_plots)
     out.write(
         f"report written to {path} ({len(results)} scenario(s); results in {path.parent / 'results.json'})\n"

@@ -41,6 +41,7 @@ __all__ = [
     "input_table",
     "is_spherical",
     "mode_table",
+    "model_l_markdown",
     "overview_table",
     "paper_run",
     "paper_table",
@@ -809,11 +810,44 @@ def render_report(
         "",
         render_markdown(overview_table(results)),
     ]
-    claims = claims_markdown(results)
+    from .studies import PAPER_LAW_PREFIX
+
+    studies = [r for r in results if str(r.name).startswith(PAPER_LAW_PREFIX)]
+    scenarios = [r for r in results if not str(r.name).startswith(PAPER_LAW_PREFIX)]
+    claims = claims_markdown(scenarios)
     if claims:
         parts.append(claims)
-    for res in results:
+    if studies:
+        parts.append(model_l_markdown(studies, images))
+    for res in scenarios:
         parts.append(scenario_markdown(res, images.get(res.name)))
+    return "\n".join(parts)
+
+
+MODEL_L_HEADING = "Model L under the paper's laws"
+
+
+def model_l_markdown(studies: Sequence[Any], images: Mapping[str, Mapping[str, str]] | None = None) -> str:
+    """The report section of :func:`nonholo.studies.paper_laws_on_model_l`: the count of singular
+    runs (computed), the per-run outcomes and the paths."""
+    from .studies import singularity_summary, singularity_table
+
+    images = images or {}
+    parts = [
+        f"## {MODEL_L_HEADING}",
+        "",
+        "The `spherical-lean-*-static` scenarios rerun with the shell's centre as the tracked point "
+        "(the paper's position-only laws) instead of the lean-aware point they ship with "
+        "(`docs/spherical.md`). The lean is an internal dynamics of these laws (spec spherical.md "
+        "§2.1.7); a run whose lean reaches |cos φ| ≤ 0.05 is halted by the simulator. "
+        f"Measured: {singularity_summary(studies)}.",
+        "",
+        render_markdown(singularity_table(studies)),
+    ]
+    for res in studies:
+        files = images.get(res.name, {})
+        if "paths" in files:
+            parts += [f"![{res.name}: paths]({files['paths']})", ""]
     return "\n".join(parts)
 
 

@@ -242,6 +242,17 @@ fn list_scenarios() -> Vec<(&'static str, &'static str)> {
     builtin_scenarios()
 }
 
+/// The TOML source of the built-in scenario ``name`` (a starting point for your own file).
+///
+/// Raises ``ParameterError`` for an unknown name, listing the known ones.
+#[pyfunction]
+fn builtin_source(name: &str) -> PyResult<&'static str> {
+    Scenario::builtin_source(name).ok_or_else(|| {
+        let known: Vec<&str> = builtin_scenarios().iter().map(|(n, _)| *n).collect();
+        ParameterError::new_err(format!("unknown scenario {name:?}; known scenarios: {}", known.join(", ")))
+    })
+}
+
 /// Loads a scenario: a built-in name (see :func:`list_scenarios`) or the path of a TOML file.
 ///
 /// Raises ``ParameterError`` for an unknown name (listing the known ones) or a bad file (the
@@ -262,6 +273,7 @@ fn run_scenario<'py>(py: Python<'py>, name_or_path: &Bound<'py, PyAny>) -> PyRes
 pub(crate) fn register_scenarios(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyScenario>()?;
     m.add_function(pyo3::wrap_pyfunction!(list_scenarios, m)?)?;
+    m.add_function(pyo3::wrap_pyfunction!(builtin_source, m)?)?;
     m.add_function(pyo3::wrap_pyfunction!(load_scenario, m)?)?;
     m.add_function(pyo3::wrap_pyfunction!(run_scenario, m)?)?;
     Ok(())

@@ -1,0 +1,82 @@
+"""The Model L study of the demo (spec spherical.md §10.3): the paper's centre-tracking laws on
+Model L go singular, reported as halted runs, never NaN."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import nonholo
+from nonholo import studies
+from nonholo.report import render_report
+
+
+def test_paper_law_source_swaps_the_tracking_point_and_renames() -> None:
+    name = "spherical-lean-diamond-static"
+    src = nonholo.builtin_source(name)
+    assert 'tracking_point = { kind = "lean_aware" }' in src
+    out = studies.paper_law_source(name, src)
+    assert "lean_aware" not in out
+    assert out.count('tracking_point = { kind = "centre" }') == src.count("tracking_point")
+    assert 'name = "spherical-lean-paper-diamond-static"' in out
+    sc = nonholo.Scenario.from_toml(out)
+    assert sc.name == "spherical-lean-paper-diamond-static" and sc.model == "spherical"
+    with pytest.raises(ValueError, match="tracking_point"):
+        studies.paper_law_source("x", 'name = "x"\n')
+
+
+def test_builtin_source_unknown_name() -> None:
+    with pytest.raises(nonholo.ParameterError, match="known scenarios"):
+        nonholo.builtin_source("no-such-scenario")
+
+
+@pytest.fixture(scope="module")
+def paper_runs() -> list[object]:
+    return studies.paper_laws_on_model_l()
+
+
+def test_the_paper_laws_go_singular_on_model_l_as_halts(paper_runs: list[object]) -> None:
+    halted = 0
+    total = 0
+    for res in paper_runs:
+        for label, traj in res.trajectories.items():  # type: ignore[attr-defined]
+            assert np.isfinite(traj.x).all() and np.isfinite(traj.u).all(), label
+            for env, step, reason in traj.halts:
+                assert "cos" in reason or "singular" in reason.lower(), reason
+                # frozen at the last valid state: |cos φ| still above the margin
+                phi = traj.x[step, env, 4]
+                assert abs(math.cos(phi)) > 0.04
+        for run in res.runs:  # type: ignore[attr-defined]
+            total += 1
+            halted += int(run.metrics["halted"])
+    assert total == 12
+    # spec §10.3: 5 of its 8 runs; this reproduction: most runs singular
+    assert halted >= 5, f"{halted} of {total} singular"
+    table = studies.singularity_table(paper_runs)
+    assert len(table.rows) == 12
+    assert sum(str(r[3]).startswith("singular") for r in table.rows) == halted
+    summary = studies.singularity_summary(paper_runs)
+    assert f"{halted} of 12 runs went singular" in summary
+
+
+def test_the_lean_aware_builtins_complete(paper_runs: list[object]) -> None:
+    for name in studies.PAPER_LAW_CASES:
+        res = nonholo.run_scenario(name)
+        assert all(r.metrics["halted"] == 0.0 for r in res.runs), name
+        assert all(r.metrics["collisions"] == 0.0 for r in res.runs), name
+
+
+def test_report_has_the_model_l_section(paper_runs: list[object]) -> None:
+    text = render_report(paper_runs)
+    assert "## Model L under the paper's laws" in text
+    assert "went singular" in text
+    # the study is not counted among the paper's claims
+    assert "The paper's claims in this reproduction" not in text
+
+
+def test_singularity_table_ignores_other_results() -> None:
+    other = SimpleNamespace(name="unicycle-circle", runs=[], trajectories={})
+    assert studies.singularity_table([other]).rows == []
