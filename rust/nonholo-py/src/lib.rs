@@ -15,6 +15,7 @@ mod obstacles;
 mod references;
 mod scenarios;
 mod sim;
+mod spherical;
 
 /// The native module. Import `nonholo` instead; this module is private.
 #[pymodule]
@@ -26,6 +27,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     sim::register_sim(m)?;
     scenarios::register_scenarios(m)?;
     obstacles::register_obstacles(m)?;
+    spherical::register_spherical(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

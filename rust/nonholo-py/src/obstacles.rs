@@ -479,7 +479,7 @@ impl PyObstacle {
 /// the GIL, spread over the cores, and equal the loop of single calls bit for bit.
 #[pyclass(module = "nonholo._native", name = "ObstacleField", frozen, skip_from_py_object)]
 pub struct PyObstacleField {
-    field: ObstacleField,
+    pub(crate) field: ObstacleField,
     items: Vec<PyObstacle>,
 }
 

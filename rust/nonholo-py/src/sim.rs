@@ -18,9 +18,10 @@ use nonholo_sim::{BatchSim, Halt, SimSettings, Trajectory};
 
 use crate::controllers::extract_controller;
 use crate::convert::{array, count, detached, f64_array, fmt_shape, positive, rows, type_name};
-use crate::errors::{CoreResultExt, ParameterError, ShapeError};
+use crate::errors::{CoreResultExt, ParameterError, ShapeError, UnsupportedError};
 use crate::models::{extract_plant, plant_object};
 use crate::references::extract_reference;
+use crate::spherical::{PySphericalRobot, SphericalSim};
 
 type Sim = BatchSim<PlanarPlant, PlanarController, AnyReference<f64>, 3, 2>;
 
@@ -105,7 +106,68 @@ fn check_size(steps: usize, stride: usize, n_envs: usize) -> PyResult<()> {
     Ok(())
 }
 
-/// Builds a batch simulation from Python arguments (validated; nothing built on error).
+/// A batch simulation of either plant family (their state sizes differ).
+enum AnySim {
+    /// Unicycle / differential drive (and a copy of the plant, for the `model` getter).
+    Planar(Box<Sim>, PlanarPlant),
+    /// The spherical robot (`spherical.rs`).
+    Spherical(SphericalSim, PySphericalRobot),
+}
+
+impl AnySim {
+    fn rollout(&mut self, steps: usize, stride: usize) -> nonholo::error::Result<Trajectory> {
+        match self {
+            Self::Planar(s, _) => s.rollout(steps, stride),
+            Self::Spherical(s, _) => s.rollout(steps, stride),
+        }
+    }
+
+    fn n_envs(&self) -> usize {
+        match self {
+            Self::Planar(s, _) => s.n_envs(),
+            Self::Spherical(s, _) => s.n_envs(),
+        }
+    }
+
+    fn time(&self) -> f64 {
+        match self {
+            Self::Planar(s, _) => s.time(),
+            Self::Spherical(s, _) => s.time(),
+        }
+    }
+
+    fn settings(&self) -> &SimSettings {
+        match self {
+            Self::Planar(s, _) => s.settings(),
+            Self::Spherical(s, _) => s.settings(),
+        }
+    }
+
+    /// Current states, row-major, and the state size.
+    fn states(&self) -> (Vec<f64>, usize) {
+        match self {
+            Self::Planar(s, _) => {
+                let n = s.n_envs();
+                let mut out = Vec::with_capacity(n * 3);
+                for i in 0..n {
+                    out.extend_from_slice(s.state(i).as_slice());
+                }
+                (out, 3)
+            }
+            Self::Spherical(s, _) => s.states(),
+        }
+    }
+
+    fn model_name(&self) -> &'static str {
+        match self {
+            Self::Planar(_, p) => p.info().name,
+            Self::Spherical(_, m) => m.info_name(),
+        }
+    }
+}
+
+/// Builds a batch simulation from Python arguments (validated; nothing built on error). A
+/// `SphericalRobot` model dispatches to the spherical batch (`spherical.rs`).
 #[allow(clippy::too_many_arguments)]
 fn build_sim(
     model: &Bound<'_, PyAny>,
@@ -115,15 +177,22 @@ fn build_sim(
     dt: f64,
     integrator: &str,
     parallel: bool,
-) -> PyResult<Sim> {
-    let plant = extract_plant(model, "model")?;
-    let ctrl = extract_controller(controller, "controller")?;
+) -> PyResult<AnySim> {
+    let spherical = model.cast::<PySphericalRobot>().ok().map(|m| m.get().clone());
+    let planar = if spherical.is_some() { None } else { Some(extract_plant(model, "model")?) };
     let r = extract_reference(reference, "reference")?;
     let integrator = Integrator::from_name(integrator).py()?;
     positive("dt", dt)?;
-    let xs = rows::<3>(x0, "x0")?;
     let settings = SimSettings { dt, integrator, t0: 0.0, parallel };
-    BatchSim::new(plant, ctrl, r, &xs.rows, settings).py()
+    match (spherical, planar) {
+        (Some(m), _) => Ok(AnySim::Spherical(SphericalSim::build(&m, controller, r, x0, settings)?, m)),
+        (None, Some(plant)) => {
+            let ctrl = extract_controller(controller, "controller")?;
+            let xs = rows::<3>(x0, "x0")?;
+            Ok(AnySim::Planar(Box::new(BatchSim::new(plant, ctrl, r, &xs.rows, settings).py()?), plant))
+        }
+        (None, None) => Err(UnsupportedError::new_err("`model`: no plant")),
+    }
 }
 
 /// Closed-loop simulation of ``model`` under ``controller`` tracking ``reference`` from ``x0``
@@ -180,8 +249,7 @@ fn simulate<'py>(
 /// current states and time.
 #[pyclass(module = "nonholo._native", name = "BatchSim", skip_from_py_object)]
 pub struct PyBatchSim {
-    inner: Sim,
-    plant: PlanarPlant,
+    inner: AnySim,
 }
 
 #[pymethods]
@@ -198,8 +266,7 @@ impl PyBatchSim {
         integrator: &str,
         parallel: bool,
     ) -> PyResult<Self> {
-        let inner = build_sim(model, controller, reference, x0, dt, integrator, parallel)?;
-        Ok(Self { plant: extract_plant(model, "model")?, inner })
+        Ok(Self { inner: build_sim(model, controller, reference, x0, dt, integrator, parallel)? })
     }
 
     /// Advances every environment ``steps`` steps and returns the recorded ``Trajectory``
@@ -244,28 +311,28 @@ impl PyBatchSim {
         self.inner.settings().parallel
     }
 
-    /// Current states, ``(N, 3)`` (a copy).
+    /// Current states, ``(N, nx)`` (a copy; ``nx`` = 3 planar, 5 or 7 spherical).
     #[getter]
     fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.inner.n_envs();
-        let mut out = Vec::with_capacity(n * 3);
-        for i in 0..n {
-            out.extend_from_slice(self.inner.state(i).as_slice());
-        }
-        array(py, out, &[n, 3])
+        let (out, nx) = self.inner.states();
+        array(py, out, &[n, nx])
     }
 
     /// The plant model (a copy).
     #[getter]
     fn model<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        plant_object(py, &self.plant)
+        match &self.inner {
+            AnySim::Planar(_, p) => plant_object(py, p),
+            AnySim::Spherical(_, m) => Ok(Bound::new(py, m.clone())?.into_any()),
+        }
     }
 
     fn __repr__(&self) -> String {
         let s = self.inner.settings();
         format!(
             "BatchSim(model={}, n_envs={}, dt={:?}, integrator={:?}, time={:?})",
-            self.plant.info().name,
+            self.inner.model_name(),
             self.inner.n_envs(),
             s.dt,
             s.integrator.name(),
