@@ -1,8 +1,9 @@
 """nonholo: control of nonholonomic mobile robots, with a Rust core.
 
-Models (:class:`Unicycle`, :class:`DiffDrive`), references (:class:`Circle`, :class:`Diamond`,
+Models (:class:`Unicycle`, :class:`DiffDrive`, :class:`SphericalRobot`), references (:class:`Circle`, :class:`Diamond`,
 :class:`Spiral`, :class:`Lemniscate`, :class:`Waypoints`), controllers
-(:class:`FeedbackLinearization`, :class:`PidHeading`), batch simulation (:func:`simulate`,
+(:class:`FeedbackLinearization`, :class:`PidHeading`; for the spherical robot
+:class:`TaylorPredictive`, :class:`SphericalFl` and :class:`TorqueCascade`), batch simulation (:func:`simulate`,
 :class:`BatchSim`, :class:`Trajectory`), scenarios (:func:`list_scenarios`,
 :func:`run_scenario`) and obstacles (:class:`Obstacle`, :class:`Motion`,
 :class:`ObstacleField`).
@@ -37,7 +38,11 @@ from ._native import (
     ObstacleField,
     PidHeading,
     Scenario,
+    SphericalFl,
+    SphericalRobot,
     Spiral,
+    TaylorPredictive,
+    TorqueCascade,
     Unicycle,
     Waypoints,
     __version__,
@@ -69,7 +74,11 @@ __all__ = [
     "ScenarioResult",
     "ShapeError",
     "SolverError",
+    "SphericalFl",
+    "SphericalRobot",
     "Spiral",
+    "TaylorPredictive",
+    "TorqueCascade",
     "Trajectory",
     "Unicycle",
     "UnsupportedError",
