@@ -223,8 +223,9 @@ def main() -> None:
     print(f"  max tracking error at the end {err:.1e} m")
     one_rate, loop_rate = steps / statistics.median(one_nh), steps / loop_t
     print(
-        f"single robot: nonholo.simulate {one_rate / 1e3:8.1f} k steps/s, python loop {loop_rate / 1e3:6.1f} k "
-        f"steps/s, ratio {one_rate / loop_rate:6.1f}x   max |state diff| {gap_loop:.1e}"
+        f"single robot: nonholo.simulate {one_rate / 1e3:8.1f} k steps/s, "
+        f"python loop {loop_rate / 1e3:6.1f} k steps/s, ratio {one_rate / loop_rate:6.1f}x   "
+        f"max |state diff| {gap_loop:.1e}"
     )
     if max(gap, gap_loop) > 1e-9:
         raise SystemExit(f"results differ: numpy {gap:.3e}, loop {gap_loop:.3e} (tolerance 1e-9)")

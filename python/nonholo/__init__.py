@@ -1,12 +1,11 @@
 """nonholo: control of nonholonomic mobile robots, with a Rust core.
 
-Models (:class:`Unicycle`, :class:`DiffDrive`, :class:`SphericalRobot`), references (:class:`Circle`, :class:`Diamond`,
-:class:`Spiral`, :class:`Lemniscate`, :class:`Waypoints`), controllers
-(:class:`FeedbackLinearization`, :class:`PidHeading`; for the spherical robot
-:class:`TaylorPredictive`, :class:`SphericalFl` and :class:`TorqueCascade`), batch simulation (:func:`simulate`,
-:class:`BatchSim`, :class:`Trajectory`), scenarios (:func:`list_scenarios`,
-:func:`run_scenario`) and obstacles (:class:`Obstacle`, :class:`Motion`,
-:class:`ObstacleField`).
+Models (:class:`Unicycle`, :class:`DiffDrive`, :class:`SphericalRobot`), references
+(:class:`Circle`, :class:`Diamond`, :class:`Spiral`, :class:`Lemniscate`, :class:`Waypoints`),
+controllers (:class:`FeedbackLinearization`, :class:`PidHeading`; for the spherical robot
+:class:`TaylorPredictive`, :class:`SphericalFl` and :class:`TorqueCascade`), batch simulation
+(:func:`simulate`, :class:`BatchSim`, :class:`Trajectory`), scenarios (:func:`list_scenarios`,
+:func:`run_scenario`) and obstacles (:class:`Obstacle`, :class:`Motion`, :class:`ObstacleField`).
 
 Array conventions: float64, C order, batch first. One state is ``(3,)`` (1-D in, 1-D out), a
 batch ``(N, 3)``; a trajectory has ``t (T+1,)``, ``x (T+1, N, 3)``, ``u (T, N, 2)``,

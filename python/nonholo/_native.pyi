@@ -20,9 +20,12 @@ _Rows: TypeAlias = _F64 | Sequence[float] | Sequence[Sequence[float]]
 _Pair: TypeAlias = tuple[float, float] | Sequence[float] | _F64
 _Times: TypeAlias = float | _F64 | Sequence[float]
 _Integrator: TypeAlias = Literal["euler", "rk4", "exact"]
-_Model: TypeAlias = Unicycle | DiffDrive
+_Model: TypeAlias = Unicycle | DiffDrive | SphericalRobot
 _Reference: TypeAlias = Circle | Diamond | Spiral | Lemniscate | Waypoints
-_Controller: TypeAlias = FeedbackLinearization | PidHeading
+_Controller: TypeAlias = FeedbackLinearization | PidHeading | TaylorPredictive | SphericalFl | TorqueCascade
+_SphericalLaw: TypeAlias = TaylorPredictive | SphericalFl
+_TrackingPoint: TypeAlias = Literal["centre", "lean_aware"] | str | dict[str, float | str]
+_Obstacles: TypeAlias = ObstacleField | Iterable[Obstacle]
 _Points: TypeAlias = _F64 | Sequence[Sequence[float]]
 
 __all__ = [
@@ -38,7 +41,11 @@ __all__ = [
     "ObstacleField",
     "PidHeading",
     "Scenario",
+    "SphericalFl",
+    "SphericalRobot",
     "Spiral",
+    "TaylorPredictive",
+    "TorqueCascade",
     "Unicycle",
     "Waypoints",
     "__version__",
@@ -259,6 +266,203 @@ class PidHeading:
     def speed(self) -> float: ...
     @property
     def model(self) -> _Model: ...
+
+# ---- spherical robot ----
+
+@final
+class SphericalRobot:
+    """The pendulum-driven spherical robot: Model O ("level") or L ("lean"), torque or velocity
+    inputs (state ``[x, y, psi, beta, phi(, beta_dot, phi_dot)]``)."""
+
+    def __new__(
+        cls,
+        model: Literal["level", "lean"] | str = "level",
+        inputs: Literal["torque", "velocity"] | str = "torque",
+        radius: float = 0.15,
+        shell_mass: float = 1.0,
+        shell_inertia: float = 0.014,
+        pendulum_mass: float = 1.0,
+        pendulum_offset: float = 0.05,
+        frame_inertia: float = 0.002,
+        gravity: float = 9.81,
+        platform_heading: float = 0.0,
+        tau_max: float = ...,
+    ) -> Self: ...
+    def step(self, x: _Rows, u: _Rows, dt: float, integrator: _Integrator | str = "rk4") -> _F64:
+        """One integration step; ``x`` ``(nx,)`` or ``(N, nx)``, ``u`` batched like ``x``."""
+    def derivative(self, x: _Rows, u: _Rows) -> _F64:
+        """The state derivative ``f(x, u)``, shaped like ``x``."""
+    def saturate(self, u: _Rows) -> tuple[_F64, bool | NDArray[np.bool_]]:
+        """Clips torques to ``|tau_j| <= tau_max``: ``(u_clipped, clipped)``."""
+    def s_matrix(self, q: _Rows) -> _F64:
+        """``S(q)`` ``(5, 2)`` / ``(N, 5, 2)`` of ``dq/dt = S(q) v``."""
+    def position_map(self, q: _Rows) -> _F64:
+        """``G(q)`` ``(2, 2)`` / ``(N, 2, 2)``: rows 1-2 of ``S``."""
+    def position_map_inverse(self, q: _Rows) -> _F64:
+        """``G(q)^-1``; ``SolverError`` outside Model L's valid domain."""
+    def constraint_matrix(self, q: _Rows) -> _F64:
+        """``A(q)`` ``(3, 5)`` / ``(N, 3, 5)`` of ``A dq/dt = 0``."""
+    def mass_matrix(self, q: _Rows) -> _F64:
+        """``M(q)`` ``(5, 5)`` / ``(N, 5, 5)`` of the unconstrained Lagrangian."""
+    def bias(self, q: _Rows, qdot: _Rows) -> _F64:
+        """``n(q, dq/dt)`` ``(5,)`` / ``(N, 5)``: Coriolis/centripetal + gravity."""
+    def input_matrix(self) -> _F64:
+        """``B = [0; I2]`` ``(5, 2)``."""
+    def reduced_mass(self, q: _Rows) -> _F64:
+        """``Mbar(q) = S^T M S`` ``(2, 2)`` / ``(N, 2, 2)``."""
+    def reduced_bias(self, q: _Rows, v: _Rows) -> _F64:
+        """``nbar(q, v)`` ``(2,)`` / ``(N, 2)``."""
+    def energy(self, q: _Rows, v: _Rows) -> float | _F64:
+        """``1/2 v^T Mbar v + U(q)`` [J]."""
+    def lean_margin(self, q: _Rows) -> float | _F64:
+        """``|cos phi|`` (Model L, valid when > 0.05); 1 for Model O."""
+    @property
+    def model(self) -> str: ...
+    @property
+    def inputs(self) -> str: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def nx(self) -> int: ...
+    @property
+    def state_names(self) -> list[str]: ...
+    @property
+    def input_names(self) -> list[str]: ...
+    @property
+    def state_units(self) -> list[str]: ...
+    @property
+    def input_units(self) -> list[str]: ...
+    @property
+    def radius(self) -> float: ...
+    @property
+    def shell_mass(self) -> float: ...
+    @property
+    def shell_inertia(self) -> float: ...
+    @property
+    def pendulum_mass(self) -> float: ...
+    @property
+    def pendulum_offset(self) -> float: ...
+    @property
+    def frame_inertia(self) -> float: ...
+    @property
+    def gravity(self) -> float: ...
+    @property
+    def platform_heading(self) -> float: ...
+    @property
+    def tau_max(self) -> float: ...
+    @property
+    def rolling_inertia(self) -> float: ...
+    def __getnewargs__(
+        self,
+    ) -> tuple[str, str, float, float, float, float, float, float, float, float, float]: ...
+
+@final
+class TaylorPredictive:
+    """Taylor-series predictive law (the paper's "MPC"): ``u = (h^2 G^T G + w_u I)^-1 h G^T Ebar``."""
+
+    def __new__(
+        cls,
+        robot: SphericalRobot,
+        horizon: float = 0.5,
+        control_weight: float = 0.0,
+        tracking_point: _TrackingPoint | None = None,
+        obstacles: _Obstacles | None = None,
+        robot_radius: float = 0.0,
+        eta: float = 4.0,
+        sigma: float = 2.0,
+    ) -> Self: ...
+    def control(
+        self, x: _Rows, t: float, reference: _Reference, dt: float = 0.01
+    ) -> tuple[_F64, int | NDArray[np.uint8]]:
+        """``(v_d, status)`` for configurations ``x`` ``(5,)`` / ``(N, 5)``."""
+    def repulsive_force(self, q: _Rows, t: float = 0.0) -> _F64:
+        """The repulsive field ``F`` on each centre (zeros without obstacles)."""
+    def reset(self) -> None: ...
+    @property
+    def horizon(self) -> float: ...
+    @property
+    def control_weight(self) -> float: ...
+    @property
+    def tracking_point(self) -> str | dict[str, float | str]: ...
+    @property
+    def obstacles(self) -> ObstacleField | None: ...
+    @property
+    def robot_radius(self) -> float: ...
+    @property
+    def eta(self) -> float: ...
+    @property
+    def sigma(self) -> float: ...
+    @property
+    def robot(self) -> SphericalRobot: ...
+
+@final
+class SphericalFl:
+    """Feedback linearisation of the position (the paper's "FLC"): ``u = G^-1 (dr/dt + k e)``."""
+
+    def __new__(
+        cls,
+        robot: SphericalRobot,
+        gains: tuple[float, float] = ...,
+        obstacle_feedback: Literal["tanh", "linear"] | str = "tanh",
+        tracking_point: _TrackingPoint | None = None,
+        obstacles: _Obstacles | None = None,
+        robot_radius: float = 0.0,
+        eta: float = 4.0,
+        sigma: float = 2.0,
+    ) -> Self: ...
+    def control(
+        self, x: _Rows, t: float, reference: _Reference, dt: float = 0.01
+    ) -> tuple[_F64, int | NDArray[np.uint8]]:
+        """``(v_d, status)`` for configurations ``x`` ``(5,)`` / ``(N, 5)``."""
+    def repulsive_force(self, q: _Rows, t: float = 0.0) -> _F64:
+        """The repulsive field ``F`` on each centre (zeros without obstacles)."""
+    def reset(self) -> None: ...
+    @property
+    def gains(self) -> tuple[float, float]: ...
+    @property
+    def obstacle_feedback(self) -> str: ...
+    @property
+    def tracking_point(self) -> str | dict[str, float | str]: ...
+    @property
+    def obstacles(self) -> ObstacleField | None: ...
+    @property
+    def robot_radius(self) -> float: ...
+    @property
+    def eta(self) -> float: ...
+    @property
+    def sigma(self) -> float: ...
+    @property
+    def robot(self) -> SphericalRobot: ...
+
+@final
+class TorqueCascade:
+    """Lyapunov torque layer ``tau = Mbar (dv_d/dt + K e_v) + nbar`` around a kinematic law."""
+
+    def __new__(
+        cls,
+        law: _SphericalLaw,
+        gains: tuple[float, float] = ...,
+        fd_step: float = 1e-6,
+        tau_max: float = ...,
+        robot: SphericalRobot | None = None,
+    ) -> Self: ...
+    def control(
+        self, x: _Rows, t: float, reference: _Reference, dt: float = 0.01
+    ) -> tuple[_F64, int | NDArray[np.uint8]]:
+        """``(tau, status)`` for states ``x`` ``(7,)`` / ``(N, 7)``."""
+    def desired_motion(self, x: _Rows, t: float, reference: _Reference) -> tuple[_F64, _F64]:
+        """``(v_d, dv_d/dt)`` (finite-difference total derivative) for states ``x``."""
+    def reset(self) -> None: ...
+    @property
+    def law(self) -> _SphericalLaw: ...
+    @property
+    def gains(self) -> tuple[float, float]: ...
+    @property
+    def fd_step(self) -> float: ...
+    @property
+    def tau_max(self) -> float: ...
+    @property
+    def robot(self) -> SphericalRobot: ...
 
 # ---- simulation ----
 
