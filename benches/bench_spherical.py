@@ -10,10 +10,13 @@ vectorised over robots. The script checks that the final states agree, and print
 (medians over repeats, both runs interleaved) and the ratio. It also times a single robot:
 ``nonholo.simulate`` vs the same maths as a plain Python loop.
 
-The reference is sampled once per step for all robots (at t and t ± ε). ``--reference numpy``
-(default) evaluates it with ``math.sin``/``math.cos``; ``--reference nonholo`` takes the
-samples from ``nonholo.Spiral.sample`` instead (three scalars per step), which removes the
-last-ulp differences between libm and nonholo's sin/cos from the comparison.
+The reference is sampled once per step for all robots (at t and t ± ε). By default
+(``--reference nonholo``) the NumPy version takes these three scalars from
+``nonholo.Spiral.sample``, so both sides see the same reference bits and the final states must
+agree bit for bit; one more NumPy run then evaluates the reference with ``math.sin``/``math.cos``
+and prints its gap (libm and nonholo's sin/cos differ in the last ulp now and then, which the
+1/ε = 1e6 of the finite difference amplifies to ~1e-11). ``--reference numpy`` times that
+variant instead.
 
     PYTHONPATH=python python benches/bench_spherical.py [--robots 10000] [--steps 2000] [--repeats 5]
 """
@@ -180,7 +183,7 @@ def main() -> None:
     ap.add_argument("--robots", type=int, default=10_000)
     ap.add_argument("--steps", type=int, default=2000, help="steps of 5 ms (2000 = 10 s of the spiral)")
     ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--reference", choices=("numpy", "nonholo"), default="numpy")
+    ap.add_argument("--reference", choices=("numpy", "nonholo"), default="nonholo")
     args = ap.parse_args()
     n, steps = args.robots, args.steps
     z0 = start_states(n)
@@ -194,6 +197,9 @@ def main() -> None:
         np_times.append(t)
     gap = max_state_gap(nh_z, np_z)
     bitwise = int(np.count_nonzero(np.all(nh_z == np_z, axis=1)))
+    libm_gap = gap if args.reference == "numpy" else None
+    if libm_gap is None:
+        libm_gap = max_state_gap(nh_z, numpy_rollout(z0, steps, spiral_sampler("numpy")))
 
     # One robot: nonholo.simulate vs the plain Python loop of the same maths.
     robot, cascade = controller()
@@ -219,6 +225,7 @@ def main() -> None:
         f"  numpy            {np_rate / 1e6:8.2f} M robot-steps/s   ({statistics.median(np_times):.3f} s)"
         f"   max |state diff| {gap:.1e}, {bitwise}/{n} robots bit-identical"
     )
+    print(f"  numpy with the reference from math.sin/cos: max |state diff| {libm_gap:.1e}")
     print(f"  ratio nonholo/numpy {nh_rate / np_rate:6.2f}x   (target >= 3x)")
     print(f"  max tracking error at the end {err:.1e} m")
     one_rate, loop_rate = steps / statistics.median(one_nh), steps / loop_t
@@ -227,7 +234,9 @@ def main() -> None:
         f"python loop {loop_rate / 1e3:6.1f} k steps/s, ratio {one_rate / loop_rate:6.1f}x   "
         f"max |state diff| {gap_loop:.1e}"
     )
-    if max(gap, gap_loop) > 1e-9:
+    if args.reference == "nonholo" and bitwise != n:
+        raise SystemExit(f"numpy with nonholo's reference samples is not bit-identical ({bitwise}/{n})")
+    if max(gap, libm_gap, gap_loop) > 1e-9:
         raise SystemExit(f"results differ: numpy {gap:.3e}, loop {gap_loop:.3e} (tolerance 1e-9)")
 
 

@@ -196,7 +196,11 @@ fn build_sim(
 }
 
 /// Closed-loop simulation of ``model`` under ``controller`` tracking ``reference`` from ``x0``
-/// (``(3,)`` or ``(N, 3)``; a 1-D ``x0`` is one environment, so ``x`` is ``(T+1, 1, 3)``).
+/// (``(nx,)`` or ``(N, nx)``; a 1-D ``x0`` is one environment, so ``x`` is ``(T+1, 1, nx)``).
+/// ``nx`` is 3 for ``Unicycle`` / ``DiffDrive``; a ``SphericalRobot`` has ``nx`` = 7 under a
+/// ``TorqueCascade`` (torque inputs) or 5 under ``TaylorPredictive`` / ``SphericalFl``
+/// (velocity inputs), and an environment whose state leaves the model's valid domain is halted
+/// (``halts``, status ``"halted"``). A spherical law with obstacles also fills ``contacts``.
 ///
 /// Give either ``steps`` or ``duration`` (then ``steps = round(duration / dt)``). Every
 /// ``stride``-th step is recorded. The controller's memory is not used or changed: each
