@@ -48,7 +48,11 @@ def test_every_builtin_loads_and_describes_itself() -> None:
         assert isinstance(sc, Scenario)
         assert sc.name == name and sc.description == description
         assert sc.steps == round(sc.duration / sc.dt) and sc.n_robots >= 1 and sc.controllers
-        assert sc.model in ("unicycle", "diffdrive") and sc.integrator in ("euler", "rk4", "exact")
+        assert sc.model in ("unicycle", "diffdrive", "spherical") and sc.integrator in (
+            "euler",
+            "rk4",
+            "exact",
+        )
         assert name in repr(sc)
 
 

@@ -26,7 +26,7 @@ from nonholo import (
 CIRCLE = Circle(2.0, 0.5)
 METRIC_KEYS = {
     "rms_ex", "rms_ey", "mae_ex", "mae_ey", "mse_ex", "mse_ey", "max_ex", "max_ey",
-    "final_error", "max_error", "settling_time",
+    "final_error", "max_error", "settling_time", "reach_time",
     "rms_v", "mae_v", "mse_v", "max_v", "rms_omega", "mae_omega", "mse_omega", "max_omega",
     "control_effort", "delta_u_rms", "halted", "min_clearance", "collisions", "time_in_collision",
 }  # fmt: skip
