@@ -35,16 +35,18 @@ pub(crate) fn extract_controller(obj: &Bound<'_, PyAny>, name: &str) -> PyResult
     } else if let Ok(c) = obj.cast::<PyPidHeading>() {
         let c = c.try_borrow()?;
         PlanarController::pid_heading(c.model, c.settings).py()
+    } else if let Ok(c) = obj.cast::<crate::mpc::PyLinearMpc>() {
+        c.try_borrow()?.planar_controller()
     } else {
         Err(UnsupportedError::new_err(format!(
-            "`{name}` must be a FeedbackLinearization or a PidHeading, got {}",
+            "`{name}` must be a FeedbackLinearization, a PidHeading or a LinearMpc, got {}",
             type_name(obj)
         )))
     }
 }
 
 /// Evaluates one controller per row (or one controller for every row when `shared`).
-fn control_rows<C: Controller<f64, 3, 2> + Send>(
+pub(crate) fn control_rows<C: Controller<f64, 3, 2> + Send>(
     ctrls: &mut [C],
     xs: &[Vector3<f64>],
     t: f64,

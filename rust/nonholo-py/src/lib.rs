@@ -11,6 +11,7 @@ mod controllers;
 mod convert;
 mod errors;
 mod models;
+mod mpc;
 mod obstacles;
 mod references;
 mod scenarios;
@@ -26,6 +27,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     sim::register_sim(m)?;
     scenarios::register_scenarios(m)?;
     obstacles::register_obstacles(m)?;
+    mpc::register_mpc(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -4,9 +4,10 @@
 use nonholo::control::{
     Command, Context, Controller, FeedbackLinearization, FlSettings, PidHeading, PidSettings,
 };
-use nonholo::error::Result;
+use nonholo::error::{Error, Result};
 use nonholo::math::{Lane, SMatrix, Vector2, Vector3};
 use nonholo::models::{DiffDrive, Dynamics, Linearize, ModelInfo, SaturateLanes, Unicycle};
+use nonholo_mpc::online::{LinearMpc, MpcSettings};
 use nonholo_mpc::supervisor::{AnyTrackLaw, Obstacles, Supervisor, SupervisorSettings};
 
 /// A planar robot with state `[x, y, θ]` and input `[v, ω]`.
@@ -94,6 +95,74 @@ pub enum PlanarController {
     /// The MPC + APF avoidance [`Supervisor`] (spec `mpc-apf.md` §12); boxed, it is much larger
     /// than the closed-form laws. Mode codes: see [`Supervisor`].
     MpcApf(Box<Supervisor<AnyTrackLaw, PlanarPlant>>),
+    /// Online linear MPC of the tracking error (spec `mpc-apf.md` §8–§9, [`LinearMpc`]); boxed.
+    /// Mode codes: [`nonholo_mpc::online::MODE_QP`], `MODE_POLISHED`, `MODE_FALLBACK`.
+    LinearMpc(Box<LinearMpcController>),
+}
+
+/// [`LinearMpc`] as a value the simulator can clone per environment.
+///
+/// The clarabel solver inside [`LinearMpc`] cannot be cloned, so `clone` builds a **fresh**
+/// controller from the same settings (memory reset: no previous plan, no `u_{−1}`), which is
+/// what a new environment needs. Equality compares the settings. If that rebuild ever fails
+/// (it cannot for settings that built once), `control` returns `Err` and the simulator halts
+/// the environment: no panic.
+#[derive(Debug)]
+pub struct LinearMpcController {
+    settings: MpcSettings,
+    mpc: Option<LinearMpc>,
+}
+
+impl LinearMpcController {
+    /// Builds the controller.
+    ///
+    /// # Errors
+    /// As [`LinearMpc::new`].
+    pub fn new(settings: MpcSettings) -> Result<Self> {
+        let mpc = LinearMpc::new(settings.clone())?;
+        Ok(Self { settings, mpc: Some(mpc) })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &MpcSettings {
+        &self.settings
+    }
+
+    /// The controller (`None` only if a clone's rebuild failed).
+    pub fn inner(&self) -> Option<&LinearMpc> {
+        self.mpc.as_ref()
+    }
+}
+
+impl Clone for LinearMpcController {
+    fn clone(&self) -> Self {
+        Self { settings: self.settings.clone(), mpc: LinearMpc::new(self.settings.clone()).ok() }
+    }
+}
+
+impl PartialEq for LinearMpcController {
+    fn eq(&self, other: &Self) -> bool {
+        self.settings == other.settings
+    }
+}
+
+impl Controller<f64, 3, 2> for LinearMpcController {
+    fn control(&mut self, ctx: &Context<'_, f64, 3>) -> Result<Command<f64, 2>> {
+        match self.mpc.as_mut() {
+            Some(m) => m.control(ctx),
+            None => Err(Error::Unsupported { what: "LinearMpc clone could not rebuild its solver" }),
+        }
+    }
+
+    fn reset(&mut self) {
+        if let Some(m) = self.mpc.as_mut() {
+            m.reset();
+        }
+    }
+
+    fn mode(&self) -> u8 {
+        self.mpc.as_ref().map_or(nonholo_mpc::online::MODE_FALLBACK, |m| m.mode())
+    }
 }
 
 impl PlanarController {
@@ -127,12 +196,22 @@ impl PlanarController {
         Ok(Self::MpcApf(Box::new(Supervisor::new(law, model, settings, obstacles)?)))
     }
 
-    /// The controller kind as written in scenario files.
+    /// Online linear MPC with `settings`.
+    ///
+    /// # Errors
+    /// Invalid settings.
+    pub fn linear_mpc(settings: MpcSettings) -> Result<Self> {
+        Ok(Self::LinearMpc(Box::new(LinearMpcController::new(settings)?)))
+    }
+
+    /// The controller kind as written in scenario files (`linear_mpc` is not a scenario kind
+    /// yet: it comes from the bindings).
     pub fn kind(&self) -> &'static str {
         match self {
             Self::FeedbackLinearization(_) => "feedback_linearization",
             Self::PidHeading(_) => "pid_heading",
             Self::MpcApf(_) => "mpc_apf",
+            Self::LinearMpc(_) => "linear_mpc",
         }
     }
 }
@@ -144,6 +223,7 @@ impl Controller<f64, 3, 2> for PlanarController {
             Self::FeedbackLinearization(c) => c.control(ctx),
             Self::PidHeading(c) => c.control(ctx),
             Self::MpcApf(c) => c.control(ctx),
+            Self::LinearMpc(c) => c.control(ctx),
         }
     }
 
@@ -152,6 +232,7 @@ impl Controller<f64, 3, 2> for PlanarController {
             Self::FeedbackLinearization(c) => c.reset(),
             Self::PidHeading(c) => c.reset(),
             Self::MpcApf(c) => c.reset(),
+            Self::LinearMpc(c) => c.reset(),
         }
     }
 
@@ -161,6 +242,7 @@ impl Controller<f64, 3, 2> for PlanarController {
             Self::FeedbackLinearization(c) => c.mode(),
             Self::PidHeading(c) => c.mode(),
             Self::MpcApf(c) => c.mode(),
+            Self::LinearMpc(c) => c.mode(),
         }
     }
 
@@ -170,6 +252,7 @@ impl Controller<f64, 3, 2> for PlanarController {
             Self::FeedbackLinearization(c) => c.tracked_point(x),
             Self::PidHeading(c) => c.tracked_point(x),
             Self::MpcApf(c) => c.tracked_point(x),
+            Self::LinearMpc(c) => c.tracked_point(x),
         }
     }
 }
