@@ -6,8 +6,8 @@ arrays of another dtype raise ``ShapeError``. One row ``(n,)`` gives 1-D results
 """
 
 import os
-from collections.abc import Iterable, Sequence
-from typing import Literal, final
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any, Literal, final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,8 +22,11 @@ _Times: TypeAlias = float | _F64 | Sequence[float]
 _Integrator: TypeAlias = Literal["euler", "rk4", "exact"]
 _Model: TypeAlias = Unicycle | DiffDrive
 _Reference: TypeAlias = Circle | Diamond | Spiral | Lemniscate | Waypoints
-_Controller: TypeAlias = FeedbackLinearization | PidHeading
+_Controller: TypeAlias = FeedbackLinearization | PidHeading | LinearMpc
 _Points: TypeAlias = _F64 | Sequence[Sequence[float]]
+_Vec: TypeAlias = Sequence[float] | _F64
+_PathLike: TypeAlias = str | os.PathLike[str]
+_Csc: TypeAlias = tuple[_F64, NDArray[np.int64], NDArray[np.int64], tuple[int, int]]
 
 __all__ = [
     "STATUS_NAMES",
@@ -31,13 +34,17 @@ __all__ = [
     "Circle",
     "Diamond",
     "DiffDrive",
+    "ExplicitMpc",
     "FeedbackLinearization",
     "Lemniscate",
+    "LinearMpc",
     "Motion",
+    "MpcSolution",
     "Obstacle",
     "ObstacleField",
     "PidHeading",
     "Scenario",
+    "SolveInfo",
     "Spiral",
     "Unicycle",
     "Waypoints",
@@ -426,3 +433,192 @@ class ObstacleField:
     @property
     def has_moving(self) -> bool: ...
     def __len__(self) -> int: ...
+
+# ---- MPC ----
+
+@final
+class MpcSolution:
+    """The answer of one MPC QP (``LinearMpc.solve``)."""
+
+    @property
+    def u(self) -> _F64: ...
+    @property
+    def u0(self) -> _F64: ...
+    @property
+    def cost(self) -> float: ...
+    @property
+    def status(self) -> str: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def polished(self) -> bool: ...
+    @property
+    def active(self) -> list[int]: ...
+    @property
+    def usable(self) -> bool: ...
+
+@final
+class SolveInfo:
+    """What the last ``LinearMpc.solve`` / ``control`` step did."""
+
+    @property
+    def status(self) -> str: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def solve_time(self) -> float: ...
+    @property
+    def polished(self) -> bool: ...
+    @property
+    def control_status(self) -> str: ...
+    @property
+    def fallback(self) -> bool: ...
+
+@final
+class LinearMpc:
+    """Online linear MPC of the unicycle tracking error (clarabel + exact polish)."""
+
+    def __new__(
+        cls,
+        *,
+        N: int = 10,
+        T: float = 0.02,
+        Q: _Vec | None = None,
+        R: _Vec | None = None,
+        P: _Vec | None = None,
+        u_min: _Vec | None = None,
+        u_max: _Vec | None = None,
+        du_max: _Vec | None = None,
+        formulation: Literal["condensed", "sparse"] | str = "condensed",
+        linearization: Literal["at_time", "fixed", "along_horizon"] | str = "at_time",
+        polish: bool = True,
+        discretization: Literal["euler", "zoh"] | str = "euler",
+        nominal: _Vec | None = None,
+        input_bounds: Literal["fixed", "from_limits"] | str = "fixed",
+        limits: _Vec | None = None,
+        hot_start: bool = False,
+        max_iter: int = 100,
+        tol: float = 1e-08,
+        time_limit: float = ...,
+    ) -> Self: ...
+    def solve(self, e: _Vec) -> MpcSolution: ...
+    def control(
+        self, x: _Rows, t: float, reference: _Reference, dt: float | None = None
+    ) -> tuple[_F64, int | NDArray[np.uint8]]: ...
+    def qp_matrices(
+        self, e: _Vec, formulation: Literal["condensed", "sparse"] | str | None = None
+    ) -> dict[str, Any]: ...
+    def set_model(self, v_r: float, w_r: float) -> None: ...
+    def set_previous_input(self, u: _Vec | None) -> None: ...
+    def reset(self) -> None: ...
+    @property
+    def last_solve(self) -> SolveInfo: ...
+    @property
+    def mode(self) -> int: ...
+    @property
+    def n_rows(self) -> int: ...
+    @property
+    def N(self) -> int: ...
+    @property
+    def T(self) -> float: ...
+    @property
+    def Q(self) -> tuple[float, float, float]: ...
+    @property
+    def R(self) -> tuple[float, float]: ...
+    @property
+    def P(self) -> tuple[float, float, float]: ...
+    @property
+    def u_min(self) -> tuple[float, float]: ...
+    @property
+    def u_max(self) -> tuple[float, float]: ...
+    @property
+    def du_max(self) -> tuple[float, float] | None: ...
+    @property
+    def formulation(self) -> str: ...
+    @property
+    def linearization(self) -> str: ...
+    @property
+    def discretization(self) -> str: ...
+    @property
+    def input_bounds(self) -> str: ...
+    @property
+    def nominal(self) -> tuple[float, float]: ...
+    @property
+    def limits(self) -> tuple[float, float, float]: ...
+    @property
+    def polish(self) -> bool: ...
+    @property
+    def hot_start(self) -> bool: ...
+
+@final
+class ExplicitMpc:
+    """Explicit MPC law: piecewise-affine ``u*(e) = F_i e + g_i`` on critical regions."""
+
+    @staticmethod
+    def build(
+        *,
+        v_r: float = 0.45,
+        w_r: float = ...,
+        T: float = 0.02,
+        N: int = 10,
+        Q: _Vec | None = None,
+        R: _Vec | None = None,
+        P: _Vec | None = None,
+        u_min: _Vec | None = None,
+        u_max: _Vec | None = None,
+        limits: _Vec | None = None,
+        box_lo: _Vec | None = None,
+        box_hi: _Vec | None = None,
+        discretization: Literal["euler", "zoh"] | str = "euler",
+        progress: Callable[[dict[str, int]], object] | bool | None = None,
+        eps_step: float | None = None,
+        r_min: float | None = None,
+        tol_in: float | None = None,
+        tol_red: float | None = None,
+        facet_min_radius: float | None = None,
+        perturbation: float | None = None,
+        repair_step: float | None = None,
+        coverage_samples: int | None = None,
+        max_coverage_rounds: int | None = None,
+        max_regions: int | None = None,
+        seed: int | None = None,
+    ) -> ExplicitMpc: ...
+    @staticmethod
+    def load(path: _PathLike) -> ExplicitMpc: ...
+    @staticmethod
+    def from_bytes(data: bytes) -> ExplicitMpc: ...
+    @staticmethod
+    def from_json(text: str) -> ExplicitMpc: ...
+    def save(self, path: _PathLike) -> os.PathLike[str]: ...
+    def to_bytes(self) -> bytes: ...
+    def to_json(self) -> str: ...
+    def evaluate(
+        self, e: _Rows, fallback: LinearMpc | None = None
+    ) -> tuple[_F64, int | NDArray[np.int64]]: ...
+    def plot_slice(
+        self, path: _PathLike, fixed_axis: int = 2, fixed_value: float = 0.0, **kwargs: Any
+    ) -> os.PathLike[str]: ...
+    @property
+    def n_regions(self) -> int: ...
+    @property
+    def problem_hash(self) -> str: ...
+    @property
+    def operating_point(self) -> tuple[float, float]: ...
+    @property
+    def T(self) -> float: ...
+    @property
+    def N(self) -> int: ...
+    @property
+    def discretization(self) -> str: ...
+    @property
+    def box_lo(self) -> _F64: ...
+    @property
+    def box_hi(self) -> _F64: ...
+    @property
+    def has_full_law(self) -> bool: ...
+    @property
+    def regions(self) -> dict[str, Any]: ...
+    @property
+    def problem(self) -> dict[str, Any] | None: ...
+    @property
+    def build_stats(self) -> dict[str, float] | None: ...
