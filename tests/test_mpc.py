@@ -463,7 +463,7 @@ def test_outside_box_is_flagged_never_nan(law: ExplicitMpc) -> None:
         law.evaluate(np.zeros((4, 2)))
 
 
-def test_progress_callback_and_cancellation() -> None:
+def test_progress_callback_and_cancellation(capsys: pytest.CaptureFixture[str]) -> None:
     seen: list[dict[str, int]] = []
     law = ExplicitMpc.build(progress=seen.append)
     assert law.n_regions == 66
@@ -482,8 +482,13 @@ def test_progress_callback_and_cancellation() -> None:
 
     with pytest.raises(KeyboardInterrupt):
         ExplicitMpc.build(progress=interrupt)
-    # The module is still usable afterwards.
+    # The module is still usable afterwards; True prints, False is silent; other objects are refused.
     assert ExplicitMpc.build(progress=True).n_regions == 66
+    assert "explicit MPC build: done, 66 regions" in capsys.readouterr().err
+    assert ExplicitMpc.build(progress=False).n_regions == 66
+    assert capsys.readouterr().err == ""
+    with raises_exactly(UnsupportedError, "progress", "str"):
+        ExplicitMpc.build(progress="yes")  # type: ignore[arg-type]
 
 
 def test_build_bad_parameters() -> None:

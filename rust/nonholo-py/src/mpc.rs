@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict};
+use pyo3::types::{PyBool, PyBytes, PyDict};
 
 use nonholo::explicit::format::ExplicitLawBuf;
 use nonholo::explicit::{DecodeError, Fallback, PiecewiseAffineLaw};
@@ -30,7 +30,7 @@ use nonholo_mpc::qp::{Formulation, QpStatus};
 use nonholo_sim::systems::PlanarController;
 
 use crate::controllers::control_rows;
-use crate::convert::{array, count, detached, finite, fmt_shape, positive, rows, rows_out, Rows};
+use crate::convert::{array, count, detached, finite, fmt_shape, positive, rows, rows_out, type_name, Rows};
 use crate::errors::{CoreResultExt, ParameterError, ShapeError, SolverError, UnsupportedError};
 use crate::models::fr;
 use crate::references::extract_reference;
@@ -687,7 +687,16 @@ fn build_with_progress(
     settings: &BuildSettings,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<BuildOutput> {
-    let print = progress.is_some_and(|p| p.is_truthy().unwrap_or(false) && !p.is_callable());
+    let progress = progress.filter(|p| !p.is_none());
+    if let Some(p) = progress {
+        if !(p.is_callable() || p.cast::<PyBool>().is_ok()) {
+            return Err(UnsupportedError::new_err(format!(
+                "`progress` must be a callable, True/False or None, got {}",
+                type_name(p)
+            )));
+        }
+    }
+    let print = progress.is_some_and(|p| p.cast::<PyBool>().is_ok_and(|b| b.is_true()));
     let callback = progress.filter(|p| p.is_callable());
     let abort = AtomicBool::new(false);
     let (tx, rx) = mpsc::channel::<Progress>();
