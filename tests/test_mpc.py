@@ -304,6 +304,21 @@ def test_closed_loop_with_simulate_converges() -> None:
     assert mpc.n_rows == 0  # the simulator ran its own copy
 
 
+def test_batch_sim_parallel_equals_serial_and_single_runs() -> None:
+    """Each environment gets its own fresh controller: a parallel batch equals the serial one and
+    each single-robot run, bit for bit."""
+    ref = Circle(1.5, W_R, center=(0.0, 0.0), phase=math.pi / 2)
+    x0 = np.array([[-0.3, 1.2, 0.0], [0.2, 1.7, -0.3], [0.0, 1.3, 0.2], [-0.1, 1.5, 0.4]])
+    model, mpc = Unicycle(0.0, 0.6, 1.2), LinearMpc()
+    par = nonholo.simulate(model, mpc, ref, x0, dt=T, steps=150, integrator="exact", parallel=True)
+    ser = nonholo.simulate(model, mpc, ref, x0, dt=T, steps=150, integrator="exact", parallel=False)
+    np.testing.assert_array_equal(par.x, ser.x)
+    np.testing.assert_array_equal(par.u, ser.u)
+    for i in range(4):
+        one = nonholo.simulate(model, mpc, ref, x0[i], dt=T, steps=150, integrator="exact")
+        np.testing.assert_array_equal(one.x[:, 0], par.x[:, i])
+
+
 def test_control_batch_memory_and_reset() -> None:
     ref = Circle(1.5, W_R, center=(0.0, 0.0), phase=math.pi / 2)
     m = LinearMpc()
