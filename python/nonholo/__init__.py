@@ -2,10 +2,11 @@
 
 Models (:class:`Unicycle`, :class:`DiffDrive`, :class:`SphericalRobot`), references
 (:class:`Circle`, :class:`Diamond`, :class:`Spiral`, :class:`Lemniscate`, :class:`Waypoints`),
-controllers (:class:`FeedbackLinearization`, :class:`PidHeading`; for the spherical robot
-:class:`TaylorPredictive`, :class:`SphericalFl` and :class:`TorqueCascade`), batch simulation
-(:func:`simulate`, :class:`BatchSim`, :class:`Trajectory`), scenarios (:func:`list_scenarios`,
-:func:`run_scenario`) and obstacles (:class:`Obstacle`, :class:`Motion`, :class:`ObstacleField`).
+controllers (:class:`FeedbackLinearization`, :class:`PidHeading`, online MPC :class:`LinearMpc`;
+for the spherical robot :class:`TaylorPredictive`, :class:`SphericalFl` and :class:`TorqueCascade`),
+explicit MPC (:class:`ExplicitMpc`), batch simulation (:func:`simulate`, :class:`BatchSim`,
+:class:`Trajectory`), scenarios (:func:`list_scenarios`, :func:`run_scenario`) and obstacles
+(:class:`Obstacle`, :class:`Motion`, :class:`ObstacleField`).
 
 Array conventions: float64, C order, batch first. One state is ``(3,)`` (1-D in, 1-D out), a
 batch ``(N, 3)``; a trajectory has ``t (T+1,)``, ``x (T+1, N, 3)``, ``u (T, N, 2)``,
@@ -30,13 +31,17 @@ from ._native import (
     Circle,
     Diamond,
     DiffDrive,
+    ExplicitMpc,
     FeedbackLinearization,
     Lemniscate,
+    LinearMpc,
     Motion,
+    MpcSolution,
     Obstacle,
     ObstacleField,
     PidHeading,
     Scenario,
+    SolveInfo,
     SphericalFl,
     SphericalRobot,
     Spiral,
@@ -61,9 +66,12 @@ __all__ = [
     "Circle",
     "Diamond",
     "DiffDrive",
+    "ExplicitMpc",
     "FeedbackLinearization",
     "Lemniscate",
+    "LinearMpc",
     "Motion",
+    "MpcSolution",
     "NonholoError",
     "Obstacle",
     "ObstacleField",
@@ -73,6 +81,7 @@ __all__ = [
     "Scenario",
     "ScenarioResult",
     "ShapeError",
+    "SolveInfo",
     "SolverError",
     "SphericalFl",
     "SphericalRobot",

@@ -11,6 +11,7 @@ mod controllers;
 mod convert;
 mod errors;
 mod models;
+mod mpc;
 mod obstacles;
 mod references;
 mod scenarios;
@@ -28,6 +29,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     scenarios::register_scenarios(m)?;
     obstacles::register_obstacles(m)?;
     spherical::register_spherical(m)?;
+    mpc::register_mpc(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

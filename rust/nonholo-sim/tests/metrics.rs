@@ -173,6 +173,7 @@ fn keys_are_stable() {
         "final_error",
         "max_error",
         "settling_time",
+        "reach_time",
         "control_effort",
         "delta_u_rms",
         "halted",
