@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 import nonholo
-from nonholo import cli
+from nonholo import cli, studies
 from nonholo.errors import ParameterError
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -192,14 +192,22 @@ def _check_demo(out_dir: Path, names: list[str]) -> None:
         assert f"## {name}" in text
         assert "| RMS |" in text
     doc = json.loads((out_dir / "results.json").read_text())
-    assert [s["scenario"] for s in doc["scenarios"]] == names
+    # the Model L study (paper's laws) follows the built-ins when its scenarios ran
+    study = [
+        studies.PAPER_LAW_PREFIX + n.removeprefix("spherical-lean-")
+        for n in studies.PAPER_LAW_CASES
+        if n in names
+    ]
+    assert [s["scenario"] for s in doc["scenarios"]] == names + study
+    if study:
+        assert "## Model L under the paper's laws" in text
     pngs = list(out_dir.glob("*.png"))
     # paths, errors, inputs per scenario; a mode timeline where a controller switches modes
     for name in names:
         for kind in ("paths", "errors", "inputs"):
             assert (out_dir / f"{name}_{kind}.png").is_file(), f"{name}_{kind}.png"
     modes = {p.name[: -len("_modes.png")] for p in pngs if p.name.endswith("_modes.png")}
-    assert len(pngs) == 3 * len(names) + len(modes)
+    assert len(pngs) == 3 * len(names) + len(modes) + len(study)
     assert modes <= set(names)
     if "mpc-apf-circle" in names:
         assert "mpc-apf-circle" in modes, "the supervisor switches TRACK -> AVOID -> TRACK"

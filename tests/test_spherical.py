@@ -202,7 +202,7 @@ def test_unsupported_combinations() -> None:
     kin = SphericalRobot("level", "velocity")
     with raises_exactly(UnsupportedError, "inputs='velocity'"):
         simulate(kin, TorqueCascade(TaylorPredictive(kin)), SPIRAL, np.zeros(5), steps=1)
-    with raises_exactly(UnsupportedError, "FeedbackLinearization or a PidHeading"):
+    with raises_exactly(UnsupportedError, "a PidHeading or a LinearMpc"):
         simulate(nonholo.Unicycle(), TaylorPredictive(level), SPIRAL, np.zeros(3), steps=1)
 
 

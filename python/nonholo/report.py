@@ -26,6 +26,8 @@ from typing import Any, Union
 
 import numpy as np
 
+from .studies import PAPER_LAW_PREFIX
+
 __all__ = [
     "CLAIMS",
     "ClaimCheck",
@@ -810,8 +812,6 @@ def render_report(
         "",
         render_markdown(overview_table(results)),
     ]
-    from .studies import PAPER_LAW_PREFIX
-
     studies = [r for r in results if str(r.name).startswith(PAPER_LAW_PREFIX)]
     scenarios = [r for r in results if not str(r.name).startswith(PAPER_LAW_PREFIX)]
     claims = claims_markdown(scenarios)
@@ -879,7 +879,11 @@ def write_report(
             while stem in stems:  # two scenarios with one slug keep separate files
                 stem += "_"
             stems.add(stem)
-            files = plotting.save_scenario_plots(res, out, stem=stem)
+            if str(res.name).startswith(PAPER_LAW_PREFIX):  # the Model L study shows its paths only
+                obstacles = getattr(res, "obstacles", None)
+                files = {"paths": plotting.plot_paths(res, out / f"{stem}_paths.png", obstacles=obstacles)}
+            else:
+                files = plotting.save_scenario_plots(res, out, stem=stem)
             images[res.name] = {k: p.name for k, p in files.items()}
     write_results_json(results, out / "results.json")
     report = out / "report.md"
