@@ -110,7 +110,7 @@ def test_linear_mpc_defaults_are_the_spec() -> None:
         "fixed",
     )
     assert m.nominal == (0.45, -0.3) and m.limits == (0.0, 0.6, 1.2)
-    assert m.polish and not m.hot_start and m.n_rows == 0
+    assert m.polish and m.hot_start and m.n_rows == 0
     assert repr(m).startswith("LinearMpc(N=10, T=0.02, Q=(1.0, 1.0, 0.5)")
     assert LinearMpc.__doc__ and ExplicitMpc.__doc__
 
