@@ -207,7 +207,10 @@ def _check_demo(out_dir: Path, names: list[str]) -> None:
         for kind in ("paths", "errors", "inputs"):
             assert (out_dir / f"{name}_{kind}.png").is_file(), f"{name}_{kind}.png"
     modes = {p.name[: -len("_modes.png")] for p in pngs if p.name.endswith("_modes.png")}
-    assert len(pngs) == 3 * len(names) + len(modes) + len(study)
+    partition = len(studies.EXPLICIT_SLICES) if "mpc-apf-circle" in names else 0
+    if partition:
+        assert "## Explicit MPC partition" in text and "**66 regions**" in text
+    assert len(pngs) == 3 * len(names) + len(modes) + len(study) + partition
     assert modes <= set(names)
     if "mpc-apf-circle" in names:
         assert "mpc-apf-circle" in modes, "the supervisor switches TRACK -> AVOID -> TRACK"

@@ -80,3 +80,16 @@ def test_report_has_the_model_l_section(paper_runs: list[object]) -> None:
 def test_singularity_table_ignores_other_results() -> None:
     other = SimpleNamespace(name="unicycle-circle", runs=[], trajectories={})
     assert studies.singularity_table([other]).rows == []
+
+
+def test_explicit_partition_section(tmp_path: object) -> None:
+    from pathlib import Path
+
+    out = Path(str(tmp_path))
+    text = studies.explicit_partition_markdown(out)
+    assert "## Explicit MPC partition" in text and "**66 regions**" in text
+    for stem, _, _ in studies.EXPLICIT_SLICES:
+        png = out / f"{stem}.png"
+        assert png.is_file() and png.stat().st_size > 1000
+        assert f"]({png.name})" in text
+    assert "![" not in studies.explicit_partition_markdown(out, plots=False)

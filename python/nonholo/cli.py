@@ -127,7 +127,10 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
         results += studies.paper_laws_on_model_l(cases)
         if not args.quiet:
             print("ran the paper's laws on Model L", file=sys.stderr)
-    path = report.write_report(results, args.out, plots=not args.no_plots)
+    extra = []
+    if "mpc-apf-circle" in names:
+        extra.append(studies.explicit_partition_markdown(args.out, plots=not args.no_plots))
+    path = report.write_report(results, args.out, plots=not args.no_plots, extra_sections=extra)
     out.write(
         f"report written to {path} ({len(results)} scenario(s); results in {path.parent / 'results.json'})\n"
     )

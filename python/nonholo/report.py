@@ -796,6 +796,7 @@ def render_report(
     results: Sequence[Any],
     images: Mapping[str, Mapping[str, str]] | None = None,
     title: str = "nonholo demo report",
+    extra_sections: Sequence[str] = (),
 ) -> str:
     """The whole report: an overview table with one row per scenario, the section testing the
     paper's claims (:func:`claims_markdown`, when there are spherical results), then one section
@@ -819,6 +820,7 @@ def render_report(
         parts.append(claims)
     if studies:
         parts.append(model_l_markdown(studies, images))
+    parts += [section for section in extra_sections if section]
     for res in scenarios:
         parts.append(scenario_markdown(res, images.get(res.name)))
     return "\n".join(parts)
@@ -861,7 +863,12 @@ def write_results_json(results: Sequence[Any], path: str | Path) -> Path:
 
 
 def write_report(
-    results: Sequence[Any], out_dir: str | Path, *, plots: bool = True, title: str = "nonholo demo report"
+    results: Sequence[Any],
+    out_dir: str | Path,
+    *,
+    plots: bool = True,
+    title: str = "nonholo demo report",
+    extra_sections: Sequence[str] = (),
 ) -> Path:
     """Writes ``report.md``, ``results.json`` and (if ``plots``) the PNGs into ``out_dir``.
 
@@ -887,5 +894,5 @@ def write_report(
             images[res.name] = {k: p.name for k, p in files.items()}
     write_results_json(results, out / "results.json")
     report = out / "report.md"
-    report.write_text(render_report(results, images, title), encoding="utf-8")
+    report.write_text(render_report(results, images, title, extra_sections), encoding="utf-8")
     return report

@@ -11,12 +11,16 @@ as halted (never a NaN). :func:`singularity_table` lays the outcome out for the 
 from __future__ import annotations
 
 import re
+import time
 from collections.abc import Iterable, Sequence
+from pathlib import Path
 from typing import Any
 
 __all__ = [
+    "EXPLICIT_SLICES",
     "PAPER_LAW_CASES",
     "PAPER_LAW_PREFIX",
+    "explicit_partition_markdown",
     "paper_law_source",
     "paper_laws_on_model_l",
     "singularity_summary",
@@ -109,3 +113,41 @@ def singularity_summary(results: Iterable[Any]) -> str:
         f"{len(singular)} of {len(rows)} runs went singular; of the spec's {len(spec_rows)} runs "
         f"(its two starts per case) {len(spec_singular)} (the spec reports 5 of 8)"
     )
+
+
+#: The partition slices drawn by :func:`explicit_partition_markdown`: ``(file stem, fixed axis,
+#: fixed value)`` (axes e₁, e₂, e₃ = 0, 1, 2).
+EXPLICIT_SLICES: tuple[tuple[str, int, float], ...] = (
+    ("explicit-mpc_slice_e3-0", 2, 0.0),
+    ("explicit-mpc_slice_e1-0", 0, 0.0),
+)
+
+
+def explicit_partition_markdown(out_dir: str | Path, *, plots: bool = True) -> str:
+    """Builds the explicit MPC of spec ``mpc-apf.md`` §10 (the law of the ``mpc-apf-circle``
+    scenario: default problem), measures the build, draws the :data:`EXPLICIT_SLICES` of its
+    partition into ``out_dir`` and returns the report section."""
+    from ._native import ExplicitMpc
+    from .report import fmt
+
+    start = time.perf_counter()
+    law = ExplicitMpc.build()
+    seconds = time.perf_counter() - start
+    out = Path(out_dir)
+    parts = [
+        "## Explicit MPC partition",
+        "",
+        f"The explicit law of the `mpc-apf-circle` scenario (spec mpc-apf.md §10, v_r = "
+        f"{fmt(law.operating_point[0])} m/s, ω_r = {fmt(law.operating_point[1])} rad/s, N = {law.N}, "
+        f"T = {fmt(law.T)} s): **{law.n_regions} regions** over the box "
+        f"{[round(float(v), 4) for v in law.box_lo]} … {[round(float(v), 4) for v in law.box_hi]}, "
+        f"built in {seconds * 1e3:.0f} ms on this machine (the spec: 66 regions). Problem hash "
+        f"`{law.problem_hash[:16]}…`. Slices of the partition, one colour per region:",
+        "",
+    ]
+    if plots:
+        out.mkdir(parents=True, exist_ok=True)
+        for stem, axis, value in EXPLICIT_SLICES:
+            path = law.plot_slice(out / f"{stem}.png", fixed_axis=axis, fixed_value=value)
+            parts += [f"![explicit MPC partition, e{axis + 1} = {value}]({Path(path).name})", ""]
+    return "\n".join(parts)
