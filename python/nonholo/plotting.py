@@ -117,6 +117,7 @@ KIND_MODE_NAMES: dict[str, dict[int, str]] = {
     "mpc_apf": MODE_NAMES,
     "taylor_predictive": {0: "no repulsion", 1: "repulsion active"},
     "spherical_fl": {0: "no repulsion", 1: "repulsion active"},
+    "linear_mpc": {0: "QP (clarabel)", 1: "QP polished (exact)", 2: "fallback"},
 }
 
 
