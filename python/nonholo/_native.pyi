@@ -59,6 +59,7 @@ __all__ = [
     "Unicycle",
     "Waypoints",
     "__version__",
+    "builtin_source",
     "list_scenarios",
     "load_scenario",
     "run_scenario",
