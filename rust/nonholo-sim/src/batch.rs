@@ -8,6 +8,7 @@
 //! bits are still those of the scalar step.
 
 use std::any::Any;
+use std::cell::Cell;
 
 use nonholo::control::{Command, Context, ControlStatus, Controller};
 use nonholo::error::{Error, Result};
@@ -378,18 +379,29 @@ where
     }
 }
 
-/// A reference with its sample at one time `t` computed once: every environment of a step asks
-/// for `r(t)`, so the batch samples it once instead of `N` times. Other times are delegated, and
-/// the cached value is the same number the reference returns, so results are unchanged.
+/// How many times besides the step time [`SampledAt`] remembers: the torque cascade's central
+/// difference asks for `r(t ± ε)` (two), the lean-aware chord for four more.
+const EXTRA_TIMES: usize = 6;
+
+/// A reference with its samples memoised for one step: every environment of a step asks for
+/// `r(t)`, and controllers that differentiate numerically also for a few other times that are
+/// the same for every environment (`t ± ε`), so the batch samples each of them once per step
+/// and chunk instead of once per environment. The sample at the step time `t` is taken at
+/// construction; up to [`EXTRA_TIMES`] other times (keyed by their bits) are remembered as they
+/// are first asked for, later ones are delegated. A memoised value is the number the reference
+/// returned for exactly that time, so results are unchanged. Single-threaded (one per chunk
+/// and step): the memo is a set of [`Cell`]s.
 pub(crate) struct SampledAt<'a, R> {
     inner: &'a R,
     t: f64,
     sample: RefSample<f64>,
+    /// `(time bits, sample)` of the other times asked for, in order of first request.
+    extra: [Cell<Option<(u64, RefSample<f64>)>>; EXTRA_TIMES],
 }
 
 impl<'a, R: Reference<f64>> SampledAt<'a, R> {
     pub(crate) fn new(inner: &'a R, t: f64) -> Self {
-        Self { inner, t, sample: inner.sample(t) }
+        Self { inner, t, sample: inner.sample(t), extra: Default::default() }
     }
 
     /// The cached sample `r(t)`.
@@ -401,11 +413,22 @@ impl<'a, R: Reference<f64>> SampledAt<'a, R> {
 impl<R: Reference<f64>> Reference<f64> for SampledAt<'_, R> {
     #[inline]
     fn sample(&self, t: f64) -> RefSample<f64> {
-        if t.to_bits() == self.t.to_bits() {
-            self.sample
-        } else {
-            self.inner.sample(t)
+        let bits = t.to_bits();
+        if bits == self.t.to_bits() {
+            return self.sample;
         }
+        for slot in &self.extra {
+            match slot.get() {
+                Some((b, s)) if b == bits => return s,
+                Some(_) => {}
+                None => {
+                    let s = self.inner.sample(t);
+                    slot.set(Some((bits, s)));
+                    return s;
+                }
+            }
+        }
+        self.inner.sample(t)
     }
 }
 
