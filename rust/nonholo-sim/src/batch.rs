@@ -22,7 +22,7 @@ use rayon::prelude::*;
 // them, so the crate root stays as it is.
 #[path = "kernels/mod.rs"]
 pub(crate) mod kernels;
-use kernels::PlanarFlLanes;
+use kernels::LaneKernel;
 
 use std::sync::Arc;
 
@@ -109,7 +109,7 @@ pub struct BatchSim<P, C, R, const NX: usize, const NU: usize> {
     step: usize,
     /// The lane kernel for this plant, controller and integrator, when there is one (chosen
     /// once, at construction: none of them can change afterwards).
-    lanes: Option<PlanarFlLanes>,
+    lanes: Option<LaneKernel>,
     /// Obstacles checked every step, and the robot disc radius (see [`BatchSim::with_obstacles`]).
     obstacles: Option<(Arc<ObstacleField>, f64)>,
 }
@@ -138,7 +138,7 @@ where
             return Err(Error::NonFinite { field: "x0" });
         }
         let lanes =
-            PlanarFlLanes::detect::<NX, NU>(&plant as &dyn Any, &controller as &dyn Any, settings.integrator);
+            LaneKernel::detect::<NX, NU>(&plant as &dyn Any, &controller as &dyn Any, settings.integrator);
         let envs = x0.iter().map(|&x| Env::new(controller.clone(), x)).collect();
         Ok(Self { plant, reference, settings, envs, step: 0, lanes, obstacles: None })
     }
@@ -160,7 +160,8 @@ where
     }
 
     /// True when [`BatchSim::rollout`] runs a lane kernel (several environments per SIMD
-    /// register: planar plants under feedback linearisation with RK4 or Euler) rather than one
+    /// register: planar plants under feedback linearisation with RK4 or Euler, the spherical
+    /// robot's Model O torque plant under its torque cascade with RK4) rather than one
     /// environment at a time (also the case with obstacles, which are checked on the scalar
     /// step); the results are the same bits either way.
     pub fn uses_lanes(&self) -> bool {
@@ -227,7 +228,8 @@ where
         // Scratch reused across blocks: last inputs, statuses and new halts of a block.
         let mut u_buf = vec![0.0; n * NU];
         let mut s_buf = vec![0u8; n];
-        // Lane kernels never write modes: they run feedback linearisation only, whose mode is 0.
+        // Lane kernels never write modes: they run laws whose mode is 0 (feedback linearisation;
+        // the spherical cascade without obstacles).
         let mut m_buf = vec![0u8; n];
         let mut halts: Vec<Option<(usize, Error)>> = vec![None; n];
         let mut done = 0;

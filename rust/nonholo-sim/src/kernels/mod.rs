@@ -18,6 +18,9 @@
 //! give the same bits, as does any lane width.
 
 mod planar_fl;
+mod spherical;
+
+pub(crate) use spherical::SphericalLanes;
 
 use std::any::Any;
 
@@ -68,6 +71,41 @@ pub(crate) struct ChunkJob<'a, P, C, R, const NX: usize> {
 pub(crate) enum LaneStep {
     Rk4,
     Euler,
+}
+
+/// The lane kernel of a batch, when its plant, controller and integrator have one.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum LaneKernel {
+    /// Planar plants under feedback linearisation.
+    Planar(PlanarFlLanes),
+    /// Model O's torque plant under Model O's torque cascade.
+    Spherical(SphericalLanes),
+}
+
+impl LaneKernel {
+    /// The kernel for this plant, controller and integrator, or `None`.
+    pub(crate) fn detect<const NX: usize, const NU: usize>(
+        plant: &dyn Any,
+        controller: &dyn Any,
+        integrator: Integrator,
+    ) -> Option<Self> {
+        PlanarFlLanes::detect::<NX, NU>(plant, controller, integrator)
+            .map(Self::Planar)
+            .or_else(|| SphericalLanes::detect::<NX, NU>(plant, controller, integrator).map(Self::Spherical))
+    }
+
+    /// Runs `job` (one chunk, one block of steps).
+    pub(crate) fn run_chunk<P, C, R, const NX: usize, const NU: usize>(&self, job: ChunkJob<'_, P, C, R, NX>)
+    where
+        P: Dynamics<f64, NX, NU>,
+        C: Controller<f64, NX, NU>,
+        R: Reference<f64>,
+    {
+        match self {
+            Self::Planar(k) => k.run_chunk::<P, C, R, NX, NU>(job),
+            Self::Spherical(k) => k.run_chunk::<P, C, R, NX, NU>(job),
+        }
+    }
 }
 
 /// The lane kernel for a planar plant (unicycle or differential drive) under

@@ -13,9 +13,9 @@ pub use pid_heading::{PidHeading, PidSettings, PidState};
 #[cfg(feature = "alloc")]
 pub use spherical::Avoidance;
 pub use spherical::{
-    velocity_lyapunov, CascadeRecord, KinematicLaw, LawOutput, ObstacleFeedback, SphericalFl,
-    SphericalFlSettings, SphericalLaw, TaylorPredictive, TaylorSettings, TorqueCascade, TorqueSettings,
-    TrackingPoint, FIELD_ACTIVE_THRESHOLD,
+    velocity_lyapunov, CascadeRecord, KinematicLaw, LawOutput, LevelCascade, LevelLaw, LevelMotion,
+    ObstacleFeedback, SphericalFl, SphericalFlSettings, SphericalLaw, TaylorPredictive, TaylorSettings,
+    TorqueCascade, TorqueSettings, TrackingPoint, FIELD_ACTIVE_THRESHOLD,
 };
 
 use crate::error::Result;

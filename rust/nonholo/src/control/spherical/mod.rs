@@ -25,13 +25,15 @@ mod torque;
 pub use avoidance::Avoidance;
 pub use flc::{ObstacleFeedback, SphericalFl, SphericalFlSettings};
 pub use taylor::{TaylorPredictive, TaylorSettings};
-pub use torque::{velocity_lyapunov, CascadeRecord, TorqueCascade, TorqueSettings};
+pub use torque::{
+    velocity_lyapunov, CascadeRecord, LevelCascade, LevelMotion, TorqueCascade, TorqueSettings,
+};
 
 use crate::control::{Command, Context, ControlStatus, Controller};
 use crate::error::{check_positive, Error, Result};
-use crate::math::{all_finite, Matrix2, Real, SVector, Vector2};
+use crate::math::{all_finite, Lane, Matrix2, Real, SVector, Vector2};
 use crate::models::{SphericalModel, SphericalRobot};
-use crate::reference::Reference;
+use crate::reference::{RefSample, Reference};
 
 /// `|F|` above which the repulsive field counts as active ([`LawOutput::mode`] = 1) \[m\].
 pub const FIELD_ACTIVE_THRESHOLD: f64 = 1e-3;
@@ -75,6 +77,100 @@ pub trait KinematicLaw<T: Real> {
 
     /// The robot model the law inverts.
     fn robot(&self) -> &SphericalRobot<T>;
+
+    /// The law as constants when it is Model O's centre-point law without obstacles (then
+    /// `v_d` is an affine function of `r`, `ṙ` and the position with constant coefficients, and
+    /// [`LevelLaw::velocity_lanes`] computes it, several robots at a time if wanted); `None`
+    /// otherwise. Default `None`.
+    #[inline]
+    fn level_law(&self) -> Option<LevelLaw<T>> {
+        None
+    }
+}
+
+/// A kinematic law of Model O (level platform, spec §2.2) tracking the centre without
+/// obstacles, settled into constants: `G` is constant there, so the law's map from the
+/// demanded velocity `χ = (r − p)/h + ṙ` (spec §3.1, Eq. 23–25; `F = 0`) to `v_d` is a constant
+/// 2×2 matrix. [`LevelLaw::velocity_lanes`] evaluates it in the same floating-point operations,
+/// in the same order, as the law's general path (frame, then the inverse or the normal
+/// equations), so both give the same bits; it is the single definition behind the law's
+/// Model O evaluation and the batch simulator's lane kernel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LevelLaw<T> {
+    /// The error gain's divisor: `χ = (e + F)/h + ṙ` (Taylor: the horizon).
+    horizon: T,
+    map: LevelMap<T>,
+}
+
+/// How [`LevelLaw`] maps `χ` to `v_d`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum LevelMap<T> {
+    /// `v_d = G⁻¹ χ` with `G⁻¹` as [`Tracker::inverse_map`] forms it (row-major).
+    Inverse([T; 4]),
+    /// `v_d = adj(N)(h² Gᵀχ)/det N`, `N = h²GᵀG + w_u I` (the Taylor law with `w_u > 0`):
+    /// `Gᵀ` and `adj N` row-major.
+    Normal { gt: [T; 4], hh: T, adj: [T; 4], det: T },
+}
+
+impl<T: Real> LevelLaw<T> {
+    /// The law `v_d = G⁻¹((r − p)/h + ṙ)` of Model O's constant map `g`.
+    pub(crate) fn inverse(tracker: &Tracker<T>, horizon: T, g: Matrix2<T>) -> Self {
+        let frame =
+            TrackFrame { error: Vector2::zeros(), rdot: Vector2::zeros(), map: g, force: Vector2::zeros() };
+        let m = tracker.inverse_map(&frame);
+        Self { horizon, map: LevelMap::Inverse([m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]]) }
+    }
+
+    /// The Taylor law with input weight `w > 0`: `v_d = (h²GᵀG + wI)⁻¹ h² Gᵀ χ`.
+    pub(crate) fn normal(horizon: T, w: T, g: Matrix2<T>) -> Self {
+        let h = horizon;
+        // The same expressions as `TaylorPredictive::evaluate`'s general path.
+        let normal = g.transpose() * g * (h * h) + Matrix2::identity() * w;
+        let det = normal[(0, 0)] * normal[(1, 1)] - normal[(0, 1)] * normal[(1, 0)];
+        let adj = [normal[(1, 1)], -normal[(0, 1)], -normal[(1, 0)], normal[(0, 0)]];
+        let gt = [g[(0, 0)], g[(1, 0)], g[(0, 1)], g[(1, 1)]];
+        Self { horizon, map: LevelMap::Normal { gt, hh: h * h, adj, det } }
+    }
+
+    /// `v_d` at the centre `p = (x, y)` for the reference position `pos` and velocity `vel`,
+    /// over lanes (`L = T`: one robot). The caller checks the inputs and the output finite (as
+    /// the law's frame and output do).
+    #[inline(always)]
+    pub fn velocity_lanes<L: Lane<T>>(&self, x: L, y: L, pos: &Vector2<T>, vel: &Vector2<T>) -> [L; 2] {
+        let (h, zero) = (L::splat(self.horizon), L::splat(T::zero()));
+        // χ = (e + F)/h + ṙ, e = r − p, F = 0 (added, as the general path does: it turns a
+        // −0 error into +0).
+        let c0 = (L::splat(pos[0]) - x + zero) / h + L::splat(vel[0]);
+        let c1 = (L::splat(pos[1]) - y + zero) / h + L::splat(vel[1]);
+        match self.map {
+            LevelMap::Inverse(m) => {
+                let s = L::splat;
+                [s(m[0]) * c0 + s(m[1]) * c1, s(m[2]) * c0 + s(m[3]) * c1]
+            }
+            LevelMap::Normal { gt, hh, adj, det } => {
+                let s = L::splat;
+                let r0 = (s(gt[0]) * c0 + s(gt[1]) * c1) * s(hh);
+                let r1 = (s(gt[2]) * c0 + s(gt[3]) * c1) * s(hh);
+                [(s(adj[0]) * r0 + s(adj[1]) * r1) / s(det), (s(adj[2]) * r0 + s(adj[3]) * r1) / s(det)]
+            }
+        }
+    }
+
+    /// The law on one robot through [`LevelLaw::velocity_lanes`], with the checks of the
+    /// general path (finite state, finite reference, finite output), for `q` and `r = r(t)`.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] (`"state"` or `"reference"`), as the general path.
+    #[inline]
+    pub(crate) fn evaluate(&self, q: &SVector<T, 5>, r: &RefSample<T>) -> Result<Vector2<T>> {
+        let [v0, v1] = self.velocity_lanes(q[0], q[1], &r.pos, &r.vel);
+        let v = Vector2::new(v0, v1);
+        if all_finite(&v) {
+            Ok(v)
+        } else {
+            Err(Error::NonFinite { field: "reference" })
+        }
+    }
 }
 
 /// Which point of the robot a law drives onto the reference.
@@ -237,13 +333,26 @@ impl<T: Real> Tracker<T> {
         Vector2::zeros()
     }
 
-    /// Checks `q`, samples the reference and forms the tracked point's frame.
-    pub fn frame(&self, t: T, q: &SVector<T, 5>, reference: &dyn Reference<T>) -> Result<TrackFrame<T>> {
+    /// Checks `q` and samples the reference at `t`, checked finite.
+    #[inline]
+    pub fn checked_sample(
+        &self,
+        t: T,
+        q: &SVector<T, 5>,
+        reference: &dyn Reference<T>,
+    ) -> Result<RefSample<T>> {
         self.robot.check_configuration(q)?;
         let r = reference.sample(t);
-        if !(all_finite(&r.pos) && all_finite(&r.vel) && all_finite(&r.acc)) {
-            return Err(Error::NonFinite { field: "reference" });
+        if sample_finite(&r) {
+            Ok(r)
+        } else {
+            Err(Error::NonFinite { field: "reference" })
         }
+    }
+
+    /// Checks `q`, samples the reference and forms the tracked point's frame.
+    pub fn frame(&self, t: T, q: &SVector<T, 5>, reference: &dyn Reference<T>) -> Result<TrackFrame<T>> {
+        let r = self.checked_sample(t, q, reference)?;
         let p = Vector2::new(q[0], q[1]);
         let force = self.force(&p, t);
         let g = self.robot.position_map(q);
@@ -308,6 +417,13 @@ impl<T: Real> Tracker<T> {
         let det = g[(0, 0)] * g[(1, 1)] - g[(0, 1)] * g[(1, 0)];
         Matrix2::new(g[(1, 1)], -g[(0, 1)], -g[(1, 0)], g[(0, 0)]) / det
     }
+}
+
+/// True when position, velocity and acceleration of `r` are finite (what the laws require of a
+/// reference sample).
+#[inline]
+pub(crate) fn sample_finite<T: Real>(r: &RefSample<T>) -> bool {
+    all_finite(&r.pos) && all_finite(&r.vel) && all_finite(&r.acc)
 }
 
 /// The reference direction estimate of [`TrackingPoint::LeanAware`]: the Richardson
@@ -406,6 +522,14 @@ impl<T: Real> KinematicLaw<T> for SphericalLaw<T> {
             Self::Fl(l) => l.robot(),
         }
     }
+
+    #[inline]
+    fn level_law(&self) -> Option<LevelLaw<T>> {
+        match self {
+            Self::Taylor(l) => l.level_law(),
+            Self::Fl(l) => l.level_law(),
+        }
+    }
 }
 
 impl<T: Real> Controller<T, 5, 2> for SphericalLaw<T> {
@@ -473,5 +597,101 @@ mod tests {
         }
         let (s, rate) = tangent_shift(&Vector2::zeros(), &Vector2::new(1.0, 2.0), vf);
         assert_eq!((s, rate), (Vector2::zeros(), Vector2::zeros()));
+    }
+
+    /// The Taylor law through its general path only (frame, inverse or normal equations).
+    #[derive(Clone)]
+    struct General(TaylorPredictive<f64>);
+    impl KinematicLaw<f64> for General {
+        fn evaluate(&self, t: f64, q: &SVector<f64, 5>, r: &dyn Reference<f64>) -> Result<LawOutput<f64>> {
+            self.0.evaluate_general(t, q, r)
+        }
+        fn robot(&self) -> &SphericalRobot<f64> {
+            self.0.robot()
+        }
+    }
+
+    /// Model O's settled law, cascade and RK4 ([`LevelLaw`], [`LevelCascade`],
+    /// `SphericalDynamic::level_rk4_lanes`) give the general paths' bits, on one robot and on
+    /// every lane, for several platform headings, input weights, gains and states (zeros of
+    /// both signs, large values, non-finite ones: the errors must be the general path's too).
+    #[test]
+    fn level_forms_equal_the_general_paths_bit_for_bit() {
+        use crate::control::{TorqueCascade, TorqueSettings};
+        use crate::integrate::rk4;
+        use crate::math::F64Lanes;
+        use crate::models::{Dynamics, SphericalDynamic, SphericalParams};
+        use crate::reference::Spiral;
+
+        let reference = Spiral::new(1.0, 0.15, 0.2, [0.3, -0.1]).unwrap();
+        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            ((s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * 4.0
+        };
+        let specials = [0.0, -0.0, 1e300, -1e-300, f64::INFINITY, f64::NAN];
+        let mut checked = 0;
+        for psi0 in [0.0, 0.7, -2.9, core::f64::consts::FRAC_PI_2] {
+            let params = SphericalParams { platform_heading: psi0, ..SphericalParams::default() };
+            let robot = SphericalRobot::new(SphericalModel::Level, params).unwrap();
+            let plant = SphericalDynamic::new(robot);
+            for (w, gains) in [(0.0, [10.0, 10.0]), (2e-3, [3.0, 7.5])] {
+                let law =
+                    TaylorPredictive::new(robot, TaylorSettings { horizon: 0.4, control_weight: w }).unwrap();
+                let settings = TorqueSettings { gains, ..TorqueSettings::default() };
+                let fast = TorqueCascade::new(law.clone(), settings).unwrap();
+                let general = TorqueCascade::new(General(law.clone()), settings).unwrap();
+                let level = *fast.level().unwrap();
+                assert!(general.level().is_none());
+                for i in 0..3000 {
+                    let mut z = SVector::<f64, 7>::from_fn(|_, _| next());
+                    if i % 7 == 0 {
+                        z[i / 7 % 7] = specials[i / 49 % specials.len()];
+                    }
+                    let t = next().abs() * 10.0;
+                    let (q, v) = SphericalDynamic::split(&z);
+                    // The law, the motion and the torque: same Ok bits or the same error.
+                    match (law.evaluate(t, &q, &reference), law.evaluate_general(t, &q, &reference)) {
+                        (Ok(a), Ok(b)) => {
+                            assert_eq!(a.velocity.map(f64::to_bits), b.velocity.map(f64::to_bits))
+                        }
+                        (Err(a), Err(b)) => assert_eq!(a, b),
+                        (a, b) => panic!("law at {z}: {a:?} vs {b:?}"),
+                    }
+                    let (a, b) = (fast.torque(t, &z, &reference), general.torque(t, &z, &reference));
+                    match (&a, &b) {
+                        (Ok(_), Ok(_)) | (Err(_), Err(_)) => {}
+                        _ => panic!("torque at {z}: {a:?} vs {b:?}"),
+                    }
+                    if let (Err(a), Err(b)) = (&a, &b) {
+                        assert_eq!(a, b);
+                    }
+                    if let (Ok(a), Ok(b)) = (&a, &b) {
+                        let bits = |r: &CascadeRecord<f64>| {
+                            (r.torque.map(f64::to_bits), r.desired_acceleration.map(f64::to_bits))
+                        };
+                        assert_eq!(bits(a), bits(b));
+                        checked += 1;
+                        // Eight lanes of the same state give the scalar bits.
+                        let r = [0.0, 1.0, -1.0].map(|d| reference.sample(t + d * settings.fd_step));
+                        let lanes: [F64Lanes<8>; 7] = core::array::from_fn(|j| F64Lanes([z[j]; 8]));
+                        let ql = [lanes[0], lanes[1], lanes[2], lanes[3], lanes[4]];
+                        let m = level.motion_lanes(ql, [lanes[5], lanes[6]], [&r[0], &r[1], &r[2]]);
+                        let tau = level.torque_lanes(&m, [lanes[5], lanes[6]]);
+                        assert!(tau
+                            .iter()
+                            .zip(a.torque.iter())
+                            .all(|(l, s)| l.0.iter().all(|x| x.to_bits() == s.to_bits())));
+                    }
+                    // Model O's RK4 equals the generic RK4.
+                    let u = Vector2::new(next(), next());
+                    let (fast_z, gen_z) = (plant.rk4_step(t, &z, &u, 5e-3), rk4(&plant, t, &z, &u, 5e-3));
+                    assert_eq!(fast_z.map(f64::to_bits), gen_z.map(f64::to_bits), "rk4 at {z}");
+                }
+            }
+        }
+        assert!(checked > 20_000, "{checked}");
     }
 }

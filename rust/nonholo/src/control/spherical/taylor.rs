@@ -3,11 +3,11 @@
 
 #[cfg(feature = "alloc")]
 use super::Avoidance;
-use super::{kinematic_command, KinematicLaw, LawOutput, Tracker, TrackingPoint};
+use super::{kinematic_command, KinematicLaw, LawOutput, LevelLaw, Tracker, TrackingPoint};
 use crate::control::{Command, Context, Controller};
 use crate::error::{check_finite, check_positive, Error, Result};
-use crate::math::{Matrix2, Real, SVector};
-use crate::models::SphericalRobot;
+use crate::math::{Matrix2, Real, SVector, Vector2};
+use crate::models::{SphericalModel, SphericalRobot};
 use crate::reference::Reference;
 
 /// Settings of [`TaylorPredictive`] (spec §3.1, §9).
@@ -77,6 +77,9 @@ impl<T: Real> TaylorSettings<T> {
 pub struct TaylorPredictive<T: Real> {
     tracker: Tracker<T>,
     settings: TaylorSettings<T>,
+    /// Model O's law as constants (`G` is constant there), settled at construction; used while
+    /// the law tracks the centre without obstacles ([`KinematicLaw::level_law`]).
+    level: Option<LevelLaw<T>>,
     last_mode: u8,
 }
 
@@ -87,7 +90,18 @@ impl<T: Real> TaylorPredictive<T> {
     /// When `settings` do not [validate](TaylorSettings::validate).
     pub fn new(robot: SphericalRobot<T>, settings: TaylorSettings<T>) -> Result<Self> {
         settings.validate()?;
-        Ok(Self { tracker: Tracker::new(robot), settings, last_mode: 0 })
+        let tracker = Tracker::new(robot);
+        let level = (robot.model() == SphericalModel::Level).then(|| {
+            // Model O ignores q in its maps.
+            let g = robot.position_map(&SVector::zeros());
+            let (h, w) = (settings.horizon, settings.control_weight);
+            if w == T::zero() {
+                LevelLaw::inverse(&tracker, h, g)
+            } else {
+                LevelLaw::normal(h, w, g)
+            }
+        });
+        Ok(Self { tracker, settings, level, last_mode: 0 })
     }
 
     /// The same law tracking `point`.
@@ -124,8 +138,14 @@ impl<T: Real> TaylorPredictive<T> {
     }
 }
 
-impl<T: Real> KinematicLaw<T> for TaylorPredictive<T> {
-    fn evaluate(&self, t: T, q: &SVector<T, 5>, reference: &dyn Reference<T>) -> Result<LawOutput<T>> {
+impl<T: Real> TaylorPredictive<T> {
+    /// [`KinematicLaw::evaluate`] through the frame (every model, point and obstacle term).
+    pub(crate) fn evaluate_general(
+        &self,
+        t: T,
+        q: &SVector<T, 5>,
+        reference: &dyn Reference<T>,
+    ) -> Result<LawOutput<T>> {
         let f = self.tracker.frame(t, q, reference)?;
         let h = self.settings.horizon;
         // The demanded velocity Ē/h (limited to the forward cone for the lean-aware point).
@@ -144,9 +164,32 @@ impl<T: Real> KinematicLaw<T> for TaylorPredictive<T> {
         };
         self.tracker.output(velocity, f.force)
     }
+}
+
+impl<T: Real> KinematicLaw<T> for TaylorPredictive<T> {
+    /// Model O tracking the centre without obstacles evaluates [`LevelLaw`] (the same numbers
+    /// as the general path, without forming the frame); everything else the general path.
+    #[inline]
+    fn evaluate(&self, t: T, q: &SVector<T, 5>, reference: &dyn Reference<T>) -> Result<LawOutput<T>> {
+        match self.level_law() {
+            Some(level) => {
+                let r = self.tracker.checked_sample(t, q, reference)?;
+                Ok(LawOutput { velocity: level.evaluate(q, &r)?, force: Vector2::zeros() })
+            }
+            None => self.evaluate_general(t, q, reference),
+        }
+    }
 
     fn robot(&self) -> &SphericalRobot<T> {
         &self.tracker.robot
+    }
+
+    #[inline]
+    fn level_law(&self) -> Option<LevelLaw<T>> {
+        match self.tracker.point {
+            TrackingPoint::Centre if !self.tracker.has_avoidance() => self.level,
+            _ => None,
+        }
     }
 }
 

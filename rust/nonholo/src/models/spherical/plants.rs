@@ -3,8 +3,8 @@
 
 use super::{SphericalModel, SphericalRobot};
 use crate::error::{Error, Result};
-use crate::math::{clamp, Real, SVector, Vector2};
-use crate::models::{Dynamics, ModelInfo};
+use crate::math::{clamp_lanes, Lane, Real, SVector, Vector2};
+use crate::models::{Dynamics, ModelInfo, SaturateLanes};
 
 /// Angle states: `ψ` and `β` wrap for both models (no map depends on `β`, and only `sin`/`cos`
 /// of `ψ` enter), `φ` too for Model O (a pure rolling angle there); Model L's lean `φ` is not
@@ -145,6 +145,44 @@ impl<T: Real> SphericalDynamic<T> {
         SVector::<T, 7>::from([q[0], q[1], q[2], q[3], q[4], v[0], v[1]])
     }
 
+    /// One classical RK4 step of Model O (level platform) under a zero-order hold, over lanes
+    /// (`L = T`: one robot), before angle wrapping: the operations of
+    /// [`crate::integrate::rk4`] on [`Dynamics::derivative`] in the same order, with what is
+    /// constant for Model O (`S`, `M̄ = J₀ I₂`, `n̄ = 0`, so `v̇` is the same at every stage and
+    /// `k₃ = k₂`) settled once. [`Dynamics::rk4_step`] calls it for Model O, the batch
+    /// simulator's lane kernel for several robots at a time.
+    ///
+    /// The caller makes sure the robot is Model O (for Model L the result is meaningless).
+    #[inline(always)]
+    pub fn level_rk4_lanes<L: Lane<T>>(&self, z: [L; 7], u: [L; 2], dt: T) -> [L; 7] {
+        let (q0, v0) = (SVector::<T, 5>::zeros(), Vector2::zeros());
+        let sm = self.robot.s_matrix(&q0);
+        let m = self.robot.reduced_mass_diagonal(&q0);
+        let n = self.robot.reduced_bias(&q0, &v0);
+        let s = |i: usize, j: usize| L::splat(sm[(i, j)]);
+        // q̇ = S v, row by row as the matrix product forms it.
+        let qdot = |v: [L; 2]| -> [L; 5] { core::array::from_fn(|i| s(i, 0) * v[0] + s(i, 1) * v[1]) };
+        // v̇ = M̄⁻¹(τ − n̄), the same at every stage.
+        let a = [(u[0] - L::splat(n[0])) / L::splat(m[0]), (u[1] - L::splat(n[1])) / L::splat(m[1])];
+        let (half, dt_l) = (L::splat(dt * T::c(0.5)), L::splat(dt));
+        let v = [z[5], z[6]];
+        let k1 = qdot(v);
+        let v2 = [v[0] + a[0] * half, v[1] + a[1] * half];
+        let k2 = qdot(v2);
+        // k₃ = f(z + k₂ h/2) has the velocity v + a h/2 = v₂ again: k₃ = k₂.
+        let v4 = [v[0] + a[0] * dt_l, v[1] + a[1] * dt_l];
+        let k4 = qdot(v4);
+        let (two, sixth) = (L::splat(T::c(2.0)), L::splat(dt / T::c(6.0)));
+        let comb = |x: L, k1: L, k2: L, k4: L| x + (k1 + (k2 + k2) * two + k4) * sixth;
+        let mut next = z;
+        for i in 0..5 {
+            next[i] = comb(z[i], k1[i], k2[i], k4[i]);
+        }
+        next[5] = comb(z[5], a[0], a[0], a[0]);
+        next[6] = comb(z[6], a[1], a[1], a[1]);
+        next
+    }
+
     /// Mechanical energy `½ vᵀ M̄ v + U` of state `z` (conserved without torque, spec §2.1.6).
     #[inline]
     pub fn energy(&self, z: &SVector<T, 7>) -> T {
@@ -161,6 +199,22 @@ impl<T: Real> Dynamics<T, 7, 2> for SphericalDynamic<T> {
         Self::join(&qd, &vd)
     }
 
+    /// Model O through [`SphericalDynamic::level_rk4_lanes`] (the same bits as the generic
+    /// RK4, with the constant maps settled once); Model L the generic RK4.
+    #[inline]
+    fn rk4_step(&self, t: T, x: &SVector<T, 7>, u: &Vector2<T>, dt: T) -> SVector<T, 7>
+    where
+        Self: Sized,
+    {
+        match self.robot.model() {
+            SphericalModel::Level => {
+                let z = [x[0], x[1], x[2], x[3], x[4], x[5], x[6]];
+                SVector::<T, 7>::from(self.level_rk4_lanes(z, [u[0], u[1]], dt))
+            }
+            SphericalModel::Lean => crate::integrate::rk4(self, t, x, u, dt),
+        }
+    }
+
     fn info(&self) -> ModelInfo<7, 2> {
         ModelInfo {
             name: "spherical_dynamic",
@@ -172,12 +226,12 @@ impl<T: Real> Dynamics<T, 7, 2> for SphericalDynamic<T> {
         }
     }
 
-    /// Clips each torque to `[−tau_max, tau_max]`.
+    /// Clips each torque to `[−tau_max, tau_max]` ([`SaturateLanes::saturate_lanes`] on one
+    /// robot).
     #[inline]
     fn saturate(&self, u: &Vector2<T>) -> (Vector2<T>, bool) {
-        let (a, ca) = clamp(u[0], -self.tau_max, self.tau_max);
-        let (b, cb) = clamp(u[1], -self.tau_max, self.tau_max);
-        (Vector2::new(a, b), ca || cb)
+        let ([a, b], clipped) = self.saturate_lanes([u[0], u[1]]);
+        (Vector2::new(a, b), clipped)
     }
 
     /// # Errors
@@ -190,5 +244,16 @@ impl<T: Real> Dynamics<T, 7, 2> for SphericalDynamic<T> {
             return Err(Error::NonFinite { field: "state" });
         }
         self.robot.check_configuration(&q)
+    }
+}
+
+impl<T: Real> SaturateLanes<T, 2> for SphericalDynamic<T> {
+    /// Each torque clamped to `[−tau_max, tau_max]`; clipped where either was.
+    #[inline(always)]
+    fn saturate_lanes<L: Lane<T>>(&self, u: [L; 2]) -> ([L; 2], L::Mask) {
+        let (lo, hi) = (L::splat(-self.tau_max), L::splat(self.tau_max));
+        let (a, ca) = clamp_lanes(u[0], lo, hi);
+        let (b, cb) = clamp_lanes(u[1], lo, hi);
+        ([a, b], ca | cb)
     }
 }
