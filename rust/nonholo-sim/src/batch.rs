@@ -381,6 +381,9 @@ where
     }
 }
 
+/// One memoised `(time bits, sample)` of [`SampledAt`], empty until asked for.
+type Memo = Cell<Option<(u64, RefSample<f64>)>>;
+
 /// How many times besides the step time [`SampledAt`] remembers: the torque cascade's central
 /// difference asks for `r(t ± ε)` (two), the lean-aware chord for four more.
 const EXTRA_TIMES: usize = 6;
@@ -398,7 +401,7 @@ pub(crate) struct SampledAt<'a, R> {
     t: f64,
     sample: RefSample<f64>,
     /// `(time bits, sample)` of the other times asked for, in order of first request.
-    extra: [Cell<Option<(u64, RefSample<f64>)>>; EXTRA_TIMES],
+    extra: [Memo; EXTRA_TIMES],
 }
 
 impl<'a, R: Reference<f64>> SampledAt<'a, R> {

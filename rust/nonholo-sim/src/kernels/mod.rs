@@ -78,8 +78,8 @@ pub(crate) enum LaneStep {
 pub(crate) enum LaneKernel {
     /// Planar plants under feedback linearisation.
     Planar(PlanarFlLanes),
-    /// Model O's torque plant under Model O's torque cascade.
-    Spherical(SphericalLanes),
+    /// Model O's torque plant under Model O's torque cascade (boxed: its constants are large).
+    Spherical(Box<SphericalLanes>),
 }
 
 impl LaneKernel {
@@ -89,9 +89,10 @@ impl LaneKernel {
         controller: &dyn Any,
         integrator: Integrator,
     ) -> Option<Self> {
-        PlanarFlLanes::detect::<NX, NU>(plant, controller, integrator)
-            .map(Self::Planar)
-            .or_else(|| SphericalLanes::detect::<NX, NU>(plant, controller, integrator).map(Self::Spherical))
+        PlanarFlLanes::detect::<NX, NU>(plant, controller, integrator).map(Self::Planar).or_else(|| {
+            SphericalLanes::detect::<NX, NU>(plant, controller, integrator)
+                .map(|k| Self::Spherical(Box::new(k)))
+        })
     }
 
     /// Runs `job` (one chunk, one block of steps).
@@ -286,7 +287,7 @@ fn as_planar_fl(controller: &dyn Any) -> Option<FeedbackLinearization<f64, Plana
 mod tests {
     use super::*;
     use crate::batch::{step_env, SampledAt, CHUNK};
-    use nonholo::control::{ControlStatus, FlSettings};
+    use nonholo::control::{ControlStatus, FlSettings, SphericalLaw, TorqueCascade};
     use nonholo::math::Vector3;
     use nonholo::models::UnicycleBounds;
     use nonholo::reference::Circle;
@@ -383,5 +384,112 @@ mod tests {
                 }
             }
         }
+    }
+
+    type SphEnvs = Vec<Env<TorqueCascade<SphericalLaw<f64>>, 7>>;
+    type SphOutcome = (Vec<[u64; 7]>, Vec<bool>, Vec<u64>, Vec<u8>, Vec<Option<(usize, Error)>>);
+
+    fn sph_outcome(envs: &SphEnvs, u: &[f64], s: &[u8], h: &[Option<(usize, Error)>]) -> SphOutcome {
+        (
+            envs.iter().map(|e| core::array::from_fn(|c| e.x[c].to_bits())).collect(),
+            envs.iter().map(|e| e.halted).collect(),
+            u.iter().map(|v| v.to_bits()).collect(),
+            s.to_vec(),
+            h.to_vec(),
+        )
+    }
+
+    /// The spherical kernel (Model O torque plant, torque cascade of the Taylor law, RK4) on
+    /// both instruction sets equals `step_env` on every environment bit for bit: platform
+    /// headings off zero, power-of-two and other horizons, input weights, both torque clamps
+    /// active, halted and halting environments, angles outside (−π, π], and a reference that
+    /// stops (held at its last waypoint).
+    #[test]
+    fn spherical_kernel_equals_the_scalar_step() {
+        use nonholo::control::{TaylorPredictive, TaylorSettings, TorqueSettings};
+        use nonholo::math::SVector;
+        use nonholo::models::{SphericalDynamic, SphericalModel, SphericalParams, SphericalRobot};
+        use nonholo::reference::{AnyReference, Spiral, Waypoints};
+
+        let mut isas = vec![Isa::Baseline];
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            isas.push(Isa::Avx2);
+        }
+        // A spiral, and a waypoint line that ends (then holds still).
+        let refs: [AnyReference<f64>; 2] = [
+            Spiral::new(1.0, 0.15, 0.2, [0.0, 0.0]).unwrap().into(),
+            Waypoints::new(&[[0.0, 0.0], [1.0, 0.5]], &[0.0, 0.3], false).unwrap().into(),
+        ];
+        let mut ran = 0;
+        for (psi0, h, w, tau_max) in
+            [(0.0, 0.5, 0.0, f64::INFINITY), (0.7, 0.4, 0.0, 0.02), (-2.9, 0.5, 1e-3, 0.05)]
+        {
+            let params = SphericalParams { platform_heading: psi0, ..SphericalParams::default() };
+            let robot = SphericalRobot::new(SphericalModel::Level, params).unwrap();
+            let plant = SphericalDynamic::new(robot).with_tau_max(0.03).unwrap();
+            let law = TaylorPredictive::new(robot, TaylorSettings { horizon: h, control_weight: w }).unwrap();
+            let settings = TorqueSettings { tau_max, ..TorqueSettings::default() };
+            let cascade = TorqueCascade::new(SphericalLaw::from(law), settings).unwrap();
+            let lanes = SphericalLanes::detect::<7, 2>(&plant, &cascade, Integrator::Rk4).unwrap();
+            assert!(SphericalLanes::detect::<7, 2>(&plant, &cascade, Integrator::Euler).is_none());
+            let envs: SphEnvs = (0..CHUNK - 3)
+                .map(|i| {
+                    let a = i as f64 * 0.731;
+                    let mut z = SVector::<f64, 7>::from_fn(|c, _| 2.0 * (a * (c + 1) as f64).sin());
+                    match i {
+                        7 => z[5] = 1e308,     // the torque overflows: halts
+                        9 => z[3] = 40.0,      // wrapped after one step
+                        13 => z[6] = f64::NAN, // not finite: halts at once
+                        _ => {}
+                    }
+                    Env { halted: i == 11, ..Env::new(cascade.clone(), z) }
+                })
+                .collect();
+            for reference in &refs {
+                let sim = SimSettings { dt: 5e-3, t0: 0.1, ..SimSettings::default() };
+                // The scalar definition.
+                let expected = {
+                    let mut envs = envs.clone();
+                    let n = envs.len();
+                    let (mut u, mut s, mut hs) = (vec![0.0; 2 * n], vec![0u8; n], vec![None; n]);
+                    for k in 3..3 + 40 {
+                        let t = sim.t0 + k as f64 * sim.dt;
+                        let cached = SampledAt::new(reference, t);
+                        for (i, env) in envs.iter_mut().enumerate() {
+                            let o = step_env(&plant, &cached, &sim, t, env);
+                            if let Some(e) = o.halt {
+                                hs[i] = Some((k, e));
+                            }
+                            u[2 * i..2 * i + 2].copy_from_slice(o.u.as_slice());
+                            s[i] = o.status.code();
+                        }
+                    }
+                    sph_outcome(&envs, &u, &s, &hs)
+                };
+                assert!(expected.4[7].is_some() && expected.4[13].is_some() && expected.1[11]);
+                assert!(expected.3.contains(&ControlStatus::Saturated.code()));
+                for &isa in &isas {
+                    let mut envs = envs.clone();
+                    let n = envs.len();
+                    let (mut u, mut s, mut hs) = (vec![0.0; 2 * n], vec![0u8; n], vec![None; n]);
+                    let out = ChunkOut { u: &mut u, status: &mut s, halts: &mut hs };
+                    let job = ChunkJob {
+                        plant: &plant,
+                        reference,
+                        settings: &sim,
+                        k0: 3,
+                        block: 40,
+                        envs: &mut envs,
+                        out,
+                    };
+                    lanes.run_chunk_on::<_, _, _, 7, 2>(isa, job);
+                    let got = sph_outcome(&envs, &u, &s, &hs);
+                    assert!(got == expected, "{isa:?} psi0 {psi0} h {h} w {w}");
+                    ran += 1;
+                }
+            }
+        }
+        assert!(ran >= 6);
     }
 }

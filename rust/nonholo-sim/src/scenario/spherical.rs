@@ -294,6 +294,9 @@ pub enum FeedbackSpec {
 }
 
 /// A built spherical controller: the kinematic law alone, or inside the torque cascade.
+// The cascade carries its Model O constants (`LevelCascade`); the enum is built once per
+// scenario run, so its size does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum SphericalController {
     /// For the velocity-input plant.

@@ -121,6 +121,34 @@ fn in_wrap_range<T: Real>(a: T) -> bool {
     a > -T::pi() && a <= T::pi()
 }
 
+/// `1/x` when it is exact, i.e. when `x` is a power of two whose reciprocal is a normal number
+/// too; `None` otherwise. Then `a / x` and `a * (1/x)` are the same real number, so the
+/// correctly rounded IEEE results are the same bits for every `a`: a division by such an `x`
+/// may be written as the (much cheaper) multiplication without changing any result.
+///
+/// ```
+/// use nonholo::math::exact_reciprocal;
+/// assert_eq!(exact_reciprocal(0.5), Some(2.0));
+/// assert_eq!(exact_reciprocal(0.4), None);
+/// assert_eq!(exact_reciprocal(f64::MIN_POSITIVE / 2.0), None); // subnormal
+/// ```
+pub fn exact_reciprocal<T: Real>(x: T) -> Option<T> {
+    let f = x.to_f64();
+    // A normal power of two: zero mantissa bits, exponent neither 0 nor all ones; the f64
+    // value must also be this scalar exactly (always for f64 and f32).
+    let bits = f.to_bits();
+    let (exp, mantissa) = ((bits >> 52) & 0x7ff, bits & ((1u64 << 52) - 1));
+    if mantissa != 0 || exp == 0 || exp == 0x7ff || T::c(f) != x {
+        return None;
+    }
+    let inv = T::one() / x;
+    // The reciprocal must be normal in `T` too (it is exact then); `1/inv == x` and
+    // `inv * x == 1` hold exactly for powers of two.
+    let back = T::one() / inv;
+    let normal = inv.to_f64().abs() >= f64::from(f32::MIN_POSITIVE) && inv.is_finite();
+    (normal && back == x && inv * x == T::one() && (T::c(inv.to_f64()) == inv)).then_some(inv)
+}
+
 /// True when every component of `v` is finite.
 #[inline]
 pub fn all_finite<T: Real, const N: usize>(v: &SVector<T, N>) -> bool {
@@ -145,6 +173,26 @@ pub fn clamp_lanes<T, L: Lane<T>>(v: L, lo: L, hi: L) -> (L, L::Mask) {
 mod tests {
     use super::*;
     use core::f64::consts::PI;
+
+    #[test]
+    fn exact_reciprocals_are_exact_and_divisions_by_them_are_multiplications() {
+        for k in -60..60 {
+            let x = 2f64.powi(k);
+            let inv = exact_reciprocal(x).unwrap();
+            assert_eq!(inv, 2f64.powi(-k));
+            assert_eq!(exact_reciprocal(-x), Some(-inv));
+            for a in [1.0, -3.7, 1e-300, 5e-324, 1e300, f64::MAX, 0.1, -0.0, f64::INFINITY] {
+                assert_eq!((a / x).to_bits(), (a * inv).to_bits(), "{a} / {x}");
+            }
+        }
+        // 2⁻¹²⁸ is subnormal in f32 and 2¹²⁸ overflows: refused; 2⁻¹²⁷ ↔ 2¹²⁷ is exact.
+        assert!(exact_reciprocal(f32::MIN_POSITIVE / 4.0).is_none());
+        assert_eq!(exact_reciprocal(f32::MIN_POSITIVE / 2.0), Some(2f32.powi(127)));
+        assert_eq!(exact_reciprocal(0.25f32), Some(4.0));
+        for x in [0.0, -0.0, 0.4, 3.0, 1e-6, f64::INFINITY, f64::NAN, 2f64.powi(-1030)] {
+            assert!(exact_reciprocal(x).is_none(), "{x}");
+        }
+    }
 
     #[test]
     fn wrap_is_in_range_and_preserves_angle() {

@@ -31,7 +31,7 @@ pub use torque::{
 
 use crate::control::{Command, Context, ControlStatus, Controller};
 use crate::error::{check_positive, Error, Result};
-use crate::math::{all_finite, Lane, Matrix2, Real, SVector, Vector2};
+use crate::math::{all_finite, exact_reciprocal, Lane, Matrix2, Real, SVector, Vector2};
 use crate::models::{SphericalModel, SphericalRobot};
 use crate::reference::{RefSample, Reference};
 
@@ -99,6 +99,9 @@ pub trait KinematicLaw<T: Real> {
 pub struct LevelLaw<T> {
     /// The error gain's divisor: `χ = (e + F)/h + ṙ` (Taylor: the horizon).
     horizon: T,
+    /// `1/h` when it is exact ([`exact_reciprocal`]: `h` a power of two, as the default 0.5
+    /// s): then `·/h` is `·(1/h)`, the same bits.
+    inv_horizon: Option<T>,
     map: LevelMap<T>,
 }
 
@@ -118,7 +121,8 @@ impl<T: Real> LevelLaw<T> {
         let frame =
             TrackFrame { error: Vector2::zeros(), rdot: Vector2::zeros(), map: g, force: Vector2::zeros() };
         let m = tracker.inverse_map(&frame);
-        Self { horizon, map: LevelMap::Inverse([m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]]) }
+        let map = LevelMap::Inverse([m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]]);
+        Self { horizon, inv_horizon: exact_reciprocal(horizon), map }
     }
 
     /// The Taylor law with input weight `w > 0`: `v_d = (h²GᵀG + wI)⁻¹ h² Gᵀ χ`.
@@ -129,7 +133,11 @@ impl<T: Real> LevelLaw<T> {
         let det = normal[(0, 0)] * normal[(1, 1)] - normal[(0, 1)] * normal[(1, 0)];
         let adj = [normal[(1, 1)], -normal[(0, 1)], -normal[(1, 0)], normal[(0, 0)]];
         let gt = [g[(0, 0)], g[(1, 0)], g[(0, 1)], g[(1, 1)]];
-        Self { horizon, map: LevelMap::Normal { gt, hh: h * h, adj, det } }
+        Self {
+            horizon,
+            inv_horizon: exact_reciprocal(horizon),
+            map: LevelMap::Normal { gt, hh: h * h, adj, det },
+        }
     }
 
     /// `v_d` at the centre `p = (x, y)` for the reference position `pos` and velocity `vel`,
@@ -137,11 +145,15 @@ impl<T: Real> LevelLaw<T> {
     /// the law's frame and output do).
     #[inline(always)]
     pub fn velocity_lanes<L: Lane<T>>(&self, x: L, y: L, pos: &Vector2<T>, vel: &Vector2<T>) -> [L; 2] {
-        let (h, zero) = (L::splat(self.horizon), L::splat(T::zero()));
+        let zero = L::splat(T::zero());
         // χ = (e + F)/h + ṙ, e = r − p, F = 0 (added, as the general path does: it turns a
         // −0 error into +0).
-        let c0 = (L::splat(pos[0]) - x + zero) / h + L::splat(vel[0]);
-        let c1 = (L::splat(pos[1]) - y + zero) / h + L::splat(vel[1]);
+        let (e0, e1) = (L::splat(pos[0]) - x + zero, L::splat(pos[1]) - y + zero);
+        let (s0, s1) = match self.inv_horizon {
+            Some(inv) => (e0 * L::splat(inv), e1 * L::splat(inv)),
+            None => (e0 / L::splat(self.horizon), e1 / L::splat(self.horizon)),
+        };
+        let (c0, c1) = (s0 + L::splat(vel[0]), s1 + L::splat(vel[1]));
         match self.map {
             LevelMap::Inverse(m) => {
                 let s = L::splat;
@@ -637,9 +649,10 @@ mod tests {
             let params = SphericalParams { platform_heading: psi0, ..SphericalParams::default() };
             let robot = SphericalRobot::new(SphericalModel::Level, params).unwrap();
             let plant = SphericalDynamic::new(robot);
-            for (w, gains) in [(0.0, [10.0, 10.0]), (2e-3, [3.0, 7.5])] {
+            for (h, w, gains) in [(0.4, 0.0, [10.0, 10.0]), (0.5, 0.0, [10.0, 10.0]), (0.5, 2e-3, [3.0, 7.5])]
+            {
                 let law =
-                    TaylorPredictive::new(robot, TaylorSettings { horizon: 0.4, control_weight: w }).unwrap();
+                    TaylorPredictive::new(robot, TaylorSettings { horizon: h, control_weight: w }).unwrap();
                 let settings = TorqueSettings { gains, ..TorqueSettings::default() };
                 let fast = TorqueCascade::new(law.clone(), settings).unwrap();
                 let general = TorqueCascade::new(General(law.clone()), settings).unwrap();
@@ -651,7 +664,7 @@ mod tests {
                         z[i / 7 % 7] = specials[i / 49 % specials.len()];
                     }
                     let t = next().abs() * 10.0;
-                    let (q, v) = SphericalDynamic::split(&z);
+                    let q = SphericalDynamic::split(&z).0;
                     // The law, the motion and the torque: same Ok bits or the same error.
                     match (law.evaluate(t, &q, &reference), law.evaluate_general(t, &q, &reference)) {
                         (Ok(a), Ok(b)) => {
@@ -692,6 +705,6 @@ mod tests {
                 }
             }
         }
-        assert!(checked > 20_000, "{checked}");
+        assert!(checked > 30_000, "{checked}");
     }
 }
