@@ -107,33 +107,16 @@ fn sample_finite(r: &RefSample<f64>) -> bool {
     all_finite(&r.pos) && all_finite(&r.vel) && all_finite(&r.acc)
 }
 
-/// Environments per lane group of this kernel (its own width: a step keeps many more values
-/// alive than the planar kernel's, so fewer lanes spill less).
-const WIDTH: usize = 4;
-
 impl<P, C, R, const NX: usize, const NU: usize> RunLanes for Call<'_, P, C, R, NX, NU>
 where
     P: Dynamics<f64, NX, NU>,
     C: Controller<f64, NX, NU>,
     R: Reference<f64>,
 {
-    /// Runs one chunk for one block of steps at [`WIDTH`] lanes (`#[inline(always)]`: the
-    /// caller's instruction set compiles the whole loop).
+    /// Runs one chunk for one block of steps (`#[inline(always)]`: the caller's instruction set
+    /// compiles the whole loop). At the kernels' width of 8 (measured: ~6 % faster than 4).
     #[inline(always)]
     fn run<const W: usize>(self) {
-        self.run_width::<WIDTH>();
-    }
-}
-
-impl<P, C, R, const NX: usize, const NU: usize> Call<'_, P, C, R, NX, NU>
-where
-    P: Dynamics<f64, NX, NU>,
-    C: Controller<f64, NX, NU>,
-    R: Reference<f64>,
-{
-    /// [`RunLanes::run`] at `W` lanes.
-    #[inline(always)]
-    fn run_width<const W: usize>(self) {
         let Call { kernel, job } = self;
         let ChunkJob { plant, reference, settings, k0, block, envs, mut out } = job;
         let n = envs.len();
