@@ -8,6 +8,7 @@
 //! bits are still those of the scalar step.
 
 use std::any::Any;
+use std::cell::Cell;
 
 use nonholo::control::{Command, Context, ControlStatus, Controller};
 use nonholo::error::{Error, Result};
@@ -21,7 +22,7 @@ use rayon::prelude::*;
 // them, so the crate root stays as it is.
 #[path = "kernels/mod.rs"]
 pub(crate) mod kernels;
-use kernels::PlanarFlLanes;
+use kernels::LaneKernel;
 
 use std::sync::Arc;
 
@@ -108,7 +109,7 @@ pub struct BatchSim<P, C, R, const NX: usize, const NU: usize> {
     step: usize,
     /// The lane kernel for this plant, controller and integrator, when there is one (chosen
     /// once, at construction: none of them can change afterwards).
-    lanes: Option<PlanarFlLanes>,
+    lanes: Option<LaneKernel>,
     /// Obstacles checked every step, and the robot disc radius (see [`BatchSim::with_obstacles`]).
     obstacles: Option<(Arc<ObstacleField>, f64)>,
 }
@@ -137,7 +138,7 @@ where
             return Err(Error::NonFinite { field: "x0" });
         }
         let lanes =
-            PlanarFlLanes::detect::<NX, NU>(&plant as &dyn Any, &controller as &dyn Any, settings.integrator);
+            LaneKernel::detect::<NX, NU>(&plant as &dyn Any, &controller as &dyn Any, settings.integrator);
         let envs = x0.iter().map(|&x| Env::new(controller.clone(), x)).collect();
         Ok(Self { plant, reference, settings, envs, step: 0, lanes, obstacles: None })
     }
@@ -159,7 +160,8 @@ where
     }
 
     /// True when [`BatchSim::rollout`] runs a lane kernel (several environments per SIMD
-    /// register: planar plants under feedback linearisation with RK4 or Euler) rather than one
+    /// register: planar plants under feedback linearisation with RK4 or Euler, the spherical
+    /// robot's Model O torque plant under its torque cascade with RK4) rather than one
     /// environment at a time (also the case with obstacles, which are checked on the scalar
     /// step); the results are the same bits either way.
     pub fn uses_lanes(&self) -> bool {
@@ -226,7 +228,8 @@ where
         // Scratch reused across blocks: last inputs, statuses and new halts of a block.
         let mut u_buf = vec![0.0; n * NU];
         let mut s_buf = vec![0u8; n];
-        // Lane kernels never write modes: they run feedback linearisation only, whose mode is 0.
+        // Lane kernels never write modes: they run laws whose mode is 0 (feedback linearisation;
+        // the spherical cascade without obstacles).
         let mut m_buf = vec![0u8; n];
         let mut halts: Vec<Option<(usize, Error)>> = vec![None; n];
         let mut done = 0;
@@ -378,18 +381,32 @@ where
     }
 }
 
-/// A reference with its sample at one time `t` computed once: every environment of a step asks
-/// for `r(t)`, so the batch samples it once instead of `N` times. Other times are delegated, and
-/// the cached value is the same number the reference returns, so results are unchanged.
+/// One memoised `(time bits, sample)` of [`SampledAt`], empty until asked for.
+type Memo = Cell<Option<(u64, RefSample<f64>)>>;
+
+/// How many times besides the step time [`SampledAt`] remembers: the torque cascade's central
+/// difference asks for `r(t ± ε)` (two), the lean-aware chord for four more.
+const EXTRA_TIMES: usize = 6;
+
+/// A reference with its samples memoised for one step: every environment of a step asks for
+/// `r(t)`, and controllers that differentiate numerically also for a few other times that are
+/// the same for every environment (`t ± ε`), so the batch samples each of them once per step
+/// and chunk instead of once per environment. The sample at the step time `t` is taken at
+/// construction; up to [`EXTRA_TIMES`] other times (keyed by their bits) are remembered as they
+/// are first asked for, later ones are delegated. A memoised value is the number the reference
+/// returned for exactly that time, so results are unchanged. Single-threaded (one per chunk
+/// and step): the memo is a set of [`Cell`]s.
 pub(crate) struct SampledAt<'a, R> {
     inner: &'a R,
     t: f64,
     sample: RefSample<f64>,
+    /// `(time bits, sample)` of the other times asked for, in order of first request.
+    extra: [Memo; EXTRA_TIMES],
 }
 
 impl<'a, R: Reference<f64>> SampledAt<'a, R> {
     pub(crate) fn new(inner: &'a R, t: f64) -> Self {
-        Self { inner, t, sample: inner.sample(t) }
+        Self { inner, t, sample: inner.sample(t), extra: Default::default() }
     }
 
     /// The cached sample `r(t)`.
@@ -401,11 +418,22 @@ impl<'a, R: Reference<f64>> SampledAt<'a, R> {
 impl<R: Reference<f64>> Reference<f64> for SampledAt<'_, R> {
     #[inline]
     fn sample(&self, t: f64) -> RefSample<f64> {
-        if t.to_bits() == self.t.to_bits() {
-            self.sample
-        } else {
-            self.inner.sample(t)
+        let bits = t.to_bits();
+        if bits == self.t.to_bits() {
+            return self.sample;
         }
+        for slot in &self.extra {
+            match slot.get() {
+                Some((b, s)) if b == bits => return s,
+                Some(_) => {}
+                None => {
+                    let s = self.inner.sample(t);
+                    slot.set(Some((bits, s)));
+                    return s;
+                }
+            }
+        }
+        self.inner.sample(t)
     }
 }
 
