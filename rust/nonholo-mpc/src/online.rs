@@ -228,6 +228,20 @@ pub struct SolveInfo {
     pub fallback: bool,
 }
 
+/// Relative tolerance under which a new `(v_r, ω_r)` counts as the operating point the models were
+/// built at, so the prediction is not rebuilt: a reference of constant speed and turn rate (the
+/// spec's circle) returns them with last-bit noise from its trigonometry, and rebuilding `H⁻¹`
+/// for that noise was most of an LTI step's time. The models then differ from the exact
+/// re-linearisation by ≤ 1e-12 relative, far below any physical change.
+pub const RELINEARIZE_TOL: f64 = 1e-12;
+
+/// Whether every stage's `(v_r, ω_r)` in `next` equals `current` within [`RELINEARIZE_TOL`].
+fn same_operating_points(current: &[[f64; 2]], next: &[[f64; 2]]) -> bool {
+    current.iter().zip(next).all(|(a, b)| {
+        (0..2).all(|i| (a[i] - b[i]).abs() <= RELINEARIZE_TOL * a[i].abs().max(b[i].abs()).max(1.0))
+    })
+}
+
 /// [`Controller::mode`] code: clarabel's answer, unpolished.
 pub const MODE_QP: u8 = 0;
 /// [`Controller::mode`] code: the polished exact optimum.
@@ -531,7 +545,7 @@ impl LinearMpc {
             self.bound_refs.copy_from_slice(&self.next_refs);
             self.refresh_rhs();
         }
-        if !models || self.model_refs == self.next_refs {
+        if !models || same_operating_points(&self.model_refs, &self.next_refs) {
             return;
         }
         self.model_refs.copy_from_slice(&self.next_refs);
