@@ -535,7 +535,7 @@ def reference_table(result: Any) -> Table | None:
 CLAIMS: tuple[tuple[str, str, str], ...] = (
     ("a", "lower position-error RMS for MPC than FLC", "√(RMS e_x² + RMS e_y²) [m]"),
     ("b", "lower torques for MPC than FLC", "√(RMS τ_β² + RMS τ_φ²) [N·m]"),
-    ("c", "faster convergence for MPC than FLC", "settling time [s]"),
+    ("c", "faster convergence for MPC than FLC", "reach time: first ‖e‖ < threshold [s]"),
     ("d", "no collision for either controller", "min clearance [m]"),
 )
 
@@ -593,12 +593,21 @@ def _halt_note(result: Any, label: str, run: Any) -> str:
     return f"{label} halted"
 
 
+def _convergence(run: Any) -> float | None:
+    """How fast the start-up error is removed: ``reach_time`` (first time ‖e‖ is below the
+    settling threshold), else ``settling_time`` for results without it. The settling time of an
+    obstacle run is set by the last obstacle passage, not by convergence."""
+    reach = _metric(run, "reach_time")
+    return _metric(run, "settling_time") if reach is None else reach
+
+
 def check_claims(results: Iterable[Any]) -> list[ClaimCheck]:
     """The paper's claims (:data:`CLAIMS`) on every robot of every spherical result with FLC and MPC.
 
     (a) MPC has the lower √(rms_ex² + rms_ey²); (b) MPC has the lower √(rms_tau_beta² +
-    rms_tau_phi²), the RMS of the torque vector; (c) MPC has the shorter settling time (an
-    unsettled run counts as ∞; two unsettled runs do not make the claim hold); (d) both runs have
+    rms_tau_phi²), the RMS of the torque vector; (c) MPC reaches ‖e‖ below the settling threshold
+    first (``reach_time``; never counts as ∞, and two runs that never get there, or get there at
+    the same sample, do not make the claim hold); (d) both runs have
     ``collisions == 0`` and ``min_clearance > 0``. Comparisons are strict.
     """
     checks: list[ClaimCheck] = []
@@ -611,7 +620,7 @@ def check_claims(results: Iterable[Any]) -> list[ClaimCheck]:
             name = str(res.name)
             pos = (_norm(flc, "rms_ex", "rms_ey"), _norm(mpc, "rms_ex", "rms_ey"))
             tau = (_norm(flc, "rms_tau_beta", "rms_tau_phi"), _norm(mpc, "rms_tau_beta", "rms_tau_phi"))
-            settle = (_metric(flc, "settling_time"), _metric(mpc, "settling_time"))
+            settle = (_convergence(flc), _convergence(mpc))
             for key, (f, m) in (("a", pos), ("b", tau), ("c", settle)):
                 checks.append(ClaimCheck(name, robot, key, f, m, _lower(m, f), halts))
             free = (_collision_free(flc), _collision_free(mpc))
@@ -684,9 +693,10 @@ def claims_markdown(results: Sequence[Any]) -> str:
         "predictive controller (MPC) with feedback linearisation (FLC), both driving a torque law, and "
         "state that MPC tracks more closely (a), needs less torque (b) and converges faster (c), and "
         "that the robot avoids every obstacle (d). Each claim is tested below on every robot "
-        f"(starting point) of {len(scenarios)} scenario(s): {', '.join(scenarios)}. Settling time: "
-        "the time after which ‖e‖ stays below the scenario's settling threshold (0.05 m unless the "
-        "scenario sets another). A case is one (scenario, robot) pair.",
+        f"(starting point) of {len(scenarios)} scenario(s): {', '.join(scenarios)}. Convergence (c): "
+        "the first time ‖e‖ is below the scenario's settling threshold (0.05 m unless the scenario "
+        "sets another), i.e. how fast the start-up error is removed (the settling time of an obstacle "
+        "run is set by the last obstacle passage instead). A case is one (scenario, robot) pair.",
         "",
     ]
     parts += [f"- {line}" for line in claims_summary(results)]
@@ -702,9 +712,9 @@ def mode_table(result: Any, names: Mapping[int, str] | None = None) -> Table | N
     episodes (entries) of each non-zero mode and the number of switches; ``None`` if every mode
     is 0. ``names`` maps codes to names (default: the MPC + APF supervisor's, spec mpc-apf.md §12).
     """
-    from .plotting import MODE_NAMES, mode_intervals
+    from .plotting import mode_intervals, mode_names
 
-    names = MODE_NAMES if names is None else names
+    names = mode_names(result) if names is None else names
     per_run: list[tuple[str, int, list[tuple[float, float, int]]]] = []
     for label, traj in getattr(result, "trajectories", {}).items():
         mode = getattr(traj, "mode", None)
