@@ -291,7 +291,10 @@ def test_claims_edge_cases() -> None:
     assert summary[1].endswith("holds in 2 of 3 cases, does not hold in 0, not measurable in 1")
     assert summary[2].endswith("holds in 1 of 3 cases, does not hold in 1, not measurable in 1")
     md = report.render_markdown(report.claims_table([res]))
-    assert "| spherical-diamond-static | 0 | (c) | settling time [s] | not settled | not settled |" in md
+    assert (
+        "| spherical-diamond-static | 0 | (c) | reach time: first ‖e‖ < threshold [s] | not settled | not settled |"
+        in md
+    )
 
 
 def test_claims_note_halted_runs() -> None:
