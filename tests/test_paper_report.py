@@ -292,8 +292,8 @@ def test_claims_edge_cases() -> None:
     assert summary[2].endswith("holds in 1 of 3 cases, does not hold in 1, not measurable in 1")
     md = report.render_markdown(report.claims_table([res]))
     assert (
-        "| spherical-diamond-static | 0 | (c) | reach time: first ‖e‖ < threshold [s] | not settled | not settled |"
-        in md
+        "| spherical-diamond-static | 0 | (c) | reach time: first ‖e‖ < threshold [s] "
+        "| not settled | not settled |" in md
     )
 
 
