@@ -221,8 +221,20 @@ fn z_start(robot: &SphericalRobot<f64>, p: [f64; 2], heading: f64) -> Z {
 enum Obstacles {
     None,
     Static,
-    /// The diamond's moving obstacle `r_diamond(40 − t) + (0.2, 0.2)`, D = 0.6 (spec §6).
+    /// The moving obstacle of spec §6: on the diamond `r_diamond(40 − t) + (0.2, 0.2)`, on the
+    /// spiral `r_spiral(12) + (0.2, 0.2) + (0.4, −0.3)(t − 12)`; D = 0.6.
     Moving,
+}
+
+fn moving_spiral_obstacle() -> Arc<ObstacleField> {
+    let at12 = spiral().sample(12.0).pos;
+    let motion = Motion::ConstantVelocity {
+        origin: [at12[0] + 0.2, at12[1] + 0.2],
+        velocity: [0.4, -0.3],
+        t0: 12.0,
+        angle: 0.0,
+    };
+    Arc::new(ObstacleField::new(vec![Obstacle { shape: Shape::Circle { radius: 0.6 }, motion }]).unwrap())
 }
 
 fn moving_diamond_obstacle() -> Arc<ObstacleField> {
@@ -253,7 +265,7 @@ impl Scenario {
             if self.diamond { (Box::new(diamond()), 80.0) } else { (Box::new(spiral()), 40.0) };
         let field = match (self.obstacles, self.diamond) {
             (Obstacles::Moving, true) => moving_diamond_obstacle(),
-            (Obstacles::Moving, false) => unimplemented!("moving obstacle on the spiral"),
+            (Obstacles::Moving, false) => moving_spiral_obstacle(),
             (_, true) => diamond_obstacles(),
             (_, false) => spiral_obstacles(),
         };
@@ -730,6 +742,9 @@ fn t13_t16_model_o_obstacles_keep_clearance() {
     }
     for start in &DIAMOND_STARTS[..2] {
         cases.push((true, Obstacles::Moving, *start));
+    }
+    for start in &SPIRAL_STARTS[..2] {
+        cases.push((false, Obstacles::Moving, *start));
     }
     for (diamond, obstacles, start) in cases {
         for law in [Law::Flc, Law::Mpc] {
