@@ -38,6 +38,67 @@ use crate::systems::{PlanarController, PlanarPlant};
 /// bench: 8 beats 4 by ~25 % (AVX2) and 2 by ~50 % (SSE2); 16 spills registers.
 const LANES: usize = 8;
 
+/// A chunk's states as a lane kernel holds them (structure of arrays).
+pub(crate) trait SoaStates {
+    /// Copies environment `e`'s state and halted flag into the arrays.
+    fn copy_in<C, const NX: usize>(&mut self, e: usize, env: &Env<C, NX>);
+    /// Copies the arrays' state of environment `e` into `env`.
+    fn copy_out<C, const NX: usize>(&self, e: usize, env: &mut Env<C, NX>);
+}
+
+/// The scalar step of one environment of a chunk (halted, failing or tail environments):
+/// `step_env` itself, with the structure-of-arrays state copied in and out.
+pub(crate) struct Scalar<'a, P, R> {
+    pub(crate) plant: &'a P,
+    pub(crate) reference: &'a super::SampledAt<'a, R>,
+    pub(crate) settings: &'a SimSettings,
+    pub(crate) t: f64,
+    pub(crate) k: usize,
+    pub(crate) last: bool,
+}
+
+impl<P, R: Reference<f64>> Scalar<'_, P, R> {
+    #[inline(never)]
+    pub(crate) fn run<C, S: SoaStates, const NX: usize, const NU: usize>(
+        &self,
+        env: &mut Env<C, NX>,
+        soa: &mut S,
+        e: usize,
+        out: &mut ChunkOut<'_>,
+    ) where
+        P: Dynamics<f64, NX, NU>,
+        C: Controller<f64, NX, NU>,
+    {
+        soa.copy_out(e, env);
+        let o = super::step_env(self.plant, self.reference, self.settings, self.t, env);
+        soa.copy_in(e, env);
+        if let Some(err) = o.halt {
+            out.halts[e] = Some((self.k, err));
+        }
+        if self.last {
+            out.u[e * NU..(e + 1) * NU].copy_from_slice(o.u.as_slice());
+            out.status[e] = o.status.code();
+        }
+    }
+}
+
+/// The last step's two inputs and status codes of the lanes `l` of group `i` not marked in
+/// `redo` (those are re-run by [`Scalar`], which writes their outputs itself).
+#[inline(always)]
+pub(crate) fn write_lane_outputs<const W: usize>(
+    out: &mut ChunkOut<'_>,
+    i: usize,
+    redo: u32,
+    u: &[nonholo::math::F64Lanes<W>; 2],
+    codes: &[u8; W],
+) {
+    for l in (0..W).filter(|l| redo & (1 << l) == 0) {
+        out.u[(i + l) * 2] = u[0].0[l];
+        out.u[(i + l) * 2 + 1] = u[1].0[l];
+        out.status[i + l] = codes[l];
+    }
+}
+
 /// Where a chunk's last-step inputs, statuses and new halts go (slices of the chunk).
 pub(crate) struct ChunkOut<'a> {
     /// Inputs of the block's last step, `NU` per environment.

@@ -6,8 +6,8 @@ use nonholo::math::{wrap_angle_lanes, F64Lanes, Lane, Mask};
 use nonholo::models::{Dynamics, SaturateLanes, Unicycle};
 use nonholo::reference::{RefSample, Reference};
 
-use super::super::{plant_status, step_env, SampledAt, CHUNK};
-use super::{Call, ChunkJob, ChunkOut, LaneStep, RunLanes};
+use super::super::{plant_status, SampledAt, CHUNK};
+use super::{write_lane_outputs, Call, ChunkJob, ChunkOut, LaneStep, RunLanes, Scalar, SoaStates};
 use crate::systems::PlanarPlant;
 
 /// A chunk's states as structure of arrays (so `W` consecutive environments load as lanes),
@@ -17,6 +17,16 @@ struct Soa {
     y: [f64; CHUNK],
     th: [f64; CHUNK],
     halted: [bool; CHUNK],
+}
+
+impl SoaStates for Soa {
+    fn copy_in<C, const NX: usize>(&mut self, e: usize, env: &super::super::Env<C, NX>) {
+        (self.x[e], self.y[e], self.th[e], self.halted[e]) = (env.x[0], env.x[1], env.x[2], env.halted);
+    }
+
+    fn copy_out<C, const NX: usize>(&self, e: usize, env: &mut super::super::Env<C, NX>) {
+        (env.x[0], env.x[1], env.x[2]) = (self.x[e], self.y[e], self.th[e]);
+    }
 }
 
 impl<Q, M, P, C, R, const NX: usize, const NU: usize> RunLanes for Call<'_, Q, M, P, C, R, NX, NU>
@@ -143,48 +153,8 @@ impl<Q: SaturateLanes<f64, 2>, M: SaturateLanes<f64, 2>> Group<'_, Q, M> {
             }
         }
         if self.last {
-            for l in (0..W).filter(|l| redo & (1 << l) == 0) {
-                out.u[(i + l) * NU] = u[0].0[l];
-                out.u[(i + l) * NU + 1] = u[1].0[l];
-                out.status[i + l] = codes[l];
-            }
+            write_lane_outputs(out, i, redo, &u, &codes);
         }
         redo
-    }
-}
-
-/// The scalar step of one environment of the chunk (halted, failing or tail environments):
-/// `step_env` itself, with the structure-of-arrays state copied in and out.
-struct Scalar<'a, P, R> {
-    plant: &'a P,
-    reference: &'a SampledAt<'a, R>,
-    settings: &'a super::SimSettings,
-    t: f64,
-    k: usize,
-    last: bool,
-}
-
-impl<P, R: Reference<f64>> Scalar<'_, P, R> {
-    #[inline(never)]
-    fn run<C, const NX: usize, const NU: usize>(
-        &self,
-        env: &mut super::Env<C, NX>,
-        soa: &mut Soa,
-        e: usize,
-        out: &mut ChunkOut<'_>,
-    ) where
-        P: Dynamics<f64, NX, NU>,
-        C: Controller<f64, NX, NU>,
-    {
-        (env.x[0], env.x[1], env.x[2]) = (soa.x[e], soa.y[e], soa.th[e]);
-        let o = step_env(self.plant, self.reference, self.settings, self.t, env);
-        (soa.x[e], soa.y[e], soa.th[e], soa.halted[e]) = (env.x[0], env.x[1], env.x[2], env.halted);
-        if let Some(err) = o.halt {
-            out.halts[e] = Some((self.k, err));
-        }
-        if self.last {
-            out.u[e * NU..(e + 1) * NU].copy_from_slice(o.u.as_slice());
-            out.status[e] = o.status.code();
-        }
     }
 }

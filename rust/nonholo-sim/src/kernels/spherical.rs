@@ -15,8 +15,8 @@ use nonholo::math::{all_finite, clamp_lanes, wrap_angle_lanes, F64Lanes, Lane, M
 use nonholo::models::{Dynamics, SaturateLanes, SphericalDynamic, SphericalModel};
 use nonholo::reference::{RefSample, Reference};
 
-use super::super::{plant_status, step_env, Env, SampledAt, SimSettings, CHUNK};
-use super::{ChunkJob, ChunkOut, Isa, RunLanes};
+use super::super::{plant_status, Env, SampledAt, CHUNK};
+use super::{write_lane_outputs, ChunkJob, ChunkOut, Isa, RunLanes, Scalar, SoaStates};
 
 /// The lane kernel for Model O's torque plant under a [`LevelCascade`] with RK4.
 #[derive(Debug, Clone, PartialEq)]
@@ -87,7 +87,7 @@ struct Soa {
     halted: [bool; CHUNK],
 }
 
-impl Soa {
+impl SoaStates for Soa {
     fn copy_in<C, const NX: usize>(&mut self, e: usize, env: &Env<C, NX>) {
         for (c, zc) in self.z.iter_mut().enumerate() {
             zc[e] = env.x[c];
@@ -234,48 +234,8 @@ impl Group<'_> {
             }
         }
         if self.last {
-            for l in (0..W).filter(|l| redo & (1 << l) == 0) {
-                out.u[(i + l) * NU] = u[0].0[l];
-                out.u[(i + l) * NU + 1] = u[1].0[l];
-                out.status[i + l] = codes[l];
-            }
+            write_lane_outputs(out, i, redo, &u, &codes);
         }
         redo
-    }
-}
-
-/// The scalar step of one environment of the chunk (halted, failing or tail environments):
-/// `step_env` itself, with the structure-of-arrays state copied in and out.
-struct Scalar<'a, P, R> {
-    plant: &'a P,
-    reference: &'a SampledAt<'a, R>,
-    settings: &'a SimSettings,
-    t: f64,
-    k: usize,
-    last: bool,
-}
-
-impl<P, R: Reference<f64>> Scalar<'_, P, R> {
-    #[inline(never)]
-    fn run<C, const NX: usize, const NU: usize>(
-        &self,
-        env: &mut Env<C, NX>,
-        soa: &mut Soa,
-        e: usize,
-        out: &mut ChunkOut<'_>,
-    ) where
-        P: Dynamics<f64, NX, NU>,
-        C: Controller<f64, NX, NU>,
-    {
-        soa.copy_out(e, env);
-        let o = step_env(self.plant, self.reference, self.settings, self.t, env);
-        soa.copy_in(e, env);
-        if let Some(err) = o.halt {
-            out.halts[e] = Some((self.k, err));
-        }
-        if self.last {
-            out.u[e * NU..(e + 1) * NU].copy_from_slice(o.u.as_slice());
-            out.status[e] = o.status.code();
-        }
     }
 }
