@@ -18,6 +18,7 @@ cargo test
 
 step "no_std build of the core"
 cargo build -p nonholo --no-default-features
+cargo build -p nonholo --no-default-features --features alloc
 
 step "Python package (release build of the extension) + test tools"
 python3 -m pip install --quiet maturin

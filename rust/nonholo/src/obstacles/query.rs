@@ -55,7 +55,7 @@ fn local_contact(shape: &SharedShape, q: Vector2<f64>) -> (f64, Vector2<f64>, Ve
         let n = if d > 0.0 {
             delta / d
         } else if len2 > 0.0 {
-            Vector2::new(-ab[1], ab[0]) / len2.sqrt()
+            Vector2::new(-ab[1], ab[0]) / ab.norm()
         } else {
             Vector2::new(1.0, 0.0)
         };
@@ -94,7 +94,7 @@ fn polygon_contact(points: &[Point<f64>], q: Vector2<f64>) -> (f64, Vector2<f64>
         let (a, b) = (points[i], points[(i + 1) % n]);
         let (a, ab) = (Vector2::new(a.x, a.y), Vector2::new(b.x - a.x, b.y - a.y));
         let len2 = ab.norm_squared();
-        let edge_normal = Vector2::new(ab[1], -ab[0]) / len2.sqrt();
+        let edge_normal = Vector2::new(ab[1], -ab[0]) / ab.norm();
         if edge_normal.dot(&(q - a)) > 0.0 {
             inside = false;
         }
