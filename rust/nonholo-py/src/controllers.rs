@@ -65,10 +65,11 @@ pub(crate) fn control_rows<C: Controller<f64, 3, 2> + Send>(
     Ok((u, status))
 }
 
-/// `(u, status)` in the caller's layout: `(2,)` + int, or `(N, 2)` + uint8 `(N,)`.
-fn command_out<'py>(
+/// `(u, status)` in the caller's layout: `(2,)` + int, or `(N, 2)` + uint8 `(N,)` (rows of any
+/// state size `NX`; every controller's binding returns its commands through this).
+pub(crate) fn command_out<'py, const NX: usize>(
     py: Python<'py>,
-    xs: &Rows<3>,
+    xs: &Rows<NX>,
     u: Vec<f64>,
     status: Vec<u8>,
 ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyAny>)> {

@@ -29,8 +29,8 @@ use nonholo_mpc::online::{InputBounds, LinearMpc, Linearization, MpcSettings, Qp
 use nonholo_mpc::qp::{Formulation, QpStatus};
 use nonholo_sim::systems::PlanarController;
 
-use crate::controllers::control_rows;
-use crate::convert::{array, count, detached, finite, fmt_shape, positive, rows, rows_out, type_name, Rows};
+use crate::controllers::{command_out, control_rows};
+use crate::convert::{array, count, detached, finite, fmt_shape, positive, rows, rows_out, type_name};
 use crate::errors::{CoreResultExt, ParameterError, ShapeError, SolverError, UnsupportedError};
 use crate::models::fr;
 use crate::references::extract_reference;
@@ -628,23 +628,6 @@ impl PyLinearMpc {
             name_of(&LINEARIZATIONS, &s.linearization)
         )
     }
-}
-
-/// `(u, status)` in the caller's layout: `(2,)` + int, or `(N, 2)` + uint8 `(N,)`.
-fn command_out<'py>(
-    py: Python<'py>,
-    xs: &Rows<3>,
-    u: Vec<f64>,
-    status: Vec<u8>,
-) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyAny>)> {
-    let u = rows_out(py, u, xs.len(), &[2], xs.batched)?;
-    let s = if xs.batched {
-        let n = status.len();
-        array(py, status, &[n])?.into_any()
-    } else {
-        status.first().copied().unwrap_or(0).into_pyobject(py)?.into_any()
-    };
-    Ok((u, s))
 }
 
 // ---- ExplicitMpc ----

@@ -28,6 +28,7 @@ use nonholo::reference::AnyReference;
 use nonholo_sim::scenario::SphericalPlant;
 use nonholo_sim::{BatchSim, SimSettings, Trajectory};
 
+use crate::controllers::command_out;
 use crate::convert::{array, detached, finite, positive, rows, rows_like, rows_out, type_name, Rows};
 use crate::errors::{CoreResultExt, ParameterError, SolverError, UnsupportedError};
 use crate::models::fr;
@@ -732,23 +733,6 @@ fn control_rows<const NX: usize, C: Controller<f64, NX, 2> + Clone + Send + Sync
         Ok((u, status))
     })?;
     res.map_err(|(i, e)| row_err(e, "x", i, xs.batched))
-}
-
-/// `(u, status)` in the caller's layout: `(2,)` + int, or `(N, 2)` + uint8 `(N,)`.
-fn command_out<'py, const NX: usize>(
-    py: Python<'py>,
-    xs: &Rows<NX>,
-    u: Vec<f64>,
-    status: Vec<u8>,
-) -> PyResult<(F64Array<'py>, Bound<'py, PyAny>)> {
-    let u = rows_out(py, u, xs.len(), &[2], xs.batched)?;
-    let s = if xs.batched {
-        let n = status.len();
-        array(py, status, &[n])?.into_any()
-    } else {
-        status.first().copied().unwrap_or(0).into_pyobject(py)?.into_any()
-    };
-    Ok((u, s))
 }
 
 /// The shared `control` of both kinematic laws.
