@@ -7,6 +7,8 @@ use crate::models::Dynamics;
 /// A fixed-step integration method. The input `u` is held constant over the step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 #[repr(u8)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum Integrator {
     /// Explicit Euler, $x^+ = x + \Delta t\, f(t, x, u)$ (first order).
     Euler = 0,

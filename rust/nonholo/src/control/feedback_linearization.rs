@@ -8,6 +8,8 @@ use crate::models::{Dynamics, Unicycle};
 
 /// Settings of [`FeedbackLinearization`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
 pub struct FlSettings<T> {
     /// Distance `ℓ` [m] of the controlled point ahead of the axle (> 0). Default 0.1 m.
     pub lookahead: T,
@@ -107,11 +109,33 @@ impl<T: Real, M: Dynamics<T, 3, 2>> FeedbackLinearization<T, M> {
         r: &Vector2<T>,
         rdot: &Vector2<T>,
     ) -> (L, L) {
+        self.law_with_force_lanes(x, y, sin_cos, r, rdot, None)
+    }
+
+    /// The law on the modified error `ē = (r − p) + F` of a potential field `F` (spec
+    /// `spherical.md` §5, Eq. 37; `None`: `F = 0`, [`FeedbackLinearization::law_lanes`]):
+    ///
+    /// $$\chi = \dot r + K\,\big((r - p) + F\big),\qquad
+    ///   [v, \omega]^\top = D(\theta)^{-1}\chi .$$
+    #[inline(always)]
+    pub fn law_with_force_lanes<L: Lane<T>>(
+        &self,
+        x: L,
+        y: L,
+        sin_cos: (L, L),
+        r: &Vector2<T>,
+        rdot: &Vector2<T>,
+        force: Option<(L, L)>,
+    ) -> (L, L) {
         let (s, c) = sin_cos;
         let l = L::splat(self.settings.lookahead);
         let (k1, k2) = (L::splat(self.settings.gains[0]), L::splat(self.settings.gains[1]));
-        let chi_x = L::splat(rdot[0]) + k1 * (L::splat(r[0]) - (x + l * c));
-        let chi_y = L::splat(rdot[1]) + k2 * (L::splat(r[1]) - (y + l * s));
+        let (mut ex, mut ey) = (L::splat(r[0]) - (x + l * c), L::splat(r[1]) - (y + l * s));
+        if let Some((fx, fy)) = force {
+            (ex, ey) = (ex + fx, ey + fy);
+        }
+        let chi_x = L::splat(rdot[0]) + k1 * ex;
+        let chi_y = L::splat(rdot[1]) + k2 * ey;
         (c * chi_x + s * chi_y, (c * chi_y - s * chi_x) * L::splat(self.inv_lookahead))
     }
 
@@ -152,6 +176,11 @@ impl<T: Real, M: Dynamics<T, 3, 2>> Controller<T, 3, 2> for FeedbackLinearizatio
         let r = ctx.reference.sample(ctx.t);
         let u = self.law(ctx.x, ctx.x[2].sincos(), &r.pos, &r.vel);
         self.command(&u)
+    }
+
+    /// Stateless.
+    fn is_memoryless(&self) -> bool {
+        true
     }
 
     /// The look-ahead point, [`FeedbackLinearization::lookahead_point`].

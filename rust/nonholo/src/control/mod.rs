@@ -5,10 +5,14 @@
 //! construction; `control` never allocates.
 
 mod feedback_linearization;
+#[cfg(feature = "alloc")]
+mod fl_apf;
 mod pid_heading;
 mod spherical;
 
 pub use feedback_linearization::{FeedbackLinearization, FlSettings};
+#[cfg(feature = "alloc")]
+pub use fl_apf::{FlApf, FlApfSettings};
 pub use pid_heading::{PidHeading, PidSettings, PidState};
 #[cfg(feature = "alloc")]
 pub use spherical::Avoidance;
@@ -72,7 +76,11 @@ pub struct Command<T: Real, const NU: usize> {
     pub status: ControlStatus,
 }
 
-/// What a controller sees at one evaluation.
+/// What a controller sees at one evaluation: the world it may sense.
+///
+/// In a simulation with `K` agents per environment every agent senses the same snapshot of its
+/// environment at time `t` (all agents' states before any of them moves), then all decide, then
+/// all plants advance: the order is synchronous, so no agent sees another's next state.
 #[derive(Clone, Copy)]
 pub struct Context<'a, T: Real, const NX: usize> {
     /// Time [s].
@@ -83,17 +91,49 @@ pub struct Context<'a, T: Real, const NX: usize> {
     pub reference: &'a dyn Reference<T>,
     /// The control period [s] (used by discrete laws such as the PID integral).
     pub dt: T,
+    /// This agent's index in its environment (`agents[agent]` is `x`); 0 alone.
+    pub agent: usize,
+    /// Every agent's state in the environment at `t` (own included); `[x]` alone.
+    pub agents: &'a [SVector<T, NX>],
+    /// The obstacles the controller may sense, queried at `t` (static and moving, as the
+    /// simulation knows them); `None` when the world has none.
+    #[cfg(feature = "alloc")]
+    pub obstacles: Option<&'a crate::obstacles::ObstacleField>,
 }
 
 impl<'a, T: Real, const NX: usize> Context<'a, T, NX> {
-    /// A context at time `t` with state `x` and `reference`, control period `dt = 0.01 s`.
+    /// A context at time `t` with state `x` and `reference`, control period `dt = 0.01 s`, the
+    /// only agent, no obstacles.
     pub fn new(t: T, x: &'a SVector<T, NX>, reference: &'a dyn Reference<T>) -> Self {
-        Self { t, x, reference, dt: T::c(0.01) }
+        Self {
+            t,
+            x,
+            reference,
+            dt: T::c(0.01),
+            agent: 0,
+            agents: core::slice::from_ref(x),
+            #[cfg(feature = "alloc")]
+            obstacles: None,
+        }
     }
 
     /// The same context with control period `dt`.
     pub fn with_dt(mut self, dt: T) -> Self {
         self.dt = dt;
+        self
+    }
+
+    /// The same context as agent `agent` among `agents` (`agents[agent]` should be `x`).
+    pub fn with_agents(mut self, agent: usize, agents: &'a [SVector<T, NX>]) -> Self {
+        self.agent = agent;
+        self.agents = agents;
+        self
+    }
+
+    /// The same context sensing `obstacles` (`None`: none).
+    #[cfg(feature = "alloc")]
+    pub fn with_obstacles(mut self, obstacles: Option<&'a crate::obstacles::ObstacleField>) -> Self {
+        self.obstacles = obstacles;
         self
     }
 }
@@ -117,6 +157,15 @@ pub trait Controller<T: Real, const NX: usize, const NU: usize> {
     #[inline]
     fn mode(&self) -> u8 {
         0
+    }
+
+    /// True when [`Controller::control`] keeps no memory between calls that changes later
+    /// commands (its result depends on the context only), so it may be evaluated several times
+    /// per step, e.g. inside every Runge–Kutta stage. Default: false (integrators, warm starts
+    /// and plans are memory).
+    #[inline]
+    fn is_memoryless(&self) -> bool {
+        false
     }
 
     /// The point whose tracking error `e = r − p` this law drives to zero (default: the first

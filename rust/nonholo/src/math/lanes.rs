@@ -27,6 +27,8 @@ pub trait Lane<T>:
     fn splat(v: T) -> Self;
     /// `(sin x, cos x)` per lane, the same numbers as [`Real::sincos`] on each lane.
     fn sin_cos(self) -> (Self, Self);
+    /// `eˣ` per lane, the same numbers as [`Real::exp_fast`] on each lane.
+    fn exp(self) -> Self;
     /// `f` applied to each lane (for rare, branchy corrections such as angle wrapping).
     fn map(self, f: impl Fn(T) -> T) -> Self;
     /// True when `p` holds for every lane. Evaluates `p` on all lanes, without early exit, so
@@ -48,6 +50,8 @@ pub trait Lane<T>:
     fn abs(self) -> Self;
     /// `max(x, y)` per lane (the scalar `max`: a NaN operand yields the other one).
     fn max(self, other: Self) -> Self;
+    /// `√x` per lane (correctly rounded, as the scalar `sqrt`).
+    fn sqrt(self) -> Self;
 }
 
 /// The truth values of a [`Lane`] comparison.
@@ -71,6 +75,10 @@ impl<T: Real> Lane<T> for T {
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
         self.sincos()
+    }
+    #[inline(always)]
+    fn exp(self) -> Self {
+        self.exp_fast()
     }
     #[inline(always)]
     fn map(self, f: impl Fn(T) -> T) -> Self {
@@ -108,6 +116,10 @@ impl<T: Real> Lane<T> for T {
     #[inline(always)]
     fn max(self, other: Self) -> Self {
         RealField::max(self, other)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        ComplexField::sqrt(self)
     }
 }
 
@@ -238,6 +250,10 @@ impl<const W: usize> Lane<f64> for F64Lanes<W> {
         super::sincos::sin_cos_lanes(self)
     }
     #[inline(always)]
+    fn exp(self) -> Self {
+        super::exp::exp_lanes(self)
+    }
+    #[inline(always)]
     fn map(self, f: impl Fn(f64) -> f64) -> Self {
         let mut out = self.0;
         for v in &mut out {
@@ -284,6 +300,10 @@ impl<const W: usize> Lane<f64> for F64Lanes<W> {
     #[inline(always)]
     fn max(self, other: Self) -> Self {
         self.zip(other, <f64 as RealField>::max)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        self.map(<f64 as ComplexField>::sqrt)
     }
 }
 

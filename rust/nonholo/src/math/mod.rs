@@ -3,11 +3,15 @@
 //! Nothing else in the crate imports nalgebra directly; moving to another linear-algebra
 //! version touches this file only.
 
+mod exp;
 mod lanes;
+mod rng;
 mod sincos;
 
+pub use exp::exp_f64;
 pub use lanes::{F64Lanes, Lane, LaneMask, Mask};
 pub use nalgebra::{RealField, SMatrix, SVector};
+pub use rng::SplitMix64;
 pub use sincos::sin_cos_f64;
 
 /// The scalar type every model and controller is generic over (`f32` or `f64`).
@@ -21,6 +25,10 @@ pub trait Real: RealField + Copy + Default {
     /// `(sin x, cos x)`; for `f64` the fast kernel [`sin_cos_f64`] (≤ 2 ulp), otherwise the
     /// platform function. Every law in the crate uses this.
     fn sincos(self) -> (Self, Self);
+    /// `eˣ`; for `f64` the kernel [`exp_f64`] (≤ 1 ulp, the same bits in lanes), otherwise the
+    /// platform function. The lane-generic laws ([`Lane::exp`]) use this; the older scalar laws
+    /// call the platform `exp` through [`RealField`].
+    fn exp_fast(self) -> Self;
 }
 
 impl Real for f64 {
@@ -40,6 +48,10 @@ impl Real for f64 {
     fn sincos(self) -> (Self, Self) {
         sin_cos_f64(self)
     }
+    #[inline(always)]
+    fn exp_fast(self) -> Self {
+        exp_f64(self)
+    }
 }
 
 impl Real for f32 {
@@ -58,6 +70,46 @@ impl Real for f32 {
     #[inline(always)]
     fn sincos(self) -> (Self, Self) {
         nalgebra::ComplexField::sin_cos(self)
+    }
+    #[inline(always)]
+    fn exp_fast(self) -> Self {
+        nalgebra::ComplexField::exp(self)
+    }
+}
+
+/// `0` (a serde default).
+#[cfg(feature = "serde")]
+pub(crate) fn zero<T: Real>() -> T {
+    T::zero()
+}
+
+/// `[0, 0]` (a serde default).
+#[cfg(feature = "serde")]
+pub(crate) fn zero2<T: Real>() -> Vector2<T> {
+    Vector2::zeros()
+}
+
+/// `1.0` (a serde default).
+#[cfg(feature = "serde")]
+pub(crate) fn one_f64() -> f64 {
+    1.0
+}
+
+/// A [`Vector2`] as the array `[x, y]` in serialized data.
+#[cfg(feature = "serde")]
+pub(crate) mod serde_vec2 {
+    use super::{Real, Vector2};
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub(crate) fn serialize<T: Real + Serialize, S: Serializer>(v: &Vector2<T>, s: S) -> Result<S::Ok, S::Error> {
+        [v[0], v[1]].serialize(s)
+    }
+
+    pub(crate) fn deserialize<'de, T: Real + Deserialize<'de>, D: Deserializer<'de>>(
+        d: D,
+    ) -> Result<Vector2<T>, D::Error> {
+        let [x, y] = <[T; 2]>::deserialize(d)?;
+        Ok(Vector2::new(x, y))
     }
 }
 

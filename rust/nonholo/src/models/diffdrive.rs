@@ -22,6 +22,8 @@ use crate::models::{Dynamics, Linearize, ModelInfo, SaturateLanes, Unicycle, Uni
 /// assert!((back - Vector2::new(0.3, 1.0)).norm() < 1e-12);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
 pub struct DiffDrive<T> {
     /// Wheel radius `r_w` [m].
     pub wheel_radius: T,

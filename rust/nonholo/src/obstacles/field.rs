@@ -13,6 +13,8 @@ use crate::math::Vector2;
 
 /// One obstacle: a shape and how it moves.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Obstacle {
     /// Geometry in the obstacle's frame.
     pub shape: Shape,

@@ -19,12 +19,15 @@ pub struct Pose {
 /// The motion law of an obstacle. Every variant is a pure function of `t`; the orientation is
 /// constant (`angle`).
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields))]
 pub enum Motion {
     /// Fixed at `position`.
     Static {
         /// Position [m].
         position: [f64; 2],
         /// Orientation [rad].
+        #[cfg_attr(feature = "serde", serde(default))]
         angle: f64,
     },
     /// `p(t) = origin + velocity · (t − t0)`.
@@ -34,8 +37,10 @@ pub enum Motion {
         /// Velocity [m/s].
         velocity: [f64; 2],
         /// Time at which the obstacle is at `origin` [s].
+        #[cfg_attr(feature = "serde", serde(default))]
         t0: f64,
         /// Orientation [rad].
+        #[cfg_attr(feature = "serde", serde(default))]
         angle: f64,
     },
     /// Piecewise-linear through `positions` at strictly increasing `times`; before the first
@@ -48,8 +53,10 @@ pub enum Motion {
         /// Positions at the knots [m].
         positions: Vec<[f64; 2]>,
         /// Repeat forever.
+        #[cfg_attr(feature = "serde", serde(default))]
         looping: bool,
         /// Orientation [rad].
+        #[cfg_attr(feature = "serde", serde(default))]
         angle: f64,
     },
     /// Uniform circular motion `p(t) = center + radius·[cos(ωt + φ), sin(ωt + φ)]`.
@@ -61,8 +68,10 @@ pub enum Motion {
         /// Angular rate [rad/s].
         omega: f64,
         /// Phase at `t = 0` [rad].
+        #[cfg_attr(feature = "serde", serde(default))]
         phase: f64,
         /// Orientation [rad].
+        #[cfg_attr(feature = "serde", serde(default))]
         angle: f64,
     },
     /// Harmonic oscillation `p(t) = center + amplitude · sin(ωt + φ)` (amplitude is a vector).
@@ -74,8 +83,10 @@ pub enum Motion {
         /// Angular frequency [rad/s].
         omega: f64,
         /// Phase at `t = 0` [rad].
+        #[cfg_attr(feature = "serde", serde(default))]
         phase: f64,
         /// Orientation [rad].
+        #[cfg_attr(feature = "serde", serde(default))]
         angle: f64,
     },
     /// Moves along a reference trajectory with a time map: `p(t) = r(time_offset +
@@ -85,12 +96,16 @@ pub enum Motion {
         /// The path (boxed: a waypoint reference is large).
         reference: Box<AnyReference<f64>>,
         /// Reference time at `t = 0` [s].
+        #[cfg_attr(feature = "serde", serde(default))]
         time_offset: f64,
         /// Reference seconds per second (negative: backwards).
+        #[cfg_attr(feature = "serde", serde(default = "crate::math::one_f64"))]
         time_scale: f64,
         /// Constant offset added to the reference position [m].
+        #[cfg_attr(feature = "serde", serde(default))]
         offset: [f64; 2],
         /// Orientation [rad].
+        #[cfg_attr(feature = "serde", serde(default))]
         angle: f64,
     },
 }

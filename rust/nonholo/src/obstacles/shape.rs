@@ -12,6 +12,8 @@ use crate::error::{check_finite, check_positive, Error, Result};
 
 /// The geometry of an obstacle, in its own frame (centred at the origin, angle 0).
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields))]
 pub enum Shape {
     /// A disc of `radius` [m].
     Circle {
@@ -25,6 +27,7 @@ pub enum Shape {
     },
     /// A convex polygon; vertices in either orientation (stored counter-clockwise).
     /// Non-convex outlines are refused: decompose them into convex parts.
+    #[cfg_attr(feature = "serde", serde(rename = "polygon"))]
     ConvexPolygon {
         /// Vertices [m], at least 3, convex, no three consecutive collinear.
         vertices: Vec<[f64; 2]>,

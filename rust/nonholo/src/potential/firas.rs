@@ -2,7 +2,7 @@
 
 use super::{centre_distance, check_non_negative};
 use crate::error::{check_positive, Error, Result};
-use crate::math::{Real, Vector2};
+use crate::math::{Lane, Real, Vector2};
 #[cfg(feature = "alloc")]
 use crate::obstacles::ObstacleField;
 
@@ -29,6 +29,8 @@ use crate::obstacles::ObstacleField;
 /// assert!((firas.potential(0.5) - 0.25).abs() < 1e-15); // ½·0.5·(2 − 1)²
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
 pub struct Firas<T> {
     /// Gain `η` (`>= 0`). Default 0.5 (the value of spec `mpc-apf.md` §5.1, NEW here).
     pub eta: T,
@@ -74,11 +76,17 @@ impl<T: Real> Firas<T> {
     /// The force magnitude `−U'(ρ) = η(1/ρ* − 1/ρ₀)/ρ*²` (0 beyond `ρ₀`).
     #[inline]
     pub fn magnitude(&self, rho: T) -> T {
-        let rho = rho.max(self.rho_min);
-        if rho > self.rho0 {
-            return T::zero();
-        }
-        self.eta * (T::one() / rho - T::one() / self.rho0) / (rho * rho)
+        self.magnitude_lanes(rho)
+    }
+
+    /// [`Firas::magnitude`] per lane (the one definition; branch-free: the value beyond `ρ₀`
+    /// is computed and discarded).
+    #[inline(always)]
+    pub fn magnitude_lanes<L: Lane<T>>(&self, rho: L) -> L {
+        let rho = rho.max(L::splat(self.rho_min));
+        let (one, rho0) = (L::splat(T::one()), L::splat(self.rho0));
+        let m = L::splat(self.eta) * (one / rho - one / rho0) / (rho * rho);
+        L::select(rho.gt(rho0), L::splat(T::zero()), m)
     }
 
     /// The force `F = −U'(ρ) n` for clearance `ρ` and unit outward normal `n`, e.g.

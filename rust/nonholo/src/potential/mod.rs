@@ -8,7 +8,9 @@
 //!   its test (spec `mpc-apf.md` §4, §5.1);
 //! - [`AttractiveWell`]: the parabolic well, the total force and the steering direction
 //!   (spec `mpc-apf.md` §5.2–§5.3);
-//! - [`virtual_goal`]: the virtual goal of an avoidance episode (spec `mpc-apf.md` §6).
+//! - [`virtual_goal`]: the virtual goal of an avoidance episode (spec `mpc-apf.md` §6);
+//! - [`Potential`]: tanh or FIRAS as one closed set, lane-generic (the planar FL + APF law and
+//!   its batch kernel).
 //!
 //! The settings are plain structs with documented defaults and a `validate()`; the formulas
 //! assume validated settings. Per-obstacle formulas are generic over [`Real`]
@@ -21,12 +23,14 @@
 mod attractive;
 mod ellipse;
 mod firas;
+mod repulsion;
 mod tanh;
 mod virtual_goal;
 
 pub use attractive::{steering_direction, total_force, total_potential, AttractiveWell};
 pub use ellipse::{ellipse_distance, ellipse_matrix, EllipseRepulsion};
 pub use firas::Firas;
+pub use repulsion::Potential;
 pub use tanh::{modified_error, TanhRepulsion, TANH_CUTOFF_FRACTION};
 pub use virtual_goal::{pass_side, virtual_goal, VirtualGoalSettings};
 

@@ -2,7 +2,7 @@
 
 use super::{centre_distance, check_non_negative};
 use crate::error::{check_positive, Result};
-use crate::math::{Matrix2, Real, Vector2};
+use crate::math::{Lane, Matrix2, Real, Vector2};
 #[cfg(feature = "alloc")]
 use crate::obstacles::ObstacleField;
 
@@ -45,6 +45,8 @@ pub const TANH_CUTOFF_FRACTION: f64 = 1e-12;
 /// assert!((f - Vector2::new(2.0, 0.0)).norm() < 1e-15);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
 pub struct TanhRepulsion<T> {
     /// Gain `η` [m] (`>= 0`): the largest force, reached deep inside. Default 4.0 m
     /// (spec `spherical.md` §9, RECONSTRUCTED).
@@ -94,6 +96,19 @@ impl<T: Real> TanhRepulsion<T> {
     #[inline]
     pub fn gain(&self, s: T) -> T {
         logistic_neg(T::c(2.0) * self.sigma * s)
+    }
+
+    /// [`TanhRepulsion::gain`] per lane with the crate's exponential kernel
+    /// ([`Lane::exp`], [`crate::math::exp_f64`]): the same function to within 1 ulp of the
+    /// exponential, branch-free (`e = e^{−|x|}`, `g = e/(1 + e)` for `x ≥ 0`, `1/(1 + e)`
+    /// otherwise, `x = 2σs`). The lane-generic laws use it; [`TanhRepulsion::gain`] (platform
+    /// `exp`) keeps the spherical laws' published numbers.
+    #[inline(always)]
+    pub fn gain_lanes<L: Lane<T>>(&self, s: L) -> L {
+        let x = L::splat(T::c(2.0) * self.sigma) * s;
+        let e = (L::splat(T::zero()) - x.abs()).exp();
+        let one = L::splat(T::one());
+        L::select(x.lt(L::splat(T::zero())), one / (one + e), e / (one + e))
     }
 
     /// The potential `Φ(s) = η/(2σ) ln(1 + e^{−2σs})` whose negative derivative is `η g(s)`.

@@ -17,14 +17,19 @@ use crate::reference::{RefSample, Reference};
 /// assert!((s.speed() - 0.45).abs() < 1e-12);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Circle<T> {
     /// Radius `ρ` [m], > 0.
     pub radius: T,
     /// Angular rate `Ω` [rad/s] (sign = direction).
     pub omega: T,
     /// Centre `c` [m].
+    #[cfg_attr(feature = "serde", serde(with = "crate::math::serde_vec2", default = "crate::math::zero2"))]
     pub center: Vector2<T>,
     /// Phase `φ₀` at `t = 0` [rad].
+    #[cfg_attr(feature = "serde", serde(default = "crate::math::zero"))]
     pub phase: T,
 }
 

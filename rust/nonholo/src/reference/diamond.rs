@@ -6,6 +6,8 @@ use crate::reference::{RefSample, Reference};
 
 /// How a [`Diamond`] is timed along its four edges.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum DiamondTiming {
     /// Spec Eq. 52: with $\phi = \omega t$,
     ///
@@ -51,14 +53,19 @@ pub enum DiamondTiming {
 /// assert!((s.speed() - 2f64.sqrt() * 10.0 * w).abs() < 1e-12);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Diamond<T> {
     /// Half-diagonal `a` \[m\] (centre-to-vertex distance), > 0.
     pub a: T,
     /// Lap rate `ω` \[rad/s\], ≠ 0 (sign = direction).
     pub omega: T,
     /// Centre `c` \[m\].
+    #[cfg_attr(feature = "serde", serde(with = "crate::math::serde_vec2", default = "crate::math::zero2"))]
     pub center: Vector2<T>,
     /// Timing along the edges.
+    #[cfg_attr(feature = "serde", serde(default))]
     pub timing: DiamondTiming,
 }
 

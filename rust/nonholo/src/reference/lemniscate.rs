@@ -28,12 +28,16 @@ use crate::reference::{RefSample, Reference};
 /// assert!((tip - Vector2::new(3.0, 0.0)).norm() < 1e-12);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Lemniscate<T> {
     /// Half-width `a` \[m\] (centre to lobe tip), > 0.
     pub a: T,
     /// Rate `Ω` \[rad/s\], ≠ 0 (sign = direction).
     pub omega: T,
     /// Centre (the crossing point) \[m\].
+    #[cfg_attr(feature = "serde", serde(with = "crate::math::serde_vec2", default = "crate::math::zero2"))]
     pub center: Vector2<T>,
 }
 

@@ -70,6 +70,8 @@ impl<T: Real, R: Reference<T> + ?Sized> Reference<T> for &R {
 /// Any built-in reference, as one enum (dispatch once per call in the batch kernels and the
 /// bindings, no allocation).
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "snake_case", bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
 pub enum AnyReference<T> {
     /// See [`Circle`].
     Circle(Circle<T>),

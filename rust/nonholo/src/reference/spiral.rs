@@ -30,6 +30,9 @@ use crate::reference::{RefSample, Reference};
 /// assert!((s.radius(12.0) - 2.8).abs() < 1e-12);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Spiral<T> {
     /// Initial radius `r₀` \[m\], ≥ 0.
     pub r0: T,
@@ -38,6 +41,7 @@ pub struct Spiral<T> {
     /// Angular rate `ω` \[rad/s\] (sign = direction; 0 gives a straight radial line).
     pub omega: T,
     /// Centre \[m\].
+    #[cfg_attr(feature = "serde", serde(with = "crate::math::serde_vec2", default = "crate::math::zero2"))]
     pub center: Vector2<T>,
 }
 

@@ -205,6 +205,50 @@ impl<T: Real> Waypoints<T> {
     }
 }
 
+/// Serialized as its parameters `{ points, times, smooth }` (`smooth` defaults to `true`); the
+/// spline is rebuilt, and the parameters validated, when deserializing.
+#[cfg(feature = "serde")]
+mod serde_impl {
+    use alloc::vec::Vec;
+
+    use serde::{de::Error as _, Deserialize, Deserializer, Serialize, Serializer};
+
+    use super::Waypoints;
+    use crate::math::Real;
+
+    #[derive(Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Params<T> {
+        points: Vec<[T; 2]>,
+        times: Vec<T>,
+        #[serde(default = "smooth")]
+        smooth: bool,
+    }
+
+    fn smooth() -> bool {
+        true
+    }
+
+    impl<T: Real + Serialize> Serialize for Waypoints<T> {
+        fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            let n = self.len;
+            Params {
+                points: self.points[..n].iter().map(|p| [p[0], p[1]]).collect(),
+                times: self.times[..n].to_vec(),
+                smooth: self.smooth,
+            }
+            .serialize(s)
+        }
+    }
+
+    impl<'de, T: Real + Deserialize<'de>> Deserialize<'de> for Waypoints<T> {
+        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+            let p = Params::<T>::deserialize(d)?;
+            Waypoints::new(&p.points, &p.times, p.smooth).map_err(D::Error::custom)
+        }
+    }
+}
+
 impl<T: Real> Reference<T> for Waypoints<T> {
     fn sample(&self, t: T) -> RefSample<T> {
         let n = self.len;

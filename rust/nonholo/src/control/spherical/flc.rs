@@ -12,6 +12,8 @@ use crate::reference::Reference;
 
 /// How [`SphericalFl`] feeds back the modified error when an obstacle term is attached.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum ObstacleFeedback {
     /// `k tanh(ē)` (Eq. 47, RECONSTRUCTED from the paper's `x·tanh x > 0` remark; default).
     #[default]
@@ -22,6 +24,8 @@ pub enum ObstacleFeedback {
 
 /// Settings of [`SphericalFl`] (spec §3.2, §9).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
 pub struct SphericalFlSettings<T> {
     /// Per-axis gains `[k₁, k₂]` \[1/s\] of `ė + k e = 0` (> 0). Default `[2, 2]`
     /// (RECONSTRUCTED; 2.0 survives in Table 2). With `k = 1/h` the law equals
@@ -157,6 +161,11 @@ impl<T: Real> Controller<T, 5, 2> for SphericalFl<T> {
 
     fn reset(&mut self) {
         self.last_mode = 0;
+    }
+
+    /// The law is a function of the context; the remembered mode is only reported.
+    fn is_memoryless(&self) -> bool {
+        true
     }
 
     /// 0: no obstacle force; 1: the repulsive field is active (`|F| > 1e-3`).

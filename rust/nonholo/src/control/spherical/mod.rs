@@ -187,6 +187,8 @@ impl<T: Real> LevelLaw<T> {
 
 /// Which point of the robot a law drives onto the reference.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "snake_case", bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
 pub enum TrackingPoint<T> {
     /// The shell's centre `p = [x, y]` tracks `r` (the paper's position-only laws, spec §3;
     /// default). For Model L the heading and lean are then internal dynamics with the neutrally
@@ -233,15 +235,37 @@ pub enum TrackingPoint<T> {
     /// centre leaves the reference briefly (≤ 0.28 m on the §6 diamond).
     LeanAware {
         /// `ℓ` \[m\], > 0.
+        #[cfg_attr(feature = "serde", serde(default = "lean::lookahead"))]
         lookahead: T,
         /// Half-width `T_w` \[s\] (> 0) of the central-chord estimate of the reference direction
         /// (anticipates corners by `T_w`).
+        #[cfg_attr(feature = "serde", serde(default = "lean::window"))]
         window: T,
         /// Half-angle `α_max` \[rad\] of the forward cone the demand is limited to, in `(0, π/2)`.
+        #[cfg_attr(feature = "serde", serde(default = "lean::max_angle"))]
         max_angle: T,
         /// `v_f` \[m/s\], > 0: below this estimated reference speed the shift shrinks to 0.
+        #[cfg_attr(feature = "serde", serde(default = "lean::speed_floor"))]
         speed_floor: T,
     },
+}
+
+/// The defaults of [`TrackingPoint::lean_aware`], one function per field (also the defaults of
+/// an omitted field in a serialized `lean_aware` point).
+mod lean {
+    use crate::math::Real;
+    pub(super) fn lookahead<T: Real>() -> T {
+        T::c(0.15)
+    }
+    pub(super) fn window<T: Real>() -> T {
+        T::c(1.0)
+    }
+    pub(super) fn max_angle<T: Real>() -> T {
+        T::c(60f64.to_radians())
+    }
+    pub(super) fn speed_floor<T: Real>() -> T {
+        T::c(0.01)
+    }
 }
 
 impl<T: Real> TrackingPoint<T> {
@@ -251,10 +275,10 @@ impl<T: Real> TrackingPoint<T> {
     /// `α_max = 60°`, `v_f = 0.01 m/s`.
     pub fn lean_aware() -> Self {
         Self::LeanAware {
-            lookahead: T::c(0.15),
-            window: T::c(1.0),
-            max_angle: T::c(60f64.to_radians()),
-            speed_floor: T::c(0.01),
+            lookahead: lean::lookahead(),
+            window: lean::window(),
+            max_angle: lean::max_angle(),
+            speed_floor: lean::speed_floor(),
         }
     }
 
@@ -557,6 +581,10 @@ impl<T: Real> Controller<T, 5, 2> for SphericalLaw<T> {
             Self::Taylor(l) => Controller::mode(l),
             Self::Fl(l) => Controller::mode(l),
         }
+    }
+
+    fn is_memoryless(&self) -> bool {
+        true
     }
 }
 

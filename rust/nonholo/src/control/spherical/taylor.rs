@@ -12,6 +12,8 @@ use crate::reference::Reference;
 
 /// Settings of [`TaylorPredictive`] (spec §3.1, §9).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
 pub struct TaylorSettings<T> {
     /// Prediction horizon `h` \[s\] (> 0). Default 0.5 s (RECONSTRUCTED). Without input
     /// weight the closed loop is `ė = −e/h`.
@@ -206,6 +208,11 @@ impl<T: Real> Controller<T, 5, 2> for TaylorPredictive<T> {
 
     fn reset(&mut self) {
         self.last_mode = 0;
+    }
+
+    /// The law is a function of the context; the remembered mode is only reported.
+    fn is_memoryless(&self) -> bool {
+        true
     }
 
     /// 0: no obstacle force; 1: the repulsive field is active (`|F| > 1e-3`).

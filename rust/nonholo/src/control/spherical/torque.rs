@@ -9,6 +9,8 @@ use crate::reference::{RefSample, Reference};
 
 /// Settings of [`TorqueCascade`] (spec §4, §9).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
 pub struct TorqueSettings<T> {
     /// Kinetic gains `K = diag(k_β, k_φ)` \[1/s\] (> 0). Default `[10, 10]` (RECONSTRUCTED).
     pub gains: [T; 2],
@@ -373,6 +375,12 @@ impl<T: Real, K: KinematicLaw<T>> Controller<T, 7, 2> for TorqueCascade<K, T> {
     fn reset(&mut self) {
         self.last = CascadeRecord::default();
         self.last_mode = 0;
+    }
+
+    /// The torque is a function of the context (kinematic laws evaluate through `&self`); the
+    /// last record is only reported.
+    fn is_memoryless(&self) -> bool {
+        true
     }
 
     /// 0: no obstacle force; 1: the repulsive field is active (`|F| > 1e-3`).

@@ -28,6 +28,8 @@ pub const VALID_LEAN_MARGIN: f64 = 0.05;
 
 /// Which plant model the robot follows (spec `spherical.md` §1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum SphericalModel {
     /// Model O, "level platform / omnidirectional" (§2.2, default): the pendulum's platform stays
     /// level with constant heading `ψ₀`, `G` is a constant rotation times `R`, and every paper

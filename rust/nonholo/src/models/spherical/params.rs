@@ -8,6 +8,8 @@ use crate::potential::check_non_negative;
 /// are the spec's §9 values; only `shell_inertia` (0.014) survives in the paper's Table 2, the
 /// rest are RECONSTRUCTED.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
 pub struct SphericalParams<T> {
     /// Shell radius `R` \[m\] (> 0). Default 0.15 m.
     pub radius: T,
