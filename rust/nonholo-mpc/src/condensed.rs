@@ -15,7 +15,8 @@ pub const NX: usize = 3;
 pub const NU: usize = 2;
 
 /// Weights, horizon and input box of the MPC problem (§9.1).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct MpcWeights {
     /// Horizon `N` (prediction = control horizon). Default 10 (spec).
     pub horizon: usize,

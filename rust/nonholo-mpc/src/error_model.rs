@@ -3,6 +3,7 @@
 
 use crate::linalg::{DMatrix, SMatrix, Vector2, Vector3};
 use nonholo::math::{sin_cos_f64, wrap_angle};
+use nonholo::models::UnicycleBounds;
 
 /// Tracking error in the robot frame (§8.1, Kanayama 1990):
 ///
@@ -48,13 +49,37 @@ pub fn linearization(v_r: f64, w_r: f64) -> (SMatrix<f64, 3, 3>, SMatrix<f64, 3,
 }
 
 /// How the continuous model is discretised (§8.5).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum Discretization {
     /// `A = I + T A_c`, `B = T B_c` (the spec's default, as in Klančar & Škrjanc 2007).
     #[default]
+    #[serde(rename = "euler")]
     Euler,
     /// Exact zero-order hold: `[A B] ` from `exp([[A_c, B_c], [0, 0]] T)` (option of §8.5).
+    #[serde(rename = "zoh")]
     ZeroOrderHold,
+}
+
+/// The box on the auxiliary inputs that keeps the physical inputs within `limits` at the
+/// operating point `(v_r, ω_r)` (spec `mpc-apf.md` §9.1, with `cos e₃ ≈ 1`):
+///
+/// $$\underline u = (v_r - v_{max},\ \omega_r - \omega_{max}),\qquad
+///   \overline u = (v_r - v_{min},\ \omega_r + \omega_{max}).$$
+///
+/// The one mapping of the crate (the online MPC's [`crate::online::InputBounds::FromLimits`],
+/// the explicit builder's operating points, the MPC + APF supervisor's defaults).
+///
+/// ```
+/// use nonholo::models::UnicycleBounds;
+/// let limits = UnicycleBounds { v_min: 0.0, v_max: 0.6, omega_max: 1.2 };
+/// let (lo, hi) = nonholo_mpc::error_model::aux_bounds(&limits, 0.45, -0.3);
+/// assert!((lo[0] + 0.15).abs() < 1e-15 && (hi[1] - 0.9).abs() < 1e-15);
+/// ```
+pub fn aux_bounds(limits: &UnicycleBounds<f64>, v_r: f64, omega_r: f64) -> ([f64; 2], [f64; 2]) {
+    (
+        [v_r - limits.v_max, omega_r - limits.omega_max],
+        [v_r - limits.v_min, omega_r + limits.omega_max],
+    )
 }
 
 /// The discrete model `e_{k+1} = A e_k + B u_k` for period `period` (§8.5).

@@ -10,7 +10,7 @@
 //! [`Controller`]: nonholo::control::Controller
 
 use crate::condensed::{MpcWeights, NU, NX};
-use crate::error_model::{discretize, tracking_error, Discretization};
+use crate::error_model::{aux_bounds, discretize, tracking_error, Discretization};
 use crate::polish::{PolishOutcome, Polisher, Row};
 use crate::prediction::{Prediction, StageModel};
 use crate::qp::{standard_qp, ClarabelQp, Formulation, QpStatus, SolverOptions, StandardQp};
@@ -22,7 +22,8 @@ use nonholo::reference::{RefSample, Reference};
 use std::time::Instant;
 
 /// Which `(v_r, ω_r)` the prediction model is linearised about (§8.4, §11.3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Linearization {
     /// One model from [`MpcSettings::nominal`], never changed (the spec's circle, §8.5; the
     /// explicit law of §10 is built for exactly this QP).
@@ -36,7 +37,8 @@ pub enum Linearization {
 }
 
 /// Where the box on the auxiliary inputs comes from (§9.1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum InputBounds {
     /// The constant box `weights.u_min … weights.u_max` (spec default `(−0.15, −1.5) … (0.45, 0.9)`,
     /// the physical limits mapped at `v_r = 0.45`, `ω_r = −0.3`, `cos e₃ ≈ 1`).
@@ -51,9 +53,12 @@ pub enum InputBounds {
 /// Settings of [`LinearMpc`]. `Default` is the spec's problem (§9.1, §13): `N = 10`, `T = 0.02`,
 /// Euler, `Q = diag(1, 1, 0.5)`, `R = I`, `P = diag(20, 100, 15)`, box `(−0.15, −1.5) … (0.45, 0.9)`,
 /// `v ∈ [0, 0.6]`, `|ω| ≤ 1.2`, no `Δu` bound, polish and hot start on.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct MpcSettings {
-    /// Horizon, weights and the constant input box.
+    /// Horizon, weights and the constant input box (flat in serialized data: `horizon`, `q`,
+    /// `r`, `p`, `u_min`, `u_max`).
+    #[serde(flatten)]
     pub weights: MpcWeights,
     /// Sampling period `T` \[s\] of the model (the controller should be called every `T`).
     pub period: f64,
@@ -691,9 +696,7 @@ fn fill_rhs(settings: &MpcSettings, bound_refs: &[[f64; 2]], u_prev: Option<[f64
     for (k, r) in bound_refs.iter().enumerate() {
         let (lo, hi) = match settings.input_bounds {
             InputBounds::Fixed => (settings.weights.u_min, settings.weights.u_max),
-            InputBounds::FromLimits => {
-                ([r[0] - lim.v_max, r[1] - lim.omega_max], [r[0] - lim.v_min, r[1] + lim.omega_max])
-            }
+            InputBounds::FromLimits => aux_bounds(lim, r[0], r[1]),
         };
         for i in 0..NU {
             w[NU * k + i] = hi[i];

@@ -26,7 +26,8 @@ use nonholo::error::{Error, Result};
 /// Measured (`benches/benches/mpc.rs`, clarabel 0.11, one step incl. polish): condensed is faster
 /// up to `N ≈ 15` (≈ 1.3× at the spec's `N = 10`), sparse beyond (1.7–2.3× at `N = 30`); see
 /// [`Formulation::fastest_for`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Formulation {
     /// Inputs only (`2N` variables, dense `H`, §9.2). The default (faster at the spec's `N = 10`).
     #[default]

@@ -9,9 +9,11 @@ use nonholo_mpc::condensed::CondensedQp;
 use nonholo_mpc::error_model::Discretization;
 use nonholo_mpc::explicit::{
     build, build_schedule, BuildOutput, BuildSettings, ExactBoxQp, ExplicitMpcLaw, ExplicitProblem,
-    InputLimits, LawIoError, Progress,
+    LawIoError, Progress,
 };
 use nonholo_mpc::linalg::DVector;
+use nonholo_mpc::online::MpcSettings;
+use nonholo::models::UnicycleBounds;
 use std::sync::OnceLock;
 
 /// SplitMix64 uniforms (seeded).
@@ -342,7 +344,7 @@ fn a_change_in_the_problem_data_changes_the_hash() {
     assert_eq!(h0, ExplicitProblem::default().hash());
     let mut variants = vec![
         ExplicitProblem { v_r: 0.4500000001, ..base.clone() },
-        ExplicitProblem { w_r: -0.31, ..base.clone() },
+        ExplicitProblem { omega_r: -0.31, ..base.clone() },
         ExplicitProblem { period: 0.05, ..base.clone() },
         ExplicitProblem { discretization: Discretization::ZeroOrderHold, ..base.clone() },
         ExplicitProblem { box_hi: [1.5, 1.5, 1.5], ..base.clone() },
@@ -413,8 +415,8 @@ fn a_scheduling_grid_of_laws_matches_each_nodes_exact_qp_and_falls_back_off_grid
     // §11.3 / §15 item 13: v_r ∈ {0.3, 0.45}, ω_r ∈ {−0.3, 0}; the bounds follow each node.
     let grid = SchedulingGrid::new(0.3, 0.15, 2, -0.3, 0.3, 2).unwrap();
     let template = ExplicitProblem::default();
-    let limits = InputLimits::default();
-    let (lb, ub) = limits.aux_bounds(0.45, -0.3);
+    let limits = MpcSettings::default().limits;
+    let (lb, ub) = nonholo_mpc::error_model::aux_bounds(&limits, 0.45, -0.3);
     assert!((0..2).all(|i| (lb[i] - template.weights.u_min[i]).abs() < 1e-15
         && (ub[i] - template.weights.u_max[i]).abs() < 1e-15));
     let mut nodes_seen = std::collections::BTreeSet::new();
@@ -457,7 +459,7 @@ fn heavier_spec_variants_reproduce_their_region_counts() {
     // §10.3: ω_max = 0.6 on the box [±1, ±1, ±1.5] gives 1357 regions [PROTO].
     let small_box =
         ExplicitProblem { box_lo: [-1.0, -1.0, -1.5], box_hi: [1.0, 1.0, 1.5], ..ExplicitProblem::default() };
-    let limits = InputLimits { w_max: 0.6, ..InputLimits::default() };
+    let limits = UnicycleBounds { omega_max: 0.6, ..MpcSettings::default().limits };
     let p = small_box.at_operating_point(0.45, -0.3, &limits);
     let out = build(&p, &BuildSettings::default(), |_| {}).unwrap();
     assert_eq!(out.law.regions.len(), 1357);

@@ -49,10 +49,10 @@ impl Rng {
 /// The continuous PWA law `u₀ = sat(x₀) = clamp(x₀, −½, ½)`, `u₁ = 2x₁ + x₂ + c` on the box
 /// `[−1, 1]³`, as three slabs in x₀ (region order 0: x₀ ≤ −½, 1: middle, 2: x₀ ≥ ½);
 /// `with_hole` drops the middle slab.
-fn slab_law(v_r: f64, w_r: f64, c: f64, with_hole: bool) -> Vec<u8> {
+fn slab_law(v_r: f64, omega_r: f64, c: f64, with_hole: bool) -> Vec<u8> {
     let header = EncodeHeader {
         v_r,
-        w_r,
+        omega_r,
         period: 0.02,
         horizon: 10,
         zoh: false,
@@ -295,7 +295,7 @@ fn the_grid_picks_the_nearest_node_within_radius_one_or_reports_off_grid() {
     let grid = SchedulingGrid::new(0.1, 0.1, 6, -1.0, 0.1, 21).unwrap();
     assert_eq!(grid.n_nodes(), 126);
     let node = grid.locate(0.45 - 0.049, -0.3).unwrap();
-    assert!((node.v_r - 0.4).abs() < 1e-12 && (node.w_r + 0.3).abs() < 1e-12);
+    assert!((node.v_r - 0.4).abs() < 1e-12 && (node.omega_r + 0.3).abs() < 1e-12);
     // Brute force over all nodes.
     let mut rng = Rng(9);
     let (mut on, mut off) = (0, 0);

@@ -95,8 +95,9 @@ pub struct LawMeta {
     pub version: u32,
     /// `v_r`.
     pub v_r: f64,
-    /// `ω_r`.
-    pub w_r: f64,
+    /// `ω_r` (`"w_r"` in the file).
+    #[serde(rename = "w_r")]
+    pub omega_r: f64,
     /// Sampling period `T`.
     #[serde(rename = "T")]
     pub period: f64,
@@ -149,7 +150,7 @@ impl LawMeta {
         };
         Ok(ExplicitProblem {
             v_r: self.v_r,
-            w_r: self.w_r,
+            omega_r: self.omega_r,
             period: self.period,
             discretization,
             weights: MpcWeights {
@@ -315,7 +316,7 @@ impl ExplicitMpcLaw {
             format: "nonholo-explicit-mpc".into(),
             version: 1,
             v_r: problem.v_r,
-            w_r: problem.w_r,
+            omega_r: problem.omega_r,
             period: problem.period,
             horizon: w.horizon,
             disc: match problem.discretization {
@@ -441,7 +442,7 @@ impl ExplicitMpcLaw {
     pub fn to_binary(&self) -> Result<Vec<u8>, LawIoError> {
         let header = EncodeHeader {
             v_r: self.meta.v_r,
-            w_r: self.meta.w_r,
+            omega_r: self.meta.omega_r,
             period: self.meta.period,
             horizon: self.meta.horizon as u32,
             zoh: self.meta.disc == "zoh",
@@ -496,6 +497,6 @@ impl PiecewiseAffineLaw<NX, NU> for ExplicitMpcLaw {
 
 impl OperatingPoint for ExplicitMpcLaw {
     fn operating_point(&self) -> (f64, f64) {
-        (self.meta.v_r, self.meta.w_r)
+        (self.meta.v_r, self.meta.omega_r)
     }
 }

@@ -33,7 +33,8 @@ pub use oracle::{BoxQpSolution, ExactBoxQp, QpError};
 pub use region::{HalfSpace, ParamBox, RowTag};
 
 use crate::condensed::{CondensedError, CondensedQp, MpcWeights, NU, NX};
-use crate::error_model::{discretize, Discretization};
+use crate::error_model::{aux_bounds, discretize, Discretization};
+use nonholo::models::UnicycleBounds;
 use crate::linalg::SMatrix;
 use region::{affine_law, chebyshev_ball, facet_ball, region_rows, remove_redundant};
 use serde::{Deserialize, Serialize};
@@ -47,7 +48,7 @@ pub struct ExplicitProblem {
     /// Reference linear velocity `v_r` (m/s). Default 0.45.
     pub v_r: f64,
     /// Reference angular velocity `ω_r` (rad/s). Default −0.3.
-    pub w_r: f64,
+    pub omega_r: f64,
     /// Sampling period `T` (s). Default 0.02.
     pub period: f64,
     /// Discretisation of the error model (§8.5). Default Euler.
@@ -65,7 +66,7 @@ impl Default for ExplicitProblem {
         let h = core::f64::consts::FRAC_PI_2;
         Self {
             v_r: 0.45,
-            w_r: -0.3,
+            omega_r: -0.3,
             period: 0.02,
             discretization: Discretization::Euler,
             weights: MpcWeights::default(),
@@ -86,8 +87,8 @@ impl ExplicitProblem {
         if !self.v_r.is_finite() {
             return bad("v_r", "must be finite");
         }
-        if !self.w_r.is_finite() {
-            return bad("w_r", "must be finite");
+        if !self.omega_r.is_finite() {
+            return bad("omega_r", "must be finite");
         }
         if !(self.period.is_finite() && self.period > 0.0) {
             return bad("period", "must be finite and > 0");
@@ -103,7 +104,7 @@ impl ExplicitProblem {
 
     /// The discrete model `(A, B)` (§8.5).
     pub fn model(&self) -> (SMatrix<f64, NX, NX>, SMatrix<f64, NX, NU>) {
-        discretize(self.v_r, self.w_r, self.period, self.discretization)
+        discretize(self.v_r, self.omega_r, self.period, self.discretization)
     }
 
     /// The condensed QP (§9.2).
@@ -128,7 +129,7 @@ impl ExplicitProblem {
         h.update(b"nonholo-explicit-mpc/v1");
         let mut f = |v: f64| h.update(v.to_le_bytes());
         f(self.v_r);
-        f(self.w_r);
+        f(self.omega_r);
         f(self.period);
         f(self.weights.horizon as f64);
         f(match self.discretization {
@@ -153,37 +154,12 @@ impl ExplicitProblem {
     }
 }
 
-/// Physical input limits (§2) from which the auxiliary-input bounds of an operating point follow
-/// (§9.1, with `cos e₃ ≈ 1`): `u̲ = (v_r − v_max, ω_r − ω_max)`, `ū = (v_r − v_min, ω_r + ω_max)`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct InputLimits {
-    /// Minimum linear velocity (m/s). Default 0.
-    pub v_min: f64,
-    /// Maximum linear velocity (m/s). Default 0.6.
-    pub v_max: f64,
-    /// Maximum turn rate magnitude (rad/s). Default 1.2.
-    pub w_max: f64,
-}
-
-impl Default for InputLimits {
-    fn default() -> Self {
-        Self { v_min: 0.0, v_max: 0.6, w_max: 1.2 }
-    }
-}
-
-impl InputLimits {
-    /// `(u̲, ū)` at `(v_r, ω_r)`.
-    pub fn aux_bounds(&self, v_r: f64, w_r: f64) -> ([f64; NU], [f64; NU]) {
-        ([v_r - self.v_max, w_r - self.w_max], [v_r - self.v_min, w_r + self.w_max])
-    }
-}
-
 impl ExplicitProblem {
     /// This problem moved to the operating point `(v_r, ω_r)`: the model and the auxiliary
     /// bounds (from `limits`) follow the velocities; weights, horizon, period and box stay.
-    pub fn at_operating_point(&self, v_r: f64, w_r: f64, limits: &InputLimits) -> Self {
-        let (u_min, u_max) = limits.aux_bounds(v_r, w_r);
-        Self { v_r, w_r, weights: MpcWeights { u_min, u_max, ..self.weights.clone() }, ..self.clone() }
+    pub fn at_operating_point(&self, v_r: f64, omega_r: f64, limits: &UnicycleBounds<f64>) -> Self {
+        let (u_min, u_max) = aux_bounds(limits, v_r, omega_r);
+        Self { v_r, omega_r, weights: MpcWeights { u_min, u_max, ..self.weights.clone() }, ..self.clone() }
     }
 }
 
@@ -196,14 +172,14 @@ impl ExplicitProblem {
 pub fn build_schedule(
     grid: &nonholo::explicit::SchedulingGrid,
     template: &ExplicitProblem,
-    limits: &InputLimits,
+    limits: &UnicycleBounds<f64>,
     settings: &BuildSettings,
     mut progress: impl FnMut(usize, Progress),
 ) -> Result<Vec<ExplicitMpcLaw>, BuildError> {
     (0..grid.n_nodes())
         .map(|i| {
-            let (v_r, w_r) = grid.node(i).unwrap_or((template.v_r, template.w_r));
-            let problem = template.at_operating_point(v_r, w_r, limits);
+            let (v_r, omega_r) = grid.node(i).unwrap_or((template.v_r, template.omega_r));
+            let problem = template.at_operating_point(v_r, omega_r, limits);
             build(&problem, settings, |p| progress(i, p)).map(|o| o.law)
         })
         .collect()

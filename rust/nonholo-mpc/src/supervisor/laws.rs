@@ -169,7 +169,7 @@ impl ExplicitTrack {
             period: problem.period,
             discretization: problem.discretization,
             linearization: Linearization::AtTime,
-            nominal: [problem.v_r, problem.w_r],
+            nominal: [problem.v_r, problem.omega_r],
             ..MpcSettings::default()
         };
         let n = buf.view().n_regions();

@@ -9,9 +9,11 @@
 //! - [`Episode`]: the log of one avoidance episode, read with [`Supervisor::episodes`].
 
 mod laws;
+mod settings;
 mod track;
 
 pub use laws::{ExplicitTrack, OnlineTrack, OPERATING_POINT_TOL};
+pub use settings::{MpcApfSettings, TrackLawKind};
 pub use track::{AnyTrackLaw, TrackLaw, TrackOutput, TrackSource, UnconstrainedMpc};
 
 use std::sync::Arc;
@@ -37,7 +39,8 @@ pub const MODE_AVOID: u8 = 2;
 const TIME_SLACK: f64 = 1e-9;
 
 /// Settings of the [`Supervisor`]; every default is the spec's `mpc-apf.md` §13 value.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct SupervisorSettings {
     /// Detection ellipse and repulsion (§4, §5.1): `a = 1.5625`, `b = 4.0` m⁻², `η = 0.5`,
     /// `ρ₀ = 1`, `ρ_min = 10⁻³`.

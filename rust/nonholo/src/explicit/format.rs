@@ -174,7 +174,7 @@ struct Layout<const NX: usize> {
     flags: u32,
     hash: [u8; 32],
     v_r: f64,
-    w_r: f64,
+    omega_r: f64,
     period: f64,
     lo: [f64; NX],
     hi: [f64; NX],
@@ -276,7 +276,7 @@ fn checked_layout<const NX: usize, const NU: usize>(b: &[u8]) -> Result<Layout<N
         flags,
         hash,
         v_r: f64_at(b, 72),
-        w_r: f64_at(b, 80),
+        omega_r: f64_at(b, 80),
         period: f64_at(b, 88),
         lo: vec_at(b, offs[0]),
         hi: vec_at(b, offs[0] + 8 * NX),
@@ -455,7 +455,7 @@ impl<const NX: usize, const NU: usize> PiecewiseAffineLaw<NX, NU> for ExplicitLa
 
 impl<const NX: usize, const NU: usize> OperatingPoint for ExplicitLaw<'_, NX, NU> {
     fn operating_point(&self) -> (f64, f64) {
-        (self.layout.v_r, self.layout.w_r)
+        (self.layout.v_r, self.layout.omega_r)
     }
 }
 
@@ -473,7 +473,7 @@ mod owned {
         /// Reference linear velocity `v_r` of the model.
         pub v_r: f64,
         /// Reference angular velocity `ω_r`.
-        pub w_r: f64,
+        pub omega_r: f64,
         /// Sampling period `T`.
         pub period: f64,
         /// Horizon `N`.
@@ -529,7 +529,7 @@ mod owned {
         u32s(&mut out, header.horizon as usize);
         u32s(&mut out, if header.zoh { FLAG_ZOH as usize } else { 0 });
         out.extend_from_slice(&header.problem_hash);
-        f64s(&mut out, &[header.v_r, header.w_r, header.period]);
+        f64s(&mut out, &[header.v_r, header.omega_r, header.period]);
         f64s(&mut out, &header.box_lo);
         f64s(&mut out, &header.box_hi);
         for r in regions {

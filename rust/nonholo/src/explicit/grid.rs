@@ -32,7 +32,7 @@ pub struct GridNode {
     /// The node's `v_r`.
     pub v_r: f64,
     /// The node's `ω_r`.
-    pub w_r: f64,
+    pub omega_r: f64,
     /// Normalised squared distance of the query to the node (`≤ 1`).
     pub distance2: f64,
 }
@@ -74,8 +74,8 @@ impl SchedulingGrid {
     ///
     /// # Errors
     /// [`Fallback::NonFinite`] or [`Fallback::OffGrid`].
-    pub fn locate(&self, v_r: f64, w_r: f64) -> core::result::Result<GridNode, Fallback> {
-        if !v_r.is_finite() || !w_r.is_finite() {
+    pub fn locate(&self, v_r: f64, omega_r: f64) -> core::result::Result<GridNode, Fallback> {
+        if !v_r.is_finite() || !omega_r.is_finite() {
             return Err(Fallback::NonFinite);
         }
         // The metric is separable, so the nearest node rounds each axis independently.
@@ -84,14 +84,14 @@ impl SchedulingGrid {
             (k, (x - (lo + k as f64 * step)) / (0.5 * step))
         };
         let (i, dv) = axis(v_r, self.v_min, self.v_step, self.n_v);
-        let (j, dw) = axis(w_r, self.w_min, self.w_step, self.n_w);
+        let (j, dw) = axis(omega_r, self.w_min, self.w_step, self.n_w);
         let distance2 = dv * dv + dw * dw;
         if distance2 > 1.0 {
             return Err(Fallback::OffGrid);
         }
         let index = i * self.n_w + j;
         let (v, w) = (self.v_min + i as f64 * self.v_step, self.w_min + j as f64 * self.w_step);
-        Ok(GridNode { index, v_r: v, w_r: w, distance2 })
+        Ok(GridNode { index, v_r: v, omega_r: w, distance2 })
     }
 }
 
@@ -162,14 +162,14 @@ impl<'l, L: OperatingPoint> ScheduledLaw<'l, L> {
     pub fn evaluate<const NX: usize, const NU: usize>(
         &self,
         v_r: f64,
-        w_r: f64,
+        omega_r: f64,
         x: &[f64; NX],
         hint: Option<usize>,
     ) -> core::result::Result<ScheduledEvaluation<NU>, Fallback>
     where
         L: PiecewiseAffineLaw<NX, NU>,
     {
-        let node = self.grid.locate(v_r, w_r)?;
+        let node = self.grid.locate(v_r, omega_r)?;
         let law = self.laws.get(node.index).ok_or(Fallback::OffGrid)?;
         Ok(ScheduledEvaluation { node, eval: locate(law, x, hint)? })
     }

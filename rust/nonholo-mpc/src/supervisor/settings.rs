@@ -1,0 +1,171 @@
+//! [`MpcApfSettings`]: everything that defines an MPC + APF supervisor (spec `mpc-apf.md`
+//! §9–§13) as one serde-able value, and the one place that turns it into a TRACK law.
+
+use nonholo::error::{Error, Result};
+use nonholo::models::UnicycleBounds;
+use nonholo::reference::Reference;
+use serde::{Deserialize, Serialize};
+
+use super::{AnyTrackLaw, ExplicitTrack, OnlineTrack, SupervisorSettings, UnconstrainedMpc};
+use crate::condensed::MpcWeights;
+use crate::error_model::{aux_bounds, Discretization};
+use crate::explicit::{self, BuildError, BuildSettings, ExplicitProblem};
+use crate::online::{InputBounds, MpcSettings};
+
+/// The TRACK-mode law of the supervisor (`track_law`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TrackLawKind {
+    /// `"explicit"` (default, the spec's method): the explicit MPC built for the model over the
+    /// parameter box `box_lo … box_hi` ([`ExplicitTrack`], §10–§11), the online QP as fallback.
+    #[default]
+    Explicit,
+    /// `"online"`: the clarabel QP every sample ([`OnlineTrack`], §9).
+    Online,
+    /// `"unconstrained"`: [`UnconstrainedMpc`], `u = F_∅ e`, the first block of `−H⁻¹Fᵀe`
+    /// (optionally clipped to the input box, `box_clip`): equal to the MPC only inside `CR_∅`.
+    Unconstrained,
+}
+
+/// The supervisor's MPC (TRACK law, model, weights, box) and its avoidance settings. Every
+/// default is the spec's `mpc-apf.md` §13 value; the MPC period is the simulation step.
+///
+/// In serialized data the weights and the supervisor settings are flat: `horizon`, `q`, `r`,
+/// `p`, `u_min`, `u_max`, `repulsion = { a, b, eta, rho0, rho_min }`, `attraction = { xi }`,
+/// `goal = { d_f, d_l, rho_g }`, `pid = { kp, ki, kd, i_max, speed }` (`speed` is the AVOID
+/// speed `v_c`), `arrival_tolerance`, `avoid_timeout`, `safety_radius`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct MpcApfSettings {
+    /// TRACK law. Default `"explicit"`.
+    pub track_law: TrackLawKind,
+    /// `track_law = "unconstrained"` only: clip its `u` to `[u_min, u_max]`. Default `true`.
+    pub box_clip: bool,
+    /// `track_law = "explicit"`: lower corner of the explored error box \[m, m, rad\].
+    /// Default `[-1.5, -1.5, -π/2]` (§10.1).
+    pub box_lo: [f64; 3],
+    /// `track_law = "explicit"`: upper corner. Default `[1.5, 1.5, π/2]`.
+    pub box_hi: [f64; 3],
+    /// Reference speed `v_r` \[m/s\] of the MPC model. Default: the reference's speed at `t = 0`.
+    pub v_r: Option<f64>,
+    /// Reference turn rate `ω_r` \[rad/s\] of the MPC model. Default: the reference's turn rate
+    /// at `t = 0`.
+    pub omega_r: Option<f64>,
+    /// Discretisation of the error model. Default `"euler"`.
+    pub discretization: Discretization,
+    /// Horizon, weights and (with `input_bounds = "fixed"`) the input box.
+    #[serde(flatten)]
+    pub weights: MpcWeights,
+    /// Where the input box comes from: `"from_limits"` (default: the plant's limits mapped at
+    /// `(v_r, ω_r)`, §9.1, [`aux_bounds`]; unbounded for a differential drive) or `"fixed"`
+    /// (`u_min`, `u_max`).
+    #[serde(default = "from_limits")]
+    pub input_bounds: InputBounds,
+    /// The supervisor: detection ellipse and repulsion, attraction, virtual goal, PID, timeouts.
+    #[serde(flatten)]
+    pub supervisor: SupervisorSettings,
+}
+
+fn from_limits() -> InputBounds {
+    InputBounds::FromLimits
+}
+
+impl Default for MpcApfSettings {
+    fn default() -> Self {
+        let problem = ExplicitProblem::default();
+        Self {
+            track_law: TrackLawKind::default(),
+            box_clip: true,
+            box_lo: problem.box_lo,
+            box_hi: problem.box_hi,
+            v_r: None,
+            omega_r: None,
+            discretization: Discretization::default(),
+            weights: MpcWeights::default(),
+            input_bounds: InputBounds::FromLimits,
+            supervisor: SupervisorSettings::default(),
+        }
+    }
+}
+
+impl MpcApfSettings {
+    /// The MPC model's operating point `(v_r, ω_r)`: the given values, else the reference's
+    /// speed and turn rate at `t = 0`.
+    pub fn operating_point(&self, reference: &dyn Reference<f64>) -> (f64, f64) {
+        let at0 = reference.sample(0.0);
+        (self.v_r.unwrap_or_else(|| at0.speed()), self.omega_r.unwrap_or_else(|| at0.turn_rate()))
+    }
+
+    /// The weights with the input box at `(v_r, ω_r)` for a plant with `limits`.
+    pub fn weights_at(&self, limits: &UnicycleBounds<f64>, v_r: f64, omega_r: f64) -> MpcWeights {
+        let (u_min, u_max) = match self.input_bounds {
+            InputBounds::Fixed => (self.weights.u_min, self.weights.u_max),
+            InputBounds::FromLimits => aux_bounds(limits, v_r, omega_r),
+        };
+        MpcWeights { u_min, u_max, ..self.weights.clone() }
+    }
+
+    /// The TRACK law for a plant with input `limits` (unbounded for a differential drive),
+    /// tracking `reference`, sampled every `period` seconds. The explicit law is built here
+    /// (milliseconds for the spec's 66 regions).
+    ///
+    /// # Errors
+    /// [`Error`] naming the field: the weights, the box (`box_lo`), the operating point, the
+    /// explicit build.
+    pub fn track_law(
+        &self,
+        limits: &UnicycleBounds<f64>,
+        reference: &dyn Reference<f64>,
+        period: f64,
+    ) -> Result<AnyTrackLaw> {
+        self.supervisor.validate()?;
+        let (v_r, omega_r) = self.operating_point(reference);
+        let weights = self.weights_at(limits, v_r, omega_r);
+        let method = self.discretization;
+        Ok(match self.track_law {
+            TrackLawKind::Unconstrained => UnconstrainedMpc::new(v_r, omega_r, period, method, &weights)?
+                .with_box_clip(self.box_clip)
+                .into(),
+            TrackLawKind::Online => {
+                let settings = MpcSettings {
+                    weights,
+                    period,
+                    discretization: method,
+                    nominal: [v_r, omega_r],
+                    limits: *limits,
+                    ..MpcSettings::default()
+                };
+                OnlineTrack::new(settings)?.into()
+            }
+            TrackLawKind::Explicit => {
+                let problem = ExplicitProblem {
+                    v_r,
+                    omega_r,
+                    period,
+                    discretization: method,
+                    weights,
+                    box_lo: self.box_lo,
+                    box_hi: self.box_hi,
+                };
+                let law = explicit::build(&problem, &BuildSettings::default(), |_| {})
+                    .map_err(build_error)?
+                    .law;
+                ExplicitTrack::new(&law)?.into()
+            }
+        })
+    }
+}
+
+/// An explicit-MPC build failure as the core error naming the field.
+fn build_error(e: BuildError) -> Error {
+    match e {
+        // The builder calls the box `box`; the settings spell its corners `box_lo` / `box_hi`.
+        BuildError::InvalidParameter { field: "box", reason } => {
+            Error::InvalidParameter { field: "box_lo", reason }
+        }
+        BuildError::InvalidParameter { field, reason } => Error::InvalidParameter { field, reason },
+        BuildError::Condensed(e) => e.into(),
+        BuildError::Oracle { .. } => Error::Singular { what: "explicit MPC build: the QP oracle failed" },
+        BuildError::TooManyRegions(_) => Error::Unsupported { what: "explicit MPC build: too many regions" },
+    }
+}
