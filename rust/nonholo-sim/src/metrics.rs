@@ -25,9 +25,9 @@ use std::cmp::Ordering;
 use std::collections::BTreeMap;
 
 use nonholo::error::{check_positive, Result};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
-use crate::trajectory::Trajectory;
+use crate::engine::Trajectory;
 
 /// Mean squared value, $\tfrac1N\sum_k z_k^2$ (`NaN` for an empty slice).
 pub fn mse(z: &[f64]) -> f64 {
@@ -142,7 +142,7 @@ pub fn delta_u_rms(u: &[f64], nu: usize) -> f64 {
 }
 
 /// Settings of [`trajectory_metrics`]. In scenario files: the optional `[metrics]` table.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MetricSettings {
     /// Threshold `ε` \[m\] on the tracking-error norm for [`settling_time`] (> 0). Default 0.05 m.

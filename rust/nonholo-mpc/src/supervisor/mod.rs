@@ -13,7 +13,7 @@ mod settings;
 mod track;
 
 pub use laws::{ExplicitTrack, OnlineTrack, OPERATING_POINT_TOL};
-pub use settings::{MpcApfSettings, TrackLawKind};
+pub use settings::{MpcApfSettings, TrackLawKind, TrackPrototype};
 pub use track::{AnyTrackLaw, TrackLaw, TrackOutput, TrackSource, UnconstrainedMpc};
 
 use std::sync::Arc;

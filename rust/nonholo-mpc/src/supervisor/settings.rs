@@ -1,6 +1,8 @@
 //! [`MpcApfSettings`]: everything that defines an MPC + APF supervisor (spec `mpc-apf.md`
 //! §9–§13) as one serde-able value, and the one place that turns it into a TRACK law.
 
+use std::sync::Arc;
+
 use nonholo::error::{Error, Result};
 use nonholo::models::UnicycleBounds;
 use nonholo::reference::Reference;
@@ -9,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use super::{AnyTrackLaw, ExplicitTrack, OnlineTrack, SupervisorSettings, UnconstrainedMpc};
 use crate::condensed::MpcWeights;
 use crate::error_model::{aux_bounds, Discretization};
-use crate::explicit::{self, BuildError, BuildSettings, ExplicitProblem};
+use crate::explicit::{self, BuildError, BuildSettings, ExplicitMpcLaw, ExplicitProblem};
 use crate::online::{InputBounds, MpcSettings};
 
 /// The TRACK-mode law of the supervisor (`track_law`).
@@ -106,26 +108,41 @@ impl MpcApfSettings {
     }
 
     /// The TRACK law for a plant with input `limits` (unbounded for a differential drive),
-    /// tracking `reference`, sampled every `period` seconds. The explicit law is built here
-    /// (milliseconds for the spec's 66 regions).
+    /// tracking `reference`, sampled every `period` seconds: [`MpcApfSettings::prepare`], then
+    /// [`TrackPrototype::instance`].
     ///
     /// # Errors
-    /// [`Error`] naming the field: the weights, the box (`box_lo`), the operating point, the
-    /// explicit build.
+    /// As [`MpcApfSettings::prepare`].
     pub fn track_law(
         &self,
         limits: &UnicycleBounds<f64>,
         reference: &dyn Reference<f64>,
         period: f64,
     ) -> Result<AnyTrackLaw> {
+        self.prepare(limits, reference, period)?.instance()
+    }
+
+    /// What every instance of the TRACK law shares, settled once: the unconstrained gain, the
+    /// online QP's settings, or the explicit law (built here, milliseconds for the spec's 66
+    /// regions), for a plant with input `limits` tracking `reference` every `period` seconds.
+    ///
+    /// # Errors
+    /// [`Error`] naming the field: the supervisor settings, the weights, the box (`box_lo`),
+    /// the operating point, the explicit build.
+    pub fn prepare(
+        &self,
+        limits: &UnicycleBounds<f64>,
+        reference: &dyn Reference<f64>,
+        period: f64,
+    ) -> Result<TrackPrototype> {
         self.supervisor.validate()?;
         let (v_r, omega_r) = self.operating_point(reference);
         let weights = self.weights_at(limits, v_r, omega_r);
         let method = self.discretization;
         Ok(match self.track_law {
-            TrackLawKind::Unconstrained => UnconstrainedMpc::new(v_r, omega_r, period, method, &weights)?
-                .with_box_clip(self.box_clip)
-                .into(),
+            TrackLawKind::Unconstrained => TrackPrototype::Unconstrained(
+                UnconstrainedMpc::new(v_r, omega_r, period, method, &weights)?.with_box_clip(self.box_clip),
+            ),
             TrackLawKind::Online => {
                 let settings = MpcSettings {
                     weights,
@@ -135,7 +152,8 @@ impl MpcApfSettings {
                     limits: *limits,
                     ..MpcSettings::default()
                 };
-                OnlineTrack::new(settings)?.into()
+                settings.validate()?;
+                TrackPrototype::Online(Box::new(settings))
             }
             TrackLawKind::Explicit => {
                 let problem = ExplicitProblem {
@@ -150,8 +168,34 @@ impl MpcApfSettings {
                 let law = explicit::build(&problem, &BuildSettings::default(), |_| {})
                     .map_err(build_error)?
                     .law;
-                ExplicitTrack::new(&law)?.into()
+                TrackPrototype::Explicit(Arc::new(law))
             }
+        })
+    }
+}
+
+/// The shared, immutable part of a TRACK law ([`MpcApfSettings::prepare`]); each controller
+/// gets its own [`TrackPrototype::instance`] (with its own solver memory).
+#[derive(Debug, Clone)]
+pub enum TrackPrototype {
+    /// The unconstrained gain (a plain value).
+    Unconstrained(UnconstrainedMpc),
+    /// The online QP's settings (each instance builds its clarabel solver).
+    Online(Box<MpcSettings>),
+    /// The explicit law (each instance gets its evaluator and online fallback).
+    Explicit(Arc<ExplicitMpcLaw>),
+}
+
+impl TrackPrototype {
+    /// A fresh TRACK law.
+    ///
+    /// # Errors
+    /// The solver construction's error (not expected for a prepared prototype).
+    pub fn instance(&self) -> Result<AnyTrackLaw> {
+        Ok(match self {
+            Self::Unconstrained(l) => l.clone().into(),
+            Self::Online(s) => OnlineTrack::new((**s).clone())?.into(),
+            Self::Explicit(law) => ExplicitTrack::new(law)?.into(),
         })
     }
 }

@@ -1,203 +1,26 @@
-//! TOML text → [`Scenario`], with field paths in every error.
-//!
-//! The document is read in two passes: the top-level fields are deserialised with the tables
-//! kept as raw `toml::Value`s, then each table is deserialised on its own, so an error inside it
-//! is reported under the table's path (`reference`, `controllers[1]`, …). serde's messages for
-//! unknown/missing fields and unknown tags name the key; they are moved into the path.
+//! TOML text → [`Scenario`], with field paths in every error: syntax errors name the key of
+//! the line they point at, everything else goes through the system layer's checked loader
+//! ([`crate::system::checked`]).
 
-use nonholo::integrate::Integrator;
-use serde::Deserialize;
-
-use crate::metrics::MetricSettings;
-use crate::scenario::error::{join, ScenarioError};
-use crate::scenario::obstacles::ObstacleSpec;
-use crate::scenario::schema::{ControllerLaw, ControllerSpec, InitialSpec, PlantSpec, ReferenceSpec};
 use crate::scenario::Scenario;
-
-/// The document with its tables still raw.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawScenario {
-    name: String,
-    description: String,
-    dt: f64,
-    duration: f64,
-    #[serde(default = "default_integrator")]
-    integrator: String,
-    #[serde(default)]
-    seed: u64,
-    plant: toml::Value,
-    reference: toml::Value,
-    controllers: Vec<toml::Value>,
-    initial: toml::Value,
-    #[serde(default)]
-    metrics: Option<toml::Value>,
-    #[serde(default)]
-    robot_radius: f64,
-    #[serde(default)]
-    obstacles: Vec<toml::Value>,
-}
-
-fn default_integrator() -> String {
-    Integrator::default().name().to_owned()
-}
+use crate::system::checked::{from_value, refine};
+use crate::system::{join, SpecError};
 
 /// Parses (but does not validate) a scenario document.
-pub(crate) fn parse(src: &str) -> Result<Scenario, ScenarioError> {
-    let raw: RawScenario = toml::from_str(src).map_err(|e| document_error(src, &e))?;
-    let integrator = Integrator::from_name(&raw.integrator).map_err(|_| ScenarioError::Parse {
-        path: "integrator".into(),
-        message: format!("unknown integrator `{}`, expected `euler`, `rk4` or `exact`", raw.integrator),
-    })?;
-    let plant: PlantSpec = table(raw.plant, "plant", "model")?;
-    let reference: ReferenceSpec = table(raw.reference, "reference", "kind")?;
-    let controllers = raw
-        .controllers
-        .into_iter()
-        .enumerate()
-        .map(|(i, v)| controller(v, &format!("controllers[{i}]")))
-        .collect::<Result<Vec<_>, _>>()?;
-    let initial: InitialSpec = table(raw.initial, "initial", "")?;
-    let metrics: MetricSettings = match raw.metrics {
-        Some(v) => table(v, "metrics", "")?,
-        None => MetricSettings::default(),
-    };
-    let obstacles = raw
-        .obstacles
-        .into_iter()
-        .enumerate()
-        .map(|(i, v)| obstacle(v, &format!("obstacles[{i}]")))
-        .collect::<Result<Vec<_>, _>>()?;
-    Ok(Scenario {
-        robot_radius: raw.robot_radius,
-        obstacles,
-        name: raw.name,
-        description: raw.description,
-        dt: raw.dt,
-        duration: raw.duration,
-        integrator,
-        seed: raw.seed,
-        plant,
-        reference,
-        controllers,
-        initial,
-        metrics,
-    })
-}
-
-/// One `[[controllers]]` entry: `name` is taken out, the rest is the tagged law.
-fn controller(value: toml::Value, path: &str) -> Result<ControllerSpec, ScenarioError> {
-    let toml::Value::Table(mut t) = value else {
-        return Err(ScenarioError::Parse { path: path.into(), message: "expected a table".into() });
-    };
-    let name = match t.remove("name") {
-        None => None,
-        Some(toml::Value::String(s)) => Some(s),
-        Some(_) => {
-            return Err(ScenarioError::Parse {
-                path: join(path, "name"),
-                message: "expected a string".into(),
-            })
-        }
-    };
-    let law: ControllerLaw = table(toml::Value::Table(t), path, "kind")?;
-    Ok(ControllerSpec { name: name.unwrap_or_else(|| law.kind().to_owned()), law })
-}
-
-/// One `[[obstacles]]` entry: its `shape` and `motion` tables, each parsed under its path.
-fn obstacle(value: toml::Value, path: &str) -> Result<ObstacleSpec, ScenarioError> {
-    let toml::Value::Table(mut t) = value else {
-        return Err(ScenarioError::Parse { path: path.into(), message: "expected a table".into() });
-    };
-    let mut take = |key: &str| {
-        t.remove(key).ok_or_else(|| ScenarioError::Parse {
-            path: join(path, key),
-            message: "required field is missing".into(),
-        })
-    };
-    let (shape, motion) = (take("shape")?, take("motion")?);
-    if let Some(key) = t.keys().next() {
-        return Err(ScenarioError::Parse {
-            path: join(path, key),
-            message: "unknown field, expected `shape` or `motion`".into(),
-        });
-    }
-    Ok(ObstacleSpec {
-        shape: table(shape, &join(path, "shape"), "kind")?,
-        motion: table(motion, &join(path, "motion"), "kind")?,
-    })
-}
-
-/// Deserialises one table; `tag` is its tagging key (`kind`, `model`), empty for untagged ones.
-fn table<T: serde::de::DeserializeOwned>(
-    value: toml::Value,
-    path: &str,
-    tag: &str,
-) -> Result<T, ScenarioError> {
-    let tag_value = value.get(tag).and_then(|v| v.as_str()).map(str::to_owned);
-    T::deserialize(value.clone()).map_err(|e| match refine(path, tag, tag_value.as_deref(), e.message()) {
-        // serde's message names no key (a wrong type, an unknown variant of an enum-valued
-        // field such as a diamond's `timing`): find the key it is about.
-        ScenarioError::Parse { path: p, message } if p == path => {
-            let path = culprit::<T>(&value, tag, e.message()).map_or(p, |key| join(path, &key));
-            ScenarioError::Parse { path, message }
-        }
-        refined => refined,
-    })
-}
-
-/// The key of `value` an error `message` is about: the first key (other than the tag) whose
-/// removal changes the outcome of deserialising the table. Only runs on the error path.
-fn culprit<T: serde::de::DeserializeOwned>(value: &toml::Value, tag: &str, message: &str) -> Option<String> {
-    let t = value.as_table()?;
-    t.keys()
-        .filter(|k| k.as_str() != tag)
-        .find(|k| {
-            let mut rest = t.clone();
-            rest.remove(k.as_str());
-            T::deserialize(toml::Value::Table(rest)).map_or_else(|e| e.message() != message, |_| true)
-        })
-        .cloned()
-}
-
-/// Moves the key named by serde's standard messages into the path.
-fn refine(path: &str, tag: &str, tag_value: Option<&str>, message: &str) -> ScenarioError {
-    let parse = |path: String, message: String| ScenarioError::Parse { path, message };
-    if let Some(key) = quoted(message, "missing field `") {
-        return parse(join(path, key), "required field is missing".into());
-    }
-    if let Some(key) = quoted(message, "unknown field `") {
-        let rest = message.split_once("`, ").map_or("", |(_, r)| r);
-        return parse(
-            join(path, key),
-            format!("unknown field{}", if rest.is_empty() { "" } else { ", " }) + rest,
-        );
-    }
-    if let Some(variant) = quoted(message, "unknown variant `") {
-        // A tag of this table, or an enum-valued field inside it (e.g. a diamond's `timing`)?
-        if !tag.is_empty() && tag_value == Some(variant) {
-            let rest = message.split_once("`, ").map_or("", |(_, r)| r);
-            return parse(join(path, tag), format!("unknown {tag} `{variant}`, {rest}"));
-        }
-    }
-    parse(path.to_owned(), message.to_owned())
-}
-
-/// The text between `prefix` (which ends with a backtick) and the next backtick, if `message`
-/// starts with `prefix`.
-fn quoted<'a>(message: &'a str, prefix: &str) -> Option<&'a str> {
-    message.strip_prefix(prefix)?.split('`').next()
+pub(crate) fn parse(src: &str) -> Result<Scenario, SpecError> {
+    let value: toml::Value = toml::from_str(src).map_err(|e| document_error(src, &e))?;
+    from_value(value, "", "")
 }
 
 /// An error of the top-level pass (syntax or top-level field): the path is taken from serde's
 /// message or, failing that, from the line the error points at.
-fn document_error(src: &str, e: &toml::de::Error) -> ScenarioError {
+fn document_error(src: &str, e: &toml::de::Error) -> SpecError {
     let msg = e.message();
     if msg.starts_with("missing field `") || msg.starts_with("unknown field `") {
         return refine("", "", None, msg);
     }
     let path = e.span().and_then(|s| path_at(src, s.start)).unwrap_or_default();
-    ScenarioError::Parse { path, message: e.to_string().trim_end().to_owned() }
+    SpecError::Parse { path, message: e.to_string().trim_end().to_owned() }
 }
 
 /// The dotted key path of the line containing byte `pos`: the last table header before it
@@ -258,23 +81,5 @@ mod tests {
         assert_eq!(at("kind").as_deref(), Some("controllers[0].kind"));
         assert_eq!(at("k = 2").as_deref(), Some("controllers[1].k"));
         assert_eq!(at("[reference]").as_deref(), Some("reference"));
-    }
-
-    #[test]
-    fn refined_messages() {
-        let e = refine(
-            "reference",
-            "kind",
-            Some("circle"),
-            "unknown field `radus`, expected `radius` or `omega`",
-        );
-        assert_eq!(e.to_string(), "reference.radus: unknown field, expected `radius` or `omega`");
-        let e = refine("plant", "model", None, "missing field `model`");
-        assert_eq!(e.to_string(), "plant.model: required field is missing");
-        let e =
-            refine("reference", "kind", Some("sq"), "unknown variant `sq`, expected `circle` or `spiral`");
-        assert_eq!(e.to_string(), "reference.kind: unknown kind `sq`, expected `circle` or `spiral`");
-        let e = refine("reference", "kind", Some("diamond"), "unknown variant `fast`, expected `smooth`");
-        assert_eq!(e.to_string(), "reference: unknown variant `fast`, expected `smooth`");
     }
 }

@@ -98,6 +98,36 @@ impl<T: Real> Reference<T> for AnyReference<T> {
     }
 }
 
+impl<T: Real> AnyReference<T> {
+    /// The reference rebuilt through its constructor, which checks every parameter (a
+    /// deserialised or hand-built value may hold any numbers; waypoints are checked when
+    /// built).
+    ///
+    /// # Errors
+    /// The constructor's error, naming the field.
+    pub fn validated(self) -> crate::error::Result<Self> {
+        let c = |v: Vector2<T>| [v[0], v[1]];
+        Ok(match self {
+            Self::Circle(r) => Circle::new(r.radius, r.omega, c(r.center), r.phase)?.into(),
+            Self::Diamond(r) => Diamond::new(r.a, r.omega, c(r.center), r.timing)?.into(),
+            Self::Spiral(r) => Spiral::new(r.r0, r.c, r.omega, c(r.center))?.into(),
+            Self::Lemniscate(r) => Lemniscate::new(r.a, r.omega, c(r.center))?.into(),
+            w @ Self::Waypoints(_) => w,
+        })
+    }
+
+    /// The `kind` of the reference (`"circle"`, `"diamond"`, …).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Circle(_) => "circle",
+            Self::Diamond(_) => "diamond",
+            Self::Spiral(_) => "spiral",
+            Self::Lemniscate(_) => "lemniscate",
+            Self::Waypoints(_) => "waypoints",
+        }
+    }
+}
+
 macro_rules! impl_from_for_any {
     ($($name:ident),*) => {$(
         impl<T> From<$name<T>> for AnyReference<T> {

@@ -1,16 +1,17 @@
-//! [`ScenarioError`]: what is wrong with a scenario, and where (the field path).
+//! [`SpecError`]: what is wrong with a system, scenario or controller spec, and where (the
+//! field path).
 
 use std::fmt;
 use std::path::PathBuf;
 
-/// Why a scenario could not be read, validated or run. Every variant but [`ScenarioError::Io`]
+/// Why a spec (a scenario file, a system, a controller) could not be read, validated or run. Every variant but [`SpecError::Io`]
 /// carries the dotted path of the offending field (`"reference.radius"`,
 /// `"controllers[1].gains"`, `"initial.states[2]"`; empty for the document as a whole), and
 /// `Display` starts with it: `reference.radius: must be > 0`.
 #[derive(Debug)]
 #[non_exhaustive]
-pub enum ScenarioError {
-    /// The scenario file could not be read.
+pub enum SpecError {
+    /// The file could not be read.
     Io {
         /// The file.
         file: PathBuf,
@@ -34,7 +35,7 @@ pub enum ScenarioError {
         reason: String,
     },
     /// A core constructor refused a value (`nonholo::error::Error`); the full path is `path`
-    /// followed by the core error's field, see [`ScenarioError::path`].
+    /// followed by the core error's field, see [`SpecError::path`].
     Core {
         /// The table the value came from (e.g. `"reference"`, `"controllers[0]"`; empty for
         /// top-level fields such as `dt`).
@@ -44,13 +45,13 @@ pub enum ScenarioError {
     },
 }
 
-impl ScenarioError {
+impl SpecError {
     /// The dotted path of the offending field (empty when the error concerns the whole
-    /// document, and for [`ScenarioError::Io`]).
+    /// document, and for [`SpecError::Io`]).
     ///
     /// ```
-    /// use nonholo_sim::scenario::ScenarioError;
-    /// let e = ScenarioError::Core {
+    /// use nonholo_sim::system::SpecError;
+    /// let e = SpecError::Core {
     ///     path: "reference".into(),
     ///     source: nonholo::error::Error::InvalidParameter { field: "radius", reason: "must be > 0" },
     /// };
@@ -69,13 +70,13 @@ impl ScenarioError {
         }
     }
 
-    /// A [`ScenarioError::Invalid`] at `path`.
-    pub(crate) fn invalid(path: impl Into<String>, reason: impl Into<String>) -> Self {
+    /// A [`SpecError::Invalid`] at `path`.
+    pub fn invalid(path: impl Into<String>, reason: impl Into<String>) -> Self {
         Self::Invalid { path: path.into(), reason: reason.into() }
     }
 
     /// The same error, with its path moved under `prefix` (for tables nested in others).
-    pub(crate) fn under(self, prefix: &str) -> Self {
+    pub fn under(self, prefix: &str) -> Self {
         match self {
             Self::Core { path, source } => Self::Core { path: join(prefix, &path), source },
             Self::Parse { path, message } => Self::Parse { path: join(prefix, &path), message },
@@ -85,7 +86,7 @@ impl ScenarioError {
     }
 
     /// A closure wrapping core errors of the table at `path`.
-    pub(crate) fn core(path: &str) -> impl Fn(nonholo::error::Error) -> Self + '_ {
+    pub fn core(path: &str) -> impl Fn(nonholo::error::Error) -> Self + '_ {
         move |source| Self::Core { path: path.to_owned(), source }
     }
 }
@@ -99,7 +100,7 @@ pub(crate) fn join(prefix: &str, field: &str) -> String {
     }
 }
 
-impl fmt::Display for ScenarioError {
+impl fmt::Display for SpecError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         use nonholo::error::Error as E;
         let path = self.path();
@@ -127,7 +128,7 @@ impl fmt::Display for ScenarioError {
     }
 }
 
-impl std::error::Error for ScenarioError {
+impl std::error::Error for SpecError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             Self::Io { source, .. } => Some(source),

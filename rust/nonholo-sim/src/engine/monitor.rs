@@ -1,14 +1,18 @@
-//! Collision monitoring: the simulator measures every robot's clearance to every obstacle at
-//! every step and logs contact events. A robot is a disc of `robot_radius`.
+//! Collision monitoring: the simulator measures every robot's clearance to every obstacle, and
+//! to the other robots of its environment, at every step and logs contact events. A robot is a
+//! disc of `robot_radius`.
 
 use nonholo::math::Vector2;
 use nonholo::obstacles::ObstacleField;
 
-/// One contact onset: robot `env` started touching `other` at `step` (time `time`).
+/// One contact onset: agent `agent` of environment `env` started touching `other` at `step`
+/// (time `time`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CollisionEvent {
-    /// Environment (robot) index.
+    /// Environment index.
     pub env: usize,
+    /// Agent index in the environment (0 with one agent).
+    pub agent: usize,
     /// Simulation step of the first sample in contact.
     pub step: usize,
     /// Time of that sample [s].
@@ -56,13 +60,13 @@ impl Default for ContactLog {
 }
 
 impl ContactLog {
-    /// Records the clearance of robot `env` at `p` (disc `radius`) at `(step, time)` against
-    /// `field`; returns the clearance (`+∞` for an empty field). Allocates only on a contact
-    /// onset.
+    /// Records the clearance of robot `who = (env, agent)` at `p` (disc `radius`) at
+    /// `(step, time)` against `field`; returns the clearance (`+∞` for an empty field).
+    /// Allocates only on a contact onset.
     pub fn observe(
         &mut self,
         field: &ObstacleField,
-        env: usize,
+        who: (usize, usize),
         p: &Vector2<f64>,
         radius: f64,
         step: usize,
@@ -70,7 +74,7 @@ impl ContactLog {
     ) -> f64 {
         let nearest = field.nearest(p, radius, time);
         let clearance = nearest.map_or(f64::INFINITY, |n| n.contact.distance);
-        self.record(env, clearance, nearest.map(|n| Collider::Obstacle(n.obstacle)), step, time);
+        self.record(who, clearance, nearest.map(|n| Collider::Obstacle(n.obstacle)), step, time);
         clearance
     }
 
@@ -80,8 +84,16 @@ impl ContactLog {
         *self = Self { in_contact: self.in_contact, ..Self::default() };
     }
 
-    /// Records one clearance sample and, on a contact onset, an event against `other`.
-    pub fn record(&mut self, env: usize, clearance: f64, other: Option<Collider>, step: usize, time: f64) {
+    /// Records one clearance sample of robot `who = (env, agent)` and, on a contact onset, an
+    /// event against `other`.
+    pub fn record(
+        &mut self,
+        who: (usize, usize),
+        clearance: f64,
+        other: Option<Collider>,
+        step: usize,
+        time: f64,
+    ) {
         self.min_clearance = self.min_clearance.min(clearance);
         self.last_clearance = clearance;
         let touching = clearance <= 0.0;
@@ -90,12 +102,29 @@ impl ContactLog {
             if !self.in_contact {
                 self.collisions += 1;
                 if let Some(other) = other {
-                    self.events.push(CollisionEvent { env, step, time, other });
+                    self.events.push(CollisionEvent { env: who.0, agent: who.1, step, time, other });
                 }
             }
         }
         self.in_contact = touching;
     }
+}
+
+/// The clearance of robot `a`'s disc to the nearest other robot disc (all of `radius`, at
+/// `positions`: the agents of one environment) and that robot's index; `None` alone.
+///
+/// $$c_a = \min_{b \ne a} \big(\lVert p_a - p_b\rVert - 2r\big)$$
+pub fn nearest_robot(positions: &[Vector2<f64>], a: usize, radius: f64) -> Option<(f64, usize)> {
+    let mut best: Option<(f64, usize)> = None;
+    for (b, p) in positions.iter().enumerate() {
+        if b != a {
+            let c = (positions[a] - p).norm() - 2.0 * radius;
+            if best.is_none_or(|(d, _)| c < d) {
+                best = Some((c, b));
+            }
+        }
+    }
+    best
 }
 
 /// Smallest pairwise clearance between robot discs of `radius` at `positions` (agents of one
@@ -126,7 +155,7 @@ mod tests {
         // A robot of radius 0.2 crossing the obstacle along y = 0.5 from x = −3 to 3.
         for k in 0..=60 {
             let x = -3.0 + 0.1 * k as f64;
-            log.observe(&field, 7, &Vector2::new(x, 0.5), 0.2, k, k as f64 * 0.1);
+            log.observe(&field, (7, 0), &Vector2::new(x, 0.5), 0.2, k, k as f64 * 0.1);
         }
         assert_eq!(log.collisions, 1);
         // In contact while |x| ≤ √(1.2² − 0.5²) ≈ 1.0909: x = −1.0 … 1.0 → 21 samples.
@@ -134,7 +163,7 @@ mod tests {
         assert!((log.min_clearance - (0.5 - 1.2)).abs() < 1e-12);
         assert_eq!(
             log.events,
-            vec![CollisionEvent { env: 7, step: 20, time: 2.0, other: Collider::Obstacle(0) }]
+            vec![CollisionEvent { env: 7, agent: 0, step: 20, time: 2.0, other: Collider::Obstacle(0) }]
         );
     }
 
@@ -143,5 +172,8 @@ mod tests {
         let p = [Vector2::new(0.0, 0.0), Vector2::new(1.0, 0.0), Vector2::new(0.0, 0.25)];
         assert_eq!(robot_robot_clearance(&p, 0.1), Some((0.25 - 0.2, 0, 2)));
         assert_eq!(robot_robot_clearance(&p[..1], 0.1), None);
+        assert_eq!(nearest_robot(&p, 1, 0.1).map(|(_, b)| b), Some(0));
+        assert!((nearest_robot(&p, 2, 0.1).unwrap().0 - (0.25 - 0.2)).abs() < 1e-15);
+        assert_eq!(nearest_robot(&p[..1], 0, 0.1), None);
     }
 }

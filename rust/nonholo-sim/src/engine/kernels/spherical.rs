@@ -5,17 +5,16 @@
 //! the integrator ([`SphericalDynamic::level_rk4_lanes`]), structure of arrays inside a chunk.
 //! Model O needs no trigonometry of the state, so the whole step is packed arithmetic.
 
-use std::any::Any;
-
-use nonholo::control::{
-    ControlStatus, Controller, LevelCascade, SphericalLaw, TaylorPredictive, TorqueCascade,
-};
+use nonholo::control::{ControlStatus, Controller, KinematicLaw, LevelCascade, TorqueCascade};
 use nonholo::integrate::Integrator;
 use nonholo::math::{all_finite, clamp_lanes, wrap_angle_lanes, F64Lanes, Lane, Mask};
 use nonholo::models::{Dynamics, SaturateLanes, SphericalDynamic, SphericalModel};
 use nonholo::reference::{RefSample, Reference};
 
-use super::super::{plant_status, Env, SampledAt, CHUNK};
+use super::super::agent::Agent;
+use super::super::batch::CHUNK;
+use super::super::references::SampledAt;
+use super::super::step::{plant_status, Scratch};
 use super::{write_lane_outputs, ChunkJob, ChunkOut, Isa, RunLanes, Scalar, SoaStates};
 
 /// The lane kernel for Model O's torque plant under a [`LevelCascade`] with RK4.
@@ -26,29 +25,22 @@ pub(crate) struct SphericalLanes {
 }
 
 impl SphericalLanes {
-    /// The kernel for this plant, controller and integrator, or `None` when the combination has
-    /// no lane form. Every environment starts from a clone of `controller`, and the cascade's
-    /// output does not depend on its memory (the last record, for logs), so one copy of its
-    /// constants serves the whole batch. (The environments' records are not updated by the
-    /// lane steps; a batch never exposes its controllers.)
-    pub(crate) fn detect<const NX: usize, const NU: usize>(
-        plant: &dyn Any,
-        controller: &dyn Any,
+    /// The kernel for `plant` under `cascade` integrated by `integrator`, or `None` when the
+    /// combination has no lane form (another integrator, Model L, a law that is not Model O's
+    /// centre-point law without obstacles). Every environment's controller equals `cascade`
+    /// (the registry builds them from one spec), and the cascade's output does not depend on
+    /// its memory (the last record, for logs), so one copy of its constants serves the batch.
+    /// (The environments' records are not updated by the lane steps; a batch never exposes
+    /// its controllers.)
+    pub(crate) fn new<K: KinematicLaw<f64>>(
+        plant: SphericalDynamic<f64>,
+        cascade: &TorqueCascade<K, f64>,
         integrator: Integrator,
     ) -> Option<Self> {
-        if NX != 7 || NU != 2 || integrator != Integrator::Rk4 {
+        if integrator != Integrator::Rk4 || plant.robot().model() != SphericalModel::Level {
             return None;
         }
-        let plant = *plant.downcast_ref::<SphericalDynamic<f64>>()?;
-        if plant.robot().model() != SphericalModel::Level {
-            return None;
-        }
-        let cascade = if let Some(c) = controller.downcast_ref::<TorqueCascade<SphericalLaw<f64>, f64>>() {
-            c.level()
-        } else {
-            controller.downcast_ref::<TorqueCascade<TaylorPredictive<f64>, f64>>()?.level()
-        };
-        Some(Self { plant, cascade: *cascade? })
+        Some(Self { plant, cascade: *cascade.level()? })
     }
 
     /// Runs `job` (one chunk, one block of steps) on the widest instruction set the CPU has.
@@ -88,14 +80,14 @@ struct Soa {
 }
 
 impl SoaStates for Soa {
-    fn copy_in<C, const NX: usize>(&mut self, e: usize, env: &Env<C, NX>) {
+    fn copy_in<C, const NX: usize>(&mut self, e: usize, env: &Agent<C, NX>) {
         for (c, zc) in self.z.iter_mut().enumerate() {
             zc[e] = env.x[c];
         }
         self.halted[e] = env.halted;
     }
 
-    fn copy_out<C, const NX: usize>(&self, e: usize, env: &mut Env<C, NX>) {
+    fn copy_out<C, const NX: usize>(&self, e: usize, env: &mut Agent<C, NX>) {
         for (c, zc) in self.z.iter().enumerate() {
             env.x[c] = zc[e];
         }
@@ -118,13 +110,14 @@ where
     #[inline(always)]
     fn run<const W: usize>(self) {
         let Call { kernel, job } = self;
-        let ChunkJob { plant, reference, settings, k0, block, envs, mut out } = job;
+        let ChunkJob { plant, reference, settings, world, env0, k0, block, envs, mut out } = job;
         let n = envs.len();
         assert!(n <= CHUNK && NX == 7 && NU == 2);
         let mut soa = Soa { z: [[0.0; CHUNK]; 7], halted: [false; CHUNK] };
         for (e, env) in envs.iter().enumerate() {
             soa.copy_in(e, env);
         }
+        let mut scratch = Scratch::<NX, NU>::new(1);
         let groups = n / W * W;
         let eps = kernel.cascade.fd_step();
         for j in 0..block {
@@ -134,7 +127,7 @@ where
             let last = j + 1 == block;
             // The times the cascade asks for, memoised for the scalar steps too.
             let r = [cached.sample(t), cached.sample(t + eps), cached.sample(t - eps)];
-            let scalar = Scalar { plant, reference: &cached, settings, t, k, last };
+            let scalar = Scalar { plant, reference: &cached, settings, world, env0, t, k, last };
             // A non-finite reference sample is an error of every environment's step: all run
             // the scalar step, which reports it.
             let lanes_ok = r.iter().all(sample_finite);
@@ -146,11 +139,11 @@ where
                     group.step::<NU, W>(&mut soa, i, &mut out)
                 };
                 for l in (0..W).filter(|l| redo & (1 << l) != 0) {
-                    scalar.run(&mut envs[i + l], &mut soa, i + l, &mut out);
+                    scalar.run(&mut envs[i + l], &mut soa, i + l, &mut out, &mut scratch);
                 }
             }
             for (e, env) in envs.iter_mut().enumerate().skip(groups) {
-                scalar.run(env, &mut soa, e, &mut out);
+                scalar.run(env, &mut soa, e, &mut out, &mut scratch);
             }
         }
         for (e, env) in envs.iter_mut().enumerate() {
@@ -234,7 +227,8 @@ impl Group<'_> {
             }
         }
         if self.last {
-            write_lane_outputs(out, i, redo, &u, &codes);
+            // The cascade without obstacles has no repulsion: mode 0.
+            write_lane_outputs(out, i, redo, &u, &codes, &[0; W]);
         }
         redo
     }

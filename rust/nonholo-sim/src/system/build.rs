@@ -1,0 +1,314 @@
+//! [`SystemSpec::build`]: the one place a run is put together — validate the spec, build the
+//! plant, the world and one controller per robot through the registry, choose the lane kernel,
+//! and hand the engine a [`BuiltSystem`].
+
+use std::sync::Arc;
+
+use nonholo::control::{SphericalLaw, TorqueCascade};
+use nonholo::math::SVector;
+use nonholo::models::{Dynamics, SphericalDynamic, SphericalKinematic};
+use nonholo::obstacles::{Obstacle, ObstacleField};
+
+use super::controller::PlanarController;
+use super::error::{join, SpecError};
+use super::plant::{BuiltPlant, PlanarPlant, SphericalPlant};
+use super::registry::{factory, kernel_for, BuildCx, Factory};
+use super::spec::{AgentReference, Batch, SystemSpec};
+use crate::engine::{BatchSim, SimSettings, Trajectory, MAX_ROBOTS};
+
+/// The planar batch of a system.
+pub type PlanarSim = BatchSim<PlanarPlant, PlanarController, AgentReference, 3, 2>;
+/// The spherical batch with velocity inputs.
+pub type KinematicSim = BatchSim<SphericalKinematic<f64>, SphericalLaw<f64>, AgentReference, 5, 2>;
+/// The spherical batch with torque inputs.
+pub type TorqueSim = BatchSim<SphericalDynamic<f64>, TorqueCascade<SphericalLaw<f64>>, AgentReference, 7, 2>;
+
+/// A built system, by plant family (the one dispatch over the families: their state sizes
+/// differ); each variant is the engine's [`BatchSim`].
+#[derive(Debug)]
+pub enum BuiltSystem {
+    /// Unicycles / differential drives.
+    Planar(Box<PlanarSim>),
+    /// Spherical robots, velocity inputs.
+    SphericalKinematic(Box<KinematicSim>),
+    /// Spherical robots, torque inputs.
+    SphericalTorque(Box<TorqueSim>),
+}
+
+/// Dispatches `$body` with `$s` bound to the family's batch.
+macro_rules! with_sim {
+    ($self:expr, |$s:ident| $body:expr) => {
+        match $self {
+            BuiltSystem::Planar($s) => $body,
+            BuiltSystem::SphericalKinematic($s) => $body,
+            BuiltSystem::SphericalTorque($s) => $body,
+        }
+    };
+}
+
+impl BuiltSystem {
+    /// See [`BatchSim::rollout`].
+    ///
+    /// # Errors
+    /// As [`BatchSim::rollout`].
+    pub fn rollout(&mut self, steps: usize, stride: usize) -> nonholo::error::Result<Trajectory> {
+        with_sim!(self, |s| s.rollout(steps, stride))
+    }
+
+    /// Number of environments `N`.
+    pub fn n_envs(&self) -> usize {
+        with_sim!(self, |s| s.n_envs())
+    }
+
+    /// Agents per environment `K`.
+    pub fn n_agents(&self) -> usize {
+        with_sim!(self, |s| s.n_agents())
+    }
+
+    /// State dimension.
+    pub fn nx(&self) -> usize {
+        match self {
+            Self::Planar(_) => 3,
+            Self::SphericalKinematic(_) => 5,
+            Self::SphericalTorque(_) => 7,
+        }
+    }
+
+    /// The current time.
+    pub fn time(&self) -> f64 {
+        with_sim!(self, |s| s.time())
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &SimSettings {
+        with_sim!(self, |s| s.settings())
+    }
+
+    /// True when rollouts run a lane kernel ([`BatchSim::uses_lanes`]).
+    pub fn uses_lanes(&self) -> bool {
+        with_sim!(self, |s| s.uses_lanes())
+    }
+
+    /// The current states, `N · K · nx` numbers (robot-major).
+    pub fn states(&self) -> Vec<f64> {
+        fn flat<P, C, R, const NX: usize, const NU: usize>(s: &BatchSim<P, C, R, NX, NU>) -> Vec<f64>
+        where
+            P: Dynamics<f64, NX, NU> + Sync,
+            C: nonholo::control::Controller<f64, NX, NU> + Send,
+            R: nonholo::reference::Reference<f64> + Sync,
+        {
+            let n = s.n_envs() * s.n_agents();
+            (0..n).flat_map(|r| s.state(r).iter().copied().collect::<Vec<_>>()).collect()
+        }
+        with_sim!(self, |s| flat(s))
+    }
+}
+
+/// How a system's parts are named in errors: a scenario names its controllers
+/// `controllers[i]` and its starts `initial.states[j]`, a plain system `agents[a].controller`
+/// and `starts[e]`.
+pub struct Paths<'a> {
+    /// The table of agent `a`'s controller.
+    pub controller: &'a dyn Fn(usize) -> String,
+    /// The start state of environment `e` (all its agents).
+    pub start: &'a dyn Fn(usize) -> String,
+}
+
+impl Default for Paths<'_> {
+    fn default() -> Self {
+        Self { controller: &|a| format!("agents[{a}].controller"), start: &|e| format!("starts[{e}]") }
+    }
+}
+
+impl SystemSpec {
+    /// Builds the system for `batch` (its start states and shifts; by default one environment
+    /// at the agents' `x0`), naming fields as [`Paths::default`] does.
+    ///
+    /// # Errors
+    /// The first invalid field, as a [`SpecError`] naming it.
+    pub fn build(&self, batch: &Batch) -> Result<BuiltSystem, SpecError> {
+        self.build_with(batch, &Paths::default())
+    }
+
+    /// [`SystemSpec::build`] with the caller's field names.
+    ///
+    /// # Errors
+    /// As [`SystemSpec::build`].
+    pub fn build_with(&self, batch: &Batch, paths: &Paths<'_>) -> Result<BuiltSystem, SpecError> {
+        let settings = self.sim_settings(batch.parallel);
+        settings.validate().map_err(SpecError::core(""))?;
+        let plant = self.plant.build().map_err(SpecError::core("plant"))?;
+        match &plant {
+            BuiltPlant::Planar(p) => settings.integrator.check_model(p),
+            BuiltPlant::Spherical(SphericalPlant::Kinematic(p)) => settings.integrator.check_model(p),
+            BuiltPlant::Spherical(SphericalPlant::Dynamic(p)) => settings.integrator.check_model(p),
+        }
+        .map_err(SpecError::core("integrator"))?;
+        nonholo::error::check_finite("robot_radius", self.robot_radius).map_err(SpecError::core(""))?;
+        if self.robot_radius < 0.0 {
+            return Err(SpecError::invalid("robot_radius", "must be >= 0"));
+        }
+        let k = self.agents.len();
+        if k == 0 {
+            return Err(SpecError::invalid("agents", "at least one agent is required"));
+        }
+        let obstacles = Arc::new(build_field(&self.obstacles)?);
+        let reference = self.reference.clone().validated().map_err(SpecError::core("reference"))?;
+        let mut refs = Vec::with_capacity(k);
+        let mut factories = Vec::with_capacity(k);
+        for (a, agent) in self.agents.iter().enumerate() {
+            let base = match &agent.reference {
+                None => reference.clone(),
+                Some(r) => r.clone().validated().map_err(SpecError::core(&format!("agents[{a}].reference")))?,
+            };
+            agent.shift.validate().map_err(SpecError::core(&format!("agents[{a}]")))?;
+            let r = AgentReference { base, shift: agent.shift };
+            let cx = BuildCx { plant: &plant, reference: &r, dt: self.dt, obstacles: &obstacles, robot_radius: self.robot_radius };
+            factories.push(factory(&agent.controller, &cx, &(paths.controller)(a))?);
+            refs.push(r);
+        }
+        let nx = plant_nx(&plant);
+        let starts = self.starts(batch, nx, paths)?;
+        let world = (!obstacles.is_empty()).then_some(&*obstacles);
+        let kernel = if k == 1 { kernel_for(&plant, &factories[0], settings.integrator, world) } else { None };
+        let n = starts.len() / (k * nx);
+        let core = SpecError::core("");
+        let sim = match plant {
+            BuiltPlant::Planar(p) => {
+                let make = |f: &Factory| f.planar().unwrap_or_else(|| unreachable!("planar factory"));
+                let controllers = instances(&factories, n, make)?;
+                BuiltSystem::Planar(Box::new(
+                    finish(BatchSim::with_agents(p, refs, controllers, rows(&starts), settings), self, batch, &obstacles)
+                        .map_err(core)?
+                        .with_lanes(kernel),
+                ))
+            }
+            BuiltPlant::Spherical(SphericalPlant::Kinematic(p)) => {
+                let controllers = instances(&factories, n, |f| match f {
+                    Factory::Kinematic(l) => Ok(l.clone()),
+                    _ => unreachable!("kinematic factory"),
+                })?;
+                BuiltSystem::SphericalKinematic(Box::new(
+                    finish(BatchSim::with_agents(p, refs, controllers, rows(&starts), settings), self, batch, &obstacles)
+                        .map_err(core)?
+                        .with_lanes(kernel),
+                ))
+            }
+            BuiltPlant::Spherical(SphericalPlant::Dynamic(p)) => {
+                let controllers = instances(&factories, n, |f| match f {
+                    Factory::Torque(c) => Ok(c.clone()),
+                    _ => unreachable!("torque factory"),
+                })?;
+                BuiltSystem::SphericalTorque(Box::new(
+                    finish(BatchSim::with_agents(p, refs, controllers, rows(&starts), settings), self, batch, &obstacles)
+                        .map_err(core)?
+                        .with_lanes(kernel),
+                ))
+            }
+        };
+        Ok(sim)
+    }
+
+    /// The start states of the batch (`N · K · nx`), checked for shape and finiteness.
+    fn starts(&self, batch: &Batch, nx: usize, paths: &Paths<'_>) -> Result<Vec<f64>, SpecError> {
+        let k = self.agents.len();
+        let per_env = k * nx;
+        let starts = match &batch.starts {
+            Some(s) => s.clone(),
+            None => {
+                let mut out = Vec::with_capacity(per_env);
+                for (a, agent) in self.agents.iter().enumerate() {
+                    if agent.x0.len() != nx {
+                        return Err(SpecError::invalid(
+                            format!("agents[{a}].x0"),
+                            format!("expected {nx} values for the plant's state, got {}", agent.x0.len()),
+                        ));
+                    }
+                    out.extend_from_slice(&agent.x0);
+                }
+                out
+            }
+        };
+        if starts.is_empty() || starts.len() % per_env != 0 {
+            return Err(SpecError::invalid(
+                (paths.start)(0),
+                format!("expected {k} agent(s) x {nx} state values per environment, got {} values", starts.len()),
+            ));
+        }
+        if starts.len() / nx > MAX_ROBOTS {
+            return Err(SpecError::invalid((paths.start)(0), format!("more than {MAX_ROBOTS} robots")));
+        }
+        if let Some(i) = starts.iter().position(|v| !v.is_finite()) {
+            return Err(SpecError::invalid((paths.start)(i / per_env), "must be finite (got NaN or infinity)"));
+        }
+        if let Some(shifts) = &batch.shifts {
+            if shifts.len() != starts.len() / per_env {
+                return Err(SpecError::invalid("shifts", "need one shift per environment"));
+            }
+        }
+        Ok(starts)
+    }
+}
+
+/// The state size of the plant family.
+fn plant_nx(plant: &BuiltPlant) -> usize {
+    match plant {
+        BuiltPlant::Planar(_) => 3,
+        BuiltPlant::Spherical(SphericalPlant::Kinematic(_)) => 5,
+        BuiltPlant::Spherical(SphericalPlant::Dynamic(_)) => 7,
+    }
+}
+
+/// `starts` as state vectors.
+fn rows<const NX: usize>(starts: &[f64]) -> Vec<SVector<f64, NX>> {
+    starts.chunks_exact(NX).map(SVector::from_column_slice).collect()
+}
+
+/// One controller per robot: environment `e`'s agent `a` from `factories[a]`.
+fn instances<C>(
+    factories: &[Factory],
+    n: usize,
+    make: impl Fn(&Factory) -> nonholo::error::Result<C>,
+) -> Result<Vec<C>, SpecError> {
+    let mut out = Vec::with_capacity(n * factories.len());
+    for _ in 0..n {
+        for f in factories {
+            out.push(make(f).map_err(SpecError::core(""))?);
+        }
+    }
+    Ok(out)
+}
+
+/// The world and the shifts on a new batch.
+fn finish<P, C, const NX: usize, const NU: usize>(
+    sim: nonholo::error::Result<BatchSim<P, C, AgentReference, NX, NU>>,
+    spec: &SystemSpec,
+    batch: &Batch,
+    obstacles: &Arc<ObstacleField>,
+) -> nonholo::error::Result<BatchSim<P, C, AgentReference, NX, NU>>
+where
+    P: Dynamics<f64, NX, NU> + Sync,
+    C: nonholo::control::Controller<f64, NX, NU> + Send,
+{
+    let mut sim = sim?.with_obstacles(obstacles.clone(), spec.robot_radius)?;
+    if let Some(shifts) = &batch.shifts {
+        sim = sim.with_env_shifts(shifts.clone())?;
+    }
+    Ok(sim)
+}
+
+/// The field of `obstacles`, reporting the first bad obstacle under `obstacles[i].shape` /
+/// `obstacles[i].motion`.
+pub(crate) fn build_field(obstacles: &[Obstacle]) -> Result<ObstacleField, SpecError> {
+    let mut out = Vec::with_capacity(obstacles.len());
+    for (i, o) in obstacles.iter().enumerate() {
+        let path = format!("obstacles[{i}]");
+        let shape = o.shape.clone().validated().map_err(SpecError::core(&join(&path, "shape")))?;
+        if let nonholo::obstacles::Motion::AlongReference { reference, .. } = &o.motion {
+            (**reference).clone().validated().map_err(SpecError::core(&join(&path, "motion.reference")))?;
+        }
+        o.motion.validate().map_err(SpecError::core(&join(&path, "motion")))?;
+        out.push(Obstacle { shape, motion: o.motion.clone() });
+    }
+    ObstacleField::new(out).map_err(SpecError::core("obstacles"))
+}

@@ -1,0 +1,26 @@
+//! The system layer: how a run is put together.
+//!
+//! - [`SystemSpec`]: the one description of a run (plant, agents with their controllers, start
+//!   states and references, obstacles, robot radius, simulation settings) as serde data;
+//!   scenario files, the Python classes and campaigns all produce it;
+//! - [`registry`]: the closed set of plants and controllers, their metadata (summary, mode
+//!   names), the factories that build one controller per robot and the lane-kernel choice;
+//! - [`SystemSpec::build`]: spec → [`BuiltSystem`], the engine's batch for the plant family;
+//! - [`checked`]: specs from dynamic data (TOML tables, Python dicts) with the path of every
+//!   error and unknown keys refused.
+
+mod build;
+pub mod checked;
+mod controller;
+mod error;
+mod plant;
+pub mod registry;
+mod spec;
+
+pub use build::{BuiltSystem, KinematicSim, Paths, PlanarSim, TorqueSim};
+pub(crate) use build::build_field;
+pub use controller::{ControllerSpec, Planar, PlanarController, SphericalLawSpec, TorqueCascadeSpec};
+pub use error::SpecError;
+pub(crate) use error::join;
+pub use plant::{BuiltPlant, PlanarPlant, PlantSpec, SphericalInputs, SphericalPlant, SphericalRobotSpec, SphericalSpec};
+pub use spec::{AgentReference, AgentSpec, Batch, SystemSpec};
