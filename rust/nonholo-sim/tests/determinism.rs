@@ -1,5 +1,6 @@
 //! Batch == loop of single simulations, and parallel == serial, bit for bit.
 
+use nonholo::obstacles::ObstacleField;
 use nonholo::prelude::*;
 use nonholo_sim::{BatchSim, SimSettings, Simulator};
 
@@ -78,39 +79,14 @@ fn bad_settings_are_refused() {
     assert!(b.rollout(10, 0).is_err());
 }
 
-// ---- The lane kernel (planar plant × feedback linearisation × RK4/Euler) -------------------
+// ---- Through the system layer: lane kernels, FL + APF, several agents -------------------
 
-use nonholo::reference::RefSample;
-use nonholo_sim::systems::{PlanarController, PlanarPlant};
+use nonholo::control::FlApfSettings;
+use nonholo::obstacles::{Obstacle, Shape};
+use nonholo::potential::{Firas, Potential};
+use nonholo_sim::engine::Shift;
+use nonholo_sim::system::{AgentSpec, Batch, BuiltController, ControllerSpec, Planar, PlantSpec, SystemSpec};
 use nonholo_sim::Trajectory;
-
-/// A controller the batch does not recognise, so it steps one environment at a time: the
-/// scalar reference the lane kernel must reproduce bit for bit.
-#[derive(Clone)]
-struct OneAtATime<C>(C);
-
-impl<C: Controller<f64, 3, 2>> Controller<f64, 3, 2> for OneAtATime<C> {
-    fn control(&mut self, ctx: &Context<'_, f64, 3>) -> Result<Command<f64, 2>> {
-        self.0.control(ctx)
-    }
-    fn tracked_point(&self, x: &Vector3<f64>) -> Vector2<f64> {
-        self.0.tracked_point(x)
-    }
-}
-
-/// A circle whose samples turn non-finite after `t_bad` (every environment's law fails there).
-#[derive(Clone)]
-struct BreaksAt(Circle<f64>, f64);
-
-impl Reference<f64> for BreaksAt {
-    fn sample(&self, t: f64) -> RefSample<f64> {
-        let mut s = self.0.sample(t);
-        if t >= self.1 {
-            s.vel[0] = f64::INFINITY;
-        }
-        s
-    }
-}
 
 /// Equal bit for bit (`==` on `f64` would let `0.0 == -0.0` and refuse `NaN == NaN`).
 fn assert_same_bits(a: &Trajectory, b: &Trajectory, what: &str) {
@@ -119,66 +95,68 @@ fn assert_same_bits(a: &Trajectory, b: &Trajectory, what: &str) {
     assert_eq!(bits(&a.x), bits(&b.x), "{what}: x");
     assert_eq!(bits(&a.u), bits(&b.u), "{what}: u");
     assert_eq!(a.status, b.status, "{what}: status");
+    assert_eq!(a.mode, b.mode, "{what}: mode");
     assert_eq!(bits(&a.err), bits(&b.err), "{what}: err");
     assert_eq!(a.halts, b.halts, "{what}: halts");
+    assert_eq!(a.contacts, b.contacts, "{what}: contacts");
+    assert_eq!(a.robot_contacts, b.robot_contacts, "{what}: robot contacts");
 }
 
 /// Starts that exercise the kernel's edges: headings far outside (−π, π] (one beyond the
-/// sin/cos kernel's range, so its lane group takes the platform fallback), starts far from
-/// the reference (saturating inputs), and one start so far out that the law overflows.
-fn edgy_starts(n: usize) -> Vec<Vector3<f64>> {
+/// sin/cos kernel's range), starts far from the reference (saturating inputs), and one start
+/// so far out that the law overflows.
+fn edgy_starts(n: usize) -> Vec<f64> {
     let mut x0 = starts(n);
     x0[3][2] = 1e7;
     x0[5][2] = -40.0;
     x0[8] = Vector3::new(30.0, -25.0, 3.0);
     x0[13] = Vector3::new(1e308, -1e308, 0.5);
-    x0
+    x0.iter().flat_map(|x| x.iter().copied().collect::<Vec<_>>()).collect()
 }
 
-/// Rolls out `x0` three ways (lane kernel; one at a time; a loop of single `Simulator` steps)
-/// and checks they agree bit for bit, serial and parallel.
-fn check_lanes_equal_scalar<P, R>(
-    plant: P,
-    ctrl: FeedbackLinearization<f64, P>,
-    reference: R,
-    x0: &[Vector3<f64>],
-    integrator: Integrator,
-    steps: usize,
-) -> Trajectory
-where
-    P: Dynamics<f64, 3, 2> + Clone + Sync + Send + 'static,
-    R: Reference<f64> + Clone + Sync,
-{
-    let par = SimSettings { dt: 0.01, integrator, t0: 0.25, parallel: true };
-    let ser = SimSettings { parallel: false, ..par };
-    let lanes = BatchSim::new(plant.clone(), ctrl.clone(), reference.clone(), x0, par).unwrap();
-    assert_eq!(lanes.uses_lanes(), integrator != Integrator::Exact, "{integrator:?}");
-    let one = BatchSim::new(plant.clone(), OneAtATime(ctrl.clone()), reference.clone(), x0, ser).unwrap();
+fn planar(plant: PlantSpec, controller: ControllerSpec, integrator: Integrator, dt: f64) -> SystemSpec {
+    let reference = Circle::new(2.0, 0.4, [0.0, 0.0], 0.0).unwrap().into();
+    SystemSpec { integrator, dt, ..SystemSpec::single(plant, controller, reference, vec![0.0; 3]) }
+}
+
+/// Rolls the system out over `x0` four ways — the registry's batch (lane kernel where there
+/// is one) in parallel and serially, the scalar step only, and a loop of `Simulator`s with the
+/// registry's controllers — and checks they agree bit for bit. Returns the trajectory.
+fn check_lanes_equal_scalar(spec: &SystemSpec, x0: &[f64], steps: usize, lanes: bool) -> Trajectory {
+    let par = Batch::from_starts(x0.to_vec());
+    let ser = Batch { parallel: false, ..par.clone() };
+    let scalar = Batch { scalar_only: true, ..ser.clone() };
+    let mut sp = spec.build(&par).unwrap();
+    assert_eq!(sp.uses_lanes(), lanes, "{:?}", spec.agents[0].controller.kind());
+    let tl = sp.rollout(steps, 1).unwrap();
+    assert_same_bits(&tl, &spec.build(&ser).unwrap().rollout(steps, 1).unwrap(), "parallel vs serial");
+    let mut one = spec.build(&scalar).unwrap();
     assert!(!one.uses_lanes());
-    let tl = { lanes }.rollout(steps, 1).unwrap();
-    let ts =
-        BatchSim::new(plant.clone(), ctrl.clone(), reference.clone(), x0, ser).unwrap().rollout(steps, 1);
-    let t1 = { one }.rollout(steps, 1).unwrap();
-    assert_same_bits(&tl, &ts.unwrap(), "parallel lanes vs serial lanes");
-    assert_same_bits(&tl, &t1, "lanes vs one at a time");
+    assert_same_bits(&tl, &one.rollout(steps, 1).unwrap(), "lanes vs one at a time");
     // Thinned recording runs the kernel over blocks of several steps.
-    let thin = BatchSim::new(plant.clone(), ctrl.clone(), reference.clone(), x0, par).unwrap();
-    let thin = { thin }.rollout(steps, 7).unwrap();
-    let n = x0.len();
+    let thin = spec.build(&par).unwrap().rollout(steps, 7).unwrap();
+    let n = x0.len() / 3;
     for row in 0..steps / 7 {
         let (k, k_thin) = ((row + 1) * 7, row + 1);
         assert_eq!(thin.x[k_thin * n * 3..(k_thin + 1) * n * 3], tl.x[k * n * 3..(k + 1) * n * 3]);
         assert_eq!(thin.status[row * n..(row + 1) * n], tl.status[(k - 1) * n..k * n]);
     }
     // And a loop of single simulations (the definition of a step).
-    for (i, x) in x0.iter().enumerate().step_by(3) {
-        let mut sim = Simulator::new(plant.clone(), ctrl.clone(), reference.clone(), *x, ser).unwrap();
+    let nonholo_sim::system::BuiltPlant::Planar(plant) = spec.plant.build().unwrap() else { panic!() };
+    let field = std::sync::Arc::new(ObstacleField::new(spec.obstacles.clone()).unwrap());
+    for i in (0..n).step_by(3) {
+        let BuiltController::Planar(ctrl) = spec.build_controller(0).unwrap() else { panic!() };
+        let x = Vector3::new(x0[3 * i], x0[3 * i + 1], x0[3 * i + 2]);
+        let mut sim = Simulator::new(plant, ctrl, spec.reference.clone(), x, spec.sim_settings(false))
+            .unwrap()
+            .with_obstacles(field.clone());
         for k in 0..steps {
             let out = sim.step();
             for j in 0..2 {
                 assert_eq!(out.u[j].to_bits(), tl.u[(k * n + i) * 2 + j].to_bits(), "env {i} step {k}");
             }
             assert_eq!(out.status.code(), tl.status[k * n + i], "env {i} step {k}");
+            assert_eq!(out.mode, tl.mode[k * n + i], "env {i} step {k}");
         }
         for j in 0..3 {
             assert_eq!(sim.state()[j].to_bits(), tl.x[(steps * n + i) * 3 + j].to_bits(), "env {i}");
@@ -191,15 +169,17 @@ fn count(t: &Trajectory, s: ControlStatus) -> usize {
     t.status.iter().filter(|&&c| c == s.code()).count()
 }
 
+fn fl(lookahead: f64, gains: [f64; 2]) -> ControllerSpec {
+    ControllerSpec::FeedbackLinearization(Planar { settings: FlSettings { lookahead, gains }, model: None })
+}
+
 #[test]
 fn lane_kernel_equals_scalar_for_unicycle_rk4_euler_and_exact() {
-    let (model, ctrl, circle) = setup(); // bounded: |v| ≤ 1, |ω| ≤ 3
-                                         // The same law over an unbounded model: only the plant clips (status Saturated all the same).
-    let free = FeedbackLinearization::new(Unicycle::default(), FlSettings::default()).unwrap();
+    let bounded = PlantSpec::Unicycle(UnicycleBounds { v_min: -1.0, v_max: 1.0, omega_max: 3.0 });
     let x0 = edgy_starts(203); // not a multiple of any lane width: tail environments
-    let cases = [Integrator::Rk4, Integrator::Euler, Integrator::Exact].map(|i| (ctrl.clone(), i));
-    for (ctrl, integrator) in cases.into_iter().chain([(free, Integrator::Rk4)]) {
-        let t = check_lanes_equal_scalar(model, ctrl, circle, &x0, integrator, 160);
+    for integrator in [Integrator::Rk4, Integrator::Euler, Integrator::Exact] {
+        let spec = planar(bounded, fl(0.1, [2.0, 2.0]), integrator, 0.01);
+        let t = check_lanes_equal_scalar(&spec, &x0, 160, integrator != Integrator::Exact);
         assert!(count(&t, ControlStatus::Saturated) > 0 && count(&t, ControlStatus::Ok) > 0);
         // The overflowing start halts at once; its lane group goes on one at a time.
         assert_eq!(t.halts.len(), 1, "{:?}", t.halts);
@@ -209,92 +189,137 @@ fn lane_kernel_equals_scalar_for_unicycle_rk4_euler_and_exact() {
 }
 
 #[test]
-fn lane_kernel_equals_scalar_for_unbounded_unicycle_and_diffdrive() {
-    let circle = Circle::new(2.0, 0.4, [0.0, 0.0], 0.0).unwrap();
-    let x0 = edgy_starts(64);
-    let free = Unicycle::default();
-    let ctrl = FeedbackLinearization::new(free, FlSettings::default()).unwrap();
-    let t = check_lanes_equal_scalar(free, ctrl, circle, &x0, Integrator::Rk4, 120);
+fn lane_kernel_equals_scalar_for_unbounded_unicycle_diffdrive_and_model_mismatch() {
+    let x0 = edgy_starts(300); // more than one rayon chunk
+    let free = planar(PlantSpec::Unicycle(UnicycleBounds::default()), fl(0.1, [2.0, 2.0]), Integrator::Rk4, 0.01);
+    let t = check_lanes_equal_scalar(&free, &x0, 120, true);
     assert_eq!(count(&t, ControlStatus::Saturated), 0);
     // The diff-drive clips by scaling both wheels; its limit is reached in the transient.
-    let dd = DiffDrive::new(0.025, 0.06, 27.0).unwrap();
-    let ctrl = FeedbackLinearization::new(dd, FlSettings { lookahead: 0.2, gains: [1.5, 2.5] }).unwrap();
+    let dd = PlantSpec::DiffDrive(DiffDrive::new(0.025, 0.06, 27.0).unwrap());
     for integrator in [Integrator::Rk4, Integrator::Euler] {
-        let t = check_lanes_equal_scalar(dd, ctrl.clone(), circle, &x0, integrator, 150);
+        let t = check_lanes_equal_scalar(&planar(dd, fl(0.2, [1.5, 2.5]), integrator, 0.01), &x0, 150, true);
         assert!(count(&t, ControlStatus::Saturated) > 0 && count(&t, ControlStatus::Ok) > 0);
     }
-}
-
-#[test]
-fn lane_kernel_equals_scalar_for_the_planar_enums_and_model_mismatch() {
-    // The enums the bindings and scenario files use; the controller's model (and its bounds)
-    // differs from the plant's, so both saturations act.
-    let plant = PlanarPlant::DiffDrive(DiffDrive::new(0.03, 0.08, 35.0).unwrap());
-    let model = PlanarPlant::Unicycle(
-        Unicycle::new(UnicycleBounds { v_min: -0.3, v_max: 1.2, omega_max: 2.5 }).unwrap(),
-    );
-    let ctrl = PlanarController::feedback_linearization(model, FlSettings::default()).unwrap();
-    let circle = AnyReference::Circle(Circle::new(1.5, -0.6, [0.5, 0.0], 1.0).unwrap());
-    let x0 = edgy_starts(300); // more than one rayon chunk
-    let settings = SimSettings { dt: 0.02, ..SimSettings::default() };
-    let run = |c: PlanarController, parallel: bool| {
-        let s = SimSettings { parallel, ..settings };
-        let b = BatchSim::new(plant, c, circle.clone(), &x0, s).unwrap();
-        (b.uses_lanes(), { b }.rollout(90, 1).unwrap())
-    };
-    let (lanes, tl) = run(ctrl.clone(), true);
-    assert!(lanes);
-    let (_, ts) = run(ctrl.clone(), false);
-    assert_same_bits(&tl, &ts, "parallel vs serial");
-    let one = BatchSim::new(plant, OneAtATime(ctrl.clone()), circle.clone(), &x0, settings).unwrap();
-    assert_same_bits(&tl, &{ one }.rollout(90, 1).unwrap(), "lanes vs one at a time");
-    assert!(count(&tl, ControlStatus::Saturated) > 0);
-    // PID heading control has no lane form: the batch runs it one environment at a time.
-    let pid = PlanarController::pid_heading(model, PidSettings::default()).unwrap();
-    assert!(!BatchSim::new(plant, pid, circle, &x0, settings).unwrap().uses_lanes());
+    // The controller's model (and its bounds) differs from the plant's: both saturations act.
+    let model = PlantSpec::Unicycle(UnicycleBounds { v_min: -0.3, v_max: 1.2, omega_max: 2.5 });
+    let mismatch = ControllerSpec::FeedbackLinearization(Planar { settings: FlSettings::default(), model: Some(model) });
+    let plant = PlantSpec::DiffDrive(DiffDrive::new(0.03, 0.08, 35.0).unwrap());
+    let t = check_lanes_equal_scalar(&planar(plant, mismatch, Integrator::Rk4, 0.02), &x0, 90, true);
+    assert!(count(&t, ControlStatus::Saturated) > 0);
+    // PID heading control has no lane form: the registry runs it one environment at a time.
+    let pid = ControllerSpec::default_of("pid_heading").unwrap();
+    check_lanes_equal_scalar(&planar(plant, pid, Integrator::Rk4, 0.02), &x0, 30, false);
 }
 
 #[test]
 fn lane_kernel_halts_like_the_scalar_step() {
-    // The reference turns non-finite mid-run: every law fails at the same step, in lanes and
-    // in the tail alike, and the halts and statuses are the scalar ones.
-    let (model, ctrl, circle) = setup();
-    let x0 = starts(37);
-    let broken = BreaksAt(circle, 0.25 + 0.01 * 40.0);
-    let t = check_lanes_equal_scalar(model, ctrl.clone(), broken, &x0, Integrator::Rk4, 60);
-    assert_eq!(t.halts.len(), 37);
-    assert!(t.halts.iter().all(|h| h.reason.contains("reference")));
     // Unbounded inputs and a step so large that states overflow while the law is still
     // finite: halts on a non-finite next state, headings far outside the sin/cos kernel's
     // range on the way.
-    let free = Unicycle::default();
-    let ctrl = FeedbackLinearization::new(free, FlSettings::default()).unwrap();
-    let huge = SimSettings { dt: 1e150, ..SimSettings::default() };
-    let (a, b) = (
-        BatchSim::new(free, ctrl.clone(), circle, &x0, huge).unwrap().rollout(8, 1).unwrap(),
-        BatchSim::new(free, OneAtATime(ctrl), circle, &x0, huge).unwrap().rollout(8, 1).unwrap(),
-    );
-    assert_same_bits(&a, &b, "huge dt");
-    assert!(a.halts.iter().any(|h| h.reason.contains("next state")), "{:?}", a.halts);
-    assert_eq!(a.halts.len(), 37);
+    let free = planar(PlantSpec::Unicycle(UnicycleBounds::default()), fl(0.1, [2.0, 2.0]), Integrator::Rk4, 1e150);
+    let x0 = edgy_starts(37);
+    let t = check_lanes_equal_scalar(&free, &x0, 8, true);
+    assert!(t.halts.iter().any(|h| h.reason.contains("next state")), "{:?}", t.halts);
+    assert_eq!(t.halts.len(), 37);
+}
+
+/// Six circles around the circle reference, as in the FL + APF benchmark.
+fn six_circles() -> Vec<Obstacle> {
+    (0..6)
+        .map(|i| {
+            let a = i as f64 * std::f64::consts::PI / 3.0 + 0.2;
+            let r = 2.0 + if i % 2 == 0 { 0.45 } else { -0.45 };
+            Obstacle::fixed(Shape::Circle { radius: 0.2 + 0.05 * i as f64 }, [r * a.cos(), r * a.sin()])
+        })
+        .collect()
 }
 
 #[test]
-fn obstacles_take_the_scalar_step_with_the_same_dynamics() {
-    use nonholo::obstacles::{Obstacle, ObstacleField, Shape};
-    use std::sync::Arc;
-    let (model, ctrl, circle) = setup();
-    let x0 = starts(50);
-    let field = ObstacleField::new(vec![Obstacle::fixed(Shape::Circle { radius: 0.4 }, [2.0, 0.0])]).unwrap();
-    let lanes = BatchSim::new(model, ctrl.clone(), circle, &x0, SimSettings::default()).unwrap();
-    let checked = BatchSim::new(model, ctrl, circle, &x0, SimSettings::default())
-        .unwrap()
-        .with_obstacles(Arc::new(field), 0.1)
-        .unwrap();
-    assert!(lanes.uses_lanes() && !checked.uses_lanes());
-    let (a, b) = ({ lanes }.rollout(120, 1).unwrap(), { checked }.rollout(120, 1).unwrap());
-    assert!(a.contacts.is_none() && b.contacts.is_some());
-    assert_same_bits(&a, &Trajectory { contacts: None, ..b }, "obstacle checks vs lanes");
+fn fl_apf_kernel_equals_scalar_and_plain_fl_equals_fl_apf_without_obstacles() {
+    let plant = PlantSpec::Unicycle(UnicycleBounds { v_min: -1.5, v_max: 1.5, omega_max: 4.0 });
+    let x0 = edgy_starts(150);
+    for potential in [Potential::default(), Potential::Firas(Firas::default())] {
+        let law = ControllerSpec::FlApf(Planar { settings: FlApfSettings { potential, ..Default::default() }, model: None });
+        let mut spec = planar(plant, law.clone(), Integrator::Rk4, 0.01);
+        spec.obstacles = six_circles();
+        spec.robot_radius = 0.15;
+        let t = check_lanes_equal_scalar(&spec, &x0, 200, true);
+        assert!(t.mode.contains(&1), "the field must act");
+        let c = t.contacts.as_ref().unwrap();
+        assert!(c.min_clearance.iter().any(|&m| m < 0.5));
+        // Without obstacles FL + APF is feedback linearisation, bit for bit.
+        let bare = planar(plant, law, Integrator::Rk4, 0.01).build(&Batch::from_starts(x0.clone())).unwrap().rollout(50, 1);
+        let fl = planar(plant, fl(0.1, [2.0, 2.0]), Integrator::Rk4, 0.01).build(&Batch::from_starts(x0.clone())).unwrap().rollout(50, 1);
+        assert_same_bits(&bare.unwrap(), &fl.unwrap(), "FL + APF without obstacles vs FL");
+    }
+    // A box among the circles: no kernel, the same answers on the scalar step.
+    let law = ControllerSpec::default_of("fl_apf").unwrap();
+    let mut spec = planar(plant, law, Integrator::Rk4, 0.01);
+    spec.obstacles = six_circles();
+    spec.obstacles.push(Obstacle::fixed(Shape::Box { half_extents: [0.2, 0.1] }, [0.0, 2.0]));
+    check_lanes_equal_scalar(&spec, &x0, 100, false);
+}
+
+/// Five unicycles on one circle at phase offsets, among obstacles, sensing each other: a batch
+/// equals a loop of single-environment runs and parallel equals serial, bit for bit.
+#[test]
+fn several_agents_batch_equals_single_runs_and_parallel_equals_serial() {
+    let plant = PlantSpec::Unicycle(UnicycleBounds { v_min: -1.0, v_max: 1.0, omega_max: 3.0 });
+    let mut spec = planar(plant, ControllerSpec::default_of("fl_apf").unwrap(), Integrator::Rk4, 0.01);
+    let k = 5;
+    spec.agents = (0..k)
+        .map(|a| AgentSpec {
+            name: Some(format!("r{a}")),
+            controller: ControllerSpec::default_of("fl_apf").unwrap(),
+            x0: Vec::new(),
+            reference: None,
+            shift: Shift { time_offset: a as f64 * 2.0 * std::f64::consts::PI / (k as f64 * 0.4), offset: [0.0, 0.0] },
+        })
+        .collect();
+    spec.obstacles = six_circles();
+    spec.robot_radius = 0.15;
+    let n = 7;
+    let x0: Vec<f64> = (0..n * k)
+        .flat_map(|i| {
+            let a = i as f64 * 1.3;
+            [2.5 * a.cos(), 2.5 * a.sin(), a]
+        })
+        .collect();
+    let shifts: Vec<Shift> = (0..n).map(|e| Shift { time_offset: 0.1 * e as f64, offset: [0.05 * e as f64, 0.0] }).collect();
+    let batch = Batch { shifts: Some(shifts.clone()), ..Batch::from_starts(x0.clone()) };
+    let mut par = spec.build(&batch).unwrap();
+    assert!(!par.uses_lanes() && par.n_agents() == k && par.n_envs() == n);
+    let tp = par.rollout(300, 1).unwrap();
+    let ts = spec.build(&Batch { parallel: false, ..batch.clone() }).unwrap().rollout(300, 1).unwrap();
+    assert_same_bits(&tp, &ts, "parallel vs serial, K = 5");
+    let rc = tp.robot_contacts.as_ref().unwrap();
+    assert_eq!(rc.min_clearance.len(), n * k);
+    assert!(rc.min_clearance.iter().all(|c| c.is_finite()));
+    assert_eq!(tp.reference.len(), tp.t.len() * n * k * 2, "one reference per robot");
+    // Environment by environment.
+    for e in 0..n {
+        let one = Batch {
+            starts: Some(x0[e * k * 3..(e + 1) * k * 3].to_vec()),
+            shifts: Some(vec![shifts[e]]),
+            parallel: false,
+            scalar_only: false,
+        };
+        let t1 = spec.build(&one).unwrap().rollout(300, 1).unwrap();
+        for step in 0..=300 {
+            for a in 0..k {
+                let (r1, rb) = (a, e * k + a);
+                for j in 0..3 {
+                    assert_eq!(
+                        t1.x[(step * k + r1) * 3 + j].to_bits(),
+                        tp.x[(step * n * k + rb) * 3 + j].to_bits(),
+                        "env {e} agent {a} step {step}"
+                    );
+                }
+            }
+        }
+        let one_rc = t1.robot_contacts.as_ref().unwrap();
+        assert_eq!(one_rc.min_clearance[..], rc.min_clearance[e * k..(e + 1) * k]);
+    }
 }
 
 /// A law whose mode says on which side of `x = 0` the robot was when it was evaluated, and a

@@ -12,8 +12,8 @@ use nonholo::reference::{Circle, Reference};
 use nonholo_mpc::explicit::{self, BuildSettings, ExplicitProblem};
 use nonholo_mpc::online::{LinearMpc, Linearization, MpcSettings};
 use nonholo_mpc::supervisor::{AnyTrackLaw, EpisodeEnd, ExplicitTrack, TrackLaw, TrackSource, MODE_AVOID};
-use nonholo_sim::scenario::{BuiltPlant, ControllerEnv, Scenario};
-use nonholo_sim::systems::PlanarController;
+use nonholo_sim::scenario::Scenario;
+use nonholo_sim::system::{BuiltController, BuiltPlant, PlanarController, PlanarPlant};
 use nonholo_sim::Simulator;
 
 fn default_law() -> explicit::ExplicitMpcLaw {
@@ -81,26 +81,21 @@ fn run_with(
     x0: Vector3<f64>,
 ) -> (
     Vec<Vector3<f64>>,
-    Simulator<
-        nonholo_sim::systems::PlanarPlant,
-        PlanarController,
-        nonholo::reference::AnyReference<f64>,
-        3,
-        2,
-    >,
+    Simulator<PlanarPlant, PlanarController, nonholo::reference::AnyReference<f64>, 3, 2>,
 ) {
     let src = Scenario::builtin_source("mpc-apf-circle")
         .unwrap()
         .replace("track_law = \"explicit\"", &format!("track_law = \"{track_law}\""));
     let sc = Scenario::from_toml_str(&src).unwrap();
     let BuiltPlant::Planar(plant) = sc.plant.build().unwrap() else { panic!("planar") };
-    let reference = sc.reference.build().unwrap();
+    let reference = sc.reference.clone().validated().unwrap();
+    let system = sc.system(0);
+    let BuiltController::Planar(ctrl) = system.build_controller(0).unwrap() else { panic!("planar") };
     let field = Arc::new(
         ObstacleField::new(vec![Obstacle::fixed(Shape::Circle { radius: 0.15 }, [0.0, -1.5])]).unwrap(),
     );
-    let env = ControllerEnv { reference: &reference, dt: sc.dt, obstacles: &field };
-    let ctrl = sc.controllers[0].law.build(plant, &env, "controllers[0]").unwrap();
-    let mut sim = Simulator::new(plant, ctrl, reference, x0, sc.sim_settings()).unwrap();
+    assert_eq!(*field, ObstacleField::new(sc.obstacles.clone()).unwrap());
+    let mut sim = Simulator::new(plant, ctrl, reference, x0, system.sim_settings(false)).unwrap().with_obstacles(field);
     let mut states = vec![*sim.state()];
     for _ in 0..sc.steps() {
         let out = sim.step();

@@ -196,7 +196,7 @@ fn keys_are_stable() {
 #[test]
 fn halted_flag_follows_the_halts_list() {
     let mut traj = fl_rollout();
-    traj.halts.push(Halt { env: 1, step: 3, reason: "test".into() });
+    traj.halts.push(Halt { env: 1, agent: 0, step: 3, reason: "test".into() });
     let all = batch_metrics(&traj, &MetricSettings::default());
     assert_eq!([all[0]["halted"], all[1]["halted"], all[2]["halted"]], [0.0, 1.0, 0.0]);
 }

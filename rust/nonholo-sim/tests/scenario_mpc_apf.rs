@@ -8,9 +8,9 @@ use nonholo::control::Controller;
 use nonholo::math::Vector3;
 use nonholo::obstacles::{Obstacle, ObstacleField, Shape};
 use nonholo_mpc::condensed::MpcWeights;
-use nonholo_mpc::supervisor::{EpisodeEnd, SupervisorSettings, MODE_AVOID};
-use nonholo_sim::scenario::{BuiltPlant, ControllerEnv, ControllerLaw, MpcApfSpec, Scenario, TrackLawSpec};
-use nonholo_sim::systems::PlanarController;
+use nonholo_mpc::supervisor::{EpisodeEnd, MpcApfSettings, SupervisorSettings, TrackLawKind, MODE_AVOID};
+use nonholo_sim::scenario::Scenario;
+use nonholo_sim::system::{BuiltController, BuiltPlant, ControllerSpec, PlanarController};
 use nonholo_sim::Simulator;
 
 /// The spec's scenario with every `mpc_apf` field left at its default.
@@ -73,15 +73,15 @@ fn builtin_runs_without_collision_and_converges() {
 fn simulator_run_reproduces_the_default_episode() {
     let sc = Scenario::builtin("mpc-apf-circle").unwrap();
     let BuiltPlant::Planar(plant) = sc.plant.build().unwrap() else { panic!("a planar plant") };
-    let reference = sc.reference.build().unwrap();
+    let reference = sc.reference.clone().validated().unwrap();
     let field = Arc::new(
         ObstacleField::new(vec![Obstacle::fixed(Shape::Circle { radius: 0.15 }, [0.0, -1.5])]).unwrap(),
     );
-    let env = ControllerEnv { reference: &reference, dt: sc.dt, obstacles: &field };
-    let ctrl = sc.controllers[0].law.build(plant, &env, "controllers[0]").unwrap();
+    let system = sc.system(0);
+    let BuiltController::Planar(ctrl) = system.build_controller(0).unwrap() else { panic!("planar") };
     assert_eq!(ctrl.kind(), "mpc_apf");
     let x0 = Vector3::new(-0.3, 1.2, 0.0);
-    let mut sim = Simulator::new(plant, ctrl, reference, x0, sc.sim_settings()).unwrap();
+    let mut sim = Simulator::new(plant, ctrl, reference, x0, system.sim_settings(false)).unwrap().with_obstacles(field);
     let traj = &sc.run().unwrap().trajectories[0].1;
     for k in 0..sc.steps() {
         let out = sim.step();
@@ -103,15 +103,17 @@ fn simulator_run_reproduces_the_default_episode() {
 #[test]
 fn omitted_fields_take_the_spec_defaults() {
     let sc = Scenario::from_toml_str(MINIMAL).unwrap();
-    let ControllerLaw::MpcApf(spec) = sc.controllers[0].law else { panic!("not mpc_apf") };
-    assert_eq!(sc.controllers[0].name, "mpc_apf");
-    assert_eq!(spec, MpcApfSpec::default());
-    assert_eq!(spec.track_law, TrackLawSpec::Explicit);
+    let ControllerSpec::MpcApf(spec) = &sc.controllers[0].law else { panic!("not mpc_apf") };
+    assert_eq!(sc.controllers[0].label(), "mpc_apf");
+    assert!(spec.model.is_none());
+    let spec = &spec.settings;
+    assert_eq!(*spec, MpcApfSettings::default());
+    assert_eq!(spec.track_law, TrackLawKind::Explicit);
     assert!(spec.box_clip);
-    assert_eq!(spec.settings(), SupervisorSettings::default());
+    assert_eq!(spec.supervisor, SupervisorSettings::default());
     // §9.1: the input box derived from the plant, (v_r − v_max, ω_r − ω_max) … (v_r − v_min, ω_r + ω_max).
     let BuiltPlant::Planar(plant) = sc.plant.build().unwrap() else { panic!("a planar plant") };
-    let w = spec.weights(&plant, 0.45, -0.3);
+    let w = spec.weights_at(&plant.limits(), 0.45, -0.3);
     let d = MpcWeights::default();
     assert_eq!((w.horizon, w.q, w.r, w.p), (d.horizon, d.q, d.r, d.p));
     for i in 0..2 {
@@ -137,17 +139,19 @@ fn assert_error(from: &str, to: &str, path: &str, text: &str) {
 fn bad_fields_name_the_field() {
     let k = "kind = \"mpc_apf\"";
     let with = |field: &str| format!("{k}\n{field}");
-    assert_error(k, &with("eta = -1.0"), "controllers[0].eta", "must be >= 0");
-    assert_error(k, &with("v_c = 0.0"), "controllers[0].v_c", "must be > 0");
-    assert_error(k, &with("rho_g = 0.9"), "controllers[0].rho_g", "must be >= rho0");
+    assert_error(k, &with("repulsion = { eta = -1.0 }"), "controllers[0].repulsion.eta", "must be >= 0");
+    assert_error(k, &with("pid = { speed = 0.0 }"), "controllers[0].pid.speed", "must be > 0");
+    assert_error(k, &with("goal = { rho_g = 0.9 }"), "controllers[0].goal.rho_g", "must be >= rho0");
     assert_error(k, &with("horizon = 0"), "controllers[0].horizon", "must be >= 1");
     assert_error(k, &with("r = [0.0, 1.0]"), "controllers[0].r", "weights");
     assert_error(k, &with("u_min = [1.0, -1.5]"), "controllers[0].u_min", "u_max");
     assert_error(k, &with("arrival_tolerance = -0.1"), "controllers[0].arrival_tolerance", "must be > 0");
     assert_error(k, &with("avoid_timeout = nan"), "controllers[0].avoid_timeout", "finite");
-    assert_error(k, &with("kp = -4.0"), "controllers[0].kp", "must be >= 0");
-    assert_error(k, &with("a = 0.0"), "controllers[0].a", "must be > 0");
-    assert_error(k, &with("d_f = 0.0"), "controllers[0].d_f", "must be > 0");
+    assert_error(k, &with("pid = { kp = -4.0 }"), "controllers[0].pid.kp", "must be >= 0");
+    assert_error(k, &with("repulsion = { a = 0.0 }"), "controllers[0].repulsion.a", "must be > 0");
+    assert_error(k, &with("goal = { d_f = 0.0 }"), "controllers[0].goal.d_f", "must be > 0");
+    assert_error(k, &with("goal = { d_ff = 0.0 }"), "controllers[0].goal.d_ff", "unknown field");
+    assert_error(k, &with("v_c = 0.45"), "controllers[0].v_c", "unknown field");
     assert_error(k, &with("v_r = inf"), "controllers[0].v_r", "finite");
     assert_error(k, &with("etta = 0.5"), "controllers[0].etta", "unknown field");
     assert_error(

@@ -5,10 +5,12 @@ use std::collections::BTreeSet;
 
 use nonholo::integrate::Integrator;
 use nonholo_sim::metrics::MetricSettings;
-use nonholo_sim::scenario::{
-    builtin_scenarios, ControllerLaw, FlSpec, PlantSpec, ReferenceSpec, RunResult, Scenario, ScenarioError,
-    ScenarioResult, UnicycleSpec,
-};
+use nonholo::control::FlSettings;
+use nonholo::math::Vector2;
+use nonholo::models::UnicycleBounds;
+use nonholo::reference::AnyReference;
+use nonholo_sim::scenario::{builtin_scenarios, RunResult, Scenario, ScenarioError, ScenarioResult};
+use nonholo_sim::system::{ControllerSpec, Planar, PlantSpec};
 
 const MINIMAL: &str = r#"
 name = "minimal"
@@ -194,10 +196,14 @@ fn json_writes_non_finite_metrics_as_null() {
         name: "n".into(),
         description: "d".into(),
         seed: 7,
+        control: "held",
+        n_agents: 1,
         runs: vec![RunResult {
             controller: "FL".into(),
             kind: "feedback_linearization".into(),
+            wrappers: Vec::new(),
             robot: 0,
+            agent: None,
             metrics: [("settling_time".to_string(), f64::INFINITY), ("rms_ex".to_string(), f64::NAN)]
                 .into_iter()
                 .collect(),
@@ -205,6 +211,7 @@ fn json_writes_non_finite_metrics_as_null() {
         trajectories: Vec::new(),
         obstacles: nonholo::obstacles::ObstacleField::empty(),
         robot_radius: 0.0,
+        mode_names: Default::default(),
     };
     let v: serde_json::Value = serde_json::from_str(&result.to_json()).unwrap();
     assert!(v["runs"][0]["metrics"]["settling_time"].is_null());
@@ -219,14 +226,14 @@ fn defaults_are_the_core_defaults() {
     assert_eq!(sc.seed, 0);
     assert_eq!(sc.steps(), 200);
     assert_eq!(sc.metrics, MetricSettings::default());
-    assert_eq!(sc.plant, PlantSpec::Unicycle(UnicycleSpec::default()));
+    assert_eq!(sc.plant, PlantSpec::Unicycle(UnicycleBounds::default()));
     let PlantSpec::Unicycle(u) = sc.plant else { unreachable!() };
     assert!(u.v_max == f64::INFINITY && u.v_min == f64::NEG_INFINITY && u.omega_max == f64::INFINITY);
-    assert_eq!(sc.controllers[0].name, "feedback_linearization");
-    assert_eq!(sc.controllers[0].law, ControllerLaw::FeedbackLinearization(FlSpec::default()));
-    assert_eq!(FlSpec::default().lookahead, 0.1);
-    let ReferenceSpec::Circle(c) = sc.reference else { panic!("not a circle") };
-    assert_eq!((c.radius, c.center, c.phase), (2.0, [0.0, 0.0], 0.0));
+    assert_eq!(sc.controllers[0].label(), "feedback_linearization");
+    assert_eq!(sc.controllers[0].law, ControllerSpec::FeedbackLinearization(Planar::default()));
+    assert_eq!(FlSettings::<f64>::default().lookahead, 0.1);
+    let AnyReference::Circle(c) = &sc.reference else { panic!("not a circle") };
+    assert_eq!((c.radius, c.center, c.phase), (2.0, Vector2::zeros(), 0.0));
     assert_eq!(sc.run().unwrap().runs.len(), 2);
 }
 

@@ -12,7 +12,7 @@ use super::{AnyTrackLaw, ExplicitTrack, OnlineTrack, SupervisorSettings, Unconst
 use crate::condensed::MpcWeights;
 use crate::error_model::{aux_bounds, Discretization};
 use crate::explicit::{self, BuildError, BuildSettings, ExplicitMpcLaw, ExplicitProblem};
-use crate::online::{InputBounds, MpcSettings};
+use crate::online::MpcSettings;
 
 /// The TRACK-mode law of the supervisor (`track_law`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -32,8 +32,8 @@ pub enum TrackLawKind {
 /// The supervisor's MPC (TRACK law, model, weights, box) and its avoidance settings. Every
 /// default is the spec's `mpc-apf.md` §13 value; the MPC period is the simulation step.
 ///
-/// In serialized data the weights and the supervisor settings are flat: `horizon`, `q`, `r`,
-/// `p`, `u_min`, `u_max`, `repulsion = { a, b, eta, rho0, rho_min }`, `attraction = { xi }`,
+/// In serialized data the supervisor settings are flat: `repulsion = { a, b, eta, rho0,
+/// rho_min }`, `attraction = { xi }`,
 /// `goal = { d_f, d_l, rho_g }`, `pid = { kp, ki, kd, i_max, speed }` (`speed` is the AVOID
 /// speed `v_c`), `arrival_tolerance`, `avoid_timeout`, `safety_radius`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -55,26 +55,28 @@ pub struct MpcApfSettings {
     pub omega_r: Option<f64>,
     /// Discretisation of the error model. Default `"euler"`.
     pub discretization: Discretization,
-    /// Horizon, weights and (with `input_bounds = "fixed"`) the input box.
-    #[serde(flatten)]
-    pub weights: MpcWeights,
-    /// Where the input box comes from: `"from_limits"` (default: the plant's limits mapped at
-    /// `(v_r, ω_r)`, §9.1, [`aux_bounds`]; unbounded for a differential drive) or `"fixed"`
-    /// (`u_min`, `u_max`).
-    #[serde(default = "from_limits")]
-    pub input_bounds: InputBounds,
+    /// Horizon `N` (≥ 1). Default: [`MpcWeights::default`] (10).
+    pub horizon: usize,
+    /// Diagonal of `Q` (≥ 0). Default `[1, 1, 0.5]`.
+    pub q: [f64; 3],
+    /// Diagonal of `R` (> 0). Default `[1, 1]`.
+    pub r: [f64; 2],
+    /// Diagonal of the terminal weight `P` (≥ 0). Default `[20, 100, 15]`.
+    pub p: [f64; 3],
+    /// Lower bound `u̲` of the auxiliary input. Default: the plant's limits mapped at
+    /// `(v_r, ω_r)` (§9.1, [`aux_bounds`]; unbounded for a differential drive).
+    pub u_min: Option<[f64; 2]>,
+    /// Upper bound `ū`. Default: as `u_min`.
+    pub u_max: Option<[f64; 2]>,
     /// The supervisor: detection ellipse and repulsion, attraction, virtual goal, PID, timeouts.
     #[serde(flatten)]
     pub supervisor: SupervisorSettings,
 }
 
-fn from_limits() -> InputBounds {
-    InputBounds::FromLimits
-}
-
 impl Default for MpcApfSettings {
     fn default() -> Self {
         let problem = ExplicitProblem::default();
+        let weights = MpcWeights::default();
         Self {
             track_law: TrackLawKind::default(),
             box_clip: true,
@@ -83,8 +85,12 @@ impl Default for MpcApfSettings {
             v_r: None,
             omega_r: None,
             discretization: Discretization::default(),
-            weights: MpcWeights::default(),
-            input_bounds: InputBounds::FromLimits,
+            horizon: weights.horizon,
+            q: weights.q,
+            r: weights.r,
+            p: weights.p,
+            u_min: None,
+            u_max: None,
             supervisor: SupervisorSettings::default(),
         }
     }
@@ -100,11 +106,15 @@ impl MpcApfSettings {
 
     /// The weights with the input box at `(v_r, ω_r)` for a plant with `limits`.
     pub fn weights_at(&self, limits: &UnicycleBounds<f64>, v_r: f64, omega_r: f64) -> MpcWeights {
-        let (u_min, u_max) = match self.input_bounds {
-            InputBounds::Fixed => (self.weights.u_min, self.weights.u_max),
-            InputBounds::FromLimits => aux_bounds(limits, v_r, omega_r),
-        };
-        MpcWeights { u_min, u_max, ..self.weights.clone() }
+        let (lo, hi) = aux_bounds(limits, v_r, omega_r);
+        MpcWeights {
+            horizon: self.horizon,
+            q: self.q,
+            r: self.r,
+            p: self.p,
+            u_min: self.u_min.unwrap_or(lo),
+            u_max: self.u_max.unwrap_or(hi),
+        }
     }
 
     /// The TRACK law for a plant with input `limits` (unbounded for a differential drive),

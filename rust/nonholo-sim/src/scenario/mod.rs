@@ -107,10 +107,10 @@ pub struct Scenario {
     /// Start states (`[initial]`), one environment per row.
     pub initial: InitialSpec,
     /// The agents of each environment (`[[agents]]`, optional: one agent by default).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[serde(default)]
     pub agents: Vec<AgentTemplate>,
     /// Obstacles (`[[obstacles]]`, optional): shape + motion each.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[serde(default)]
     pub obstacles: Vec<Obstacle>,
     /// Metric settings (`[metrics]`, optional).
     #[serde(default)]
@@ -159,13 +159,13 @@ pub struct AgentTemplate {
 pub struct InitialSpec {
     /// One row per environment: the state of its one agent, or (with `[[agents]]`) one state
     /// per agent (`[[x, y, θ], [x, y, θ]]`) or all of them in one flat row.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[serde(default)]
     pub states: Vec<StartRow>,
     /// Random start states drawn from the scenario's `seed`, appended after `states`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub random: Option<RandomStarts>,
     /// One shift of every reference per environment (a phase per environment; optional).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[serde(default)]
     pub shifts: Vec<Shift>,
 }
 
@@ -349,7 +349,7 @@ impl Scenario {
             }
         }
         let shifts = (!self.initial.shifts.is_empty()).then(|| self.initial.shifts.clone());
-        Ok(Batch { starts: Some(rows.concat()), shifts, parallel: true })
+        Ok(Batch { starts: Some(rows.concat()), shifts, parallel: true, scalar_only: false })
     }
 
     /// Checks every field: builds every controller's system (the core constructors check the

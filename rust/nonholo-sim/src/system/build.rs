@@ -104,6 +104,25 @@ impl BuiltSystem {
     }
 }
 
+/// A controller built from a system, by plant family ([`SystemSpec::build_controller`]).
+#[derive(Debug)]
+pub enum BuiltController {
+    /// A planar controller.
+    Planar(PlanarController),
+    /// A spherical kinematic law (velocity inputs).
+    Kinematic(SphericalLaw<f64>),
+    /// A torque cascade (torque inputs).
+    Torque(TorqueCascade<SphericalLaw<f64>>),
+}
+
+/// What [`SystemSpec::prepare`] settles before any robot is built.
+struct Prepared {
+    plant: BuiltPlant,
+    obstacles: Arc<ObstacleField>,
+    refs: Vec<AgentReference>,
+    factories: Vec<Factory>,
+}
+
 /// How a system's parts are named in errors: a scenario names its controllers
 /// `controllers[i]` and its starts `initial.states[j]`, a plain system `agents[a].controller`
 /// and `starts[e]`.
@@ -136,6 +155,72 @@ impl SystemSpec {
     /// As [`SystemSpec::build`].
     pub fn build_with(&self, batch: &Batch, paths: &Paths<'_>) -> Result<BuiltSystem, SpecError> {
         let settings = self.sim_settings(batch.parallel);
+        let Prepared { plant, obstacles, refs, factories } = self.prepare(paths)?;
+        let k = self.agents.len();
+        let nx = plant_nx(&plant);
+        let starts = self.starts(batch, nx, paths)?;
+        let world = (!obstacles.is_empty()).then_some(&*obstacles);
+        let kernel = if k == 1 && !batch.scalar_only {
+            kernel_for(&plant, &factories[0], settings.integrator, world)
+        } else {
+            None
+        };
+        let n = starts.len() / (k * nx);
+        let core = SpecError::core("");
+        let sim = match plant {
+            BuiltPlant::Planar(p) => {
+                let controllers = instances(&factories, n, |f| f.make().map(|c| match c {
+                    BuiltController::Planar(c) => c,
+                    _ => unreachable!("a planar system builds planar controllers"),
+                }))?;
+                BuiltSystem::Planar(Box::new(
+                    finish(BatchSim::with_agents(p, refs, controllers, rows(&starts), settings), self, batch, &obstacles)
+                        .map_err(core)?
+                        .with_lanes(kernel),
+                ))
+            }
+            BuiltPlant::Spherical(SphericalPlant::Kinematic(p)) => {
+                let controllers = instances(&factories, n, |f| f.make().map(|c| match c {
+                    BuiltController::Kinematic(c) => c,
+                    _ => unreachable!("a velocity plant builds kinematic laws"),
+                }))?;
+                BuiltSystem::SphericalKinematic(Box::new(
+                    finish(BatchSim::with_agents(p, refs, controllers, rows(&starts), settings), self, batch, &obstacles)
+                        .map_err(core)?
+                        .with_lanes(kernel),
+                ))
+            }
+            BuiltPlant::Spherical(SphericalPlant::Dynamic(p)) => {
+                let controllers = instances(&factories, n, |f| f.make().map(|c| match c {
+                    BuiltController::Torque(c) => c,
+                    _ => unreachable!("a torque plant builds torque cascades"),
+                }))?;
+                BuiltSystem::SphericalTorque(Box::new(
+                    finish(BatchSim::with_agents(p, refs, controllers, rows(&starts), settings), self, batch, &obstacles)
+                        .map_err(core)?
+                        .with_lanes(kernel),
+                ))
+            }
+        };
+        Ok(sim)
+    }
+
+    /// Agent `a`'s controller, built as a batch would build it (fresh memory): for stepping a
+    /// controller by hand or evaluating it outside a simulation.
+    ///
+    /// # Errors
+    /// As [`SystemSpec::build`].
+    ///
+    /// # Panics
+    /// When `a` is not an agent index.
+    pub fn build_controller(&self, a: usize) -> Result<BuiltController, SpecError> {
+        let prepared = self.prepare(&Paths::default())?;
+        prepared.factories[a].make().map_err(SpecError::core(""))
+    }
+
+    /// The plant, the world, the agents' references and their controllers' factories, checked.
+    fn prepare(&self, paths: &Paths<'_>) -> Result<Prepared, SpecError> {
+        let settings = self.sim_settings(false);
         settings.validate().map_err(SpecError::core(""))?;
         let plant = self.plant.build().map_err(SpecError::core("plant"))?;
         match &plant {
@@ -167,46 +252,7 @@ impl SystemSpec {
             factories.push(factory(&agent.controller, &cx, &(paths.controller)(a))?);
             refs.push(r);
         }
-        let nx = plant_nx(&plant);
-        let starts = self.starts(batch, nx, paths)?;
-        let world = (!obstacles.is_empty()).then_some(&*obstacles);
-        let kernel = if k == 1 { kernel_for(&plant, &factories[0], settings.integrator, world) } else { None };
-        let n = starts.len() / (k * nx);
-        let core = SpecError::core("");
-        let sim = match plant {
-            BuiltPlant::Planar(p) => {
-                let make = |f: &Factory| f.planar().unwrap_or_else(|| unreachable!("planar factory"));
-                let controllers = instances(&factories, n, make)?;
-                BuiltSystem::Planar(Box::new(
-                    finish(BatchSim::with_agents(p, refs, controllers, rows(&starts), settings), self, batch, &obstacles)
-                        .map_err(core)?
-                        .with_lanes(kernel),
-                ))
-            }
-            BuiltPlant::Spherical(SphericalPlant::Kinematic(p)) => {
-                let controllers = instances(&factories, n, |f| match f {
-                    Factory::Kinematic(l) => Ok(l.clone()),
-                    _ => unreachable!("kinematic factory"),
-                })?;
-                BuiltSystem::SphericalKinematic(Box::new(
-                    finish(BatchSim::with_agents(p, refs, controllers, rows(&starts), settings), self, batch, &obstacles)
-                        .map_err(core)?
-                        .with_lanes(kernel),
-                ))
-            }
-            BuiltPlant::Spherical(SphericalPlant::Dynamic(p)) => {
-                let controllers = instances(&factories, n, |f| match f {
-                    Factory::Torque(c) => Ok(c.clone()),
-                    _ => unreachable!("torque factory"),
-                })?;
-                BuiltSystem::SphericalTorque(Box::new(
-                    finish(BatchSim::with_agents(p, refs, controllers, rows(&starts), settings), self, batch, &obstacles)
-                        .map_err(core)?
-                        .with_lanes(kernel),
-                ))
-            }
-        };
-        Ok(sim)
+        Ok(Prepared { plant, obstacles, refs, factories })
     }
 
     /// The start states of the batch (`N · K · nx`), checked for shape and finiteness.

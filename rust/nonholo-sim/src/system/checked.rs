@@ -43,10 +43,24 @@ fn structure<T: DeserializeOwned>(value: &toml::Value, path: &str, tag: &str) ->
         Err(e) => e,
     };
     let inner = e.path().to_string();
-    let inner = if inner == "." { String::new() } else { inner };
-    let at = join_path(path, &inner);
+    let mut inner = if inner == "." { String::new() } else { inner };
     let message = e.inner().to_string();
+    // serde_path_to_error's path of an unknown field ends with that field: refine adds it.
+    if let Some(key) = quoted(&message, "unknown field `") {
+        if let Some(parent) = inner.strip_suffix(key) {
+            inner = parent.trim_end_matches('.').to_owned();
+        }
+    }
+    let at = join_path(path, &inner);
     let message = message.lines().next().unwrap_or_default().to_owned();
+    // An unknown tag (`kind`, `model`): the path already ends at it.
+    if let (Some(variant), Some(seg)) = (quoted(&message, "unknown variant `"), inner.rsplit('.').next()) {
+        let here = lookup(value, &inner).and_then(|v| v.as_str());
+        if matches!(seg, "kind" | "model") && here == Some(variant) {
+            let rest = message.split_once("`, ").map_or("", |(_, r)| r);
+            return Err(SpecError::Parse { path: at, message: format!("unknown {seg} `{variant}`, {rest}") });
+        }
+    }
     // The table the error is in, and its tagging key (the document's own tag for the top).
     let table = lookup(value, &inner);
     let table_tag = if inner.is_empty() { tag } else { "kind" };
@@ -94,7 +108,16 @@ fn culprit<T: DeserializeOwned>(
     tag: &str,
     message: &str,
 ) -> Option<String> {
-    let keys: Vec<String> = t.as_table()?.keys().filter(|k| k.as_str() != tag).cloned().collect();
+    let table = t.as_table()?;
+    // An unknown variant of an enum-valued field: the key holding that string.
+    if let Some(variant) = quoted(message, "unknown variant `") {
+        if let Some((k, _)) = table.iter().find(|(_, v)| v.as_str() == Some(variant)) {
+            return Some(k.clone());
+        }
+    }
+    // Removing a tagging key always changes the outcome: never blame it.
+    let keys: Vec<String> =
+        table.keys().filter(|k| k.as_str() != tag && !matches!(k.as_str(), "kind" | "model")).cloned().collect();
     keys.into_iter().find(|k| {
         let mut doc = document.clone();
         if let Some(toml::Value::Table(tab)) = lookup_mut(&mut doc, inner) {

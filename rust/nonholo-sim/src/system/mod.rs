@@ -17,7 +17,7 @@ mod plant;
 pub mod registry;
 mod spec;
 
-pub use build::{BuiltSystem, KinematicSim, Paths, PlanarSim, TorqueSim};
+pub use build::{BuiltController, BuiltSystem, KinematicSim, Paths, PlanarSim, TorqueSim};
 pub(crate) use build::build_field;
 pub use controller::{ControllerSpec, Planar, PlanarController, SphericalLawSpec, TorqueCascadeSpec};
 pub use error::SpecError;

@@ -23,6 +23,7 @@ use nonholo::reference::Reference;
 use nonholo_mpc::online::{LinearMpc, MpcSettings};
 use nonholo_mpc::supervisor::{Obstacles, Supervisor, SupervisorSettings, TrackPrototype};
 
+use super::build::BuiltController;
 use super::controller::{ControllerSpec, Planar, PlanarController, SphericalLawSpec};
 use super::error::{join, SpecError};
 use super::plant::{BuiltPlant, PlanarPlant, PlantSpec, SphericalPlant, SphericalRobotSpec};
@@ -228,12 +229,13 @@ impl PlanarFactory {
 }
 
 impl Factory {
-    /// A fresh planar controller (`None` for another family).
-    pub(crate) fn planar(&self) -> Option<CoreResult<PlanarController>> {
-        match self {
-            Self::Planar(f) => Some(f.make()),
-            _ => None,
-        }
+    /// A fresh controller.
+    pub(crate) fn make(&self) -> CoreResult<BuiltController> {
+        Ok(match self {
+            Self::Planar(f) => BuiltController::Planar(f.make()?),
+            Self::Kinematic(l) => BuiltController::Kinematic(l.clone()),
+            Self::Torque(c) => BuiltController::Torque(c.clone()),
+        })
     }
 }
 
@@ -249,9 +251,14 @@ pub(crate) fn factory(spec: &ControllerSpec, cx: &BuildCx<'_>, path: &str) -> Re
     let info = controller_kind(spec.kind()).map(|k| k.drives);
     if info != Some(drives) {
         let needs = info.map_or("another plant", Drives::plant_text);
+        let hint = if info == Some(Drives::SphericalVelocity) && drives == Drives::SphericalTorque {
+            format!(" (wrap it for torque inputs: kind = \"torque_cascade\", law = {{ kind = \"{}\" }})", spec.kind())
+        } else {
+            String::new()
+        };
         return Err(SpecError::invalid(
             join(path, "kind"),
-            format!("`{}` needs {needs}, but the plant is {}", spec.kind(), drives.plant_text()),
+            format!("`{}` needs {needs}, but the plant is {}{hint}", spec.kind(), drives.plant_text()),
         ));
     }
     Ok(match spec {
@@ -265,6 +272,7 @@ pub(crate) fn factory(spec: &ControllerSpec, cx: &BuildCx<'_>, path: &str) -> Re
         }
         ControllerSpec::FlApf(s) => {
             let model = planar_model(s, cx, path)?;
+            s.settings.potential.validate().map_err(SpecError::core(&join(path, "potential")))?;
             Factory::Planar(PlanarFactory::FlApf(FlApf::new(model, s.settings, cx.robot_radius).map_err(core)?))
         }
         ControllerSpec::LinearMpc(s) => {
@@ -275,6 +283,7 @@ pub(crate) fn factory(spec: &ControllerSpec, cx: &BuildCx<'_>, path: &str) -> Re
         }
         ControllerSpec::MpcApf(s) => {
             let model = planar_model(s, cx, path)?;
+            check_supervisor_parts(&s.settings.supervisor, path)?;
             let track = s.settings.prepare(&model.limits(), cx.reference, cx.dt).map_err(&core)?;
             let parts = MpcApfParts { track, model, settings: s.settings.supervisor, obstacles: cx.obstacles.clone() };
             let factory = PlanarFactory::MpcApf(Box::new(parts));
@@ -305,6 +314,24 @@ pub(crate) fn factory(spec: &ControllerSpec, cx: &BuildCx<'_>, path: &str) -> Re
             Factory::Torque(cascade)
         }
     })
+}
+
+/// The nested tables of the supervisor's settings, each under its own path
+/// (`controllers[0].repulsion.eta`); the flat fields are checked by the supervisor itself.
+fn check_supervisor_parts(s: &SupervisorSettings, path: &str) -> Result<(), SpecError> {
+    let at = |table: &str| join(path, table);
+    s.repulsion.validate().map_err(SpecError::core(&at("repulsion")))?;
+    s.attraction.validate().map_err(SpecError::core(&at("attraction")))?;
+    s.goal.validate().map_err(SpecError::core(&at("goal")))?;
+    s.pid.validate().map_err(SpecError::core(&at("pid")))?;
+    nonholo::error::check_positive("speed", s.pid.speed).map_err(SpecError::core(&at("pid")))?;
+    if s.goal.rho_g < s.repulsion.rho0 {
+        return Err(SpecError::invalid(
+            join(&at("goal"), "rho_g"),
+            "must be >= rho0 (the goal must lie outside the repulsive ellipse)",
+        ));
+    }
+    Ok(())
 }
 
 /// A planar law's internal model: its own `model`, else the plant.

@@ -87,12 +87,15 @@ pub struct Batch {
     /// Spread the environments over threads (the results are the same bits). Default off;
     /// [`Batch::parallel`] turns it on.
     pub parallel: bool,
+    /// Step every environment through the scalar step even where the registry has a lane
+    /// kernel (the results are the same bits; for comparisons and profiling). Default off.
+    pub scalar_only: bool,
 }
 
 impl Batch {
     /// `N` environments from `starts` (`N · K · nx` numbers), in parallel.
     pub fn from_starts(starts: Vec<f64>) -> Self {
-        Self { starts: Some(starts), shifts: None, parallel: true }
+        Self { starts: Some(starts), shifts: None, parallel: true, scalar_only: false }
     }
 
     /// The same batch spread over threads.
