@@ -1,13 +1,17 @@
-//! Batch simulation: 10,000 unicycles tracking a circle with the FL law, RK4, dt = 0.01 s.
-//! The Python side (`benches/bench_batch.py`) measures the same rollout against NumPy.
+//! Batch simulation: 10,000 unicycles tracking a circle with the FL law, RK4, dt = 0.01 s, and
+//! the same with FL + APF among six circular obstacles, built the way users build them (a
+//! `SystemSpec` through the registry, which picks the lane kernel). The Python side
+//! (`benches/bench_batch.py`, `benches/bench_fl_apf.py`) measures the same rollouts against
+//! NumPy and Numba.
 //!
 //! Run with `cargo bench -p nonholo-benches --bench batch` (release; debug builds are slow).
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use nonholo::math::{F64Lanes, Lane};
 use nonholo::prelude::*;
-use nonholo_sim::systems::{PlanarController, PlanarPlant};
-use nonholo_sim::{BatchSim, SimSettings};
+use nonholo::control::FlApfSettings;
+use nonholo::obstacles::{Obstacle, Shape};
+use nonholo_sim::system::{Batch, ControllerSpec, Planar, PlantSpec, SystemSpec};
 
 /// Seeded start states: a deterministic low-discrepancy spread around the circle.
 fn starts(n: usize) -> Vec<Vector3<f64>> {
@@ -42,21 +46,53 @@ fn bench_single(c: &mut Criterion) {
     g.finish();
 }
 
+/// The starts as a batch's flat start states.
+fn flat(x0: &[Vector3<f64>]) -> Vec<f64> {
+    x0.iter().flat_map(|x| [x[0], x[1], x[2]]).collect()
+}
+
+/// Six circles around the reference (as `benches/bench_fl_apf.py`): centres at angle
+/// `iπ/3 + 0.2`, radius 2 ± 0.45 from the origin, obstacle radius `0.2 + 0.05 i`.
+fn six_circles() -> Vec<Obstacle> {
+    (0..6)
+        .map(|i| {
+            let a = i as f64 * core::f64::consts::PI / 3.0 + 0.2;
+            let r = 2.0 + if i % 2 == 0 { 0.45 } else { -0.45 };
+            Obstacle::fixed(Shape::Circle { radius: 0.2 + 0.05 * i as f64 }, [r * a.cos(), r * a.sin()])
+        })
+        .collect()
+}
+
+/// The FL system (`apf`: FL + APF among the six circles, the tanh field of spherical §5).
+fn system(plant: PlantSpec, apf: bool, integrator: Integrator) -> SystemSpec {
+    let controller = if apf {
+        ControllerSpec::FlApf(Planar { settings: FlApfSettings::default(), model: None })
+    } else {
+        ControllerSpec::FeedbackLinearization(Planar { settings: FlSettings::default(), model: None })
+    };
+    let mut spec = SystemSpec::single(plant, controller, circle().into(), vec![0.0; 3]);
+    spec.integrator = integrator;
+    if apf {
+        spec.obstacles = six_circles();
+        spec.robot_radius = 0.15;
+    }
+    spec
+}
+
 fn bench_batch(c: &mut Criterion) {
     let mut g = c.benchmark_group("batch_fl_circle_rk4");
     g.sample_size(10);
     let steps = 1000;
-    for &(n, parallel) in &[(10_000usize, true), (10_000, false)] {
+    let bounded = PlantSpec::Unicycle(UnicycleBounds { v_min: -1.5, v_max: 1.5, omega_max: 4.0 });
+    for &(n, parallel, apf) in &[(10_000usize, true, false), (10_000, false, false), (10_000, true, true)] {
         g.throughput(Throughput::Elements((n * steps) as u64));
-        let x0 = starts(n);
-        let plant = PlanarPlant::Unicycle(Unicycle::default());
-        let ctrl = PlanarController::feedback_linearization(plant, FlSettings::default()).unwrap();
-        let reference = AnyReference::Circle(circle());
-        let settings = SimSettings { dt: 0.01, integrator: Integrator::Rk4, t0: 0.0, parallel };
-        let label = if parallel { "parallel" } else { "serial" };
+        let spec = system(if apf { bounded } else { PlantSpec::Unicycle(UnicycleBounds::default()) }, apf, Integrator::Rk4);
+        let batch = Batch { parallel, ..Batch::from_starts(flat(&starts(n))) };
+        let label = format!("{}{}", if apf { "fl_apf_6_circles_" } else { "" }, if parallel { "parallel" } else { "serial" });
         g.bench_with_input(BenchmarkId::new(label, n), &n, |b, _| {
             b.iter(|| {
-                let mut sim = BatchSim::new(plant, ctrl.clone(), reference.clone(), &x0, settings).unwrap();
+                let mut sim = spec.build(&batch).unwrap();
+                assert!(sim.uses_lanes());
                 // stride = steps: record only the first and the last state.
                 black_box(sim.rollout(steps, steps).unwrap())
             })
@@ -105,49 +141,33 @@ fn bench_sincos(c: &mut Criterion) {
     g.finish();
 }
 
-/// A controller the batch does not recognise, so it steps one environment at a time: the scalar
-/// path the lane kernel replaces (same maths, same bits).
-#[derive(Clone)]
-struct OneAtATime<C>(C);
-
-impl<C: Controller<f64, 3, 2>> Controller<f64, 3, 2> for OneAtATime<C> {
-    fn control(&mut self, ctx: &Context<'_, f64, 3>) -> Result<Command<f64, 2>> {
-        self.0.control(ctx)
-    }
-}
-
-/// Lane kernel vs one environment at a time, serial (one core), for the combinations the
-/// kernel covers: unicycle and saturating diff-drive, RK4 and Euler.
+/// Lane kernel vs one environment at a time (`Batch::scalar_only`), serial (one core), for
+/// the combinations the kernel covers: unicycle and saturating diff-drive, RK4 and Euler, FL
+/// and FL + APF.
 fn bench_lanes_vs_scalar(c: &mut Criterion) {
     let mut g = c.benchmark_group("batch_lanes_vs_scalar");
     g.sample_size(10);
     let (n, steps) = (10_000usize, 200usize);
     g.throughput(Throughput::Elements((n * steps) as u64));
-    let x0 = starts(n);
-    let reference = AnyReference::Circle(circle());
+    let x0 = flat(&starts(n));
     let plants = [
-        ("unicycle", PlanarPlant::Unicycle(Unicycle::default())),
-        ("diffdrive", PlanarPlant::DiffDrive(DiffDrive::default())),
+        ("unicycle", PlantSpec::Unicycle(UnicycleBounds::default())),
+        ("diffdrive", PlantSpec::DiffDrive(DiffDrive::default())),
     ];
     for (name, plant) in plants {
-        for integrator in [Integrator::Rk4, Integrator::Euler] {
-            let ctrl = PlanarController::feedback_linearization(plant, FlSettings::default()).unwrap();
-            let settings = SimSettings { dt: 0.01, integrator, t0: 0.0, parallel: false };
-            let id = format!("{name}_{}", integrator.name());
-            g.bench_function(BenchmarkId::new("lanes", &id), |b| {
-                b.iter(|| {
-                    let sim = BatchSim::new(plant, ctrl.clone(), reference.clone(), &x0, settings).unwrap();
-                    assert!(sim.uses_lanes());
-                    black_box({ sim }.rollout(steps, steps).unwrap())
-                })
-            });
-            g.bench_function(BenchmarkId::new("scalar", &id), |b| {
-                b.iter(|| {
-                    let one = OneAtATime(ctrl.clone());
-                    let sim = BatchSim::new(plant, one, reference.clone(), &x0, settings).unwrap();
-                    black_box({ sim }.rollout(steps, steps).unwrap())
-                })
-            });
+        for (integrator, apf) in [(Integrator::Rk4, false), (Integrator::Euler, false), (Integrator::Rk4, true)] {
+            let spec = system(plant, apf, integrator);
+            let id = format!("{name}_{}{}", integrator.name(), if apf { "_fl_apf" } else { "" });
+            for (kind, scalar_only) in [("lanes", false), ("scalar", true)] {
+                let batch = Batch { parallel: false, scalar_only, ..Batch::from_starts(x0.clone()) };
+                g.bench_function(BenchmarkId::new(kind, &id), |b| {
+                    b.iter(|| {
+                        let mut sim = spec.build(&batch).unwrap();
+                        assert_eq!(sim.uses_lanes(), !scalar_only);
+                        black_box(sim.rollout(steps, steps).unwrap())
+                    })
+                });
+            }
         }
     }
     g.finish();

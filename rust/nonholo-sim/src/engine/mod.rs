@@ -11,6 +11,7 @@ mod batch;
 mod kernels;
 pub mod monitor;
 mod references;
+pub mod rows;
 mod settings;
 mod simulator;
 mod step;

@@ -1,0 +1,214 @@
+//! Specs between Python and Rust: Python objects ⇄ [`toml::Value`] (the interchange the
+//! system layer's checked loader reads), keyword arguments → a spec, a spec → a dict, and the
+//! mapping of spec errors onto the Python exceptions.
+//!
+//! A Python dict/list/tuple/NumPy array/number/bool/str maps to a TOML table/array/number/
+//! boolean/string; `None` values are left out (the field takes its default). Back, TOML arrays
+//! become lists. So a class's keyword arguments, its `to_dict()`, a scenario file and a pickle
+//! are the same data, read by the same code.
+
+use numpy::{PyUntypedArray, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+use nonholo_sim::system::checked::from_value;
+use nonholo_sim::system::SpecError;
+
+use crate::convert::type_name;
+use crate::errors::{ParameterError, UnsupportedError};
+
+/// Deepest nesting a spec may have (a guard against self-referencing containers).
+const MAX_DEPTH: usize = 32;
+
+/// `obj` as a TOML value (`None` for Python `None`).
+///
+/// # Errors
+/// [`ParameterError`] naming `path` for an object with no TOML form.
+pub(crate) fn to_value(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<Option<toml::Value>> {
+    to_value_at(obj, path, 0)
+}
+
+fn to_value_at(obj: &Bound<'_, PyAny>, path: &str, depth: usize) -> PyResult<Option<toml::Value>> {
+    if depth > MAX_DEPTH {
+        return Err(ParameterError::new_err(format!("`{path}`: nested too deeply")));
+    }
+    if obj.is_none() {
+        return Ok(None);
+    }
+    if obj.cast::<PyBool>().is_ok() {
+        return Ok(Some(toml::Value::Boolean(obj.extract()?)));
+    }
+    if obj.cast::<PyInt>().is_ok() {
+        return match obj.extract::<i64>() {
+            Ok(v) => Ok(Some(toml::Value::Integer(v))),
+            Err(_) => Err(ParameterError::new_err(format!("`{path}`: integer out of range"))),
+        };
+    }
+    if obj.cast::<PyFloat>().is_ok() {
+        return Ok(Some(toml::Value::Float(obj.extract()?)));
+    }
+    if let Ok(s) = obj.cast::<PyString>() {
+        return Ok(Some(toml::Value::String(s.to_str()?.to_owned())));
+    }
+    if let Ok(d) = obj.cast::<PyDict>() {
+        let mut t = toml::map::Map::new();
+        for (k, v) in d.iter() {
+            let key: String = k.extract().map_err(|_| {
+                ParameterError::new_err(format!("`{path}`: keys must be strings, got {}", type_name(&k)))
+            })?;
+            let at = if path.is_empty() { key.clone() } else { format!("{path}.{key}") };
+            if let Some(v) = to_value_at(&v, &at, depth + 1)? {
+                t.insert(key, v);
+            }
+        }
+        return Ok(Some(toml::Value::Table(t)));
+    }
+    if let Ok(a) = obj.cast::<PyUntypedArray>() {
+        if a.ndim() == 0 {
+            return to_value_at(&obj.call_method0("item")?, path, depth + 1);
+        }
+        return to_value_at(&obj.call_method0("tolist")?, path, depth + 1);
+    }
+    if obj.cast::<PyList>().is_ok() || obj.cast::<PyTuple>().is_ok() {
+        let mut out = Vec::new();
+        for (i, v) in obj.try_iter()?.enumerate() {
+            let at = format!("{path}[{i}]");
+            match to_value_at(&v?, &at, depth + 1)? {
+                Some(v) => out.push(v),
+                None => return Err(ParameterError::new_err(format!("`{at}`: None is not allowed in a list"))),
+            }
+        }
+        return Ok(Some(toml::Value::Array(out)));
+    }
+    // NumPy scalars and other numbers.
+    if let Ok(v) = obj.extract::<f64>() {
+        return Ok(Some(toml::Value::Float(v)));
+    }
+    // Spec objects (a model, a law) nested in keyword arguments: their dict.
+    if obj.hasattr("to_dict")? {
+        return to_value_at(&obj.call_method0("to_dict")?, path, depth + 1);
+    }
+    Err(ParameterError::new_err(format!("`{path}`: cannot use a {} as a setting", type_name(obj))))
+}
+
+/// A TOML value as a Python object (tables as dicts, arrays as lists, or as tuples with
+/// `tuples`).
+pub(crate) fn to_py<'py>(py: Python<'py>, v: &toml::Value, tuples: bool) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match v {
+        toml::Value::String(s) => PyString::new(py, s).into_any(),
+        toml::Value::Integer(i) => i.into_pyobject(py)?.into_any(),
+        toml::Value::Float(f) => PyFloat::new(py, *f).into_any(),
+        toml::Value::Boolean(b) => PyBool::new(py, *b).to_owned().into_any(),
+        toml::Value::Datetime(d) => PyString::new(py, &d.to_string()).into_any(),
+        toml::Value::Array(a) => {
+            let items = a.iter().map(|x| to_py(py, x, tuples)).collect::<PyResult<Vec<_>>>()?;
+            if tuples {
+                PyTuple::new(py, items)?.into_any()
+            } else {
+                PyList::new(py, items)?.into_any()
+            }
+        }
+        toml::Value::Table(t) => {
+            let d = PyDict::new(py);
+            for (k, x) in t {
+                d.set_item(k, to_py(py, x, tuples)?)?;
+            }
+            d.into_any()
+        }
+    })
+}
+
+/// A spec error as the Python exception: an unknown kind or a kind that does not fit the plant
+/// → [`UnsupportedError`], everything else (unknown or wrong field, value out of range) →
+/// [`ParameterError`]; the message names `what` and the field.
+pub(crate) fn spec_err(e: SpecError, what: &str) -> PyErr {
+    let msg = if what.is_empty() { e.to_string() } else { format!("{what}: {e}") };
+    let path = e.path();
+    if path.ends_with(".kind") || path == "kind" {
+        if let SpecError::Invalid { .. } = e {
+            return UnsupportedError::new_err(msg);
+        }
+    }
+    ParameterError::new_err(msg)
+}
+
+/// A spec `T` from keyword arguments (`tag = (key, value)` adds the tagging key, e.g.
+/// `("kind", "feedback_linearization")`), checked like a scenario file: unknown keys and wrong
+/// types are errors naming the field.
+///
+/// # Errors
+/// [`ParameterError`] naming `what` and the field.
+pub(crate) fn from_kwargs<T: DeserializeOwned + Serialize>(
+    kwargs: Option<&Bound<'_, PyDict>>,
+    tag: Option<(&str, &str)>,
+    what: &str,
+) -> PyResult<T> {
+    let mut table = match kwargs.map(|k| to_value(k.as_any(), "")).transpose()?.flatten() {
+        Some(toml::Value::Table(t)) => t,
+        _ => toml::map::Map::new(),
+    };
+    if let Some((key, value)) = tag {
+        if table.contains_key(key) {
+            return Err(ParameterError::new_err(format!("{what}: `{key}` is set by the class")));
+        }
+        table.insert(key.to_owned(), toml::Value::String(value.to_owned()));
+    }
+    from_value(toml::Value::Table(table), "", tag.map_or("", |t| t.0)).map_err(|e| spec_err(e, what))
+}
+
+/// A spec `T` from a dict (`to_dict()` output, a scenario table).
+///
+/// # Errors
+/// [`ParameterError`] naming `what` and the field.
+pub(crate) fn from_dict<T: DeserializeOwned + Serialize>(d: &Bound<'_, PyAny>, what: &str, tag: &str) -> PyResult<T> {
+    let value = to_value(d, "")?.unwrap_or(toml::Value::Table(Default::default()));
+    from_value(value, "", tag).map_err(|e| spec_err(e, what))
+}
+
+/// `spec` as a TOML value.
+///
+/// # Errors
+/// [`ParameterError`] when a value has no TOML form (not expected).
+pub(crate) fn value_of<T: Serialize>(spec: &T) -> PyResult<toml::Value> {
+    toml::Value::try_from(spec).map_err(|e| ParameterError::new_err(format!("cannot serialise the spec: {e}")))
+}
+
+/// `spec` as a Python dict.
+///
+/// # Errors
+/// As [`value_of`].
+pub(crate) fn dict_of<'py, T: Serialize>(py: Python<'py>, spec: &T) -> PyResult<Bound<'py, PyAny>> {
+    to_py(py, &value_of(spec)?, false)
+}
+
+/// Attribute `name` of a spec (arrays as tuples; nested tables as dicts), or `AttributeError`.
+///
+/// # Errors
+/// `AttributeError` naming the class and the attribute.
+pub(crate) fn attr_of<'py, T: Serialize>(py: Python<'py>, spec: &T, class: &str, name: &str) -> PyResult<Bound<'py, PyAny>> {
+    match value_of(spec)? {
+        toml::Value::Table(t) => match t.get(name) {
+            Some(v) => to_py(py, v, true),
+            None => Err(pyo3::exceptions::PyAttributeError::new_err(format!(
+                "'{class}' object has no attribute '{name}'"
+            ))),
+        },
+        _ => Err(pyo3::exceptions::PyAttributeError::new_err(format!("'{class}' object has no attribute '{name}'"))),
+    }
+}
+
+/// `Class(key=value, …)` from a spec's fields (skipping `skip`), Python reprs of the values.
+pub(crate) fn repr_of<T: Serialize>(py: Python<'_>, class: &str, lead: &[String], spec: &T, skip: &[&str]) -> PyResult<String> {
+    let mut parts: Vec<String> = lead.to_vec();
+    if let toml::Value::Table(t) = value_of(spec)? {
+        for (k, v) in &t {
+            if skip.contains(&k.as_str()) {
+                continue;
+            }
+            parts.push(format!("{k}={}", to_py(py, v, true)?.repr()?));
+        }
+    }
+    Ok(format!("{class}({})", parts.join(", ")))
+}
