@@ -108,11 +108,15 @@ def start_states(n: int, seed: int = 0) -> np.ndarray:
 
 
 def wrap(a: np.ndarray) -> np.ndarray:
-    """nonholo's wrap_angle to (−π, π] (unchanged inside the range)."""
-    w = a - TWO_PI * np.ceil((a - PI) / TWO_PI)
-    w = np.where(w <= -PI, w + TWO_PI, w)
-    w = np.where(w > PI, w - TWO_PI, w)
-    return np.where((a > -PI) & (a <= PI), a, w)
+    """nonholo's wrap_angle to (−π, π], in place: only the entries outside the range change (as
+    nonholo, which skips the arithmetic when every lane is inside)."""
+    out = ~((a > -PI) & (a <= PI))
+    if out.any():
+        b = a[out]
+        w = b - TWO_PI * np.ceil((b - PI) / TWO_PI)
+        w = np.where(w <= -PI, w + TWO_PI, w)
+        a[out] = np.where(w > PI, w - TWO_PI, w)
+    return a
 
 
 # ---- the three implementations: each returns (final states (N, 3), min clearance (N,), onsets (N,))

@@ -75,11 +75,15 @@ def inputs(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
 
 
 def wrap(a: np.ndarray) -> np.ndarray:
-    """nonholo's wrap_angle to (−π, π] (unchanged inside the range)."""
-    w = a - TWO_PI * np.ceil((a - PI) / TWO_PI)
-    w = np.where(w <= -PI, w + TWO_PI, w)
-    w = np.where(w > PI, w - TWO_PI, w)
-    return np.where((a > -PI) & (a <= PI), a, w)
+    """nonholo's wrap_angle to (−π, π], in place: only the entries outside the range change (as
+    nonholo, which skips the arithmetic when every lane is inside)."""
+    out = ~((a > -PI) & (a <= PI))
+    if out.any():
+        b = a[out]
+        w = b - TWO_PI * np.ceil((b - PI) / TWO_PI)
+        w = np.where(w <= -PI, w + TWO_PI, w)
+        a[out] = np.where(w > PI, w - TWO_PI, w)
+    return a
 
 
 # ---- NumPy
@@ -102,7 +106,7 @@ def numpy_rk4(x: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
     k3 = numpy_derivative(x + (0.5 * dt) * k2, u)
     k4 = numpy_derivative(x + dt * k3, u)
     out = x + (k1 + 2.0 * (k2 + k3) + k4) * (dt / 6.0)
-    out[:, 2] = wrap(out[:, 2])
+    wrap(out[:, 2])  # in place on the heading column
     return out
 
 
