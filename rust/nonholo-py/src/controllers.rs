@@ -1,19 +1,22 @@
-//! Controllers: `FeedbackLinearization` and `PidHeading`.
+//! Planar controllers: `FeedbackLinearization`, `PidHeading`, `FlApf` (FL + potential field)
+//! and `MpcApf` (the MPC + APF supervisor), thin builders of a [`ControllerSpec`] whose `model`
+//! is the law's internal model; `control()` evaluates the registry's controller.
 
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
 
-use nonholo::control::{
-    Command, Context, ControlStatus, Controller, FeedbackLinearization, FlSettings, PidHeading, PidSettings,
-};
-use nonholo::math::Vector3;
-use nonholo::reference::AnyReference;
-use nonholo_sim::systems::{PlanarController, PlanarPlant};
+use nonholo::control::{ControlStatus, PidHeading};
+use nonholo_sim::system::{BuiltController, ControllerSpec, PlanarController, PlanarPlant, PlantSpec};
 
-use crate::convert::{array, detached, finite, positive, rows, rows_out, type_name, Rows};
+use crate::convert::{array, detached, finite, positive, rows, rows_out, type_name};
 use crate::errors::{CoreResultExt, ShapeError, UnsupportedError};
-use crate::models::{extract_plant, fr, plant_object, plant_repr};
+use crate::evaluate::{any_reference, build, command_out, control_rows, World};
+use crate::models::plant_object;
 use crate::references::extract_reference;
+use crate::spec::{from_kwargs, spec_class, PySpec};
+
+type F64Array<'py> = Bound<'py, PyArrayDyn<f64>>;
 
 /// The names of the status codes, indexed by code (`status[k, i]` of a trajectory).
 pub(crate) const STATUS_NAMES: [ControlStatus; 6] = [
@@ -25,62 +28,100 @@ pub(crate) const STATUS_NAMES: [ControlStatus; 6] = [
     ControlStatus::Halted,
 ];
 
-/// A fresh simulator controller for a Python controller object (memory reset).
+/// The spec of a planar model object (`Unicycle` / `DiffDrive`).
 ///
 /// # Errors
-/// `UnsupportedError` for an object that is not one of the controller classes.
-pub(crate) fn extract_controller(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<PlanarController> {
-    if let Ok(c) = obj.cast::<PyFeedbackLinearization>() {
-        Ok(PlanarController::FeedbackLinearization(c.get().inner.clone()))
-    } else if let Ok(c) = obj.cast::<PyPidHeading>() {
-        let c = c.try_borrow()?;
-        PlanarController::pid_heading(c.model, c.settings).py()
-    } else if let Ok(c) = obj.cast::<crate::mpc::PyLinearMpc>() {
-        c.try_borrow()?.planar_controller()
+/// `UnsupportedError` for anything else.
+pub(crate) fn model_spec(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<PlantSpec> {
+    if let Ok(m) = obj.cast::<crate::models::PyUnicycle>() {
+        Ok(m.get().spec)
+    } else if let Ok(m) = obj.cast::<crate::models::PyDiffDrive>() {
+        Ok(m.get().spec)
     } else {
         Err(UnsupportedError::new_err(format!(
-            "`{name}` must be a FeedbackLinearization, a PidHeading or a LinearMpc, got {}",
+            "`{name}` must be a Unicycle or a DiffDrive, got {}",
             type_name(obj)
         )))
     }
 }
 
-/// Evaluates one controller per row (or one controller for every row when `shared`).
-pub(crate) fn control_rows<C: Controller<f64, 3, 2> + Send>(
-    ctrls: &mut [C],
-    xs: &[Vector3<f64>],
-    t: f64,
-    reference: &AnyReference<f64>,
-    dt: f64,
-) -> nonholo::error::Result<(Vec<f64>, Vec<u8>)> {
-    let mut u = Vec::with_capacity(xs.len() * 2);
-    let mut status = Vec::with_capacity(xs.len());
-    let shared = ctrls.len() == 1 && xs.len() != 1;
-    for (i, x) in xs.iter().enumerate() {
-        let c = if shared { &mut ctrls[0] } else { &mut ctrls[i] };
-        let Command { u: ui, status: si } = c.control(&Context { t, x, reference, dt })?;
-        u.extend_from_slice(ui.as_slice());
-        status.push(si.code());
-    }
-    Ok((u, status))
+/// The internal model of a planar law spec (its `model`; a spec without one: an unbounded
+/// unicycle).
+fn law_model(spec: &ControllerSpec) -> PlantSpec {
+    let model = match spec {
+        ControllerSpec::FeedbackLinearization(s) => s.model,
+        ControllerSpec::PidHeading(s) => s.model,
+        ControllerSpec::FlApf(s) => s.model,
+        ControllerSpec::MpcApf(s) => s.model,
+        _ => None,
+    };
+    model.unwrap_or(PlantSpec::Unicycle(Default::default()))
 }
 
-/// `(u, status)` in the caller's layout: `(2,)` + int, or `(N, 2)` + uint8 `(N,)` (rows of any
-/// state size `NX`; every controller's binding returns its commands through this).
-pub(crate) fn command_out<'py, const NX: usize>(
-    py: Python<'py>,
-    xs: &Rows<NX>,
-    u: Vec<f64>,
-    status: Vec<u8>,
-) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyAny>)> {
-    let u = rows_out(py, u, xs.len(), &[2], xs.batched)?;
-    let s = if xs.batched {
-        let n = status.len();
-        array(py, status, &[n])?.into_any()
-    } else {
-        status.first().copied().unwrap_or(0).into_pyobject(py)?.into_any()
+/// `spec` with its internal model set.
+fn with_model(mut spec: ControllerSpec, model: PlantSpec) -> ControllerSpec {
+    match &mut spec {
+        ControllerSpec::FeedbackLinearization(s) => s.model = Some(model),
+        ControllerSpec::PidHeading(s) => s.model = Some(model),
+        ControllerSpec::FlApf(s) => s.model = Some(model),
+        ControllerSpec::MpcApf(s) => s.model = Some(model),
+        _ => {}
+    }
+    spec
+}
+
+/// The registry's planar controller of `spec` (checked against a placeholder reference).
+fn planar(
+    spec: &ControllerSpec,
+    world: &World,
+    reference: Option<nonholo::reference::AnyReference<f64>>,
+    dt: f64,
+    what: &str,
+) -> PyResult<PlanarController> {
+    match build(law_model(spec), spec, reference.unwrap_or_else(any_reference), dt, world, what)? {
+        BuiltController::Planar(c) => Ok(c),
+        _ => Err(UnsupportedError::new_err(format!("{what}: not a planar controller"))),
+    }
+}
+
+/// A planar law class: the spec (with the model), `new(model, **settings)`, the `model`
+/// getter, the standard spec methods, and the class's own items.
+macro_rules! planar_law {
+    ($ty:ident, $class:literal, $kind:literal, { $($own:tt)* }) => {
+        impl PySpec for $ty {
+            type Spec = ControllerSpec;
+            const CLASS: &'static str = $class;
+            const TAG: Option<(&'static str, &'static str)> = Some(("kind", $kind));
+            fn spec(&self) -> &ControllerSpec {
+                &self.spec
+            }
+            fn from_spec(_py: Python<'_>, spec: ControllerSpec) -> PyResult<Self> {
+                let spec = with_model(spec.clone(), law_model(&spec));
+                Self::checked(spec)
+            }
+            fn repr_lead(&self, py: Python<'_>) -> PyResult<(Vec<String>, Vec<&'static str>)> {
+                Ok((vec![plant_object(py, &law_model(&self.spec))?.repr()?.to_string()], vec!["model"]))
+            }
+        }
+
+        spec_class!($ty, {
+            $($own)*
+
+            #[new]
+            #[pyo3(signature = (model, **settings))]
+            fn new(py: Python<'_>, model: &Bound<'_, PyAny>, settings: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+                let m = model_spec(model, "model")?;
+                let spec: ControllerSpec = from_kwargs(settings, Self::TAG, $class)?;
+                Self::from_spec(py, with_model(spec, m))
+            }
+
+            /// The model whose input bounds the law respects (a copy).
+            #[getter]
+            fn model<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+                plant_object(py, &law_model(&self.spec))
+            }
+        });
     };
-    Ok((u, s))
 }
 
 /// Feedback linearisation of the point ``p = [x + l cos θ, y + l sin θ]`` a distance
@@ -88,25 +129,26 @@ pub(crate) fn command_out<'py, const NX: usize>(
 ///
 ///     [v, ω] = D(θ)^-1 (dr/dt + K (r - p)),   D(θ) = [[cos θ, -l sin θ], [sin θ, l cos θ]]
 ///
-/// The point's error decays as ``e(t) = e(0) exp(-K t)`` while the input stays within the
-/// model's bounds; the command is then clipped (status 1, "saturated"). Stateless.
+/// Settings (keywords): ``lookahead`` (0.1 m), ``gains`` ``(k1, k2)`` ((2, 2) 1/s). The
+/// point's error decays as ``e(t) = e(0) exp(-K t)`` while the input stays within the model's
+/// bounds; the command is then clipped (status 1, "saturated"). Stateless.
 #[pyclass(module = "nonholo._native", name = "FeedbackLinearization", frozen, skip_from_py_object)]
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct PyFeedbackLinearization {
-    model: PlanarPlant,
-    inner: FeedbackLinearization<f64, PlanarPlant>,
+    spec: ControllerSpec,
+    law: nonholo::control::FeedbackLinearization<f64, PlanarPlant>,
 }
 
-#[pymethods]
 impl PyFeedbackLinearization {
-    #[new]
-    #[pyo3(signature = (model, lookahead = 0.1, gains = (2.0, 2.0)))]
-    fn new(model: &Bound<'_, PyAny>, lookahead: f64, gains: (f64, f64)) -> PyResult<Self> {
-        let plant = extract_plant(model, "model")?;
-        let settings = FlSettings { lookahead, gains: [gains.0, gains.1] };
-        Ok(Self { model: plant, inner: FeedbackLinearization::new(plant, settings).py()? })
+    fn checked(spec: ControllerSpec) -> PyResult<Self> {
+        match planar(&spec, &World::default(), None, 0.01, Self::CLASS)? {
+            PlanarController::FeedbackLinearization(law) => Ok(Self { spec, law }),
+            _ => Err(UnsupportedError::new_err("FeedbackLinearization: not this kind")),
+        }
     }
+}
 
+planar_law!(PyFeedbackLinearization, "FeedbackLinearization", "feedback_linearization", {
     /// Evaluates the law at time ``t`` for ``x`` ``(3,)`` or ``(N, 3)``: returns ``(u, status)``
     /// with ``u`` ``(2,)``/``(N, 2)`` and ``status`` an int / uint8 array ``(N,)``
     /// (see ``STATUS_NAMES``). ``dt`` is unused by this law (kept for a uniform signature).
@@ -118,92 +160,115 @@ impl PyFeedbackLinearization {
         t: f64,
         reference: &Bound<'py, PyAny>,
         dt: f64,
-    ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyAny>)> {
+    ) -> PyResult<(F64Array<'py>, Bound<'py, PyAny>)> {
         let xs = rows::<3>(x, "x")?;
-        let t = finite("t", t)?;
-        let dt = positive("dt", dt)?;
+        let (t, dt) = (finite("t", t)?, positive("dt", dt)?);
         let r = extract_reference(reference, "reference")?;
-        let mut ctrl = [self.inner.clone()];
-        let (u, s) = detached(py, || control_rows(&mut ctrl, &xs.rows, t, &r, dt))?.py()?;
+        let mut ctrl = [self.law.clone()];
+        let (u, s) = detached(py, || control_rows(&mut ctrl, &xs.rows, t, &r, dt, None))?.py()?;
         command_out(py, &xs, u, s)
     }
 
     /// The controlled point ``[x + l cos θ, y + l sin θ]``: ``(2,)`` or ``(N, 2)``.
-    fn lookahead_point<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn lookahead_point<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<F64Array<'py>> {
         let xs = rows::<3>(x, "x")?;
-        let mut out = Vec::with_capacity(xs.len() * 2);
-        for xi in &xs.rows {
-            out.extend_from_slice(self.inner.lookahead_point(xi).as_slice());
-        }
+        let out: Vec<f64> = xs
+            .rows
+            .iter()
+            .flat_map(|xi| {
+                let p = self.law.lookahead_point(xi);
+                [p[0], p[1]]
+            })
+            .collect();
         rows_out(py, out, xs.len(), &[2], xs.batched)
     }
 
     /// Clears the controller's memory (this law has none).
     fn reset(&self) {}
+});
 
-    /// Look-ahead distance ``l`` [m].
-    #[getter]
-    fn lookahead(&self) -> f64 {
-        self.inner.settings().lookahead
-    }
+/// Feedback linearisation with an artificial potential field (FL + APF, spec ``spherical.md``
+/// §3.2 and §5): the look-ahead-point law of :class:`FeedbackLinearization` on the error
+/// modified by the repulsive field of the obstacles it senses::
+///
+///     e_bar = (r - p) + F,   F = sum_i m(s_i) n_i,   [v, ω] = D(θ)^-1 (dr/dt + K e_bar)
+///
+/// with ``s_i`` the signed distance of the robot disc (on the axle) to obstacle ``i`` and
+/// ``n_i`` its outward normal. Settings: ``lookahead``, ``gains`` (as FL), ``potential``:
+/// ``{"kind": "tanh", "eta": 4.0, "sigma": 2.0}`` (the default, Eq. 35,
+/// ``m(s) = eta / (1 + exp(2 sigma s))``) or ``{"kind": "firas", "eta": 0.5, "rho0": 1.0,
+/// "rho_min": 1e-3}``. The obstacles come from the simulation (``simulate(..., obstacles=)``)
+/// or, for :meth:`control`, the ``obstacles`` argument. Mode 1 while ``|F| > 1e-3 m``.
+#[pyclass(module = "nonholo._native", name = "FlApf", frozen, skip_from_py_object)]
+#[derive(Debug)]
+pub struct PyFlApf {
+    spec: ControllerSpec,
+}
 
-    /// Gains ``(k1, k2)`` [1/s].
-    #[getter]
-    fn gains(&self) -> (f64, f64) {
-        let g = self.inner.settings().gains;
-        (g[0], g[1])
-    }
-
-    /// The model whose input bounds the law respects (a copy).
-    #[getter]
-    fn model<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        plant_object(py, &self.model)
-    }
-
-    fn __repr__(&self) -> String {
-        let s = self.inner.settings();
-        format!(
-            "FeedbackLinearization({}, lookahead={}, gains=({}, {}))",
-            plant_repr(&self.model),
-            fr(s.lookahead),
-            fr(s.gains[0]),
-            fr(s.gains[1])
-        )
+impl PyFlApf {
+    fn checked(spec: ControllerSpec) -> PyResult<Self> {
+        planar(&spec, &World::default(), None, 0.01, Self::CLASS)?;
+        Ok(Self { spec })
     }
 }
 
+planar_law!(PyFlApf, "FlApf", "fl_apf", {
+    /// Evaluates the law at time ``t`` for ``x`` ``(3,)`` or ``(N, 3)`` among ``obstacles`` (an
+    /// ``ObstacleField``, a list of ``Obstacle`` or None) for a robot disc of ``robot_radius``:
+    /// ``(u, status)`` as :meth:`FeedbackLinearization.control`.
+    #[pyo3(signature = (x, t, reference, dt = 0.01, obstacles = None, robot_radius = 0.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn control<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        t: f64,
+        reference: &Bound<'py, PyAny>,
+        dt: f64,
+        obstacles: Option<&Bound<'py, PyAny>>,
+        robot_radius: f64,
+    ) -> PyResult<(F64Array<'py>, Bound<'py, PyAny>)> {
+        let xs = rows::<3>(x, "x")?;
+        let (t, dt) = (finite("t", t)?, positive("dt", dt)?);
+        let r = extract_reference(reference, "reference")?;
+        let world = World::of(obstacles, robot_radius)?;
+        let field = world.field()?;
+        let mut ctrl = [planar(&self.spec, &world, Some(r.clone()), dt, Self::CLASS)?];
+        let (u, s) = detached(py, || control_rows(&mut ctrl, &xs.rows, t, &r, dt, field.as_ref()))?.py()?;
+        command_out(py, &xs, u, s)
+    }
+
+    /// Clears the controller's memory (this law has none).
+    fn reset(&self) {}
+});
+
 /// PID control of the heading at constant speed ``speed`` (spec ``mpc-apf.md`` §7), pursuing
 /// the reference position: ``θ_d = atan2(y_r - y, x_r - x)``, ``e = wrap(θ_d - θ)``,
-/// ``I = clip(I + e dt, ±i_max)``, ``ω = kp e + ki I + kd wrap(e - e_prev)/dt``.
+/// ``I = clip(I + e dt, ±i_max)``, ``ω = kp e + ki I + kd wrap(e - e_prev)/dt``. Settings:
+/// ``kp`` (4), ``ki`` (0.2), ``kd`` (0.05), ``i_max`` (0.5), ``speed`` (0.45 m/s).
 ///
 /// The loop has memory (integral, previous error) for each row of ``x``: it is sized by the
 /// first call (``(3,)`` counts as one row); a later call with another number of rows raises
 /// ``ShapeError`` until :meth:`reset`. A failed call leaves the memory unchanged.
 #[pyclass(module = "nonholo._native", name = "PidHeading", skip_from_py_object)]
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct PyPidHeading {
-    model: PlanarPlant,
-    settings: PidSettings<f64>,
+    spec: ControllerSpec,
     template: PidHeading<f64, PlanarPlant>,
     /// One controller per row, empty until the first call.
     memory: Vec<PidHeading<f64, PlanarPlant>>,
 }
 
-#[pymethods]
 impl PyPidHeading {
-    #[new]
-    #[pyo3(signature = (model, kp = 4.0, ki = 0.2, kd = 0.05, i_max = 0.5, speed = 0.45))]
-    fn new(model: &Bound<'_, PyAny>, kp: f64, ki: f64, kd: f64, i_max: f64, speed: f64) -> PyResult<Self> {
-        let plant = extract_plant(model, "model")?;
-        let settings = PidSettings { kp, ki, kd, i_max, speed };
-        let template = PidHeading::new(plant, settings).py()?;
-        Ok(Self { model: plant, settings, template, memory: Vec::new() })
+    fn checked(spec: ControllerSpec) -> PyResult<Self> {
+        match planar(&spec, &World::default(), None, 0.01, Self::CLASS)? {
+            PlanarController::PidHeading(template) => Ok(Self { spec, template, memory: Vec::new() }),
+            _ => Err(UnsupportedError::new_err("PidHeading: not this kind")),
+        }
     }
+}
 
+planar_law!(PyPidHeading, "PidHeading", "pid_heading", {
     /// Evaluates the law at time ``t`` for ``x`` ``(3,)`` or ``(N, 3)`` with control period
     /// ``dt``, advancing each row's memory: returns ``(u, status)`` with ``u`` ``(2,)``/``(N, 2)``
     /// and ``status`` an int / uint8 array ``(N,)``.
@@ -215,16 +280,14 @@ impl PyPidHeading {
         t: f64,
         reference: &Bound<'py, PyAny>,
         dt: f64,
-    ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyAny>)> {
+    ) -> PyResult<(F64Array<'py>, Bound<'py, PyAny>)> {
         let xs = rows::<3>(x, "x")?;
-        let t = finite("t", t)?;
-        let dt = positive("dt", dt)?;
+        let (t, dt) = (finite("t", t)?, positive("dt", dt)?);
         let r = extract_reference(reference, "reference")?;
         let n = xs.len();
         if !self.memory.is_empty() && self.memory.len() != n {
             return Err(ShapeError::new_err(format!(
-                "`x`: this PidHeading holds memory for {} row(s), got {} (shape {}); call reset() to \
-                 resize",
+                "`x`: this PidHeading holds memory for {} row(s), got {} (shape {}); call reset() to resize",
                 self.memory.len(),
                 n,
                 crate::convert::fmt_shape(&xs.shape())
@@ -233,7 +296,7 @@ impl PyPidHeading {
         // Work on a copy so that a failed call leaves the memory as it was.
         let mut scratch =
             if self.memory.is_empty() { vec![self.template.clone(); n] } else { self.memory.clone() };
-        let (u, s) = detached(py, || control_rows(&mut scratch, &xs.rows, t, &r, dt))?.py()?;
+        let (u, s) = detached(py, || control_rows(&mut scratch, &xs.rows, t, &r, dt, None))?.py()?;
         if n > 0 {
             self.memory = scratch;
         }
@@ -253,7 +316,7 @@ impl PyPidHeading {
 
     /// Integral of the heading error per row [rad·s], ``(n_rows,)`` (a copy).
     #[getter]
-    fn integral<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn integral<'py>(&self, py: Python<'py>) -> PyResult<F64Array<'py>> {
         let v: Vec<f64> = self.memory.iter().map(|c| c.state().integral).collect();
         let n = v.len();
         array(py, v, &[n])
@@ -261,66 +324,104 @@ impl PyPidHeading {
 
     /// Heading error at the previous call per row [rad], ``(n_rows,)`` (a copy).
     #[getter]
-    fn prev_error<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn prev_error<'py>(&self, py: Python<'py>) -> PyResult<F64Array<'py>> {
         let v: Vec<f64> = self.memory.iter().map(|c| c.state().prev_error).collect();
         let n = v.len();
         array(py, v, &[n])
     }
+});
 
-    /// Proportional gain.
-    #[getter]
-    fn kp(&self) -> f64 {
-        self.settings.kp
-    }
+/// The MPC + APF supervisor of spec ``mpc-apf.md`` §12: MPC tracking (TRACK, the explicit law
+/// by default) switched to a potential-field heading loop toward a virtual goal (AVOID) when an
+/// obstacle enters the forward detection ellipse, and back on arrival or timeout.
+///
+/// Settings (every default the spec's §13 value): ``track_law`` (``"explicit"``, ``"online"``
+/// or ``"unconstrained"``), ``box_clip``, ``box_lo`` / ``box_hi`` (the explicit law's error
+/// box), ``v_r`` / ``omega_r`` (the model's operating point; default: the reference's at
+/// ``t = 0``), ``discretization``, ``horizon``, ``q``, ``r``, ``p``, ``u_min`` / ``u_max``
+/// (default: the model's limits mapped at the operating point, §9.1), ``repulsion`` (``a``,
+/// ``b``, ``eta``, ``rho0``, ``rho_min``), ``attraction`` (``xi``), ``goal`` (``d_f``, ``d_l``,
+/// ``rho_g``), ``pid`` (``kp``, ``ki``, ``kd``, ``i_max``, ``speed`` = the AVOID speed
+/// ``v_c``), ``arrival_tolerance``, ``avoid_timeout``, ``safety_radius``. The MPC period is the
+/// simulation step and the obstacles are the simulation's: use it in :func:`simulate`,
+/// :class:`BatchSim` or a :class:`System`. Mode codes: 0 TRACK explicit, 1 TRACK fallback QP,
+/// 2 AVOID, 3 TRACK online QP, 4 TRACK unconstrained.
+#[pyclass(module = "nonholo._native", name = "MpcApf", frozen, skip_from_py_object)]
+#[derive(Debug)]
+pub struct PyMpcApf {
+    spec: ControllerSpec,
+}
 
-    /// Integral gain.
-    #[getter]
-    fn ki(&self) -> f64 {
-        self.settings.ki
+impl PyMpcApf {
+    fn checked(spec: ControllerSpec) -> PyResult<Self> {
+        // The supervisor's settings are checked now; the TRACK law is built in a system.
+        if let ControllerSpec::MpcApf(s) = &spec {
+            let settings = &s.settings;
+            settings.supervisor.validate().py()?;
+        }
+        Ok(Self { spec })
     }
+}
 
-    /// Derivative gain.
-    #[getter]
-    fn kd(&self) -> f64 {
-        self.settings.kd
-    }
+planar_law!(PyMpcApf, "MpcApf", "mpc_apf", {});
 
-    /// Anti-windup clamp on the integral [rad·s].
-    #[getter]
-    fn i_max(&self) -> f64 {
-        self.settings.i_max
+/// The spec of any controller object.
+///
+/// # Errors
+/// `UnsupportedError` for an object that is not one of the controller classes.
+pub(crate) fn controller_spec(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<ControllerSpec> {
+    macro_rules! try_class {
+        ($($ty:ty),*) => {$(
+            if let Ok(c) = obj.cast::<$ty>() {
+                return Ok(PySpec::spec(&*c.borrow()).clone());
+            }
+        )*};
     }
+    try_class!(PyFeedbackLinearization, PyFlApf, PyPidHeading, PyMpcApf);
+    try_class!(
+        crate::linear_mpc::PyLinearMpc,
+        crate::spherical_laws::PyTaylorPredictive,
+        crate::spherical_laws::PySphericalFl,
+        crate::spherical_laws::PyTorqueCascade
+    );
+    Err(UnsupportedError::new_err(format!(
+        "`{name}` must be a controller (FeedbackLinearization, PidHeading, FlApf, LinearMpc, MpcApf, \
+         TaylorPredictive, SphericalFl or TorqueCascade), got {}",
+        type_name(obj)
+    )))
+}
 
-    /// Constant linear speed [m/s].
-    #[getter]
-    fn speed(&self) -> f64 {
-        self.settings.speed
-    }
-
-    /// The model whose input bounds the law respects (a copy).
-    #[getter]
-    fn model<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        plant_object(py, &self.model)
-    }
-
-    fn __repr__(&self) -> String {
-        let s = &self.settings;
-        format!(
-            "PidHeading({}, kp={}, ki={}, kd={}, i_max={}, speed={})",
-            plant_repr(&self.model),
-            fr(s.kp),
-            fr(s.ki),
-            fr(s.kd),
-            fr(s.i_max),
-            fr(s.speed)
-        )
-    }
+/// The Python object of a controller spec (for `law` getters and `System.agents`).
+pub(crate) fn controller_object<'py>(py: Python<'py>, spec: &ControllerSpec) -> PyResult<Bound<'py, PyAny>> {
+    let s = spec.clone();
+    Ok(match spec {
+        ControllerSpec::FeedbackLinearization(_) => {
+            Bound::new(py, PyFeedbackLinearization::from_spec(py, s)?)?.into_any()
+        }
+        ControllerSpec::PidHeading(_) => Bound::new(py, PyPidHeading::from_spec(py, s)?)?.into_any(),
+        ControllerSpec::FlApf(_) => Bound::new(py, PyFlApf::from_spec(py, s)?)?.into_any(),
+        ControllerSpec::MpcApf(_) => Bound::new(py, PyMpcApf::from_spec(py, s)?)?.into_any(),
+        ControllerSpec::LinearMpc(_) => {
+            Bound::new(py, crate::linear_mpc::PyLinearMpc::from_spec(py, s)?)?.into_any()
+        }
+        ControllerSpec::TaylorPredictive(_) => {
+            Bound::new(py, crate::spherical_laws::PyTaylorPredictive::from_spec(py, s)?)?.into_any()
+        }
+        ControllerSpec::SphericalFl(_) => {
+            Bound::new(py, crate::spherical_laws::PySphericalFl::from_spec(py, s)?)?.into_any()
+        }
+        ControllerSpec::TorqueCascade(_) => {
+            Bound::new(py, crate::spherical_laws::PyTorqueCascade::from_spec(py, s)?)?.into_any()
+        }
+    })
 }
 
 pub(crate) fn register_controllers(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyFeedbackLinearization>()?;
+    m.add_class::<PyFlApf>()?;
     m.add_class::<PyPidHeading>()?;
+    m.add_class::<PyMpcApf>()?;
     let names: Vec<&str> = STATUS_NAMES.iter().map(|s| s.name()).collect();
-    m.add("STATUS_NAMES", pyo3::types::PyTuple::new(m.py(), names)?)?;
+    m.add("STATUS_NAMES", PyTuple::new(m.py(), names)?)?;
     Ok(())
 }

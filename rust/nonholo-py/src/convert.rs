@@ -274,3 +274,29 @@ where
         SolverError::new_err(format!("internal error: {msg}"))
     })
 }
+
+/// Smallest batch split across threads: below it, thread start-up costs more than it saves.
+const PARALLEL_MIN: usize = 2048;
+
+/// `items.iter().map(f).collect()`, split across the available cores in contiguous chunks for
+/// large inputs. The output order, and every value, is the serial one. Call it inside
+/// [`detached`] (a panic in a worker is re-raised there and becomes a `SolverError`).
+pub(crate) fn par_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if threads < 2 || items.len() < PARALLEL_MIN {
+        return items.iter().map(f).collect();
+    }
+    let chunk = items.len().div_ceil(threads);
+    let f = &f;
+    std::thread::scope(|s| {
+        let mut parts = items.chunks(chunk);
+        let first = parts.next().unwrap_or(&[]);
+        let workers: Vec<_> = parts.map(|c| s.spawn(move || c.iter().map(f).collect::<Vec<R>>())).collect();
+        let mut out: Vec<R> = Vec::with_capacity(items.len());
+        out.extend(first.iter().map(f));
+        for w in workers {
+            out.extend(w.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+        }
+        out
+    })
+}

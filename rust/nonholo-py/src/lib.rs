@@ -1,35 +1,47 @@
 //! Python bindings of nonholo: the private extension module `nonholo._native`.
 //!
-//! Thin by design: conversion and validation ([`convert`]), the error mapping ([`errors`]) and
-//! one `register_*` per area. Every batch call validates and copies its input, dispatches the
-//! model/controller enum once, computes with the GIL released, and hands its output buffer to
-//! NumPy without another copy. The typed Python package `nonholo` wraps this module.
+//! Thin by design: every Python class is a builder of a system-layer spec
+//! ([`nonholo_sim::system`]), converted by [`spec`] (keyword arguments, `to_dict`/`from_dict`,
+//! pickling and attribute access all read and write the same spec a scenario file holds);
+//! [`convert`] checks arrays, [`errors`] maps errors. Every batch call validates and copies its
+//! input, computes with the GIL released, and hands its output buffer to NumPy without another
+//! copy. The typed Python package `nonholo` wraps this module.
 
 use pyo3::prelude::*;
 
 mod controllers;
 mod convert;
 mod errors;
+mod evaluate;
+mod explicit_mpc;
+mod linear_mpc;
 mod models;
-mod mpc;
+mod motions;
 mod obstacles;
 mod references;
 mod scenarios;
-mod sim;
-mod spherical;
+mod spec;
+mod spherical_laws;
+mod spherical_model;
+mod system;
+mod trajectory;
 
 /// The native module. Import `nonholo` instead; this module is private.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register_errors(m)?;
     models::register_models(m)?;
+    spherical_model::register_spherical_model(m)?;
     references::register_references(m)?;
-    controllers::register_controllers(m)?;
-    sim::register_sim(m)?;
-    scenarios::register_scenarios(m)?;
+    motions::register_motions(m)?;
     obstacles::register_obstacles(m)?;
-    spherical::register_spherical(m)?;
-    mpc::register_mpc(m)?;
+    controllers::register_controllers(m)?;
+    spherical_laws::register_spherical_laws(m)?;
+    linear_mpc::register_linear_mpc(m)?;
+    explicit_mpc::register_explicit_mpc(m)?;
+    trajectory::register_trajectory(m)?;
+    system::register_system(m)?;
+    scenarios::register_scenarios(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

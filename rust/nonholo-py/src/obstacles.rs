@@ -1,4 +1,4 @@
-//! Obstacles: `Motion` (how an obstacle moves), `Obstacle` (shape × motion) and
+//! Obstacles: `Obstacle` (shape × motion, the motion in `motions.rs`) and
 //! `ObstacleField` (time-dependent queries for a robot disc, batched over points).
 //!
 //! Batch queries validate and copy the points, then run with the GIL released; large batches
@@ -12,10 +12,12 @@ use pyo3::types::{PyFloat, PyList, PyTuple};
 use nonholo::math::{wrap_angle, Vector2};
 use nonholo::obstacles::{Motion, Nearest, Obstacle, ObstacleField, Shape};
 
-use crate::convert::{array, detached, f64_array, finite, fmt_shape, pair, rows, rows_like, type_name};
+use crate::convert::{
+    array, detached, f64_array, finite, fmt_shape, pair, par_map, rows, rows_like, type_name,
+};
 use crate::errors::{CoreResultExt, ParameterError, ShapeError, UnsupportedError};
 use crate::models::fr;
-use crate::references::extract_reference;
+use crate::motions::PyMotion;
 
 // ---- helpers ----
 
@@ -30,18 +32,18 @@ fn non_negative(name: &str, v: f64) -> PyResult<f64> {
 }
 
 /// `(x, y)` as Python writes a tuple of floats.
-fn pair_repr(p: [f64; 2]) -> String {
+pub(crate) fn pair_repr(p: [f64; 2]) -> String {
     format!("({}, {})", fr(p[0]), fr(p[1]))
 }
 
 /// `[[x, y], ...]`.
-fn points_repr(ps: &[[f64; 2]]) -> String {
+pub(crate) fn points_repr(ps: &[[f64; 2]]) -> String {
     let items: Vec<String> = ps.iter().map(|p| format!("[{}, {}]", fr(p[0]), fr(p[1]))).collect();
     format!("[{}]", items.join(", "))
 }
 
 /// `(K, 2)` float64 points.
-fn point_list(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 2]>> {
+pub(crate) fn point_list(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 2]>> {
     let arr = f64_array(obj, name, "(K, 2)")?;
     if arr.ndim() != 2 || arr.shape()[1] != 2 {
         return Err(ShapeError::new_err(format!(
@@ -51,213 +53,6 @@ fn point_list(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 2]>> {
     }
     let flat: Vec<f64> = arr.to_owned_array().iter().copied().collect();
     Ok(flat.chunks_exact(2).map(|c| [c[0], c[1]]).collect())
-}
-
-/// Smallest batch split across threads: below it, thread start-up costs more than it saves.
-const PARALLEL_MIN: usize = 2048;
-
-/// `items.iter().map(f).collect()`, split across the available cores in contiguous chunks for
-/// large inputs. The output order, and every value, is the serial one. Call it inside
-/// [`detached`] (a panic in a worker is re-raised there and becomes a `SolverError`).
-fn par_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    if threads < 2 || items.len() < PARALLEL_MIN {
-        return items.iter().map(f).collect();
-    }
-    let chunk = items.len().div_ceil(threads);
-    let f = &f;
-    std::thread::scope(|s| {
-        let mut parts = items.chunks(chunk);
-        let first = parts.next().unwrap_or(&[]);
-        let workers: Vec<_> = parts.map(|c| s.spawn(move || c.iter().map(f).collect::<Vec<R>>())).collect();
-        let mut out: Vec<R> = Vec::with_capacity(items.len());
-        out.extend(first.iter().map(f));
-        for w in workers {
-            out.extend(w.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
-        }
-        out
-    })
-}
-
-// ---- Motion ----
-
-/// How an obstacle moves: a pure function of time for its position (its orientation is the
-/// obstacle's constant ``angle``). Build one with a static method and pass it as
-/// ``motion=`` to an :class:`Obstacle` constructor; ``motion=None`` means static.
-///
-/// - :meth:`constant_velocity`: ``p(t) = origin + velocity (t - t0)``
-/// - :meth:`waypoints`: piecewise linear through ``positions`` at increasing ``times``, holding
-///   at the ends (or repeating with period ``times[-1] - times[0]`` when ``looping``)
-/// - :meth:`circular`: ``p(t) = center + radius [cos(omega t + phase), sin(omega t + phase)]``
-/// - :meth:`sinusoid`: ``p(t) = center + amplitude sin(omega t + phase)`` (vector amplitude)
-/// - :meth:`along_reference`: ``p(t) = r(time_offset + time_scale t) + offset`` for a reference
-///   ``r``; ``time_scale = -1`` runs it backwards (spec ``spherical.md`` §6: the diamond's
-///   moving obstacle is ``r(40 - t) + (0.2, 0.2)``).
-#[pyclass(module = "nonholo._native", name = "Motion", frozen, eq, skip_from_py_object)]
-#[derive(Debug, Clone)]
-pub struct PyMotion {
-    /// The motion law with `angle = 0` (the obstacle sets its angle).
-    inner: Motion,
-    /// `repr` of the reference of an `along_reference` motion.
-    reference_repr: Option<String>,
-}
-
-impl PartialEq for PyMotion {
-    fn eq(&self, other: &Self) -> bool {
-        self.inner == other.inner
-    }
-}
-
-impl PyMotion {
-    fn checked(inner: Motion, reference_repr: Option<String>) -> PyResult<Self> {
-        inner.validate().py()?;
-        Ok(Self { inner, reference_repr })
-    }
-
-    /// The motion with the obstacle's orientation.
-    fn with_angle(&self, angle: f64) -> Motion {
-        let mut m = self.inner.clone();
-        match &mut m {
-            Motion::Static { angle: a, .. }
-            | Motion::ConstantVelocity { angle: a, .. }
-            | Motion::Waypoints { angle: a, .. }
-            | Motion::Circular { angle: a, .. }
-            | Motion::Sinusoid { angle: a, .. }
-            | Motion::AlongReference { angle: a, .. } => *a = angle,
-        }
-        m
-    }
-}
-
-#[pymethods]
-impl PyMotion {
-    /// Constant velocity: ``p(t) = origin + velocity (t - t0)``.
-    #[staticmethod]
-    #[pyo3(signature = (origin, velocity, t0 = 0.0))]
-    fn constant_velocity(origin: &Bound<'_, PyAny>, velocity: &Bound<'_, PyAny>, t0: f64) -> PyResult<Self> {
-        let origin = pair(origin, "origin")?;
-        let velocity = pair(velocity, "velocity")?;
-        Self::checked(Motion::ConstantVelocity { origin, velocity, t0, angle: 0.0 }, None)
-    }
-
-    /// Piecewise linear through ``positions`` ``(n, 2)`` at strictly increasing ``times``
-    /// ``(n,)``, ``n >= 2``. Before ``times[0]`` it waits at the first point, after
-    /// ``times[-1]`` at the last, or with ``looping=True`` it repeats with period
-    /// ``times[-1] - times[0]`` (jumping back unless the last point repeats the first).
-    #[staticmethod]
-    #[pyo3(signature = (times, positions, looping = false))]
-    fn waypoints(times: &Bound<'_, PyAny>, positions: &Bound<'_, PyAny>, looping: bool) -> PyResult<Self> {
-        let positions = point_list(positions, "positions")?;
-        let t = f64_array(times, "times", "(n,)")?;
-        if t.ndim() != 1 || t.shape()[0] != positions.len() {
-            return Err(ShapeError::new_err(format!(
-                "`times`: expected shape ({},) to match `positions`, got {}",
-                positions.len(),
-                fmt_shape(t.shape())
-            )));
-        }
-        let times: Vec<f64> = t.to_owned_array().iter().copied().collect();
-        Self::checked(Motion::Waypoints { times, positions, looping, angle: 0.0 }, None)
-    }
-
-    /// Uniform circular motion
-    /// ``p(t) = center + radius [cos(omega t + phase), sin(omega t + phase)]``, ``radius > 0``.
-    #[staticmethod]
-    #[pyo3(signature = (center, radius, omega, phase = 0.0))]
-    fn circular(center: &Bound<'_, PyAny>, radius: f64, omega: f64, phase: f64) -> PyResult<Self> {
-        let center = pair(center, "center")?;
-        Self::checked(Motion::Circular { center, radius, omega, phase, angle: 0.0 }, None)
-    }
-
-    /// Harmonic oscillation ``p(t) = center + amplitude sin(omega t + phase)`` (``amplitude``
-    /// is a vector ``(ax, ay)``).
-    #[staticmethod]
-    #[pyo3(signature = (center, amplitude, omega, phase = 0.0))]
-    fn sinusoid(
-        center: &Bound<'_, PyAny>,
-        amplitude: &Bound<'_, PyAny>,
-        omega: f64,
-        phase: f64,
-    ) -> PyResult<Self> {
-        let center = pair(center, "center")?;
-        let amplitude = pair(amplitude, "amplitude")?;
-        Self::checked(Motion::Sinusoid { center, amplitude, omega, phase, angle: 0.0 }, None)
-    }
-
-    /// Along a reference trajectory (``Circle``, ``Diamond``, ``Spiral``, ``Lemniscate`` or
-    /// ``Waypoints``) with a time map: ``p(t) = r(time_offset + time_scale t) + offset``.
-    #[staticmethod]
-    #[pyo3(signature = (reference, time_offset = 0.0, time_scale = 1.0, offset = None))]
-    fn along_reference(
-        reference: &Bound<'_, PyAny>,
-        time_offset: f64,
-        time_scale: f64,
-        offset: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<Self> {
-        let r = extract_reference(reference, "reference")?;
-        let offset = offset.map(|o| pair(o, "offset")).transpose()?.unwrap_or([0.0, 0.0]);
-        let repr = reference.repr()?.to_string();
-        Self::checked(
-            Motion::AlongReference { reference: Box::new(r), time_offset, time_scale, offset, angle: 0.0 },
-            Some(repr),
-        )
-    }
-
-    /// ``"constant_velocity"``, ``"waypoints"``, ``"circular"``, ``"sinusoid"`` or
-    /// ``"along_reference"``.
-    #[getter]
-    fn kind(&self) -> &'static str {
-        match self.inner {
-            Motion::Static { .. } => "static",
-            Motion::ConstantVelocity { .. } => "constant_velocity",
-            Motion::Waypoints { .. } => "waypoints",
-            Motion::Circular { .. } => "circular",
-            Motion::Sinusoid { .. } => "sinusoid",
-            Motion::AlongReference { .. } => "along_reference",
-        }
-    }
-
-    fn __repr__(&self) -> String {
-        match &self.inner {
-            Motion::Static { position, .. } => format!("Motion.static({})", pair_repr(*position)),
-            Motion::ConstantVelocity { origin, velocity, t0, .. } => format!(
-                "Motion.constant_velocity(origin={}, velocity={}, t0={})",
-                pair_repr(*origin),
-                pair_repr(*velocity),
-                fr(*t0)
-            ),
-            Motion::Waypoints { times, positions, looping, .. } => {
-                let ts: Vec<String> = times.iter().map(|t| fr(*t)).collect();
-                format!(
-                    "Motion.waypoints(times=[{}], positions={}, looping={})",
-                    ts.join(", "),
-                    points_repr(positions),
-                    if *looping { "True" } else { "False" }
-                )
-            }
-            Motion::Circular { center, radius, omega, phase, .. } => format!(
-                "Motion.circular(center={}, radius={}, omega={}, phase={})",
-                pair_repr(*center),
-                fr(*radius),
-                fr(*omega),
-                fr(*phase)
-            ),
-            Motion::Sinusoid { center, amplitude, omega, phase, .. } => format!(
-                "Motion.sinusoid(center={}, amplitude={}, omega={}, phase={})",
-                pair_repr(*center),
-                pair_repr(*amplitude),
-                fr(*omega),
-                fr(*phase)
-            ),
-            Motion::AlongReference { time_offset, time_scale, offset, .. } => format!(
-                "Motion.along_reference({}, time_offset={}, time_scale={}, offset={})",
-                self.reference_repr.as_deref().unwrap_or("?"),
-                fr(*time_offset),
-                fr(*time_scale),
-                pair_repr(*offset)
-            ),
-        }
-    }
 }
 
 // ---- Obstacle ----
@@ -284,6 +79,13 @@ impl PartialEq for PyObstacle {
 }
 
 impl PyObstacle {
+    /// The Python object of a core obstacle (validated).
+    pub(crate) fn of(inner: Obstacle) -> PyResult<Self> {
+        let shape = inner.shape.clone().validated().py()?;
+        inner.motion.validate().py()?;
+        Ok(Self { inner: Obstacle { shape, motion: inner.motion }, motion: None })
+    }
+
     fn build(
         shape: Shape,
         position: Option<&Bound<'_, PyAny>>,
@@ -346,6 +148,24 @@ impl PyObstacle {
 
 #[pymethods]
 impl PyObstacle {
+    /// The obstacle as a dict (``{"shape": {...}, "motion": {...}}``, the form of a scenario
+    /// file's ``[[obstacles]]`` entry).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::spec::dict_of(py, &self.inner)
+    }
+
+    /// The obstacle of a dict (``to_dict()`` output), validated.
+    #[classmethod]
+    fn from_dict(_cls: &Bound<'_, pyo3::types::PyType>, d: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let inner: Obstacle = crate::spec::from_dict(d, "Obstacle", "")?;
+        Self::of(inner)
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyAny>,))> {
+        let py = slf.py();
+        Ok((slf.get_type().getattr("from_dict")?, (crate::spec::dict_of(py, &slf.get().inner)?,)))
+    }
+
     /// A disc of ``radius`` [m] centred at ``position`` (or moving with ``motion``).
     #[staticmethod]
     #[pyo3(signature = (radius, position = None, *, motion = None))]
@@ -486,6 +306,13 @@ pub struct PyObstacleField {
 type F64Array<'py> = Bound<'py, PyArrayDyn<f64>>;
 
 impl PyObstacleField {
+    /// The field of core obstacles.
+    pub(crate) fn of(obstacles: Vec<Obstacle>) -> PyResult<Self> {
+        let items = obstacles.iter().cloned().map(PyObstacle::of).collect::<PyResult<Vec<_>>>()?;
+        let field = ObstacleField::new(items.iter().map(|o| o.inner.clone()).collect()).py()?;
+        Ok(Self { field, items })
+    }
+
     /// Shared argument checks of the distance queries.
     fn disc_args(radius: f64, t: f64) -> PyResult<(f64, f64)> {
         Ok((non_negative("radius", radius)?, finite("t", t)?))
@@ -703,6 +530,26 @@ impl PyObstacleField {
         self.items.len()
     }
 
+    /// The obstacles as dicts (see :meth:`Obstacle.to_dict`).
+    fn to_list<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::spec::dict_of(py, &self.field.obstacles().to_vec())
+    }
+
+    /// The field of a list of obstacle dicts (``to_list()`` output).
+    #[classmethod]
+    fn from_list(_cls: &Bound<'_, pyo3::types::PyType>, items: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let obstacles: Vec<Obstacle> = crate::spec::from_dict(items, "ObstacleField", "")?;
+        Self::of(obstacles)
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyAny>,))> {
+        let py = slf.py();
+        Ok((
+            slf.get_type().getattr("from_list")?,
+            (crate::spec::dict_of(py, &slf.get().field.obstacles().to_vec())?,),
+        ))
+    }
+
     fn __repr__(&self) -> String {
         const FULL: usize = 6;
         if self.items.len() <= FULL {
@@ -730,8 +577,36 @@ impl PyObstacleField {
     }
 }
 
+/// The obstacles of an argument: `None` (none), an `ObstacleField`, or a sequence of
+/// `Obstacle`.
+///
+/// # Errors
+/// `UnsupportedError` for anything else.
+pub(crate) fn extract_obstacles(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<Obstacle>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else { return Ok(Vec::new()) };
+    if let Ok(f) = obj.cast::<PyObstacleField>() {
+        return Ok(f.get().field.obstacles().to_vec());
+    }
+    let iter = obj.try_iter().map_err(|_| {
+        UnsupportedError::new_err(format!(
+            "`obstacles` must be an ObstacleField, a sequence of Obstacle or None, got {}",
+            type_name(obj)
+        ))
+    })?;
+    iter.enumerate()
+        .map(|(i, o)| {
+            let o = o?;
+            o.cast::<PyObstacle>().map(|b| b.get().inner.clone()).map_err(|_| {
+                UnsupportedError::new_err(format!(
+                    "`obstacles[{i}]` must be an Obstacle, got {}",
+                    type_name(&o)
+                ))
+            })
+        })
+        .collect()
+}
+
 pub(crate) fn register_obstacles(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_class::<PyMotion>()?;
     m.add_class::<PyObstacle>()?;
     m.add_class::<PyObstacleField>()?;
     Ok(())

@@ -1,4 +1,5 @@
-//! Scenarios: built-in and TOML-file experiments (`nonholo_sim::scenario`).
+//! Scenarios from Python: `Scenario` (a thin builder of [`nonholo_sim::scenario::Scenario`]:
+//! the same data as a TOML file, as a dict, a pickle), the built-in list, loading and running.
 
 use std::path::PathBuf;
 
@@ -11,7 +12,9 @@ use nonholo_sim::scenario::{builtin_scenarios, Scenario, ScenarioError, Scenario
 
 use crate::convert::{detached, type_name};
 use crate::errors::{ParameterError, SolverError, UnsupportedError};
-use crate::sim::trajectory_to_py;
+use crate::spec::{spec_class, PySpec};
+use crate::system::PySystem;
+use crate::trajectory::trajectory_to_py;
 
 /// Maps a scenario error: the message starts with the field path (`reference.radius: must be
 /// > 0`), which is also set as the exception's `path` attribute.
@@ -36,20 +39,16 @@ fn resolve(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
     if let Ok(s) = obj.cast::<PyScenario>() {
         return Ok(s.get().inner.clone());
     }
-    let name: Option<String> = obj.extract::<String>().ok();
-    if let Some(n) = &name {
-        if let Some(s) = Scenario::builtin(n) {
+    if let Ok(n) = obj.extract::<String>() {
+        if let Some(s) = Scenario::builtin(&n) {
             return Ok(s);
         }
     }
-    let path: PathBuf = match obj.extract::<PathBuf>() {
-        Ok(p) => p,
-        Err(_) => {
-            return Err(UnsupportedError::new_err(format!(
-                "`name_or_path` must be a scenario name, a path or a Scenario, got {}",
-                type_name(obj)
-            )))
-        }
+    let Ok(path) = obj.extract::<PathBuf>() else {
+        return Err(UnsupportedError::new_err(format!(
+            "`name_or_path` must be a scenario name, a path or a Scenario, got {}",
+            type_name(obj)
+        )));
     };
     if path.is_file() {
         return Scenario::from_path(&path).map_err(|e| scenario_err(py, e));
@@ -63,28 +62,97 @@ fn resolve(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
     )))
 }
 
-/// A scenario: one plant, one reference, several controllers run on several robots.
+/// A scenario: metadata (name, description, duration, seed, metrics), one system (plant,
+/// reference, obstacles, agents, step, integrator, control application) and what is compared
+/// (several controllers, each run on every start state).
 ///
-/// Load one with :func:`load_scenario` (a built-in name or a TOML file) or
-/// :meth:`Scenario.from_toml`; :meth:`run` simulates it. The file format is described in
-/// ``docs/scenarios.md``.
+/// Load one with :func:`load_scenario` (a built-in name or a TOML file),
+/// :meth:`Scenario.from_toml` or :meth:`Scenario.from_dict` (the TOML file as a dict, e.g. an
+/// edited ``to_dict()``); :meth:`run` simulates it. The format is described in
+/// ``docs/scenarios.md``; unknown keys and wrong types are errors naming the field.
 #[pyclass(module = "nonholo._native", name = "Scenario", frozen, skip_from_py_object)]
 #[derive(Debug, Clone)]
 pub struct PyScenario {
     inner: Scenario,
 }
 
-#[pymethods]
-impl PyScenario {
+impl PySpec for PyScenario {
+    type Spec = Scenario;
+    const CLASS: &'static str = "Scenario";
+    const TAG: Option<(&'static str, &'static str)> = None;
+    fn spec(&self) -> &Scenario {
+        &self.inner
+    }
+    fn from_spec(py: Python<'_>, spec: Scenario) -> PyResult<Self> {
+        spec.validate().map_err(|e| scenario_err(py, e))?;
+        Ok(Self { inner: spec })
+    }
+    fn repr_lead(&self, _py: Python<'_>) -> PyResult<(Vec<String>, Vec<&'static str>)> {
+        let lead = vec![
+            format!("name={:?}", self.inner.name),
+            format!("model={:?}", self.inner.plant.model()),
+            format!("controllers={:?}", self.controllers()),
+            format!("n_robots={}", self.n_robots()),
+            format!("n_agents={}", self.inner.n_agents()),
+            format!("dt={:?}", self.inner.dt),
+            format!("duration={:?}", self.inner.duration),
+        ];
+        // The repr is a summary: the lead only.
+        let all = [
+            "name",
+            "description",
+            "dt",
+            "duration",
+            "integrator",
+            "control",
+            "seed",
+            "robot_radius",
+            "plant",
+            "reference",
+            "controllers",
+            "initial",
+            "agents",
+            "obstacles",
+            "metrics",
+        ];
+        Ok((lead, all.to_vec()))
+    }
+}
+
+spec_class!(PyScenario, {
     /// Parses and validates a scenario written in TOML.
     #[staticmethod]
     fn from_toml(py: Python<'_>, source: &str) -> PyResult<Self> {
         Ok(Self { inner: Scenario::from_toml_str(source).map_err(|e| scenario_err(py, e))? })
     }
 
+    /// The scenario as TOML text (what :meth:`from_toml` reads back).
+    fn to_toml(&self, py: Python<'_>) -> PyResult<String> {
+        self.inner.to_toml_string().map_err(|e| scenario_err(py, e))
+    }
+
     /// Runs every controller on every robot; returns a ``ScenarioResult``. The GIL is released.
     fn run<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         run_to_py(py, &self.inner)
+    }
+
+    /// Every controller's system, as ``(label, System)`` pairs in file order (the agents'
+    /// ``x0`` are those of the first start state; the scenario runs every start).
+    fn systems(&self, py: Python<'_>) -> PyResult<Vec<(String, PySystem)>> {
+        self.inner
+            .systems()
+            .into_iter()
+            .map(|(label, spec)| Ok((label, PySystem::from_spec(py, spec)?)))
+            .collect()
+    }
+
+    /// The start state of every environment, ``(N, K * nx)`` (``initial.states`` rows, then
+    /// the random ones).
+    #[getter]
+    fn starts(&self, py: Python<'_>) -> PyResult<Vec<Vec<f64>>> {
+        let batch = self.inner.batch().map_err(|e| scenario_err(py, e))?;
+        let width = nonholo_sim::scenario::state_names(&self.inner.plant).len() * self.inner.n_agents();
+        Ok(batch.starts.unwrap_or_default().chunks(width.max(1)).map(<[f64]>::to_vec).collect())
     }
 
     /// Short identifier.
@@ -123,42 +191,42 @@ impl PyScenario {
         self.inner.integrator.name()
     }
 
-    /// Seed recorded in the results.
+    /// ``"held"`` or ``"every_stage"``.
+    #[getter]
+    fn control(&self) -> &'static str {
+        self.inner.control.name()
+    }
+
+    /// Seed of the seeded parts (random starts), recorded in the results.
     #[getter]
     fn seed(&self) -> u64 {
         self.inner.seed
     }
 
-    /// Plant model name (``"unicycle"``, ``"diffdrive"``).
+    /// Plant model name (``"unicycle"``, ``"diffdrive"``, ``"spherical"``).
     #[getter]
     fn model(&self) -> &'static str {
         self.inner.plant.model()
     }
 
-    /// Controller labels, in file order.
+    /// Controller labels, in file order (the full tables are in ``to_dict()["controllers"]``).
     #[getter]
     fn controllers(&self) -> Vec<String> {
-        self.inner.controllers.iter().map(|c| c.name.clone()).collect()
+        self.inner.controllers.iter().map(|c| c.label().to_owned()).collect()
     }
 
-    /// Number of robots (rows of ``initial.states``).
+    /// Number of environments (start states).
     #[getter]
     fn n_robots(&self) -> usize {
-        self.inner.initial.states.len()
+        self.inner.initial.states.len() + self.inner.initial.random.as_ref().map_or(0, |r| r.count)
     }
 
-    fn __repr__(&self) -> String {
-        format!(
-            "Scenario(name={:?}, model={:?}, controllers={:?}, n_robots={}, dt={:?}, duration={:?})",
-            self.inner.name,
-            self.inner.plant.model(),
-            self.controllers(),
-            self.n_robots(),
-            self.inner.dt,
-            self.inner.duration
-        )
+    /// Agents per environment.
+    #[getter]
+    fn n_agents(&self) -> usize {
+        self.inner.n_agents()
     }
-}
+});
 
 /// `nonholo._trajectory.ScenarioResult` / `RunResult`, imported once.
 fn result_classes(py: Python<'_>) -> PyResult<(&Bound<'_, PyAny>, &Bound<'_, PyAny>)> {
@@ -178,15 +246,33 @@ fn run_to_py<'py>(py: Python<'py>, scenario: &Scenario) -> PyResult<Bound<'py, P
 fn result_to_py(py: Python<'_>, result: ScenarioResult) -> PyResult<Bound<'_, PyAny>> {
     let json = result.to_json();
     let obstacles = obstacle_outlines(py, &result)?;
-    let ScenarioResult { name, description, seed, runs, trajectories, robot_radius, .. } = result;
+    let ScenarioResult {
+        name,
+        description,
+        seed,
+        control,
+        n_agents,
+        runs,
+        trajectories,
+        robot_radius,
+        mode_names,
+        ..
+    } = result;
     let (result_cls, run_cls) = result_classes(py)?;
     let py_runs = PyList::empty(py);
     for r in runs {
+        let kw = PyDict::new(py);
+        kw.set_item("controller", r.controller)?;
+        kw.set_item("kind", r.kind)?;
+        kw.set_item("robot", r.robot)?;
         let metrics = PyDict::new(py);
         for (k, v) in r.metrics {
             metrics.set_item(k, v)?;
         }
-        py_runs.append(run_cls.call1((r.controller, r.kind, r.robot, metrics))?)?;
+        kw.set_item("metrics", metrics)?;
+        kw.set_item("agent", r.agent)?;
+        kw.set_item("wrappers", r.wrappers)?;
+        py_runs.append(run_cls.call((), Some(&kw))?)?;
     }
     let trajs = PyDict::new(py);
     for (label, traj) in trajectories {
@@ -201,6 +287,9 @@ fn result_to_py(py: Python<'_>, result: ScenarioResult) -> PyResult<Bound<'_, Py
     kw.set_item("json", json)?;
     kw.set_item("obstacles", obstacles)?;
     kw.set_item("robot_radius", robot_radius)?;
+    kw.set_item("control", control)?;
+    kw.set_item("n_agents", n_agents)?;
+    kw.set_item("mode_names", mode_names)?;
     result_cls.call((), Some(&kw))
 }
 
@@ -248,8 +337,7 @@ fn list_scenarios() -> Vec<(&'static str, &'static str)> {
 #[pyfunction]
 fn builtin_source(name: &str) -> PyResult<&'static str> {
     Scenario::builtin_source(name).ok_or_else(|| {
-        let known: Vec<&str> = builtin_scenarios().iter().map(|(n, _)| *n).collect();
-        ParameterError::new_err(format!("unknown scenario {name:?}; known scenarios: {}", known.join(", ")))
+        ParameterError::new_err(format!("unknown scenario {name:?}; known scenarios: {}", known_names()))
     })
 }
 

@@ -50,7 +50,7 @@ fn to_value_at(obj: &Bound<'_, PyAny>, path: &str, depth: usize) -> PyResult<Opt
         return Ok(Some(toml::Value::Float(obj.extract()?)));
     }
     if let Ok(s) = obj.cast::<PyString>() {
-        return Ok(Some(toml::Value::String(s.to_str()?.to_owned())));
+        return Ok(Some(toml::Value::String(s.to_cow()?.into_owned())));
     }
     if let Ok(d) = obj.cast::<PyDict>() {
         let mut t = toml::map::Map::new();
@@ -77,7 +77,9 @@ fn to_value_at(obj: &Bound<'_, PyAny>, path: &str, depth: usize) -> PyResult<Opt
             let at = format!("{path}[{i}]");
             match to_value_at(&v?, &at, depth + 1)? {
                 Some(v) => out.push(v),
-                None => return Err(ParameterError::new_err(format!("`{at}`: None is not allowed in a list"))),
+                None => {
+                    return Err(ParameterError::new_err(format!("`{at}`: None is not allowed in a list")))
+                }
             }
         }
         return Ok(Some(toml::Value::Array(out)));
@@ -158,11 +160,51 @@ pub(crate) fn from_kwargs<T: DeserializeOwned + Serialize>(
     from_value(toml::Value::Table(table), "", tag.map_or("", |t| t.0)).map_err(|e| spec_err(e, what))
 }
 
+/// [`from_kwargs`] with positional arguments too, named in order by `positional` (as a Python
+/// signature `(a, b, c, *, …)` would).
+///
+/// # Errors
+/// `TypeError` for too many positional arguments or one given twice; as [`from_kwargs`].
+pub(crate) fn from_value_args<T: DeserializeOwned + Serialize>(
+    args: &Bound<'_, PyTuple>,
+    kwargs: Option<&Bound<'_, PyDict>>,
+    positional: &[&str],
+    tag: Option<(&str, &str)>,
+    what: &str,
+) -> PyResult<T> {
+    let py = args.py();
+    if args.len() > positional.len() {
+        return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "{what}() takes at most {} positional arguments ({}), got {}",
+            positional.len(),
+            positional.join(", "),
+            args.len()
+        )));
+    }
+    let merged = PyDict::new(py);
+    if let Some(k) = kwargs {
+        merged.update(k.as_mapping())?;
+    }
+    for (name, value) in positional.iter().zip(args.iter()) {
+        if merged.contains(name)? {
+            return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+                "{what}() got multiple values for `{name}`"
+            )));
+        }
+        merged.set_item(name, value)?;
+    }
+    from_kwargs(Some(&merged), tag, what)
+}
+
 /// A spec `T` from a dict (`to_dict()` output, a scenario table).
 ///
 /// # Errors
 /// [`ParameterError`] naming `what` and the field.
-pub(crate) fn from_dict<T: DeserializeOwned + Serialize>(d: &Bound<'_, PyAny>, what: &str, tag: &str) -> PyResult<T> {
+pub(crate) fn from_dict<T: DeserializeOwned + Serialize>(
+    d: &Bound<'_, PyAny>,
+    what: &str,
+    tag: &str,
+) -> PyResult<T> {
     let value = to_value(d, "")?.unwrap_or(toml::Value::Table(Default::default()));
     from_value(value, "", tag).map_err(|e| spec_err(e, what))
 }
@@ -172,7 +214,8 @@ pub(crate) fn from_dict<T: DeserializeOwned + Serialize>(d: &Bound<'_, PyAny>, w
 /// # Errors
 /// [`ParameterError`] when a value has no TOML form (not expected).
 pub(crate) fn value_of<T: Serialize>(spec: &T) -> PyResult<toml::Value> {
-    toml::Value::try_from(spec).map_err(|e| ParameterError::new_err(format!("cannot serialise the spec: {e}")))
+    toml::Value::try_from(spec)
+        .map_err(|e| ParameterError::new_err(format!("cannot serialise the spec: {e}")))
 }
 
 /// `spec` as a Python dict.
@@ -187,7 +230,12 @@ pub(crate) fn dict_of<'py, T: Serialize>(py: Python<'py>, spec: &T) -> PyResult<
 ///
 /// # Errors
 /// `AttributeError` naming the class and the attribute.
-pub(crate) fn attr_of<'py, T: Serialize>(py: Python<'py>, spec: &T, class: &str, name: &str) -> PyResult<Bound<'py, PyAny>> {
+pub(crate) fn attr_of<'py, T: Serialize>(
+    py: Python<'py>,
+    spec: &T,
+    class: &str,
+    name: &str,
+) -> PyResult<Bound<'py, PyAny>> {
     match value_of(spec)? {
         toml::Value::Table(t) => match t.get(name) {
             Some(v) => to_py(py, v, true),
@@ -195,12 +243,20 @@ pub(crate) fn attr_of<'py, T: Serialize>(py: Python<'py>, spec: &T, class: &str,
                 "'{class}' object has no attribute '{name}'"
             ))),
         },
-        _ => Err(pyo3::exceptions::PyAttributeError::new_err(format!("'{class}' object has no attribute '{name}'"))),
+        _ => Err(pyo3::exceptions::PyAttributeError::new_err(format!(
+            "'{class}' object has no attribute '{name}'"
+        ))),
     }
 }
 
 /// `Class(key=value, …)` from a spec's fields (skipping `skip`), Python reprs of the values.
-pub(crate) fn repr_of<T: Serialize>(py: Python<'_>, class: &str, lead: &[String], spec: &T, skip: &[&str]) -> PyResult<String> {
+pub(crate) fn repr_of<T: Serialize>(
+    py: Python<'_>,
+    class: &str,
+    lead: &[String],
+    spec: &T,
+    skip: &[&str],
+) -> PyResult<String> {
     let mut parts: Vec<String> = lead.to_vec();
     if let toml::Value::Table(t) = value_of(spec)? {
         for (k, v) in &t {
@@ -212,3 +268,116 @@ pub(crate) fn repr_of<T: Serialize>(py: Python<'_>, class: &str, lead: &[String]
     }
     Ok(format!("{class}({})", parts.join(", ")))
 }
+
+/// A Python class that is a thin builder of a spec: its state is the spec (plus derived
+/// values), so `to_dict`, `from_dict`, pickling, attribute access and `repr` all come from
+/// the spec ([`spec_class!`] wires them).
+pub(crate) trait PySpec: Sized {
+    /// The spec type.
+    type Spec: Serialize + DeserializeOwned;
+    /// The class name (messages, `repr`).
+    const CLASS: &'static str;
+    /// The tagging key and value the class fixes (`("kind", "feedback_linearization")`).
+    const TAG: Option<(&'static str, &'static str)>;
+    /// The spec.
+    fn spec(&self) -> &Self::Spec;
+    /// The object of a spec (validated by building it).
+    fn from_spec(py: Python<'_>, spec: Self::Spec) -> PyResult<Self>;
+    /// Leading `repr` parts (e.g. the model), and the spec fields they replace.
+    fn repr_lead(&self, _py: Python<'_>) -> PyResult<(Vec<String>, Vec<&'static str>)> {
+        Ok((Vec::new(), Vec::new()))
+    }
+}
+
+/// `Class.from_dict(d)`: the object of the spec `d` (a `to_dict()`).
+pub(crate) fn class_from_dict<T: PySpec>(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<T> {
+    let mut value = to_value(d, "")?.unwrap_or(toml::Value::Table(Default::default()));
+    if let (Some((key, tag)), toml::Value::Table(t)) = (T::TAG, &mut value) {
+        let given = t.get(key).and_then(|v| v.as_str()).map(str::to_owned);
+        match given {
+            None => {
+                t.insert(key.to_owned(), toml::Value::String(tag.to_owned()));
+            }
+            Some(g) if g != tag => {
+                return Err(UnsupportedError::new_err(format!(
+                    "{}.from_dict: the dict is a `{g}`, not a `{tag}`",
+                    T::CLASS
+                )))
+            }
+            Some(_) => {}
+        }
+    }
+    let spec: T::Spec =
+        from_value(value, "", T::TAG.map_or("", |t| t.0)).map_err(|e| spec_err(e, T::CLASS))?;
+    T::from_spec(py, spec)
+}
+
+/// `(Class.from_dict, (dict,))`: what `__reduce__` returns.
+pub(crate) fn reduce<'py, T: PySpec>(
+    slf: &Bound<'py, T>,
+) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyAny>,))>
+where
+    T: pyo3::PyClass,
+{
+    let py = slf.py();
+    let ctor = slf.as_any().get_type().getattr("from_dict")?;
+    Ok((ctor, (dict_of(py, slf.borrow().spec())?,)))
+}
+
+/// `Class(lead…, key=value, …)`.
+pub(crate) fn spec_repr<T: PySpec>(py: Python<'_>, obj: &T) -> PyResult<String> {
+    let (lead, skip) = obj.repr_lead(py)?;
+    let mut skip: Vec<&str> = skip;
+    if let Some((key, _)) = T::TAG {
+        skip.push(key);
+    }
+    repr_of(py, T::CLASS, &lead, obj.spec(), &skip)
+}
+
+/// The standard methods of a [`PySpec`] class, in its one `#[pymethods]` block: `to_dict`,
+/// `from_dict`, `__reduce__`, `__getattr__` (the spec's fields, arrays as tuples) and
+/// `__repr__`, then the class's own items.
+macro_rules! spec_class {
+    ($ty:ty, { $($own:tt)* }) => {
+        #[pymethods]
+        impl $ty {
+            $($own)*
+
+            /// The spec as a dict (what ``from_dict`` and scenario files read).
+            fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+                $crate::spec::dict_of(py, $crate::spec::PySpec::spec(self))
+            }
+
+            /// The object of a spec dict (``to_dict()`` output; a missing tag is filled in).
+            #[classmethod]
+            fn from_dict(
+                _cls: &Bound<'_, pyo3::types::PyType>,
+                py: Python<'_>,
+                d: &Bound<'_, PyAny>,
+            ) -> PyResult<Self> {
+                $crate::spec::class_from_dict::<Self>(py, d)
+            }
+
+            fn __reduce__<'py>(
+                slf: &Bound<'py, Self>,
+            ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyAny>,))> {
+                $crate::spec::reduce(slf)
+            }
+
+            fn __getattr__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+                $crate::spec::attr_of(py, $crate::spec::PySpec::spec(self), <Self as $crate::spec::PySpec>::CLASS, name)
+            }
+
+            fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+                $crate::spec::spec_repr(py, self)
+            }
+
+            fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+                other
+                    .cast::<Self>()
+                    .is_ok_and(|o| $crate::spec::PySpec::spec(&*o.borrow()) == $crate::spec::PySpec::spec(self))
+            }
+        }
+    };
+}
+pub(crate) use spec_class;
