@@ -8,6 +8,7 @@ conditions of every answer, and the spec's reference numbers (§10.3).
 from __future__ import annotations
 
 import math
+import pickle
 import signal
 from pathlib import Path
 from typing import Any
@@ -100,8 +101,8 @@ def kkt_residual(qp: dict[str, Any], z: np.ndarray, active: list[int]) -> tuple[
 
 def test_linear_mpc_defaults_are_the_spec() -> None:
     m = LinearMpc()
-    assert (m.N, m.T) == (10, 0.02)
-    assert m.Q == (1.0, 1.0, 0.5) and m.R == (1.0, 1.0) and m.P == (20.0, 100.0, 15.0)
+    assert (m.horizon, m.period) == (10, 0.02)
+    assert m.q == (1.0, 1.0, 0.5) and m.r == (1.0, 1.0) and m.p == (20.0, 100.0, 15.0)
     assert m.u_min == (-0.15, -1.5) and m.u_max == (0.45, 0.9) and m.du_max is None
     assert (m.formulation, m.linearization, m.discretization, m.input_bounds) == (
         "condensed",
@@ -109,24 +110,28 @@ def test_linear_mpc_defaults_are_the_spec() -> None:
         "euler",
         "fixed",
     )
-    assert m.nominal == (0.45, -0.3) and m.limits == (0.0, 0.6, 1.2)
+    assert m.nominal == (0.45, -0.3) and m.limits == {"v_min": 0.0, "v_max": 0.6, "omega_max": 1.2}
     assert m.polish and m.hot_start and m.n_rows == 0
-    assert repr(m).startswith("LinearMpc(N=10, T=0.02, Q=(1.0, 1.0, 0.5)")
+    assert repr(m).startswith("LinearMpc(horizon=10, q=(1.0, 1.0, 0.5)")
+    # The same settings in every form: keywords, dict, pickle.
+    assert LinearMpc.from_dict(m.to_dict()) == m and pickle.loads(pickle.dumps(m)) == m
     assert LinearMpc.__doc__ and ExplicitMpc.__doc__
 
 
 @pytest.mark.parametrize(
     ("kwargs", "cls", "words"),
     [
-        ({"N": 0}, ParameterError, ["N", ">= 1"]),
-        ({"N": -3}, ParameterError, ["N"]),
-        ({"T": 0.0}, ParameterError, ["T"]),
-        ({"T": math.nan}, ParameterError, ["T"]),
-        ({"Q": (1.0, 1.0)}, ShapeError, ["Q", "(3,)"]),
-        ({"Q": [[1.0, 1.0, 1.0]]}, ShapeError, ["Q"]),
-        ({"Q": (1.0, -1.0, 1.0)}, ParameterError, ["q"]),
-        ({"R": (0.0, 1.0)}, ParameterError, ["r"]),
-        ({"P": (1.0, math.inf, 1.0)}, ParameterError, ["P"]),
+        ({"horizon": 0}, ParameterError, ["horizon", ">= 1"]),
+        ({"horizon": -3}, ParameterError, ["horizon"]),
+        ({"horizon": 10**6}, ParameterError, ["horizon", "1000"]),
+        ({"period": 0.0}, ParameterError, ["period"]),
+        ({"period": math.nan}, ParameterError, ["period"]),
+        ({"q": (1.0, 1.0)}, ShapeError, ["q", "(3,)"]),
+        ({"q": [[1.0, 1.0, 1.0]]}, ShapeError, ["q"]),
+        ({"q": (1.0, -1.0, 1.0)}, ParameterError, ["q"]),
+        ({"r": (0.0, 1.0)}, ParameterError, ["r"]),
+        ({"p": (1.0, math.inf, 1.0)}, ParameterError, ["p"]),
+        ({"N": 10}, ParameterError, ["N", "unknown field", "horizon"]),
         ({"u_min": (1.0, -1.5)}, ParameterError, ["u_min"]),
         ({"u_max": np.array([1, 2])}, ShapeError, ["u_max", "float64"]),
         ({"du_max": (0.0, 1.0)}, ParameterError, ["du_max"]),
@@ -346,7 +351,7 @@ def test_default_law_has_66_regions_and_the_spec_structure(law: ExplicitMpc) -> 
     """§10.3: 66 regions, active-set sizes 1, 11, 10, …, 2, only u₁ bounds ever active, and the
     unconstrained law F_∅ of the spec."""
     assert law.n_regions == 66 and law.has_full_law
-    assert (law.N, law.T, law.discretization) == (10, 0.02, "euler")
+    assert (law.horizon, law.period, law.discretization) == (10, 0.02, "euler")
     assert law.operating_point == (0.45, -0.3)
     np.testing.assert_allclose(law.box_hi, BOX)
     reg = law.regions
@@ -433,7 +438,7 @@ def test_save_load_round_trips(law: ExplicitMpc, tmp_path: Path, rng: np.random.
     for h1, h2 in zip(rb["H"], law.regions["H"]):
         np.testing.assert_array_equal(h1, h2)
     assert rb["active"] is None and rb["cheb_center"] is None and from_bin.problem is None
-    assert from_json.problem is not None and from_json.problem["Q"] == [1.0, 1.0, 0.5]
+    assert from_json.problem is not None and from_json.problem["q"] == [1.0, 1.0, 0.5]
     # A binary law cannot be written as JSON; bad files are typed errors.
     with raises_exactly(UnsupportedError, "JSON", "binary"):
         from_bin.save(tmp_path / "again.json")
@@ -471,7 +476,7 @@ def test_outside_box_is_flagged_never_nan(law: ExplicitMpc) -> None:
     np.testing.assert_allclose(u_fb[2], LinearMpc().solve(xs[2]).u0, atol=1e-12)
     np.testing.assert_array_equal(u_fb[[1, 3]], u[[1, 3]])
     with raises_exactly(ParameterError, "fallback"):
-        law.evaluate(xs, fallback=LinearMpc(N=5))
+        law.evaluate(xs, fallback=LinearMpc(horizon=5))
     with raises_exactly(ParameterError, "e", "NaN"):
         law.evaluate([0.0, math.nan, 0.0])
     with raises_exactly(ShapeError, "e"):
@@ -513,8 +518,8 @@ def test_build_bad_parameters() -> None:
         ExplicitMpc.build(eps_step=-1e-5)
     with raises_exactly(ParameterError, "eps_step", "tol_in"):
         ExplicitMpc.build(eps_step=1e-9, tol_in=1e-8)
-    with raises_exactly(ParameterError, "N"):
-        ExplicitMpc.build(N=0)
+    with raises_exactly(ParameterError, "horizon"):
+        ExplicitMpc.build(horizon=0)
     with raises_exactly(ParameterError, "limits", "u_min"):
         ExplicitMpc.build(limits=(0.0, 0.6, 1.2), u_min=(-0.1, -1.0))
     with raises_exactly(ParameterError, "discretization"):

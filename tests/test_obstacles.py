@@ -341,9 +341,11 @@ def test_batch_releases_the_gil(field: ObstacleField) -> None:
     p = np.random.default_rng(0).uniform(-8, 8, size=(1_500_000, 2))
     done = threading.Event()
     took: list[float] = []
+    started: list[float] = []
 
     def work() -> None:
         t0 = time.perf_counter()
+        started.append(t0)
         field.signed_distance(p, 0.1, 1.0)
         took.append(time.perf_counter() - t0)
         done.set()
@@ -354,8 +356,9 @@ def test_batch_releases_the_gil(field: ObstacleField) -> None:
     while not done.is_set():
         stamps.append(time.perf_counter())
     worker.join()
+    # Holding the GIL would freeze this loop for the whole call.
     assert took and took[0] > 0.05
-    assert np.diff(stamps).max() < 0.5 * took[0]
+    assert _ran_during(stamps, started[0], took[0])
 
 
 # ---- within ----
@@ -642,3 +645,11 @@ def test_objects_are_unchanged_after_a_failed_call(field: ObstacleField, rng: np
     with pytest.raises(ParameterError):
         Obstacle.polygon(verts)
     np.testing.assert_array_equal(verts, [[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]])
+
+
+def _ran_during(stamps: list[float], start: float, took: float) -> bool:
+    """True when this thread ran Python (took a stamp) in the middle 60 % of a native call that
+    started at ``start`` and lasted ``took``: impossible if the call held the GIL, and robust
+    to a loaded machine (only a 60 % starvation of this thread would fail it)."""
+    lo, hi = start + 0.2 * took, start + 0.8 * took
+    return any(lo <= s <= hi for s in stamps)

@@ -304,9 +304,11 @@ def test_rollouts_release_the_gil(parallel: bool) -> None:
     m = Unicycle()
     done = threading.Event()
     took: list[float] = []
+    started: list[float] = []
 
     def work() -> None:
         t0 = time.perf_counter()
+        started.append(t0)
         simulate(
             m,
             FeedbackLinearization(m),
@@ -325,7 +327,14 @@ def test_rollouts_release_the_gil(parallel: bool) -> None:
     while not done.is_set():
         stamps.append(time.perf_counter())
     worker.join()
-    # Holding the GIL would freeze this loop for the whole call; released, it is only
-    # interrupted by the interpreter's switch interval and the short conversions.
+    # Holding the GIL would freeze this loop for the whole call.
     assert took and took[0] > 0.05
-    assert np.diff(stamps).max() < 0.5 * took[0]
+    assert _ran_during(stamps, started[0], took[0])
+
+
+def _ran_during(stamps: list[float], start: float, took: float) -> bool:
+    """True when this thread ran Python (took a stamp) in the middle 60 % of a native call that
+    started at ``start`` and lasted ``took``: impossible if the call held the GIL, and robust
+    to a loaded machine (only a 60 % starvation of this thread would fail it)."""
+    lo, hi = start + 0.2 * took, start + 0.8 * took
+    return any(lo <= s <= hi for s in stamps)

@@ -57,7 +57,7 @@ def robot(request: pytest.FixtureRequest) -> SphericalRobot:
 def test_state_and_input_layout_per_inputs() -> None:
     dyn = SphericalRobot()
     kin = SphericalRobot("level", "velocity")
-    assert (dyn.model, dyn.inputs, dyn.nx, dyn.name) == ("level", "torque", 7, "spherical_dynamic")
+    assert (dyn.variant, dyn.inputs, dyn.nx, dyn.name) == ("level", "torque", 7, "spherical_dynamic")
     assert (kin.inputs, kin.nx, kin.name) == ("velocity", 5, "spherical_kinematic")
     assert dyn.state_names == ["x", "y", "psi", "beta", "phi", "beta_dot", "phi_dot"]
     assert kin.state_names == ["x", "y", "psi", "beta", "phi"]
@@ -111,7 +111,7 @@ def test_pickle_and_repr_round_trip() -> None:
     back = pickle.loads(pickle.dumps(r))
     assert back == r and back.tau_max == 3.0 and back.pendulum_offset == 0.07
     assert back != SphericalRobot("lean", "torque")
-    assert "model='lean'" in repr(r) and "tau_max=3.0" in repr(r)
+    assert "variant='lean'" in repr(r) and "tau_max=3.0" in repr(r)
     k = SphericalRobot("level", "velocity", platform_heading=0.4)
     assert pickle.loads(pickle.dumps(k)) == k
 
@@ -168,11 +168,15 @@ def test_bad_controller_parameters_name_the_field() -> None:
     cases = [
         (lambda: TaylorPredictive(r, horizon=0.0), "horizon"),
         (lambda: TaylorPredictive(r, control_weight=-1.0), "control_weight"),
-        (lambda: TaylorPredictive(r, obstacles=field, eta=-1.0), "eta"),
-        (lambda: TaylorPredictive(r, obstacles=field, sigma=0.0), "sigma"),
-        (lambda: TaylorPredictive(r, obstacles=field, robot_radius=-0.1), "robot_radius"),
+        (lambda: TaylorPredictive(r, repulsion={"eta": -1.0}), "repulsion.eta"),
+        (lambda: TaylorPredictive(r, repulsion={"sigma": 0.0}), "repulsion.sigma"),
+        (lambda: TaylorPredictive(r, repulsion={"eta": 1.0, "sgima": 1.0}), "repulsion.sgima"),
+        (
+            lambda: TaylorPredictive(r).control(np.zeros(5), 0.0, SPIRAL, obstacles=field, robot_radius=-0.1),
+            "robot_radius",
+        ),
         (lambda: TaylorPredictive(r, tracking_point="nose"), "tracking_point"),
-        (lambda: TaylorPredictive(r, tracking_point={"lookahed": 0.1}), "tracking_point"),
+        (lambda: TaylorPredictive(r, tracking_point={"lookahed": 0.1}), "tracking_point.kind"),
         (lambda: SphericalFl(r, gains=(0.0, 1.0)), "gains"),
         (lambda: SphericalFl(r, obstacle_feedback="cubic"), "obstacle_feedback"),
         (lambda: TorqueCascade(SphericalFl(r), gains=(1.0, -1.0)), "gains"),
@@ -197,10 +201,10 @@ def test_unsupported_combinations() -> None:
     with raises_exactly(UnsupportedError, "`law`", "TaylorPredictive or a SphericalFl"):
         TorqueCascade(TorqueCascade(SphericalFl(level)))  # type: ignore[arg-type]
     # Controllers must fit the plant's inputs.
-    with raises_exactly(UnsupportedError, "needs a TorqueCascade"):
+    with raises_exactly(UnsupportedError, 'inputs = "velocity"', "torque_cascade"):
         simulate(level, TaylorPredictive(level), SPIRAL, np.zeros(7), steps=1)
     kin = SphericalRobot("level", "velocity")
-    with raises_exactly(UnsupportedError, "inputs='velocity'"):
+    with raises_exactly(UnsupportedError, 'inputs = "torque"', 'inputs = "velocity"'):
         simulate(kin, TorqueCascade(TaylorPredictive(kin)), SPIRAL, np.zeros(5), steps=1)
     with raises_exactly(UnsupportedError, "a PidHeading or a LinearMpc"):
         simulate(nonholo.Unicycle(), TaylorPredictive(level), SPIRAL, np.zeros(3), steps=1)
@@ -236,7 +240,7 @@ def test_position_map_determinant_and_gram(robot: SphericalRobot, rng: np.random
     q = configurations(rng, 50)
     g = robot.position_map(q)
     r2 = robot.radius**2
-    c = np.cos(q[:, 4]) if robot.model == "lean" else np.ones(50)
+    c = np.cos(q[:, 4]) if robot.variant == "lean" else np.ones(50)
     np.testing.assert_allclose(np.linalg.det(g), -r2 * c, rtol=1e-12, atol=1e-16)
     gram = np.einsum("nki,nkj->nij", g, g)
     expect = np.zeros((50, 2, 2))
@@ -384,21 +388,24 @@ def test_repulsive_field_is_bounded_and_half_strength_on_the_boundary() -> None:
     r = SphericalRobot()
     eta, sigma, size = 3.0, 2.5, 0.6
     field = ObstacleField([Obstacle.circle(size, (1.0, -1.0))])
-    law = TaylorPredictive(r, obstacles=field, eta=eta, sigma=sigma)
-    assert law.obstacles is field and (law.eta, law.sigma) == (eta, sigma)
+    law = TaylorPredictive(r, repulsion={"eta": eta, "sigma": sigma})
+    assert law.repulsion == {"eta": eta, "sigma": sigma} and law.avoid_obstacles
     ang = np.linspace(0, 2 * np.pi, 12, endpoint=False)
     for d, expect in ((size, eta / 2), (size + 5.0 / sigma, None)):
         q = np.zeros((12, 5))
         q[:, 0], q[:, 1] = 1.0 + d * np.cos(ang), -1.0 + d * np.sin(ang)
-        f = law.repulsive_force(q)
+        f = law.repulsive_force(q, obstacles=field)
         if expect is not None:
             np.testing.assert_allclose(np.linalg.norm(f, axis=1), expect, rtol=1e-12)
             assert (np.einsum("ni,ni->n", f, q[:, :2] - [1.0, -1.0]) > 0).all()
         else:
             assert np.linalg.norm(f, axis=1).max() < 1e-3 * eta
     # A sequence of obstacles works too; no obstacles gives F = 0.
-    assert np.abs(SphericalFl(r, obstacles=[Obstacle.circle(size, (1.0, -1.0))]).repulsive_force(q)).max() > 0
+    obstacles = [Obstacle.circle(size, (1.0, -1.0))]
+    assert np.abs(SphericalFl(r).repulsive_force(q, obstacles=obstacles)).max() > 0
     assert not TaylorPredictive(r).repulsive_force(q).any()
+    # The law senses the obstacles it is given; avoid_obstacles=False ignores them.
+    assert not TaylorPredictive(r, avoid_obstacles=False).repulsive_force(q, obstacles=field).any()
 
 
 def test_singular_configuration_is_a_solver_error() -> None:
@@ -479,14 +486,14 @@ def test_batch_equals_loop_of_single_simulations_bit_for_bit(inputs: str, rng: n
 
 
 def test_obstacle_avoidance_keeps_clearance_and_is_monitored() -> None:
-    """Spec T13 (one start): the spiral's static obstacles (§6) are avoided; the batch monitors
-    the law's obstacles and reports their clearance."""
+    """Spec T13 (one start): the spiral's static obstacles (§6) are avoided; the system's
+    obstacles are sensed by the law and checked by the monitor, which reports their clearance."""
     r = SphericalRobot()
     centres = [(0.712, 1.963), (-2.537, 1.078), (-2.129, -3.617), (4.581, -2.010)]
     field = ObstacleField([Obstacle.circle(d, c) for c, d in zip(centres, (0.5, 0.6, 0.6, 0.8))])
     x0 = np.array([3.0, -2.0, 0, 0, 0, 0, 0])
-    for law in (TaylorPredictive(r, obstacles=field), SphericalFl(r, obstacles=field)):
-        tr = simulate(r, TorqueCascade(law), SPIRAL, x0, dt=5e-3, duration=40)
+    for law in (TaylorPredictive(r), SphericalFl(r)):
+        tr = simulate(r, TorqueCascade(law), SPIRAL, x0, dt=5e-3, duration=40, obstacles=field)
         assert tr.contacts is not None
         assert tr.contacts["min_clearance"][0] > 0.1
         assert tr.contacts["collisions"][0] == 0
@@ -510,7 +517,8 @@ def test_model_l_leaving_its_domain_halts_the_environment(inputs: str) -> None:
     tr = simulate(r, ctrl, line, x0, dt=2e-3, duration=5.0)
     assert np.isfinite(tr.x).all() and np.isfinite(tr.u).all()
     assert [h[0] for h in tr.halts] == [0]
-    _env, step, reason = tr.halts[0]
+    _env, step, reason, agent = tr.halts[0]
+    assert agent == 0
     assert "lean" in reason and step > 0
     assert (tr.status[step:, 0] == HALTED).all() and (tr.status[:step, 0] != HALTED).all()
     np.testing.assert_array_equal(

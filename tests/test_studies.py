@@ -14,18 +14,30 @@ from nonholo import studies
 from nonholo.report import render_report
 
 
-def test_paper_law_source_swaps_the_tracking_point_and_renames() -> None:
+def _laws(spec: dict) -> list[dict]:
+    return [studies._innermost_law(c) for c in spec["controllers"]]
+
+
+def test_paper_law_scenario_swaps_the_tracking_point_and_renames() -> None:
     name = "spherical-lean-diamond-static"
-    src = nonholo.builtin_source(name)
-    assert 'tracking_point = { kind = "lean_aware" }' in src
-    out = studies.paper_law_source(name, src)
-    assert "lean_aware" not in out
-    assert out.count('tracking_point = { kind = "centre" }') == src.count("tracking_point")
-    assert 'name = "spherical-lean-paper-diamond-static"' in out
-    sc = nonholo.Scenario.from_toml(out)
+    original = nonholo.load_scenario(name).to_dict()
+    assert all(law["tracking_point"]["kind"] == "lean_aware" for law in _laws(original))
+    sc = studies.paper_law_scenario(name)
+    spec = sc.to_dict()
+    assert all(law["tracking_point"] == {"kind": "centre"} for law in _laws(spec))
     assert sc.name == "spherical-lean-paper-diamond-static" and sc.model == "spherical"
+    assert sc.control == "held"
+    # Everything else is the built-in's: the same plant, reference, obstacles and starts.
+    for key in ("plant", "reference", "obstacles", "initial", "dt", "duration", "robot_radius"):
+        assert spec[key] == original[key], key
+    stage = studies.paper_law_scenario(name, "every_stage")
+    assert stage.control == "every_stage" and stage.name.endswith("-every-stage")
+    # The TOML form reads back as the same scenario.
+    assert nonholo.Scenario.from_toml(sc.to_toml()) == sc
     with pytest.raises(ValueError, match="tracking_point"):
-        studies.paper_law_source("x", 'name = "x"\n')
+        studies.paper_law_scenario("unicycle-circle")
+    with pytest.raises(ValueError, match="control"):
+        studies.paper_law_scenario(name, "sometimes")
 
 
 def test_builtin_source_unknown_name() -> None:
@@ -44,7 +56,7 @@ def test_the_paper_laws_go_singular_on_model_l_as_halts(paper_runs: list[object]
     for res in paper_runs:
         for label, traj in res.trajectories.items():  # type: ignore[attr-defined]
             assert np.isfinite(traj.x).all() and np.isfinite(traj.u).all(), label
-            for env, step, reason in traj.halts:
+            for env, step, reason, _agent in traj.halts:
                 assert "cos" in reason or "singular" in reason.lower(), reason
                 # frozen at the last valid state: |cos φ| still above the margin
                 phi = traj.x[step, env, 4]
@@ -52,14 +64,19 @@ def test_the_paper_laws_go_singular_on_model_l_as_halts(paper_runs: list[object]
         for run in res.runs:  # type: ignore[attr-defined]
             total += 1
             halted += int(run.metrics["halted"])
-    assert total == 12
+    # Two cases x two controllers x three starts, under each control application.
+    assert total == 12 * len(studies.CONTROL_MODES)
+    assert [res.control for res in paper_runs] == list(studies.CONTROL_MODES) * 2  # type: ignore[attr-defined]
     # spec §10.3: 5 of its 8 runs; this reproduction: most runs singular
     assert halted >= 5, f"{halted} of {total} singular"
     table = studies.singularity_table(paper_runs)
-    assert len(table.rows) == 12
-    assert sum(str(r[3]).startswith("singular") for r in table.rows) == halted
+    assert len(table.rows) == total
+    assert sum(str(r[4]).startswith("singular") for r in table.rows) == halted
     summary = studies.singularity_summary(paper_runs)
-    assert f"{halted} of 12 runs went singular" in summary
+    for control in studies.CONTROL_MODES:
+        mine = [r for r in table.rows if r[1] == control]
+        k = sum(str(r[4]).startswith("singular") for r in mine)
+        assert f"{control}: {k} of 12 runs went singular" in summary
 
 
 def test_the_lean_aware_builtins_complete(paper_runs: list[object]) -> None:

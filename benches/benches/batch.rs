@@ -7,10 +7,10 @@
 //! Run with `cargo bench -p nonholo-benches --bench batch` (release; debug builds are slow).
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use nonholo::math::{F64Lanes, Lane};
-use nonholo::prelude::*;
 use nonholo::control::FlApfSettings;
+use nonholo::math::{F64Lanes, Lane};
 use nonholo::obstacles::{Obstacle, Shape};
+use nonholo::prelude::*;
 use nonholo_sim::system::{Batch, ControllerSpec, Planar, PlantSpec, SystemSpec};
 
 /// Seeded start states: a deterministic low-discrepancy spread around the circle.
@@ -86,9 +86,17 @@ fn bench_batch(c: &mut Criterion) {
     let bounded = PlantSpec::Unicycle(UnicycleBounds { v_min: -1.5, v_max: 1.5, omega_max: 4.0 });
     for &(n, parallel, apf) in &[(10_000usize, true, false), (10_000, false, false), (10_000, true, true)] {
         g.throughput(Throughput::Elements((n * steps) as u64));
-        let spec = system(if apf { bounded } else { PlantSpec::Unicycle(UnicycleBounds::default()) }, apf, Integrator::Rk4);
+        let spec = system(
+            if apf { bounded } else { PlantSpec::Unicycle(UnicycleBounds::default()) },
+            apf,
+            Integrator::Rk4,
+        );
         let batch = Batch { parallel, ..Batch::from_starts(flat(&starts(n))) };
-        let label = format!("{}{}", if apf { "fl_apf_6_circles_" } else { "" }, if parallel { "parallel" } else { "serial" });
+        let label = format!(
+            "{}{}",
+            if apf { "fl_apf_6_circles_" } else { "" },
+            if parallel { "parallel" } else { "serial" }
+        );
         g.bench_with_input(BenchmarkId::new(label, n), &n, |b, _| {
             b.iter(|| {
                 let mut sim = spec.build(&batch).unwrap();
@@ -155,7 +163,9 @@ fn bench_lanes_vs_scalar(c: &mut Criterion) {
         ("diffdrive", PlantSpec::DiffDrive(DiffDrive::default())),
     ];
     for (name, plant) in plants {
-        for (integrator, apf) in [(Integrator::Rk4, false), (Integrator::Euler, false), (Integrator::Rk4, true)] {
+        for (integrator, apf) in
+            [(Integrator::Rk4, false), (Integrator::Euler, false), (Integrator::Rk4, true)]
+        {
             let spec = system(plant, apf, integrator);
             let id = format!("{name}_{}{}", integrator.name(), if apf { "_fl_apf" } else { "" });
             for (kind, scalar_only) in [("lanes", false), ("scalar", true)] {

@@ -29,27 +29,34 @@ def _array(name: str, value: Any, dtype: type[np.generic], ndim: int) -> NDArray
 
 
 class Trajectory:
-    """A recorded rollout of ``N`` environments over ``T`` recorded steps.
+    """A recorded rollout of ``N`` environments (``K`` agents each) over ``T`` recorded steps.
 
-    Attributes (array conventions of the design):
+    Attributes (array conventions of the design; with ``K > 1`` agents per environment an agent
+    axis follows the environment axis, e.g. ``x (T+1, N, K, nx)``):
 
     - ``t`` ``(T+1,)`` float64: sample times [s];
     - ``x`` ``(T+1, N, nx)`` float64: states;
     - ``u`` ``(T, N, nu)`` float64: inputs, ``u[k]`` applied over ``[t[k], t[k+1])``;
     - ``status`` ``(T, N)`` uint8: control status codes (names in ``nonholo.STATUS_NAMES``);
     - ``mode`` ``(T, N)`` uint8: the controller's branch code per step (e.g. a supervisor's
-      TRACK / AVOID mode; each controller documents its codes); zeros for single-law controllers;
+      TRACK / AVOID mode; names in ``nonholo.registry()``); zeros for single-law controllers;
     - ``err`` ``(T+1, N, 2)`` float64: tracking error ``r - p`` of the point each controller
       tracks (the look-ahead point for feedback linearisation, the position otherwise);
-    - ``reference`` ``(T+1, 2)`` float64: reference positions;
+    - ``reference`` ``(T+1, 2)`` float64: reference positions, or ``(T+1, N, 2)`` /
+      ``(T+1, N, K, 2)`` when the robots track different (shifted or per-agent) references;
     - ``dt`` float: period between recorded samples (``dt * stride``);
     - ``state_names``, ``input_names``: component names (``["x", "y", "theta"]``, ``["v", "omega"]``);
-    - ``halts``: environments the simulator halted, as ``(env, step, reason)``;
+      ``state_units``, ``input_units``: their units (``"m"``, ``"rad"``, ``"m/s"``, ...);
+    - ``n_agents``: agents per environment ``K``;
+    - ``halts``: robots the simulator halted, as ``(env, step, reason, agent)``;
     - ``contacts``: ``None`` without obstacles, else the collision monitor's record (every
       simulated step is checked): ``{"robot_radius": float, "clearance": (T+1, N) float64 (signed
       distance of the robot disc to the nearest obstacle per recorded sample), "min_clearance":
       (N,), "collisions": (N,) contact onsets, "time_in_collision": (N,) [s], "events": [(env,
-      step, time, obstacle), ...]}``.
+      agent, step, time, obstacle), ...]}``;
+    - ``robot_contacts``: ``None`` with one agent, else the same record between the robots of an
+      environment (``clearance``: distance of the robot discs to the nearest other robot; the
+      events name the other agent).
     """
 
     __slots__ = (
@@ -58,9 +65,13 @@ class Trajectory:
         "err",
         "halts",
         "input_names",
+        "input_units",
         "mode",
+        "n_agents",
         "reference",
+        "robot_contacts",
         "state_names",
+        "state_units",
         "status",
         "t",
         "u",
@@ -77,8 +88,12 @@ class Trajectory:
     dt: float
     state_names: list[str]
     input_names: list[str]
-    halts: list[tuple[int, int, str]]
+    state_units: list[str]
+    input_units: list[str]
+    n_agents: int
+    halts: list[tuple[int, int, str, int]]
     contacts: dict[str, Any] | None
+    robot_contacts: dict[str, Any] | None
 
     def __init__(
         self,
@@ -91,41 +106,60 @@ class Trajectory:
         dt: float,
         state_names: Sequence[str],
         input_names: Sequence[str],
-        halts: Iterable[tuple[int, int, str]] = (),
+        halts: Iterable[Sequence[Any]] = (),
         contacts: dict[str, Any] | None = None,
         mode: NDArray[np.uint8] | None = None,
+        *,
+        n_agents: int = 1,
+        state_units: Sequence[str] | None = None,
+        input_units: Sequence[str] | None = None,
+        robot_contacts: dict[str, Any] | None = None,
     ) -> None:
+        self.n_agents = int(n_agents)
+        if self.n_agents < 1:
+            raise ShapeError(f"`n_agents`: must be >= 1, got {n_agents}")
+        extra = 0 if self.n_agents == 1 else 1
         self.t = _array("t", t, np.float64, 1)
-        self.x = _array("x", x, np.float64, 3)
-        self.u = _array("u", u, np.float64, 3)
-        self.status = _array("status", status, np.uint8, 2)
-        self.mode = np.zeros_like(self.status) if mode is None else _array("mode", mode, np.uint8, 2)
-        self.err = _array("err", err, np.float64, 3)
-        self.reference = _array("reference", reference, np.float64, 2)
-        t1, n, nx = self.t.shape[0], self.x.shape[1], self.x.shape[2]
-        nu = self.u.shape[2]
-        expected = {
-            "x": (self.x.shape, (t1, n, nx)),
-            "u": (self.u.shape, (t1 - 1, n, nu)),
-            "status": (self.status.shape, (t1 - 1, n)),
-            "mode": (self.mode.shape, (t1 - 1, n)),
-            "err": (self.err.shape, (t1, n, 2)),
-            "reference": (self.reference.shape, (t1, 2)),
-        }
-        if t1 < 1:
+        self.x = _array("x", x, np.float64, 3 + extra)
+        self.u = _array("u", u, np.float64, 3 + extra)
+        self.status = _array("status", status, np.uint8, 2 + extra)
+        self.mode = np.zeros_like(self.status) if mode is None else _array("mode", mode, np.uint8, 2 + extra)
+        self.err = _array("err", err, np.float64, 3 + extra)
+        ref = np.asarray(reference)
+        per_robot = ref.ndim > 2
+        self.reference = _array("reference", ref, np.float64, 3 + extra if per_robot else 2)
+        if self.t.shape[0] < 1:
             raise ShapeError("`t`: expected at least one sample, got shape (0,)")
+        t1, n, nx = self.t.shape[0], self.x.shape[1], self.x.shape[-1]
+        nu = self.u.shape[-1]
+        robots = (n,) if self.n_agents == 1 else (n, self.n_agents)
+        expected = {
+            "x": (self.x.shape, (t1, *robots, nx)),
+            "u": (self.u.shape, (t1 - 1, *robots, nu)),
+            "status": (self.status.shape, (t1 - 1, *robots)),
+            "mode": (self.mode.shape, (t1 - 1, *robots)),
+            "err": (self.err.shape, (t1, *robots, 2)),
+            "reference": (self.reference.shape, (t1, *robots, 2) if per_robot else (t1, 2)),
+        }
         for name, (got, want) in expected.items():
             if got != want:
                 raise ShapeError(f"`{name}`: expected shape {want}, got {got}")
         self.dt = float(dt)
         self.state_names = [str(s) for s in state_names]
         self.input_names = [str(s) for s in input_names]
-        if len(self.state_names) != nx:
-            raise ShapeError(f"`state_names`: expected {nx} names, got {len(self.state_names)}")
-        if len(self.input_names) != nu:
-            raise ShapeError(f"`input_names`: expected {nu} names, got {len(self.input_names)}")
-        self.halts = [(int(e), int(k), str(r)) for e, k, r in halts]
+        self.state_units = [str(s) for s in state_units] if state_units is not None else [""] * nx
+        self.input_units = [str(s) for s in input_units] if input_units is not None else [""] * nu
+        for name, names, size in (
+            ("state_names", self.state_names, nx),
+            ("input_names", self.input_names, nu),
+            ("state_units", self.state_units, nx),
+            ("input_units", self.input_units, nu),
+        ):
+            if len(names) != size:
+                raise ShapeError(f"`{name}`: expected {size} entries, got {len(names)}")
+        self.halts = [_halt(h) for h in halts]
         self.contacts = None if contacts is None else dict(contacts)
+        self.robot_contacts = None if robot_contacts is None else dict(robot_contacts)
 
     @property
     def n_envs(self) -> int:
@@ -138,14 +172,16 @@ class Trajectory:
         return int(self.t.shape[0] - 1)
 
     def metrics(self, settle_threshold: float = 0.05) -> dict[str, NDArray[np.float64]]:
-        """Every metric of every environment: metric name -> float64 array ``(N,)``.
+        """Every metric of every robot: metric name -> float64 array ``(N,)`` (``(N, K)`` with
+        several agents per environment).
 
         Keys: ``rms_ex``, ``rms_ey``, ``mae_*``, ``mse_*``, ``max_*`` of the error components and of
         each input (``rms_v``, ``rms_omega``, ...), ``final_error``, ``max_error``,
         ``settling_time`` (time after which ``|err|`` stays below ``settle_threshold`` [m]; ``inf``
-        if never), ``control_effort``, ``delta_u_rms``, ``halted`` (1.0 or 0.0), and from the
+        if never), ``control_effort``, ``delta_u_rms``, ``halted`` (1.0 or 0.0), from the
         collision monitor ``min_clearance`` [m] (``inf`` without obstacles), ``collisions``
-        (contact onsets) and ``time_in_collision`` [s].
+        (contact onsets) and ``time_in_collision`` [s], and with several agents
+        ``min_robot_clearance`` [m] and ``robot_collisions``.
         """
         from ._native import trajectory_metrics
 
@@ -155,29 +191,44 @@ class Trajectory:
         return int(self.t.shape[0])
 
     def __repr__(self) -> str:
+        agents = f", n_agents={self.n_agents}" if self.n_agents > 1 else ""
         return (
-            f"Trajectory(n_envs={self.n_envs}, n_steps={self.n_steps}, dt={self.dt!r}, "
+            f"Trajectory(n_envs={self.n_envs}{agents}, n_steps={self.n_steps}, dt={self.dt!r}, "
             f"t=[{float(self.t[0])!r}, {float(self.t[-1])!r}], halts={len(self.halts)})"
         )
 
 
+def _halt(h: Sequence[Any]) -> tuple[int, int, str, int]:
+    """A halt record ``(env, step, reason[, agent])`` as a 4-tuple."""
+    if len(h) not in (3, 4):
+        raise ShapeError(f"`halts`: expected (env, step, reason[, agent]) tuples, got {tuple(h)!r}")
+    agent = int(h[3]) if len(h) == 4 else 0
+    return (int(h[0]), int(h[1]), str(h[2]), agent)
+
+
 @dataclass(frozen=True)
 class RunResult:
-    """One run of a scenario: a controller label, its kind, the robot index and its metrics."""
+    """One run of a scenario: a controller label, the kind of the robot's law (a wrapped law's
+    own kind, with the wrappers in ``wrappers``, outermost first), the robot (environment) index,
+    the agent index (``None`` with one agent per environment) and its metrics."""
 
     controller: str
     kind: str
     robot: int
     metrics: dict[str, float] = field(default_factory=dict)
+    agent: int | None = None
+    wrappers: list[str] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
 class ScenarioResult:
     """The outcome of a scenario: per-run metrics and one trajectory per controller label.
 
-    ``runs`` has one entry per (controller, robot), controllers in file order, robots in row
-    order; ``trajectories`` maps each controller label to its batch trajectory (robots along the
-    batch axis).
+    ``runs`` has one entry per (controller, robot[, agent]), controllers in file order, robots in
+    row order; ``trajectories`` maps each controller label to its batch trajectory (robots along
+    the batch axis). ``control`` is how the control was applied (``"held"`` or
+    ``"every_stage"``), ``n_agents`` the agents per environment and ``mode_names`` the names of
+    each controller label's mode codes (from the registry).
     """
 
     name: str
@@ -188,9 +239,12 @@ class ScenarioResult:
     json: str = field(repr=False, default="")
     obstacles: list[dict[str, Any]] = field(default_factory=list, repr=False)
     robot_radius: float = 0.0
+    control: str = "held"
+    n_agents: int = 1
+    mode_names: dict[str, list[str]] = field(default_factory=dict, repr=False)
 
     def to_json(self) -> str:
         """The result as JSON, as written by the Rust scenario layer: ``{"scenario", "description",
-        "seed", "runs": [{"controller", "kind", "robot", "metrics"}]}`` (non-finite metrics are
-        ``null``; trajectories are not included)."""
+        "seed", "runs": [{"controller", "kind", ["wrappers",] "robot", ["agent",] "metrics"}]}``
+        (non-finite metrics are ``null``; trajectories are not included)."""
         return self.json

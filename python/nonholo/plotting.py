@@ -30,9 +30,7 @@ from .errors import NonholoError, ParameterError, ShapeError
 __all__ = [
     "ERROR_AXES",
     "INPUT_UNITS",
-    "KIND_MODE_NAMES",
     "MODE_COLORS",
-    "MODE_NAMES",
     "STATE_UNITS",
     "MissingPlotDependency",
     "Series",
@@ -102,33 +100,28 @@ STATE_UNITS: dict[str, str] = {
     "phi_dot": "rad/s",
 }
 
-#: Names of the mode codes of ``Trajectory.mode`` for the MPC + APF supervisor (spec mpc-apf.md §12).
-MODE_NAMES: dict[int, str] = {
-    0: "TRACK explicit",
-    1: "TRACK fallback QP",
-    2: "AVOID",
-    3: "TRACK online QP",
-    4: "TRACK unconstrained",
-}
 
-#: Mode names per controller kind (``Controller::mode`` codes as each law documents them); kinds
-#: not listed use :data:`MODE_NAMES` (the MPC + APF supervisor's, spec mpc-apf.md §12).
-KIND_MODE_NAMES: dict[str, dict[int, str]] = {
-    "mpc_apf": MODE_NAMES,
-    "taylor_predictive": {0: "no repulsion", 1: "repulsion active"},
-    "spherical_fl": {0: "no repulsion", 1: "repulsion active"},
-    "linear_mpc": {0: "QP (clarabel)", 1: "QP polished (exact)", 2: "fallback"},
-}
+def _registry_modes() -> dict[str, list[str]]:
+    """Mode names per controller kind, from the registry (``nonholo.registry()``)."""
+    from ._native import registry
+
+    return {str(c["kind"]): [str(m) for m in c["modes"]] for c in registry()["controllers"]}
 
 
 def mode_names(result: Any) -> dict[int, str]:
-    """The mode names of ``result``'s controllers (:data:`KIND_MODE_NAMES` of their kinds, merged
-    in run order; :data:`MODE_NAMES` when no kind is known)."""
+    """The names of ``result``'s mode codes (``Trajectory.mode``): the registry's names of each
+    controller's modes (``ScenarioResult.mode_names``, else by each run's ``kind``), merged in
+    order; ``{code: "mode <code>"}`` for codes no controller names."""
     names: dict[int, str] = {}
-    for run in getattr(result, "runs", []) or []:
-        for code, name in KIND_MODE_NAMES.get(str(getattr(run, "kind", "")), {}).items():
+    per_label = getattr(result, "mode_names", None) or {}
+    lists: list[list[str]] = [list(v) for v in per_label.values()]
+    if not lists:
+        kinds = _registry_modes()
+        lists = [kinds.get(str(getattr(run, "kind", "")), []) for run in getattr(result, "runs", []) or []]
+    for modes in lists:
+        for code, name in enumerate(modes):
             names.setdefault(code, name)
-    return names or dict(MODE_NAMES)
+    return names
 
 
 #: Shading colour per mode code; other codes cycle through ``C3``... .
@@ -354,7 +347,7 @@ def _mode_color(code: int) -> str:
 
 
 def _mode_name(code: int, names: Mapping[int, str] | None) -> str:
-    return (names or MODE_NAMES).get(code, f"mode {code}")
+    return (names or {}).get(code, f"mode {code}")
 
 
 def draw_mode_spans(
@@ -370,7 +363,8 @@ def draw_mode_spans(
     """Shades each constant-mode interval of ``mode`` over ``t`` between the axes fractions ``ymin``
     and ``ymax``, in the colour of its code (:data:`MODE_COLORS`), behind the data.
 
-    A code is given a legend label (its :data:`MODE_NAMES` name) the first time it is drawn; pass
+    A code is given a legend label (its name in ``names``, see :func:`mode_names`) the first time
+    it is drawn; pass
     the same ``labelled`` set to several calls on one axes to label each code once.
     """
     labelled = set() if labelled is None else labelled

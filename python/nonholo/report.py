@@ -760,6 +760,14 @@ def scenario_markdown(result: Any, images: Mapping[str, str] | None = None) -> s
     facts = [f"{len(result.runs)} run(s)"]
     if steps:
         facts.append(f"{steps[0]} steps of {fmt(steps[1])} s")
+    control = getattr(result, "control", None)
+    if control:
+        facts.append(
+            "control held over each step" if control == "held" else "control evaluated at every RK stage"
+        )
+    agents = int(getattr(result, "n_agents", 1) or 1)
+    if agents > 1:
+        facts.append(f"{agents} agents per environment")
     if seed is not None:
         facts.append(f"seed {seed}")
     parts += ["; ".join(facts) + ".", ""]
@@ -851,7 +859,10 @@ def model_l_markdown(studies: Sequence[Any], images: Mapping[str, Mapping[str, s
         "The `spherical-lean-*-static` scenarios rerun with the shell's centre as the tracked point "
         "(the paper's position-only laws) instead of the lean-aware point they ship with "
         "(`docs/spherical.md`). The lean is an internal dynamics of these laws (spec spherical.md "
-        "§2.1.7); a run whose lean reaches |cos φ| ≤ 0.05 is halted by the simulator. "
+        "§2.1.7); a run whose lean reaches |cos φ| ≤ 0.05 is halted by the simulator. Each case "
+        'runs twice: with the control held over each step (`control = "held"`, the built-ins\' '
+        'zero-order hold) and evaluated at every RK stage (`control = "every_stage"`, the '
+        "continuous-time law); the `control` column says which. "
         f"Measured: {singularity_summary(studies)}.",
         "",
         render_markdown(singularity_table(studies)),

@@ -76,10 +76,7 @@ pub enum Discretization {
 /// assert!((lo[0] + 0.15).abs() < 1e-15 && (hi[1] - 0.9).abs() < 1e-15);
 /// ```
 pub fn aux_bounds(limits: &UnicycleBounds<f64>, v_r: f64, omega_r: f64) -> ([f64; 2], [f64; 2]) {
-    (
-        [v_r - limits.v_max, omega_r - limits.omega_max],
-        [v_r - limits.v_min, omega_r + limits.omega_max],
-    )
+    ([v_r - limits.v_max, omega_r - limits.omega_max], [v_r - limits.v_min, omega_r + limits.omega_max])
 }
 
 /// The discrete model `e_{k+1} = A e_k + B u_k` for period `period` (§8.5).

@@ -5,6 +5,7 @@
 use nonholo::explicit::{
     ExplicitLaw, Fallback, OperatingPoint, PiecewiseAffineLaw, ScheduledLaw, SchedulingGrid,
 };
+use nonholo::models::UnicycleBounds;
 use nonholo_mpc::condensed::CondensedQp;
 use nonholo_mpc::error_model::Discretization;
 use nonholo_mpc::explicit::{
@@ -13,7 +14,6 @@ use nonholo_mpc::explicit::{
 };
 use nonholo_mpc::linalg::DVector;
 use nonholo_mpc::online::MpcSettings;
-use nonholo::models::UnicycleBounds;
 use std::sync::OnceLock;
 
 /// SplitMix64 uniforms (seeded).

@@ -14,7 +14,10 @@ use crate::errors::{CoreResultExt, ShapeError, UnsupportedError};
 use crate::evaluate::{any_reference, build, command_out, control_rows, World};
 use crate::models::plant_object;
 use crate::references::extract_reference;
-use crate::spec::{from_kwargs, spec_class, PySpec};
+use crate::spec::{from_checked_kwargs, spec_class, ArrayField, Dim, PySpec};
+
+/// The `gains` setting of the feedback-linearising laws.
+const GAINS: &[ArrayField] = &[("gains", &[Dim::Fixed(2)])];
 
 type F64Array<'py> = Bound<'py, PyArrayDyn<f64>>;
 
@@ -87,11 +90,13 @@ fn planar(
 /// A planar law class: the spec (with the model), `new(model, **settings)`, the `model`
 /// getter, the standard spec methods, and the class's own items.
 macro_rules! planar_law {
-    ($ty:ident, $class:literal, $kind:literal, { $($own:tt)* }) => {
+    ($ty:ident, $class:literal, $kind:literal, $arrays:expr, $optional:expr, { $($own:tt)* }) => {
         impl PySpec for $ty {
             type Spec = ControllerSpec;
             const CLASS: &'static str = $class;
             const TAG: Option<(&'static str, &'static str)> = Some(("kind", $kind));
+            const ARRAYS: &'static [ArrayField] = $arrays;
+            const OPTIONAL: &'static [&'static str] = $optional;
             fn spec(&self) -> &ControllerSpec {
                 &self.spec
             }
@@ -111,7 +116,7 @@ macro_rules! planar_law {
             #[pyo3(signature = (model, **settings))]
             fn new(py: Python<'_>, model: &Bound<'_, PyAny>, settings: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
                 let m = model_spec(model, "model")?;
-                let spec: ControllerSpec = from_kwargs(settings, Self::TAG, $class)?;
+                let spec: ControllerSpec = from_checked_kwargs(settings, Self::ARRAYS, Self::TAG, $class)?;
                 Self::from_spec(py, with_model(spec, m))
             }
 
@@ -148,7 +153,7 @@ impl PyFeedbackLinearization {
     }
 }
 
-planar_law!(PyFeedbackLinearization, "FeedbackLinearization", "feedback_linearization", {
+planar_law!(PyFeedbackLinearization, "FeedbackLinearization", "feedback_linearization", GAINS, &[], {
     /// Evaluates the law at time ``t`` for ``x`` ``(3,)`` or ``(N, 3)``: returns ``(u, status)``
     /// with ``u`` ``(2,)``/``(N, 2)`` and ``status`` an int / uint8 array ``(N,)``
     /// (see ``STATUS_NAMES``). ``dt`` is unused by this law (kept for a uniform signature).
@@ -212,7 +217,7 @@ impl PyFlApf {
     }
 }
 
-planar_law!(PyFlApf, "FlApf", "fl_apf", {
+planar_law!(PyFlApf, "FlApf", "fl_apf", GAINS, &[], {
     /// Evaluates the law at time ``t`` for ``x`` ``(3,)`` or ``(N, 3)`` among ``obstacles`` (an
     /// ``ObstacleField``, a list of ``Obstacle`` or None) for a robot disc of ``robot_radius``:
     /// ``(u, status)`` as :meth:`FeedbackLinearization.control`.
@@ -268,7 +273,7 @@ impl PyPidHeading {
     }
 }
 
-planar_law!(PyPidHeading, "PidHeading", "pid_heading", {
+planar_law!(PyPidHeading, "PidHeading", "pid_heading", &[], &[], {
     /// Evaluates the law at time ``t`` for ``x`` ``(3,)`` or ``(N, 3)`` with control period
     /// ``dt``, advancing each row's memory: returns ``(u, status)`` with ``u`` ``(2,)``/``(N, 2)``
     /// and ``status`` an int / uint8 array ``(N,)``.
@@ -363,7 +368,22 @@ impl PyMpcApf {
     }
 }
 
-planar_law!(PyMpcApf, "MpcApf", "mpc_apf", {});
+planar_law!(
+    PyMpcApf,
+    "MpcApf",
+    "mpc_apf",
+    &[
+        ("q", &[Dim::Fixed(3)]),
+        ("r", &[Dim::Fixed(2)]),
+        ("p", &[Dim::Fixed(3)]),
+        ("u_min", &[Dim::Fixed(2)]),
+        ("u_max", &[Dim::Fixed(2)]),
+        ("box_lo", &[Dim::Fixed(3)]),
+        ("box_hi", &[Dim::Fixed(3)]),
+    ],
+    &["v_r", "omega_r", "u_min", "u_max"],
+    {}
+);
 
 /// The spec of any controller object.
 ///

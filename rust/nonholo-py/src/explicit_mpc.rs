@@ -23,9 +23,20 @@ use nonholo_mpc::explicit::{
 
 use crate::convert::{array, detached, finite, rows, rows_out, type_name};
 use crate::errors::{ParameterError, SolverError, UnsupportedError};
-use crate::linear_mpc::{PyLinearMpc, MAX_HORIZON};
+use crate::linear_mpc::{limits_as_table, PyLinearMpc, MAX_HORIZON};
 use crate::models::fr;
-use crate::spec::from_kwargs;
+use crate::spec::{from_checked_kwargs, ArrayField, Dim};
+
+/// The array-valued settings of `ExplicitMpc.build`.
+const BUILD_ARRAYS: &[ArrayField] = &[
+    ("q", &[Dim::Fixed(3)]),
+    ("r", &[Dim::Fixed(2)]),
+    ("p", &[Dim::Fixed(3)]),
+    ("u_min", &[Dim::Fixed(2)]),
+    ("u_max", &[Dim::Fixed(2)]),
+    ("box_lo", &[Dim::Fixed(3)]),
+    ("box_hi", &[Dim::Fixed(3)]),
+];
 
 /// Region code of `evaluate` for a point outside the parameter box.
 const OUTSIDE_BOX: i64 = -1;
@@ -238,26 +249,13 @@ impl PyExplicitMpc {
         if let Some(s) = settings {
             kw.update(s.as_mapping())?;
         }
-        // `limits` as a 3-sequence (v_min, v_max, omega_max), as the LinearMpc clip is written.
-        if let Some(l) = kw.get_item("limits")? {
-            if !l.is_none() && l.cast::<PyDict>().is_err() {
-                let v: Vec<f64> = l.extract().map_err(|_| {
-                    ParameterError::new_err("`limits`: expected (v_min, v_max, omega_max) or a dict")
-                })?;
-                if v.len() != 3 {
-                    return Err(ParameterError::new_err(format!(
-                        "`limits`: expected 3 values, got {}",
-                        v.len()
-                    )));
-                }
-                let d = PyDict::new(py);
-                d.set_item("v_min", v[0])?;
-                d.set_item("v_max", v[1])?;
-                d.set_item("omega_max", v[2])?;
-                kw.set_item("limits", d)?;
-            }
+        limits_as_table(&kw)?;
+        if kw.contains("limits")? && (kw.contains("u_min")? || kw.contains("u_max")?) {
+            return Err(ParameterError::new_err(
+                "ExplicitMpc.build: give `limits` (mapped to the input box at the operating point) or `u_min` / `u_max`, not both",
+            ));
         }
-        let spec: BuildSpec = from_kwargs(Some(&kw), None, "ExplicitMpc.build")?;
+        let spec: BuildSpec = from_checked_kwargs(Some(&kw), BUILD_ARRAYS, None, "ExplicitMpc.build")?;
         if spec.problem.weights.horizon > MAX_HORIZON {
             return Err(ParameterError::new_err(format!(
                 "ExplicitMpc.build: horizon: at most {MAX_HORIZON}, got {}",
@@ -267,8 +265,13 @@ impl PyExplicitMpc {
         let problem = spec.resolved_problem();
         let settings = spec.settings;
         // Validate up front, so bad input fails before a thread is started.
-        problem.validate().map_err(build_err)?;
-        settings.validate().map_err(build_err)?;
+        let context = |e: BuildError| {
+            let e = build_err(e);
+            PyErr::from_type(e.get_type(py), format!("ExplicitMpc.build: {}", e.value(py)))
+        };
+        problem.validate().map_err(context)?;
+        problem.condensed().map_err(context)?;
+        settings.validate().map_err(context)?;
         let out = build_with_progress(py, &problem, &settings, progress)?;
         Self::from_law(out.law, Some(out.stats))
     }

@@ -19,7 +19,7 @@ use crate::errors::{CoreResultExt, ParameterError, ShapeError, SolverError};
 use crate::evaluate::{command_out, control_rows};
 use crate::models::fr;
 use crate::references::extract_reference;
-use crate::spec::{from_kwargs, spec_class, PySpec};
+use crate::spec::{from_checked_kwargs, spec_class, ArrayField, Dim, PySpec};
 
 /// One `(n,)` vector argument (dtype, shape and finiteness checked by [`rows`]).
 fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
@@ -229,6 +229,16 @@ impl PySpec for PyLinearMpc {
     type Spec = ControllerSpec;
     const CLASS: &'static str = "LinearMpc";
     const TAG: Option<(&'static str, &'static str)> = Some(("kind", "linear_mpc"));
+    const ARRAYS: &'static [ArrayField] = &[
+        ("q", &[Dim::Fixed(3)]),
+        ("r", &[Dim::Fixed(2)]),
+        ("p", &[Dim::Fixed(3)]),
+        ("u_min", &[Dim::Fixed(2)]),
+        ("u_max", &[Dim::Fixed(2)]),
+        ("du_max", &[Dim::Fixed(2)]),
+        ("nominal", &[Dim::Fixed(2)]),
+    ];
+    const OPTIONAL: &'static [&'static str] = &["du_max"];
     fn spec(&self) -> &ControllerSpec {
         &self.spec
     }
@@ -248,6 +258,31 @@ impl PySpec for PyLinearMpc {
     }
 }
 
+/// `limits` given as a sequence `(v_min, v_max, omega_max)` (the order the unicycle's limits
+/// are written in) becomes its table `{v_min, v_max, omega_max}`, in place.
+///
+/// # Errors
+/// `ShapeError` for a sequence that is not 3 numbers.
+pub(crate) fn limits_as_table(kw: &Bound<'_, PyDict>) -> PyResult<()> {
+    let Some(l) = kw.get_item("limits")? else { return Ok(()) };
+    if l.is_none() || l.cast::<PyDict>().is_ok() {
+        return Ok(());
+    }
+    let arr = crate::convert::f64_array(&l, "limits", "(3,) (v_min, v_max, omega_max)")?;
+    let v: Vec<f64> = numpy::PyArrayMethods::to_owned_array(&arr).iter().copied().collect();
+    if v.len() != 3 || numpy::PyUntypedArrayMethods::ndim(&arr) != 1 {
+        return Err(ShapeError::new_err(format!(
+            "`limits`: expected (v_min, v_max, omega_max) or a dict, got shape {}",
+            fmt_shape(numpy::PyUntypedArrayMethods::shape(&arr))
+        )));
+    }
+    let d = PyDict::new(kw.py());
+    d.set_item("v_min", v[0])?;
+    d.set_item("v_max", v[1])?;
+    d.set_item("omega_max", v[2])?;
+    kw.set_item("limits", d)
+}
+
 /// The largest horizon the bindings accept (a larger one would allocate without bound).
 pub(crate) const MAX_HORIZON: usize = 1000;
 
@@ -255,7 +290,12 @@ spec_class!(PyLinearMpc, {
     #[new]
     #[pyo3(signature = (**settings))]
     fn new(py: Python<'_>, settings: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
-        Self::from_spec(py, from_kwargs(settings, Self::TAG, Self::CLASS)?)
+        let kw = PyDict::new(py);
+        if let Some(s) = settings {
+            kw.update(s.as_mapping())?;
+        }
+        limits_as_table(&kw)?;
+        Self::from_spec(py, from_checked_kwargs(Some(&kw), Self::ARRAYS, Self::TAG, Self::CLASS)?)
     }
 
     /// Solves the MPC QP at the error ``e`` ``(3,)`` = ``(e_1, e_2, e_3)`` (§8.1) with the

@@ -203,7 +203,7 @@ macro_rules! model_class {
             #[new]
             #[pyo3(signature = (*args, **kwargs))]
             fn new(py: Python<'_>, args: &Bound<'_, PyTuple>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
-                let spec = from_value_args::<PlantSpec>(args, kwargs, $positional, <Self as PySpec>::TAG, <Self as PySpec>::CLASS)?;
+                let spec = from_value_args::<PlantSpec>(args, kwargs, $positional, &[], <Self as PySpec>::TAG, <Self as PySpec>::CLASS)?;
                 Self::from_spec(py, spec)
             }
 

@@ -10,7 +10,10 @@ use nonholo::reference::{AnyReference, Reference};
 
 use crate::convert::{array, detached, f64_array, finite, fmt_shape, type_name};
 use crate::errors::{ParameterError, ShapeError, UnsupportedError};
-use crate::spec::{from_value_args, spec_class, PySpec};
+use crate::spec::{from_value_args, spec_class, ArrayField, Dim, PySpec};
+
+/// The `center` setting of the analytic references.
+const CENTER: &[ArrayField] = &[("center", &[Dim::Fixed(2)])];
 
 /// The reference behind a Python reference object.
 ///
@@ -117,11 +120,12 @@ fn sample_impl<'py, R: Reference<f64> + Sync>(
 /// One class per reference kind: the spec, `sample`, the positional parameters, and the
 /// class's own items.
 macro_rules! reference_class {
-    ($ty:ident, $class:literal, $kind:literal, $positional:expr, { $($own:tt)* }) => {
+    ($ty:ident, $class:literal, $kind:literal, $positional:expr, $arrays:expr, { $($own:tt)* }) => {
         impl PySpec for $ty {
             type Spec = AnyReference<f64>;
             const CLASS: &'static str = $class;
             const TAG: Option<(&'static str, &'static str)> = Some(("kind", $kind));
+            const ARRAYS: &'static [ArrayField] = $arrays;
             fn spec(&self) -> &AnyReference<f64> {
                 &self.spec
             }
@@ -136,7 +140,7 @@ macro_rules! reference_class {
             #[new]
             #[pyo3(signature = (*args, **kwargs))]
             fn new(py: Python<'_>, args: &Bound<'_, PyTuple>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
-                let spec = from_value_args::<AnyReference<f64>>(args, kwargs, $positional, Self::TAG, $class)?;
+                let spec = from_value_args::<AnyReference<f64>>(args, kwargs, $positional, Self::ARRAYS, Self::TAG, $class)?;
                 Self::from_spec(py, spec)
             }
 
@@ -162,7 +166,7 @@ pub struct PyCircle {
     spec: AnyReference<f64>,
 }
 
-reference_class!(PyCircle, "Circle", "circle", &["radius", "omega", "center", "phase"], {});
+reference_class!(PyCircle, "Circle", "circle", &["radius", "omega", "center", "phase"], CENTER, {});
 
 /// A square rotated by 45° with vertices ``(±a, 0)``, ``(0, ±a)`` about ``center``, one lap per
 /// ``2π/|omega|`` starting at ``center + (a, 0)``.
@@ -177,7 +181,7 @@ pub struct PyDiamond {
     spec: AnyReference<f64>,
 }
 
-reference_class!(PyDiamond, "Diamond", "diamond", &["a", "omega", "center", "timing"], {
+reference_class!(PyDiamond, "Diamond", "diamond", &["a", "omega", "center", "timing"], CENTER, {
     /// Lap period ``2π/|omega|`` [s].
     #[getter]
     fn period(&self) -> f64 {
@@ -198,7 +202,7 @@ pub struct PySpiral {
     spec: AnyReference<f64>,
 }
 
-reference_class!(PySpiral, "Spiral", "spiral", &["r0", "c", "omega", "center"], {});
+reference_class!(PySpiral, "Spiral", "spiral", &["r0", "c", "omega", "center"], CENTER, {});
 
 /// A figure eight, the lemniscate of Gerono, about ``center`` (the crossing point)::
 ///
@@ -211,7 +215,7 @@ pub struct PyLemniscate {
     spec: AnyReference<f64>,
 }
 
-reference_class!(PyLemniscate, "Lemniscate", "lemniscate", &["a", "omega", "center"], {
+reference_class!(PyLemniscate, "Lemniscate", "lemniscate", &["a", "omega", "center"], CENTER, {
     /// Lap period ``2π/|omega|`` [s].
     #[getter]
     fn period(&self) -> f64 {
@@ -230,12 +234,27 @@ pub struct PyWaypoints {
     spec: AnyReference<f64>,
 }
 
-reference_class!(PyWaypoints, "Waypoints", "waypoints", &["points", "times", "smooth"], {
+reference_class!(PyWaypoints, "Waypoints", "waypoints", &["points", "times", "smooth"], &[("points", &[Dim::Named("n"), Dim::Fixed(2)]), ("times", &[Dim::Named("n")])], {
     fn __len__(&self) -> usize {
         match &self.spec {
             AnyReference::Waypoints(w) => w.len(),
             _ => 0,
         }
+    }
+
+    /// Waypoints, ``(n, 2)`` (a copy).
+    #[getter]
+    fn points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let AnyReference::Waypoints(w) = &self.spec else { return array(py, Vec::new(), &[0, 2]) };
+        let flat: Vec<f64> = w.points().iter().flat_map(|p| [p[0], p[1]]).collect();
+        array(py, flat, &[w.len(), 2])
+    }
+
+    /// Waypoint times, ``(n,)`` (a copy).
+    #[getter]
+    fn times<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let AnyReference::Waypoints(w) = &self.spec else { return array(py, Vec::new(), &[0]) };
+        array(py, w.times().to_vec(), &[w.len()])
     }
 });
 

@@ -126,14 +126,95 @@ pub(crate) fn to_py<'py>(py: Python<'py>, v: &toml::Value, tuples: bool) -> PyRe
 /// → [`UnsupportedError`], everything else (unknown or wrong field, value out of range) →
 /// [`ParameterError`]; the message names `what` and the field.
 pub(crate) fn spec_err(e: SpecError, what: &str) -> PyErr {
-    let msg = if what.is_empty() { e.to_string() } else { format!("{what}: {e}") };
     let path = e.path();
+    let kind = match &e {
+        SpecError::Core { source: nonholo::error::Error::Unsupported { .. }, .. } => Some(true),
+        SpecError::Core { source: nonholo::error::Error::Singular { .. }, .. } => Some(false),
+        _ => None,
+    };
+    let text = e.to_string();
+    // `path: reason` → `` `path`: reason ``, the convention of every Python message.
+    let text = match text.strip_prefix(&format!("{path}: ")) {
+        Some(rest) if !path.is_empty() => format!("`{path}`: {rest}"),
+        _ => text,
+    };
+    let msg = if what.is_empty() { text } else { format!("{what}: {text}") };
+    match kind {
+        Some(true) => return UnsupportedError::new_err(msg),
+        Some(false) => return crate::errors::SolverError::new_err(msg),
+        None => {}
+    }
     if path.ends_with(".kind") || path == "kind" {
         if let SpecError::Invalid { .. } = e {
             return UnsupportedError::new_err(msg);
         }
     }
     ParameterError::new_err(msg)
+}
+
+/// A dimension of an array-valued setting: a fixed size, or a size named in the message and
+/// shared by every field that uses the name (`points (n, 2)` and `times (n,)`).
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Dim {
+    /// Exactly this size.
+    Fixed(usize),
+    /// Any size, the same wherever the name appears.
+    Named(&'static str),
+}
+
+/// An array-valued setting of a class, checked (dtype and shape, as every array argument is)
+/// before the spec is read: `(name, shape)`.
+pub(crate) type ArrayField = (&'static str, &'static [Dim]);
+
+/// Checks the array-valued settings of `kwargs`: a `ShapeError` naming the field and both
+/// shapes, as for any other array argument (the spec reader would only say "invalid length").
+///
+/// # Errors
+/// `ShapeError` for a wrong dtype, rank or size.
+pub(crate) fn check_arrays(kwargs: &Bound<'_, PyDict>, fields: &[ArrayField]) -> PyResult<()> {
+    let mut bound: Vec<(&str, usize)> = Vec::new();
+    for &(name, dims) in fields {
+        let Some(value) = kwargs.get_item(name)? else { continue };
+        if value.is_none() {
+            continue;
+        }
+        let text = |bound: &[(&str, usize)]| {
+            let parts: Vec<String> = dims
+                .iter()
+                .map(|d| match d {
+                    Dim::Fixed(n) => n.to_string(),
+                    Dim::Named(k) => bound.iter().find(|(b, _)| b == k).map_or((*k).to_owned(), |(_, n)| n.to_string()),
+                })
+                .collect();
+            if parts.len() == 1 {
+                format!("({},)", parts[0])
+            } else {
+                format!("({})", parts.join(", "))
+            }
+        };
+        let arr = crate::convert::f64_array(&value, name, &text(&bound))?;
+        let shape = arr.shape().to_vec();
+        let mut ok = shape.len() == dims.len();
+        if ok {
+            for (d, &n) in dims.iter().zip(&shape) {
+                match d {
+                    Dim::Fixed(m) => ok &= *m == n,
+                    Dim::Named(k) => match bound.iter().find(|(b, _)| b == k) {
+                        Some(&(_, m)) => ok &= m == n,
+                        None => bound.push((k, n)),
+                    },
+                }
+            }
+        }
+        if !ok {
+            return Err(crate::errors::ShapeError::new_err(format!(
+                "`{name}`: expected shape {}, got {}",
+                text(&bound),
+                crate::convert::fmt_shape(&shape)
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// A spec `T` from keyword arguments (`tag = (key, value)` adds the tagging key, e.g.
@@ -147,6 +228,22 @@ pub(crate) fn from_kwargs<T: DeserializeOwned + Serialize>(
     tag: Option<(&str, &str)>,
     what: &str,
 ) -> PyResult<T> {
+    from_checked_kwargs(kwargs, &[], tag, what)
+}
+
+/// [`from_kwargs`] with the array-valued settings `arrays` checked first ([`check_arrays`]).
+///
+/// # Errors
+/// As [`check_arrays`] and [`from_kwargs`].
+pub(crate) fn from_checked_kwargs<T: DeserializeOwned + Serialize>(
+    kwargs: Option<&Bound<'_, PyDict>>,
+    arrays: &[ArrayField],
+    tag: Option<(&str, &str)>,
+    what: &str,
+) -> PyResult<T> {
+    if let Some(k) = kwargs {
+        check_arrays(k, arrays)?;
+    }
     let mut table = match kwargs.map(|k| to_value(k.as_any(), "")).transpose()?.flatten() {
         Some(toml::Value::Table(t)) => t,
         _ => toml::map::Map::new(),
@@ -169,6 +266,7 @@ pub(crate) fn from_value_args<T: DeserializeOwned + Serialize>(
     args: &Bound<'_, PyTuple>,
     kwargs: Option<&Bound<'_, PyDict>>,
     positional: &[&str],
+    arrays: &[ArrayField],
     tag: Option<(&str, &str)>,
     what: &str,
 ) -> PyResult<T> {
@@ -193,7 +291,7 @@ pub(crate) fn from_value_args<T: DeserializeOwned + Serialize>(
         }
         merged.set_item(name, value)?;
     }
-    from_kwargs(Some(&merged), tag, what)
+    from_checked_kwargs(Some(&merged), arrays, tag, what)
 }
 
 /// A spec `T` from a dict (`to_dict()` output, a scenario table).
@@ -226,7 +324,9 @@ pub(crate) fn dict_of<'py, T: Serialize>(py: Python<'py>, spec: &T) -> PyResult<
     to_py(py, &value_of(spec)?, false)
 }
 
-/// Attribute `name` of a spec (arrays as tuples; nested tables as dicts), or `AttributeError`.
+/// Attribute `name` of a spec (arrays as tuples; nested tables as dicts), or `AttributeError`;
+/// `optional` names the spec's `Option` fields: unset, they are `None` (a TOML table has no
+/// `None`, so they are absent from the spec's table).
 ///
 /// # Errors
 /// `AttributeError` naming the class and the attribute.
@@ -235,18 +335,17 @@ pub(crate) fn attr_of<'py, T: Serialize>(
     spec: &T,
     class: &str,
     name: &str,
+    optional: &[&str],
 ) -> PyResult<Bound<'py, PyAny>> {
-    match value_of(spec)? {
-        toml::Value::Table(t) => match t.get(name) {
-            Some(v) => to_py(py, v, true),
-            None => Err(pyo3::exceptions::PyAttributeError::new_err(format!(
-                "'{class}' object has no attribute '{name}'"
-            ))),
-        },
-        _ => Err(pyo3::exceptions::PyAttributeError::new_err(format!(
-            "'{class}' object has no attribute '{name}'"
-        ))),
+    if let toml::Value::Table(t) = value_of(spec)? {
+        if let Some(v) = t.get(name) {
+            return to_py(py, v, true);
+        }
     }
+    if optional.contains(&name) {
+        return Ok(py.None().into_bound(py));
+    }
+    Err(pyo3::exceptions::PyAttributeError::new_err(format!("'{class}' object has no attribute '{name}'")))
 }
 
 /// `Class(key=value, …)` from a spec's fields (skipping `skip`), Python reprs of the values.
@@ -279,6 +378,10 @@ pub(crate) trait PySpec: Sized {
     const CLASS: &'static str;
     /// The tagging key and value the class fixes (`("kind", "feedback_linearization")`).
     const TAG: Option<(&'static str, &'static str)>;
+    /// The array-valued settings, checked like array arguments ([`check_arrays`]).
+    const ARRAYS: &'static [ArrayField] = &[];
+    /// The spec's `Option` fields (attributes that read `None` when unset).
+    const OPTIONAL: &'static [&'static str] = &[];
     /// The spec.
     fn spec(&self) -> &Self::Spec;
     /// The object of a spec (validated by building it).
@@ -365,7 +468,7 @@ macro_rules! spec_class {
             }
 
             fn __getattr__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
-                $crate::spec::attr_of(py, $crate::spec::PySpec::spec(self), <Self as $crate::spec::PySpec>::CLASS, name)
+                $crate::spec::attr_of(py, $crate::spec::PySpec::spec(self), <Self as $crate::spec::PySpec>::CLASS, name, <Self as $crate::spec::PySpec>::OPTIONAL)
             }
 
             fn __repr__(&self, py: Python<'_>) -> PyResult<String> {

@@ -124,6 +124,7 @@ macro_rules! kinematic_law {
             type Spec = ControllerSpec;
             const CLASS: &'static str = $class;
             const TAG: Option<(&'static str, &'static str)> = Some(("kind", $kind));
+            const OPTIONAL: &'static [&'static str] = &["robot"];
             fn spec(&self) -> &ControllerSpec {
                 &self.spec
             }
@@ -291,6 +292,7 @@ impl PySpec for PyTorqueCascade {
     type Spec = ControllerSpec;
     const CLASS: &'static str = "TorqueCascade";
     const TAG: Option<(&'static str, &'static str)> = Some(("kind", "torque_cascade"));
+    const OPTIONAL: &'static [&'static str] = &["robot"];
     fn spec(&self) -> &ControllerSpec {
         &self.spec
     }

@@ -231,7 +231,7 @@ spec_class!(PySphericalRobot, {
     #[pyo3(signature = (*args, **kwargs))]
     fn new(py: Python<'_>, args: &Bound<'_, PyTuple>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
         let spec =
-            from_value_args::<PlantSpec>(args, kwargs, &["variant", "inputs"], Self::TAG, Self::CLASS)?;
+            from_value_args::<PlantSpec>(args, kwargs, &["variant", "inputs"], &[], Self::TAG, Self::CLASS)?;
         Self::from_spec(py, spec)
     }
 

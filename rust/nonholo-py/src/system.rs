@@ -79,14 +79,14 @@ fn state_size(plant: &PlantSpec) -> usize {
 }
 
 /// One agent of keyword or dict form.
-fn agent_of(obj: &Bound<'_, PyAny>, i: usize) -> PyResult<AgentSpec> {
+fn agent_of(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<AgentSpec> {
     if let Ok(d) = obj.cast::<PyDict>() {
         let controller = d
             .get_item("controller")?
-            .ok_or_else(|| ParameterError::new_err(format!("`agents[{i}]`: needs a `controller`")))?;
+            .ok_or_else(|| ParameterError::new_err(format!("`{name}`: needs a `controller`")))?;
         let mut agent = AgentSpec {
             name: d.get_item("name")?.map(|n| n.extract()).transpose()?,
-            controller: controller_spec(&controller, &format!("agents[{i}].controller"))?,
+            controller: controller_spec(&controller, &format!("{name}.controller"))?,
             x0: Vec::new(),
             reference: d
                 .get_item("reference")?
@@ -105,7 +105,7 @@ fn agent_of(obj: &Bound<'_, PyAny>, i: usize) -> PyResult<AgentSpec> {
             let k: String = key.extract()?;
             if !["controller", "name", "reference", "time_offset", "offset"].contains(&k.as_str()) {
                 return Err(ParameterError::new_err(format!(
-                    "`agents[{i}].{k}`: unknown field, expected one of controller, reference, time_offset, offset, name"
+                    "`{name}.{k}`: unknown field, expected one of controller, reference, time_offset, offset, name"
                 )));
             }
         }
@@ -113,7 +113,7 @@ fn agent_of(obj: &Bound<'_, PyAny>, i: usize) -> PyResult<AgentSpec> {
     }
     Ok(AgentSpec {
         name: None,
-        controller: controller_spec(obj, &format!("agents[{i}]"))?,
+        controller: controller_spec(obj, name)?,
         x0: Vec::new(),
         reference: None,
         shift: Shift::default(),
@@ -137,12 +137,14 @@ fn system_of(
     let mut list: Vec<AgentSpec> = match (controller, agents) {
         (Some(_), Some(_)) => return Err(ParameterError::new_err("give `controller` or `agents`, not both")),
         (None, None) => return Err(ParameterError::new_err("give `controller` (or `agents`)")),
-        (Some(c), None) if c.cast::<PyList>().is_ok() => {
-            c.try_iter()?.enumerate().map(|(i, c)| agent_of(&c?, i)).collect::<PyResult<_>>()?
-        }
-        (Some(c), None) => vec![agent_of(c, 0)?],
+        (Some(c), None) if c.cast::<PyList>().is_ok() => c
+            .try_iter()?
+            .enumerate()
+            .map(|(i, c)| agent_of(&c?, &format!("controller[{i}]")))
+            .collect::<PyResult<_>>()?,
+        (Some(c), None) => vec![agent_of(c, "controller")?],
         (None, Some(a)) => {
-            a.try_iter()?.enumerate().map(|(i, c)| agent_of(&c?, i)).collect::<PyResult<_>>()?
+            a.try_iter()?.enumerate().map(|(i, c)| agent_of(&c?, &format!("agents[{i}]"))).collect::<PyResult<_>>()?
         }
     };
     let shared = if let Ok(l) = reference.cast::<PyList>() {

@@ -16,5 +16,7 @@ pub mod metrics;
 pub mod scenario;
 pub mod system;
 
-pub use engine::{BatchSim, ControlApplication, Contacts, Halt, Shift, SimSettings, Simulator, StepOut, Trajectory};
+pub use engine::{
+    BatchSim, Contacts, ControlApplication, Halt, Shift, SimSettings, Simulator, StepOut, Trajectory,
+};
 pub use system::{BuiltSystem, SystemSpec};

@@ -191,7 +191,8 @@ fn lane_kernel_equals_scalar_for_unicycle_rk4_euler_and_exact() {
 #[test]
 fn lane_kernel_equals_scalar_for_unbounded_unicycle_diffdrive_and_model_mismatch() {
     let x0 = edgy_starts(300); // more than one rayon chunk
-    let free = planar(PlantSpec::Unicycle(UnicycleBounds::default()), fl(0.1, [2.0, 2.0]), Integrator::Rk4, 0.01);
+    let free =
+        planar(PlantSpec::Unicycle(UnicycleBounds::default()), fl(0.1, [2.0, 2.0]), Integrator::Rk4, 0.01);
     let t = check_lanes_equal_scalar(&free, &x0, 120, true);
     assert_eq!(count(&t, ControlStatus::Saturated), 0);
     // The diff-drive clips by scaling both wheels; its limit is reached in the transient.
@@ -202,7 +203,8 @@ fn lane_kernel_equals_scalar_for_unbounded_unicycle_diffdrive_and_model_mismatch
     }
     // The controller's model (and its bounds) differs from the plant's: both saturations act.
     let model = PlantSpec::Unicycle(UnicycleBounds { v_min: -0.3, v_max: 1.2, omega_max: 2.5 });
-    let mismatch = ControllerSpec::FeedbackLinearization(Planar { settings: FlSettings::default(), model: Some(model) });
+    let mismatch =
+        ControllerSpec::FeedbackLinearization(Planar { settings: FlSettings::default(), model: Some(model) });
     let plant = PlantSpec::DiffDrive(DiffDrive::new(0.03, 0.08, 35.0).unwrap());
     let t = check_lanes_equal_scalar(&planar(plant, mismatch, Integrator::Rk4, 0.02), &x0, 90, true);
     assert!(count(&t, ControlStatus::Saturated) > 0);
@@ -216,7 +218,8 @@ fn lane_kernel_halts_like_the_scalar_step() {
     // Unbounded inputs and a step so large that states overflow while the law is still
     // finite: halts on a non-finite next state, headings far outside the sin/cos kernel's
     // range on the way.
-    let free = planar(PlantSpec::Unicycle(UnicycleBounds::default()), fl(0.1, [2.0, 2.0]), Integrator::Rk4, 1e150);
+    let free =
+        planar(PlantSpec::Unicycle(UnicycleBounds::default()), fl(0.1, [2.0, 2.0]), Integrator::Rk4, 1e150);
     let x0 = edgy_starts(37);
     let t = check_lanes_equal_scalar(&free, &x0, 8, true);
     assert!(t.halts.iter().any(|h| h.reason.contains("next state")), "{:?}", t.halts);
@@ -239,7 +242,10 @@ fn fl_apf_kernel_equals_scalar_and_plain_fl_equals_fl_apf_without_obstacles() {
     let plant = PlantSpec::Unicycle(UnicycleBounds { v_min: -1.5, v_max: 1.5, omega_max: 4.0 });
     let x0 = edgy_starts(150);
     for potential in [Potential::default(), Potential::Firas(Firas::default())] {
-        let law = ControllerSpec::FlApf(Planar { settings: FlApfSettings { potential, ..Default::default() }, model: None });
+        let law = ControllerSpec::FlApf(Planar {
+            settings: FlApfSettings { potential, ..Default::default() },
+            model: None,
+        });
         let mut spec = planar(plant, law.clone(), Integrator::Rk4, 0.01);
         spec.obstacles = six_circles();
         spec.robot_radius = 0.15;
@@ -248,8 +254,14 @@ fn fl_apf_kernel_equals_scalar_and_plain_fl_equals_fl_apf_without_obstacles() {
         let c = t.contacts.as_ref().unwrap();
         assert!(c.min_clearance.iter().any(|&m| m < 0.5));
         // Without obstacles FL + APF is feedback linearisation, bit for bit.
-        let bare = planar(plant, law, Integrator::Rk4, 0.01).build(&Batch::from_starts(x0.clone())).unwrap().rollout(50, 1);
-        let fl = planar(plant, fl(0.1, [2.0, 2.0]), Integrator::Rk4, 0.01).build(&Batch::from_starts(x0.clone())).unwrap().rollout(50, 1);
+        let bare = planar(plant, law, Integrator::Rk4, 0.01)
+            .build(&Batch::from_starts(x0.clone()))
+            .unwrap()
+            .rollout(50, 1);
+        let fl = planar(plant, fl(0.1, [2.0, 2.0]), Integrator::Rk4, 0.01)
+            .build(&Batch::from_starts(x0.clone()))
+            .unwrap()
+            .rollout(50, 1);
         assert_same_bits(&bare.unwrap(), &fl.unwrap(), "FL + APF without obstacles vs FL");
     }
     // A box among the circles: no kernel, the same answers on the scalar step.
@@ -273,7 +285,10 @@ fn several_agents_batch_equals_single_runs_and_parallel_equals_serial() {
             controller: ControllerSpec::default_of("fl_apf").unwrap(),
             x0: Vec::new(),
             reference: None,
-            shift: Shift { time_offset: a as f64 * 2.0 * std::f64::consts::PI / (k as f64 * 0.4), offset: [0.0, 0.0] },
+            shift: Shift {
+                time_offset: a as f64 * 2.0 * std::f64::consts::PI / (k as f64 * 0.4),
+                offset: [0.0, 0.0],
+            },
         })
         .collect();
     spec.obstacles = six_circles();
@@ -285,7 +300,8 @@ fn several_agents_batch_equals_single_runs_and_parallel_equals_serial() {
             [2.5 * a.cos(), 2.5 * a.sin(), a]
         })
         .collect();
-    let shifts: Vec<Shift> = (0..n).map(|e| Shift { time_offset: 0.1 * e as f64, offset: [0.05 * e as f64, 0.0] }).collect();
+    let shifts: Vec<Shift> =
+        (0..n).map(|e| Shift { time_offset: 0.1 * e as f64, offset: [0.05 * e as f64, 0.0] }).collect();
     let batch = Batch { shifts: Some(shifts.clone()), ..Batch::from_starts(x0.clone()) };
     let mut par = spec.build(&batch).unwrap();
     assert!(!par.uses_lanes() && par.n_agents() == k && par.n_envs() == n);

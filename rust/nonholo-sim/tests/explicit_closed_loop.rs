@@ -79,10 +79,8 @@ fn circle() -> Circle<f64> {
 fn run_with(
     track_law: &str,
     x0: Vector3<f64>,
-) -> (
-    Vec<Vector3<f64>>,
-    Simulator<PlanarPlant, PlanarController, nonholo::reference::AnyReference<f64>, 3, 2>,
-) {
+) -> (Vec<Vector3<f64>>, Simulator<PlanarPlant, PlanarController, nonholo::reference::AnyReference<f64>, 3, 2>)
+{
     let src = Scenario::builtin_source("mpc-apf-circle")
         .unwrap()
         .replace("track_law = \"explicit\"", &format!("track_law = \"{track_law}\""));
@@ -95,7 +93,8 @@ fn run_with(
         ObstacleField::new(vec![Obstacle::fixed(Shape::Circle { radius: 0.15 }, [0.0, -1.5])]).unwrap(),
     );
     assert_eq!(*field, ObstacleField::new(sc.obstacles.clone()).unwrap());
-    let mut sim = Simulator::new(plant, ctrl, reference, x0, system.sim_settings(false)).unwrap().with_obstacles(field);
+    let mut sim =
+        Simulator::new(plant, ctrl, reference, x0, system.sim_settings(false)).unwrap().with_obstacles(field);
     let mut states = vec![*sim.state()];
     for _ in 0..sc.steps() {
         let out = sim.step();

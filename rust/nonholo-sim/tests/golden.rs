@@ -23,13 +23,15 @@ fn same(a: &Value, b: &Value) -> bool {
 #[test]
 fn every_golden_scenario_reproduces_its_recorded_results_bit_for_bit() {
     let dir = golden_dir();
-    let recorded: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
+    let recorded: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
     let scenarios = recorded["scenarios"].as_array().unwrap();
     assert_eq!(scenarios.len(), 17);
     let mut compared = 0;
     for want in scenarios {
         let name = want["scenario"].as_str().unwrap();
-        let sc = Scenario::from_path(dir.join(format!("{name}.toml"))).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let sc =
+            Scenario::from_path(dir.join(format!("{name}.toml"))).unwrap_or_else(|e| panic!("{name}: {e}"));
         let got: Value = serde_json::from_str(&sc.run().unwrap().to_json()).unwrap();
         assert_eq!(got["scenario"], want["scenario"]);
         assert_eq!(got["seed"], want["seed"]);
@@ -41,7 +43,11 @@ fn every_golden_scenario_reproduces_its_recorded_results_bit_for_bit() {
             }
             for (metric, value) in w["metrics"].as_object().unwrap() {
                 let run = format!("{name} / {} / robot {}", w["controller"], w["robot"]);
-                assert!(same(&g["metrics"][metric], value), "{run}: {metric} = {} (recorded {value})", g["metrics"][metric]);
+                assert!(
+                    same(&g["metrics"][metric], value),
+                    "{run}: {metric} = {} (recorded {value})",
+                    g["metrics"][metric]
+                );
                 compared += 1;
             }
         }

@@ -81,7 +81,8 @@ fn simulator_run_reproduces_the_default_episode() {
     let BuiltController::Planar(ctrl) = system.build_controller(0).unwrap() else { panic!("planar") };
     assert_eq!(ctrl.kind(), "mpc_apf");
     let x0 = Vector3::new(-0.3, 1.2, 0.0);
-    let mut sim = Simulator::new(plant, ctrl, reference, x0, system.sim_settings(false)).unwrap().with_obstacles(field);
+    let mut sim =
+        Simulator::new(plant, ctrl, reference, x0, system.sim_settings(false)).unwrap().with_obstacles(field);
     let traj = &sc.run().unwrap().trajectories[0].1;
     for k in 0..sc.steps() {
         let out = sim.step();

@@ -147,7 +147,11 @@ fn spherical_files_are_checked_field_by_field() {
     assert_eq!(res.trajectories[0].1.input_names, ["beta_dot", "phi_dot"]);
     let fl = cascade("kind = \"spherical_fl\"", "");
     let cases: [(String, &str, &str); 9] = [
-        (spherical_file("", &cascade("kind = \"taylor_predictive\"", ""), "[1.0, 0.0, 0.0]"), "initial.states[0]", "expected 7"),
+        (
+            spherical_file("", &cascade("kind = \"taylor_predictive\"", ""), "[1.0, 0.0, 0.0]"),
+            "initial.states[0]",
+            "expected 7",
+        ),
         (spherical_file("radius = -1.0", &fl, full), "plant.radius", "> 0"),
         (spherical_file("variant = \"tilted\"", &fl, full), "plant.variant", "tilted"),
         (
@@ -156,11 +160,30 @@ fn spherical_files_are_checked_field_by_field() {
             "",
         ),
         (spherical_file("", "kind = \"feedback_linearization\"", full), "controllers[0].kind", "spherical"),
-        (spherical_file("", &cascade("kind = \"spherical_fl\"", "gains = [1.0, -1.0]"), full), "controllers[0].gains", "> 0"),
+        (
+            spherical_file("", &cascade("kind = \"spherical_fl\"", "gains = [1.0, -1.0]"), full),
+            "controllers[0].gains",
+            "> 0",
+        ),
         // A kinematic law on the torque plant: the message says how to wrap it.
         (spherical_file("", "kind = \"taylor_predictive\"", full), "controllers[0].kind", "torque_cascade"),
-        (spherical_file("", &cascade("kind = \"pid_heading\"", ""), full), "controllers[0].law.kind", "wraps"),
-        (spherical_file("", &cascade("kind = \"spherical_fl\", tracking_point = { kind = \"lean_aware\", window = -1.0 }", ""), full), "controllers[0].law.tracking_point.window", "> 0"),
+        (
+            spherical_file("", &cascade("kind = \"pid_heading\"", ""), full),
+            "controllers[0].law.kind",
+            "wraps",
+        ),
+        (
+            spherical_file(
+                "",
+                &cascade(
+                    "kind = \"spherical_fl\", tracking_point = { kind = \"lean_aware\", window = -1.0 }",
+                    "",
+                ),
+                full,
+            ),
+            "controllers[0].law.tracking_point.window",
+            "> 0",
+        ),
     ];
     for (src, path, text) in cases {
         let err: ScenarioError = Scenario::from_toml_str(&src).unwrap_err();

@@ -3,12 +3,12 @@
 
 use std::collections::BTreeSet;
 
-use nonholo::integrate::Integrator;
-use nonholo_sim::metrics::MetricSettings;
 use nonholo::control::FlSettings;
+use nonholo::integrate::Integrator;
 use nonholo::math::Vector2;
 use nonholo::models::UnicycleBounds;
 use nonholo::reference::AnyReference;
+use nonholo_sim::metrics::MetricSettings;
 use nonholo_sim::scenario::{builtin_scenarios, RunResult, Scenario, ScenarioError, ScenarioResult};
 use nonholo_sim::system::{ControllerSpec, Planar, PlantSpec};
 

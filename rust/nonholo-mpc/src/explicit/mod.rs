@@ -34,8 +34,8 @@ pub use region::{HalfSpace, ParamBox, RowTag};
 
 use crate::condensed::{CondensedError, CondensedQp, MpcWeights, NU, NX};
 use crate::error_model::{aux_bounds, discretize, Discretization};
-use nonholo::models::UnicycleBounds;
 use crate::linalg::SMatrix;
+use nonholo::models::UnicycleBounds;
 use region::{affine_law, chebyshev_ball, facet_ball, region_rows, remove_redundant};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -43,7 +43,8 @@ use std::collections::{HashSet, VecDeque};
 
 /// The problem data of one explicit law (§9.1, §10.1): the operating point, the model, the
 /// weights and bounds, and the parameter box `X`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct ExplicitProblem {
     /// Reference linear velocity `v_r` (m/s). Default 0.45.
     pub v_r: f64,
@@ -53,7 +54,8 @@ pub struct ExplicitProblem {
     pub period: f64,
     /// Discretisation of the error model (§8.5). Default Euler.
     pub discretization: Discretization,
-    /// Weights, horizon and input bounds (§9.1 defaults).
+    /// Weights, horizon and input bounds (§9.1 defaults; flat in serialized data).
+    #[serde(flatten)]
     pub weights: MpcWeights,
     /// Parameter box `X`, lower corner. Default `(−1.5, −1.5, −π/2)`.
     pub box_lo: [f64; NX],
@@ -163,6 +165,34 @@ impl ExplicitProblem {
     }
 }
 
+/// Everything one explicit-MPC build takes, as one serde-able value (the keyword arguments of
+/// the Python `ExplicitMpc.build`): the problem, the builder's tolerances, and optionally the
+/// physical `limits` whose §9.1 mapping at `(v_r, ω_r)` replaces `u_min` / `u_max`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct BuildSpec {
+    /// The problem (flat: `v_r`, `omega_r`, `period`, `discretization`, `horizon`, `q`, `r`,
+    /// `p`, `u_min`, `u_max`, `box_lo`, `box_hi`).
+    #[serde(flatten)]
+    pub problem: ExplicitProblem,
+    /// The builder's tolerances and budgets (flat).
+    #[serde(flatten)]
+    pub settings: BuildSettings,
+    /// Physical limits `{ v_min, v_max, omega_max }`: when given, the input box is their
+    /// mapping at the operating point (§9.1, [`aux_bounds`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub limits: Option<UnicycleBounds<f64>>,
+}
+
+impl BuildSpec {
+    /// The problem with the limits applied.
+    pub fn resolved_problem(&self) -> ExplicitProblem {
+        match &self.limits {
+            None => self.problem.clone(),
+            Some(l) => self.problem.at_operating_point(self.problem.v_r, self.problem.omega_r, l),
+        }
+    }
+}
+
 /// Builds one law per node of `grid` (§11.3 option 1), node `i` at
 /// `template.at_operating_point(grid.node(i), limits)`, in node order (as
 /// [`nonholo::explicit::ScheduledLaw`] expects). `progress(node, p)` reports each build.
@@ -187,6 +217,7 @@ pub fn build_schedule(
 
 /// Tolerances and budgets of the builder (§10.2 defaults).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct BuildSettings {
     /// Step out of a facet centre along its normal. Default `1e-5`.
     pub eps_step: f64,

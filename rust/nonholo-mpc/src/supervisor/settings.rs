@@ -175,9 +175,8 @@ impl MpcApfSettings {
                     box_lo: self.box_lo,
                     box_hi: self.box_hi,
                 };
-                let law = explicit::build(&problem, &BuildSettings::default(), |_| {})
-                    .map_err(build_error)?
-                    .law;
+                let law =
+                    explicit::build(&problem, &BuildSettings::default(), |_| {}).map_err(build_error)?.law;
                 TrackPrototype::Explicit(Arc::new(law))
             }
         })

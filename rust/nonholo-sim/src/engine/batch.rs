@@ -75,7 +75,13 @@ where
     /// Invalid settings, a non-finite initial state (`x0`), an integrator the plant does not
     /// support, or every-stage control with a controller that keeps memory. Nothing is built on
     /// error.
-    pub fn new(plant: P, controller: C, reference: R, x0: &[SVector<f64, NX>], settings: SimSettings) -> Result<Self>
+    pub fn new(
+        plant: P,
+        controller: C,
+        reference: R,
+        x0: &[SVector<f64, NX>],
+        settings: SimSettings,
+    ) -> Result<Self>
     where
         C: Clone,
     {
@@ -115,7 +121,9 @@ where
         if x0.iter().any(|x| !all_finite(x)) {
             return Err(Error::NonFinite { field: "x0" });
         }
-        if settings.control == ControlApplication::EveryStage && controllers.iter().any(|c| !c.is_memoryless()) {
+        if settings.control == ControlApplication::EveryStage
+            && controllers.iter().any(|c| !c.is_memoryless())
+        {
             return Err(Error::Unsupported {
                 what: "control = \"every_stage\" with a controller that keeps memory (PID, MPC, supervisor)",
             });

@@ -31,7 +31,13 @@ enum Op {
 /// # Errors
 /// [`Error::InvalidParameter`] for mismatched lengths or a bad `dt`, [`Error::NonFinite`]
 /// (`state`, `input`, `next state`), [`Error::Unsupported`] for an exact step the model lacks.
-pub fn step_rows(plant: &PlanarPlant, integrator: Integrator, xs: &[f64], us: &[f64], dt: f64) -> Result<Vec<f64>> {
+pub fn step_rows(
+    plant: &PlanarPlant,
+    integrator: Integrator,
+    xs: &[f64],
+    us: &[f64],
+    dt: f64,
+) -> Result<Vec<f64>> {
     nonholo::error::check_positive("dt", dt)?;
     integrator.check_model(plant)?;
     check_rows(xs, us)?;
@@ -92,7 +98,8 @@ impl RunLanes for Chunk<'_> {
         let n = xs.len() / 3;
         let groups = n / W * W;
         for i in (0..groups).step_by(W) {
-            let lane = |s: &[f64], k: usize, c: usize| F64Lanes::<W>(core::array::from_fn(|l| s[(i + l) * k + c]));
+            let lane =
+                |s: &[f64], k: usize, c: usize| F64Lanes::<W>(core::array::from_fn(|l| s[(i + l) * k + c]));
             let (x, u) = ([lane(xs, 3, 0), lane(xs, 3, 1), lane(xs, 3, 2)], [lane(us, 2, 0), lane(us, 2, 1)]);
             let sc = x[2].sin_cos();
             let next = match op {
@@ -142,9 +149,12 @@ mod tests {
     fn rows_equal_the_scalar_definitions() {
         let mut g = SplitMix64::new(4);
         let n = 2 * ROWS_PER_TASK + 13;
-        let xs: Vec<f64> = (0..3 * n).map(|i| if i % 3 == 2 { g.range(-40.0, 40.0) } else { g.range(-5.0, 5.0) }).collect();
+        let xs: Vec<f64> =
+            (0..3 * n).map(|i| if i % 3 == 2 { g.range(-40.0, 40.0) } else { g.range(-5.0, 5.0) }).collect();
         let us: Vec<f64> = (0..2 * n).map(|_| g.range(-3.0, 3.0)).collect();
-        for plant in [PlanarPlant::Unicycle(Unicycle::default()), PlanarPlant::DiffDrive(DiffDrive::default())] {
+        for plant in
+            [PlanarPlant::Unicycle(Unicycle::default()), PlanarPlant::DiffDrive(DiffDrive::default())]
+        {
             for integrator in [Integrator::Rk4, Integrator::Euler, Integrator::Exact] {
                 let got = step_rows(&plant, integrator, &xs, &us, 0.01).unwrap();
                 for r in 0..n {
@@ -152,7 +162,11 @@ mod tests {
                     let u = Vector2::new(us[2 * r], us[2 * r + 1]);
                     let want = integrator.step(&plant, 0.0, &x, &u, 0.01).unwrap();
                     for c in 0..3 {
-                        assert_eq!(got[3 * r + c].to_bits(), want[c].to_bits(), "{plant:?} {integrator:?} row {r}");
+                        assert_eq!(
+                            got[3 * r + c].to_bits(),
+                            want[c].to_bits(),
+                            "{plant:?} {integrator:?} row {r}"
+                        );
                     }
                 }
             }
@@ -165,7 +179,13 @@ mod tests {
         }
         let plant = PlanarPlant::Unicycle(Unicycle::default());
         assert!(step_rows(&plant, Integrator::Rk4, &xs[..3], &us, 0.01).is_err());
-        assert_eq!(step_rows(&plant, Integrator::Rk4, &[f64::NAN, 0.0, 0.0], &[0.0, 0.0], 0.01), Err(Error::NonFinite { field: "state" }));
-        assert_eq!(step_rows(&plant, Integrator::Rk4, &[0.0; 3], &[1e308, 0.0], 1e10), Err(Error::NonFinite { field: "next state" }));
+        assert_eq!(
+            step_rows(&plant, Integrator::Rk4, &[f64::NAN, 0.0, 0.0], &[0.0, 0.0], 0.01),
+            Err(Error::NonFinite { field: "state" })
+        );
+        assert_eq!(
+            step_rows(&plant, Integrator::Rk4, &[0.0; 3], &[1e308, 0.0], 1e10),
+            Err(Error::NonFinite { field: "next state" })
+        );
     }
 }

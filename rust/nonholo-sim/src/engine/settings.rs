@@ -51,7 +51,13 @@ pub struct SimSettings {
 impl Default for SimSettings {
     /// `dt = 0.01 s`, RK4, `t0 = 0`, parallel, held control.
     fn default() -> Self {
-        Self { dt: 0.01, integrator: Integrator::Rk4, t0: 0.0, parallel: true, control: ControlApplication::Held }
+        Self {
+            dt: 0.01,
+            integrator: Integrator::Rk4,
+            t0: 0.0,
+            parallel: true,
+            control: ControlApplication::Held,
+        }
     }
 }
 

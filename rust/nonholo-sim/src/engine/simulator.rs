@@ -41,14 +41,22 @@ where
     /// # Errors
     /// Invalid settings, non-finite `x0`, an integrator the plant does not support, or
     /// every-stage control with a controller that keeps memory.
-    pub fn new(plant: P, controller: C, reference: R, x0: SVector<f64, NX>, settings: SimSettings) -> Result<Self> {
+    pub fn new(
+        plant: P,
+        controller: C,
+        reference: R,
+        x0: SVector<f64, NX>,
+        settings: SimSettings,
+    ) -> Result<Self> {
         settings.validate()?;
         settings.integrator.check_model(&plant)?;
         if !all_finite(&x0) {
             return Err(Error::NonFinite { field: "x0" });
         }
         if settings.control == ControlApplication::EveryStage && !controller.is_memoryless() {
-            return Err(Error::Unsupported { what: "control = \"every_stage\" with a controller that keeps memory" });
+            return Err(Error::Unsupported {
+                what: "control = \"every_stage\" with a controller that keeps memory",
+            });
         }
         Ok(Self {
             plant,

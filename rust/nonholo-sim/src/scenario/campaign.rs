@@ -54,7 +54,11 @@ impl RandomStarts {
         Ok((0..self.count)
             .map(|e| {
                 let mut g = SplitMix64::stream(seed, e as u64);
-                (0..agents).flat_map(|_| self.low.iter().zip(&self.high).map(|(&lo, &hi)| g.range(lo, hi)).collect::<Vec<_>>()).collect()
+                (0..agents)
+                    .flat_map(|_| {
+                        self.low.iter().zip(&self.high).map(|(&lo, &hi)| g.range(lo, hi)).collect::<Vec<_>>()
+                    })
+                    .collect()
             })
             .collect())
     }

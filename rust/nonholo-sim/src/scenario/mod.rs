@@ -208,8 +208,8 @@ impl Scenario {
     /// (the message then starts with the file name).
     pub fn from_path(path: impl AsRef<Path>) -> Result<Self, SpecError> {
         let path = path.as_ref();
-        let src =
-            std::fs::read_to_string(path).map_err(|source| SpecError::Io { file: path.to_owned(), source })?;
+        let src = std::fs::read_to_string(path)
+            .map_err(|source| SpecError::Io { file: path.to_owned(), source })?;
         Self::from_toml_str(&src)
     }
 
@@ -276,8 +276,11 @@ impl Scenario {
     /// When `i` is not a controller index.
     pub fn system(&self, i: usize) -> SystemSpec {
         let law = &self.controllers[i].law;
-        let templates =
-            if self.agents.is_empty() { std::slice::from_ref(&AgentTemplate::default()).to_vec() } else { self.agents.clone() };
+        let templates = if self.agents.is_empty() {
+            std::slice::from_ref(&AgentTemplate::default()).to_vec()
+        } else {
+            self.agents.clone()
+        };
         let first = self.start_values().ok().and_then(|s| s.into_iter().next()).unwrap_or_default();
         let nx = first.len() / templates.len().max(1);
         let agents = templates
@@ -305,7 +308,9 @@ impl Scenario {
 
     /// Every controller's system, in file order, with its label.
     pub fn systems(&self) -> Vec<(String, SystemSpec)> {
-        (0..self.controllers.len()).map(|i| (self.controllers[i].label().to_owned(), self.system(i))).collect()
+        (0..self.controllers.len())
+            .map(|i| (self.controllers[i].label().to_owned(), self.system(i)))
+            .collect()
     }
 
     /// The start states of every environment (the rows of `initial.states`, then the random
@@ -330,7 +335,11 @@ impl Scenario {
         let names = state_names(&self.plant);
         let k = self.n_agents();
         for (e, row) in rows.iter().enumerate() {
-            let path = if e < self.initial.states.len() { format!("initial.states[{e}]") } else { "initial.random".into() };
+            let path = if e < self.initial.states.len() {
+                format!("initial.states[{e}]")
+            } else {
+                "initial.random".into()
+            };
             if row.len() != names.len() * k {
                 let per = if k > 1 { format!(" for each of {k} agents") } else { String::new() };
                 return Err(SpecError::invalid(
@@ -345,7 +354,10 @@ impl Scenario {
                 ));
             }
             if let Some(j) = row.iter().position(|v| !v.is_finite()) {
-                return Err(SpecError::invalid(format!("{path}[{j}]"), "must be finite (got NaN or infinity)"));
+                return Err(SpecError::invalid(
+                    format!("{path}[{j}]"),
+                    "must be finite (got NaN or infinity)",
+                ));
             }
         }
         let shifts = (!self.initial.shifts.is_empty()).then(|| self.initial.shifts.clone());
@@ -424,7 +436,9 @@ pub fn state_names(plant: &PlantSpec) -> &'static [&'static str] {
     match plant {
         PlantSpec::Unicycle(_) | PlantSpec::DiffDrive(_) => &["x", "y", "theta"],
         PlantSpec::Spherical(s) => match s.inputs {
-            crate::system::SphericalInputs::Torque => &["x", "y", "psi", "beta", "phi", "beta_dot", "phi_dot"],
+            crate::system::SphericalInputs::Torque => {
+                &["x", "y", "psi", "beta", "phi", "beta_dot", "phi_dot"]
+            }
             crate::system::SphericalInputs::Velocity => &["x", "y", "psi", "beta", "phi"],
         },
     }

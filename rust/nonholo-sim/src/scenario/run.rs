@@ -71,7 +71,12 @@ impl ScenarioResult {
     /// "metrics": {…}}]}` with metric keys sorted. Non-finite metrics (a `settling_time` of
     /// `inf`, a `NaN` statistic) are written as `null`. Trajectories are not included.
     pub fn to_json(&self) -> String {
-        let report = Report { scenario: &self.name, description: &self.description, seed: self.seed, runs: &self.runs };
+        let report = Report {
+            scenario: &self.name,
+            description: &self.description,
+            seed: self.seed,
+            runs: &self.runs,
+        };
         // Serialising plain strings, integers and floats into a String cannot fail.
         serde_json::to_string_pretty(&report).unwrap_or_default()
     }

@@ -169,36 +169,57 @@ impl SystemSpec {
         let core = SpecError::core("");
         let sim = match plant {
             BuiltPlant::Planar(p) => {
-                let controllers = instances(&factories, n, |f| f.make().map(|c| match c {
-                    BuiltController::Planar(c) => c,
-                    _ => unreachable!("a planar system builds planar controllers"),
-                }))?;
+                let controllers = instances(&factories, n, |f| {
+                    f.make().map(|c| match c {
+                        BuiltController::Planar(c) => c,
+                        _ => unreachable!("a planar system builds planar controllers"),
+                    })
+                })?;
                 BuiltSystem::Planar(Box::new(
-                    finish(BatchSim::with_agents(p, refs, controllers, rows(&starts), settings), self, batch, &obstacles)
-                        .map_err(core)?
-                        .with_lanes(kernel),
+                    finish(
+                        BatchSim::with_agents(p, refs, controllers, rows(&starts), settings),
+                        self,
+                        batch,
+                        &obstacles,
+                    )
+                    .map_err(core)?
+                    .with_lanes(kernel),
                 ))
             }
             BuiltPlant::Spherical(SphericalPlant::Kinematic(p)) => {
-                let controllers = instances(&factories, n, |f| f.make().map(|c| match c {
-                    BuiltController::Kinematic(c) => c,
-                    _ => unreachable!("a velocity plant builds kinematic laws"),
-                }))?;
+                let controllers = instances(&factories, n, |f| {
+                    f.make().map(|c| match c {
+                        BuiltController::Kinematic(c) => c,
+                        _ => unreachable!("a velocity plant builds kinematic laws"),
+                    })
+                })?;
                 BuiltSystem::SphericalKinematic(Box::new(
-                    finish(BatchSim::with_agents(p, refs, controllers, rows(&starts), settings), self, batch, &obstacles)
-                        .map_err(core)?
-                        .with_lanes(kernel),
+                    finish(
+                        BatchSim::with_agents(p, refs, controllers, rows(&starts), settings),
+                        self,
+                        batch,
+                        &obstacles,
+                    )
+                    .map_err(core)?
+                    .with_lanes(kernel),
                 ))
             }
             BuiltPlant::Spherical(SphericalPlant::Dynamic(p)) => {
-                let controllers = instances(&factories, n, |f| f.make().map(|c| match c {
-                    BuiltController::Torque(c) => c,
-                    _ => unreachable!("a torque plant builds torque cascades"),
-                }))?;
+                let controllers = instances(&factories, n, |f| {
+                    f.make().map(|c| match c {
+                        BuiltController::Torque(c) => c,
+                        _ => unreachable!("a torque plant builds torque cascades"),
+                    })
+                })?;
                 BuiltSystem::SphericalTorque(Box::new(
-                    finish(BatchSim::with_agents(p, refs, controllers, rows(&starts), settings), self, batch, &obstacles)
-                        .map_err(core)?
-                        .with_lanes(kernel),
+                    finish(
+                        BatchSim::with_agents(p, refs, controllers, rows(&starts), settings),
+                        self,
+                        batch,
+                        &obstacles,
+                    )
+                    .map_err(core)?
+                    .with_lanes(kernel),
                 ))
             }
         };
@@ -209,12 +230,15 @@ impl SystemSpec {
     /// controller by hand or evaluating it outside a simulation.
     ///
     /// # Errors
-    /// As [`SystemSpec::build`].
+    /// As [`SystemSpec::build`], but the fields of agent `a`'s controller are named relative to
+    /// its table (`lookahead`, not `agents[0].controller.lookahead`).
     ///
     /// # Panics
     /// When `a` is not an agent index.
     pub fn build_controller(&self, a: usize) -> Result<BuiltController, SpecError> {
-        let prepared = self.prepare(&Paths::default())?;
+        let controller = |b: usize| if b == a { String::new() } else { format!("agents[{b}].controller") };
+        let paths = Paths { controller: &controller, ..Paths::default() };
+        let prepared = self.prepare(&paths)?;
         prepared.factories[a].make().map_err(SpecError::core(""))
     }
 
@@ -244,11 +268,19 @@ impl SystemSpec {
         for (a, agent) in self.agents.iter().enumerate() {
             let base = match &agent.reference {
                 None => reference.clone(),
-                Some(r) => r.clone().validated().map_err(SpecError::core(&format!("agents[{a}].reference")))?,
+                Some(r) => {
+                    r.clone().validated().map_err(SpecError::core(&format!("agents[{a}].reference")))?
+                }
             };
             agent.shift.validate().map_err(SpecError::core(&format!("agents[{a}]")))?;
             let r = AgentReference { base, shift: agent.shift };
-            let cx = BuildCx { plant: &plant, reference: &r, dt: self.dt, obstacles: &obstacles, robot_radius: self.robot_radius };
+            let cx = BuildCx {
+                plant: &plant,
+                reference: &r,
+                dt: self.dt,
+                obstacles: &obstacles,
+                robot_radius: self.robot_radius,
+            };
             factories.push(factory(&agent.controller, &cx, &(paths.controller)(a))?);
             refs.push(r);
         }
@@ -278,14 +310,20 @@ impl SystemSpec {
         if starts.is_empty() || starts.len() % per_env != 0 {
             return Err(SpecError::invalid(
                 (paths.start)(0),
-                format!("expected {k} agent(s) x {nx} state values per environment, got {} values", starts.len()),
+                format!(
+                    "expected {k} agent(s) x {nx} state values per environment, got {} values",
+                    starts.len()
+                ),
             ));
         }
         if starts.len() / nx > MAX_ROBOTS {
             return Err(SpecError::invalid((paths.start)(0), format!("more than {MAX_ROBOTS} robots")));
         }
         if let Some(i) = starts.iter().position(|v| !v.is_finite()) {
-            return Err(SpecError::invalid((paths.start)(i / per_env), "must be finite (got NaN or infinity)"));
+            return Err(SpecError::invalid(
+                (paths.start)(i / per_env),
+                "must be finite (got NaN or infinity)",
+            ));
         }
         if let Some(shifts) = &batch.shifts {
             if shifts.len() != starts.len() / per_env {

@@ -25,7 +25,11 @@ use super::error::{join, SpecError};
 ///
 /// # Errors
 /// [`SpecError::Parse`] naming the field.
-pub fn from_value<T: DeserializeOwned + Serialize>(value: toml::Value, path: &str, tag: &str) -> Result<T, SpecError> {
+pub fn from_value<T: DeserializeOwned + Serialize>(
+    value: toml::Value,
+    path: &str,
+    tag: &str,
+) -> Result<T, SpecError> {
     let spec: T = structure(&value, path, tag)?;
     let canonical = toml::Value::try_from(&spec).map_err(|e| SpecError::Parse {
         path: path.to_owned(),
@@ -64,13 +68,28 @@ fn structure<T: DeserializeOwned>(value: &toml::Value, path: &str, tag: &str) ->
     // The table the error is in, and its tagging key (the document's own tag for the top).
     let table = lookup(value, &inner);
     let table_tag = if inner.is_empty() { tag } else { "kind" };
-    Err(match refine(&at, table_tag, table.and_then(|t| t.get(table_tag)).and_then(|v| v.as_str()), &message) {
-        SpecError::Parse { path: p, message } if p == at => {
-            let key = table.and_then(|t| culprit::<T>(value, &inner, t, table_tag, &message));
-            SpecError::Parse { path: key.map_or(p, |k| join(&at, &k)), message }
+    // A missing key that this table has: it is missing from a nested table that serde lost
+    // track of (inside flattened settings), found by removing keys.
+    if let (Some(key), Some(t)) = (quoted(&message, "missing field `"), table) {
+        if t.get(key).is_some() {
+            if let Some(k) = culprit::<T>(value, &inner, t, table_tag, &message) {
+                return Err(SpecError::Parse {
+                    path: join(&join(&at, &k), key),
+                    message: "required field is missing".into(),
+                });
+            }
         }
-        refined => refined,
-    })
+    }
+    Err(
+        match refine(&at, table_tag, table.and_then(|t| t.get(table_tag)).and_then(|v| v.as_str()), &message)
+        {
+            SpecError::Parse { path: p, message } if p == at => {
+                let key = table.and_then(|t| culprit::<T>(value, &inner, t, table_tag, &message));
+                SpecError::Parse { path: key.map_or(p, |k| join(&at, &k)), message }
+            }
+            refined => refined,
+        },
+    )
 }
 
 /// `prefix` followed by a serde path (`a.b[2].c`, possibly empty).
@@ -116,8 +135,11 @@ fn culprit<T: DeserializeOwned>(
         }
     }
     // Removing a tagging key always changes the outcome: never blame it.
-    let keys: Vec<String> =
-        table.keys().filter(|k| k.as_str() != tag && !matches!(k.as_str(), "kind" | "model")).cloned().collect();
+    let keys: Vec<String> = table
+        .keys()
+        .filter(|k| k.as_str() != tag && !matches!(k.as_str(), "kind" | "model"))
+        .cloned()
+        .collect();
     keys.into_iter().find(|k| {
         let mut doc = document.clone();
         if let Some(toml::Value::Table(tab)) = lookup_mut(&mut doc, inner) {
@@ -213,16 +235,37 @@ mod tests {
 
     #[test]
     fn refined_messages() {
-        let e = refine("reference", "kind", Some("circle"), "unknown field `radus`, expected `radius` or `omega`");
+        let e = refine(
+            "reference",
+            "kind",
+            Some("circle"),
+            "unknown field `radus`, expected `radius` or `omega`",
+        );
         assert_eq!(e.to_string(), "reference.radus: unknown field, expected `radius` or `omega`");
         let e = refine("plant", "model", None, "missing field `model`");
         assert_eq!(e.to_string(), "plant.model: required field is missing");
-        let e = refine("reference", "kind", Some("sq"), "unknown variant `sq`, expected `circle` or `spiral`");
+        let e =
+            refine("reference", "kind", Some("sq"), "unknown variant `sq`, expected `circle` or `spiral`");
         assert_eq!(e.to_string(), "reference.kind: unknown kind `sq`, expected `circle` or `spiral`");
         let e = refine("reference", "kind", Some("diamond"), "unknown variant `fast`, expected `smooth`");
         assert_eq!(e.to_string(), "reference: unknown variant `fast`, expected `smooth`");
-        let e = refine("reference", "kind", Some("waypoints"), "invalid parameter `times`: must be strictly increasing");
+        let e = refine(
+            "reference",
+            "kind",
+            Some("waypoints"),
+            "invalid parameter `times`: must be strictly increasing",
+        );
         assert_eq!(e.to_string(), "reference.times: must be strictly increasing");
+    }
+
+    #[test]
+    fn a_tag_missing_from_a_nested_table_is_found() {
+        use crate::system::ControllerSpec;
+        let v: toml::Value =
+            toml::from_str("kind = \"taylor_predictive\"\ntracking_point = { lookahead = 0.1 }").unwrap();
+        let e = from_value::<ControllerSpec>(v, "controllers[0]", "kind").unwrap_err();
+        assert_eq!(e.path(), "controllers[0].tracking_point.kind");
+        assert_eq!(e.to_string(), "controllers[0].tracking_point.kind: required field is missing");
     }
 
     #[test]

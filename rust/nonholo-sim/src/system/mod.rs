@@ -17,10 +17,12 @@ mod plant;
 pub mod registry;
 mod spec;
 
-pub use build::{BuiltController, BuiltSystem, KinematicSim, Paths, PlanarSim, TorqueSim};
 pub(crate) use build::build_field;
+pub use build::{BuiltController, BuiltSystem, KinematicSim, Paths, PlanarSim, TorqueSim};
 pub use controller::{ControllerSpec, Planar, PlanarController, SphericalLawSpec, TorqueCascadeSpec};
-pub use error::SpecError;
 pub(crate) use error::join;
-pub use plant::{BuiltPlant, PlanarPlant, PlantSpec, SphericalInputs, SphericalPlant, SphericalRobotSpec, SphericalSpec};
+pub use error::SpecError;
+pub use plant::{
+    BuiltPlant, PlanarPlant, PlantSpec, SphericalInputs, SphericalPlant, SphericalRobotSpec, SphericalSpec,
+};
 pub use spec::{AgentReference, AgentSpec, Batch, SystemSpec};

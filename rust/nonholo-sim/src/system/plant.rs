@@ -190,7 +190,9 @@ impl BuiltPlant {
         match self {
             Self::Planar(_) => &["x", "y", "theta"],
             Self::Spherical(SphericalPlant::Kinematic(_)) => &["x", "y", "psi", "beta", "phi"],
-            Self::Spherical(SphericalPlant::Dynamic(_)) => &["x", "y", "psi", "beta", "phi", "beta_dot", "phi_dot"],
+            Self::Spherical(SphericalPlant::Dynamic(_)) => {
+                &["x", "y", "psi", "beta", "phi", "beta_dot", "phi_dot"]
+            }
         }
     }
 }
@@ -248,7 +250,12 @@ impl SaturateLanes<f64, 2> for PlanarPlant {
 }
 
 impl Linearize<f64, 3, 2> for PlanarPlant {
-    fn jacobians(&self, t: f64, x: &Vector3<f64>, u: &Vector2<f64>) -> (SMatrix<f64, 3, 3>, SMatrix<f64, 3, 2>) {
+    fn jacobians(
+        &self,
+        t: f64,
+        x: &Vector3<f64>,
+        u: &Vector2<f64>,
+    ) -> (SMatrix<f64, 3, 3>, SMatrix<f64, 3, 2>) {
         match self {
             Self::Unicycle(m) => m.jacobians(t, x, u),
             Self::DiffDrive(m) => m.jacobians(t, x, u),

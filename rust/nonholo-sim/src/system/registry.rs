@@ -86,7 +86,8 @@ pub const CONTROLLERS: &[ControllerKind] = &[
     },
     ControllerKind {
         kind: "fl_apf",
-        summary: "feedback linearisation with a tanh or FIRAS potential field of the obstacles (spherical.md §5)",
+        summary:
+            "feedback linearisation with a tanh or FIRAS potential field of the obstacles (spherical.md §5)",
         drives: Drives::Planar,
         modes: REPULSION_MODES,
         has_memory: false,
@@ -139,8 +140,13 @@ pub struct PlantKind {
 
 /// Every plant model.
 pub const PLANTS: &[PlantKind] = &[
-    PlantKind { model: "unicycle", summary: "unicycle kinematics with box bounds on (v, ω) (mpc-apf.md §2)" },
-    PlantKind { model: "diffdrive", summary: "differential drive: a unicycle driven by two wheel speeds (formation.md §2)" },
+    PlantKind {
+        model: "unicycle", summary: "unicycle kinematics with box bounds on (v, ω) (mpc-apf.md §2)"
+    },
+    PlantKind {
+        model: "diffdrive",
+        summary: "differential drive: a unicycle driven by two wheel speeds (formation.md §2)",
+    },
     PlantKind {
         model: "spherical",
         summary: "pendulum-driven spherical robot, Model O or L, velocity or torque inputs (spherical.md §2)",
@@ -252,7 +258,10 @@ pub(crate) fn factory(spec: &ControllerSpec, cx: &BuildCx<'_>, path: &str) -> Re
     if info != Some(drives) {
         let needs = info.map_or("another plant", Drives::plant_text);
         let hint = if info == Some(Drives::SphericalVelocity) && drives == Drives::SphericalTorque {
-            format!(" (wrap it for torque inputs: kind = \"torque_cascade\", law = {{ kind = \"{}\" }})", spec.kind())
+            format!(
+                " (wrap it for torque inputs: kind = \"torque_cascade\", law = {{ kind = \"{}\" }})",
+                spec.kind()
+            )
         } else {
             String::new()
         };
@@ -273,7 +282,9 @@ pub(crate) fn factory(spec: &ControllerSpec, cx: &BuildCx<'_>, path: &str) -> Re
         ControllerSpec::FlApf(s) => {
             let model = planar_model(s, cx, path)?;
             s.settings.potential.validate().map_err(SpecError::core(&join(path, "potential")))?;
-            Factory::Planar(PlanarFactory::FlApf(FlApf::new(model, s.settings, cx.robot_radius).map_err(core)?))
+            Factory::Planar(PlanarFactory::FlApf(
+                FlApf::new(model, s.settings, cx.robot_radius).map_err(core)?,
+            ))
         }
         ControllerSpec::LinearMpc(s) => {
             s.validate().map_err(&core)?;
@@ -285,7 +296,12 @@ pub(crate) fn factory(spec: &ControllerSpec, cx: &BuildCx<'_>, path: &str) -> Re
             let model = planar_model(s, cx, path)?;
             check_supervisor_parts(&s.settings.supervisor, path)?;
             let track = s.settings.prepare(&model.limits(), cx.reference, cx.dt).map_err(&core)?;
-            let parts = MpcApfParts { track, model, settings: s.settings.supervisor, obstacles: cx.obstacles.clone() };
+            let parts = MpcApfParts {
+                track,
+                model,
+                settings: s.settings.supervisor,
+                obstacles: cx.obstacles.clone(),
+            };
             let factory = PlanarFactory::MpcApf(Box::new(parts));
             // Build one now: a setting the supervisor refuses is an error of the spec.
             factory.make().map_err(core)?;
@@ -303,7 +319,10 @@ pub(crate) fn factory(spec: &ControllerSpec, cx: &BuildCx<'_>, path: &str) -> Re
                 other => {
                     return Err(SpecError::invalid(
                         join(&lpath, "kind"),
-                        format!("a torque cascade wraps `taylor_predictive` or `spherical_fl`, got `{}`", other.kind()),
+                        format!(
+                            "a torque cascade wraps `taylor_predictive` or `spherical_fl`, got `{}`",
+                            other.kind()
+                        ),
                     ))
                 }
             };
@@ -351,7 +370,11 @@ fn planar_model<S>(spec: &Planar<S>, cx: &BuildCx<'_>, path: &str) -> Result<Pla
 
 /// A spherical kinematic law (`taylor_predictive` or `spherical_fl`) with its robot, obstacle
 /// term and tracked point: the one assembly both laws share.
-fn spherical_law(spec: &ControllerSpec, cx: &BuildCx<'_>, path: &str) -> Result<SphericalLaw<f64>, SpecError> {
+fn spherical_law(
+    spec: &ControllerSpec,
+    cx: &BuildCx<'_>,
+    path: &str,
+) -> Result<SphericalLaw<f64>, SpecError> {
     let core = SpecError::core(path);
     let law = match spec {
         ControllerSpec::TaylorPredictive(s) => {
@@ -373,7 +396,11 @@ fn spherical_law(spec: &ControllerSpec, cx: &BuildCx<'_>, path: &str) -> Result<
 }
 
 /// The law's robot: its own `robot`, else the plant's.
-fn spherical_robot<S>(spec: &SphericalLawSpec<S>, cx: &BuildCx<'_>, path: &str) -> Result<SphericalRobot<f64>, SpecError> {
+fn spherical_robot<S>(
+    spec: &SphericalLawSpec<S>,
+    cx: &BuildCx<'_>,
+    path: &str,
+) -> Result<SphericalRobot<f64>, SpecError> {
     match (&spec.robot, cx.plant) {
         (Some(r), _) => r.build().map_err(SpecError::core(&join(path, "robot"))),
         (None, BuiltPlant::Spherical(p)) => Ok(*p.robot()),
@@ -433,14 +460,17 @@ pub(crate) fn kernel_for(
 ) -> Option<LaneKernel> {
     match (plant, factory) {
         (BuiltPlant::Planar(p), Factory::Planar(PlanarFactory::Fl(fl))) => {
-            PlanarLanes::new(*p, fl.clone(), None, obstacles, integrator).map(|k| LaneKernel::Planar(Box::new(k)))
+            PlanarLanes::new(*p, fl.clone(), None, obstacles, integrator)
+                .map(|k| LaneKernel::Planar(Box::new(k)))
         }
         (BuiltPlant::Planar(p), Factory::Planar(PlanarFactory::FlApf(law))) => {
             let potential = Some((*law.potential(), law.robot_radius()));
             PlanarLanes::new(*p, law.fl().clone(), potential, obstacles, integrator)
                 .map(|k| LaneKernel::Planar(Box::new(k)))
         }
-        (BuiltPlant::Spherical(SphericalPlant::Dynamic(p)), Factory::Torque(cascade)) if obstacles.is_none() => {
+        (BuiltPlant::Spherical(SphericalPlant::Dynamic(p)), Factory::Torque(cascade))
+            if obstacles.is_none() =>
+        {
             SphericalLanes::new(*p, cascade, integrator).map(|k| LaneKernel::Spherical(Box::new(k)))
         }
         _ => None,

@@ -107,7 +107,12 @@ impl Batch {
 
 impl SystemSpec {
     /// A system of one agent running `controller` from `x0`.
-    pub fn single(plant: PlantSpec, controller: ControllerSpec, reference: AnyReference<f64>, x0: Vec<f64>) -> Self {
+    pub fn single(
+        plant: PlantSpec,
+        controller: ControllerSpec,
+        reference: AnyReference<f64>,
+        x0: Vec<f64>,
+    ) -> Self {
         Self {
             plant,
             reference,
@@ -128,7 +133,10 @@ impl SystemSpec {
     /// Agent `a`'s reference: its own or the system's, with its shift.
     pub fn agent_reference(&self, a: usize) -> AgentReference {
         let agent = &self.agents[a];
-        AgentReference { base: agent.reference.clone().unwrap_or_else(|| self.reference.clone()), shift: agent.shift }
+        AgentReference {
+            base: agent.reference.clone().unwrap_or_else(|| self.reference.clone()),
+            shift: agent.shift,
+        }
     }
 }
 

@@ -9,7 +9,13 @@ use crate::models::{Dynamics, Unicycle};
 /// Settings of [`FeedbackLinearization`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        default,
+        bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")
+    )
+)]
 pub struct FlSettings<T> {
     /// Distance `ℓ` [m] of the controlled point ahead of the axle (> 0). Default 0.1 m.
     pub lookahead: T,

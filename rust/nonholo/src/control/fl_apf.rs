@@ -3,7 +3,9 @@
 //! (§5, Eq. 37), the classic obstacle-avoiding tracking workload, sensing its obstacles through
 //! the [`Context`].
 
-use crate::control::{Command, Context, Controller, FeedbackLinearization, FlSettings, FIELD_ACTIVE_THRESHOLD};
+use crate::control::{
+    Command, Context, Controller, FeedbackLinearization, FlSettings, FIELD_ACTIVE_THRESHOLD,
+};
 use crate::error::{check_finite, Error, Result};
 use crate::math::{all_finite, Vector2, Vector3};
 use crate::models::{Dynamics, Unicycle};
@@ -162,4 +164,3 @@ impl<M: Dynamics<f64, 3, 2>> Controller<f64, 3, 2> for FlApf<M> {
         self.fl.lookahead_point(x)
     }
 }
-

@@ -8,7 +8,13 @@ use crate::models::{Dynamics, Unicycle};
 /// Settings of [`PidHeading`]; defaults are the spec's `mpc-apf.md` §7 values.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        default,
+        bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")
+    )
+)]
 pub struct PidSettings<T> {
     /// Proportional gain `K_p` [1/s]. Default 4.0.
     pub kp: T,

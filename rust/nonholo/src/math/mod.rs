@@ -101,7 +101,10 @@ pub(crate) mod serde_vec2 {
     use super::{Real, Vector2};
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-    pub(crate) fn serialize<T: Real + Serialize, S: Serializer>(v: &Vector2<T>, s: S) -> Result<S::Ok, S::Error> {
+    pub(crate) fn serialize<T: Real + Serialize, S: Serializer>(
+        v: &Vector2<T>,
+        s: S,
+    ) -> Result<S::Ok, S::Error> {
         [v[0], v[1]].serialize(s)
     }
 

@@ -23,7 +23,13 @@ use crate::models::{Dynamics, Linearize, ModelInfo, SaturateLanes, Unicycle, Uni
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        default,
+        bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")
+    )
+)]
 pub struct DiffDrive<T> {
     /// Wheel radius `r_w` [m].
     pub wheel_radius: T,

@@ -9,7 +9,13 @@ use crate::models::{Dynamics, Linearize, ModelInfo, SaturateLanes};
 /// Infinite bounds are allowed (no limit); NaN is not.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        default,
+        bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")
+    )
+)]
 pub struct UnicycleBounds<T> {
     /// Minimum linear speed [m/s] (may be negative for reversing robots).
     pub v_min: T,

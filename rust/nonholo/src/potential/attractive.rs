@@ -15,7 +15,13 @@ const MIN_STEERING_FORCE: f64 = 1e-9;
 /// $$P_a(p) = \tfrac12\,\xi\,\lVert p - g\rVert^2,\qquad -\nabla P_a(p) = \xi\,(g - p).$$
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        default,
+        bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")
+    )
+)]
 pub struct AttractiveWell<T> {
     /// Gain `ξ` [1/s or N/m, by use] (`>= 0`). Default 1.0 (spec §5.2, RECONSTRUCTED).
     pub xi: T,

@@ -67,7 +67,13 @@ pub fn ellipse_distance<T: Real>(m: &Matrix2<T>, p: &Vector2<T>, c: &Vector2<T>)
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        default,
+        bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")
+    )
+)]
 pub struct EllipseRepulsion<T> {
     /// Eigenvalue `a` [1/m²] along the heading (`> 0`): semi-axis `1/√a`. Default
     /// `1/0.8² = 1.5625` (0.8 m ahead; spec `mpc-apf.md` §4, RECONSTRUCTED).

@@ -30,7 +30,13 @@ use crate::obstacles::ObstacleField;
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        default,
+        bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")
+    )
+)]
 pub struct Firas<T> {
     /// Gain `η` (`>= 0`). Default 0.5 (the value of spec `mpc-apf.md` §5.1, NEW here).
     pub eta: T,

@@ -46,7 +46,13 @@ pub const TANH_CUTOFF_FRACTION: f64 = 1e-12;
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        default,
+        bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")
+    )
+)]
 pub struct TanhRepulsion<T> {
     /// Gain `η` [m] (`>= 0`): the largest force, reached deep inside. Default 4.0 m
     /// (spec `spherical.md` §9, RECONSTRUCTED).

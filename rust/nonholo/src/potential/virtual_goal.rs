@@ -11,7 +11,13 @@ const SIDE_TIE: f64 = 1e-9;
 /// Settings of [`virtual_goal`]; defaults are the spec's `mpc-apf.md` §6 values (RECONSTRUCTED).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        default,
+        bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")
+    )
+)]
 pub struct VirtualGoalSettings<T> {
     /// Distance `d_f` \[m\] of the goal beyond the obstacle, along the obstacle vector (`> 0`, so
     /// the obstacle is behind the robot at the hand-over). Default 0.6 m.

@@ -54,7 +54,13 @@ pub enum DiamondTiming {
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(
+        serialize = "T: Real + serde::Serialize",
+        deserialize = "T: Real + serde::Deserialize<'de>"
+    ))
+)]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Diamond<T> {
     /// Half-diagonal `a` \[m\] (centre-to-vertex distance), > 0.

@@ -31,7 +31,13 @@ use crate::reference::{RefSample, Reference};
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(
+        serialize = "T: Real + serde::Serialize",
+        deserialize = "T: Real + serde::Deserialize<'de>"
+    ))
+)]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Spiral<T> {
     /// Initial radius `r₀` \[m\], ≥ 0.

@@ -88,7 +88,8 @@ impl<P, R: Reference<f64>> Scalar<'_, '_, P, R> {
         C: Controller<f64, NX, NU>,
     {
         soa.copy_out(e, env);
-        let frame = Frame { plant: self.plant, settings: self.settings, t: self.t, obstacles: self.world.obstacles };
+        let frame =
+            Frame { plant: self.plant, settings: self.settings, t: self.t, obstacles: self.world.obstacles };
         let refs = EnvRefs { cached: core::slice::from_ref(self.reference), shift: None };
         let mut o = [StepOut::halted(None)];
         step_env(&frame, &refs, core::slice::from_mut(env), scratch, &mut o);
@@ -96,7 +97,15 @@ impl<P, R: Reference<f64>> Scalar<'_, '_, P, R> {
         let mut positions = [nonholo::math::Vector2::zeros()];
         let (step, time) = (self.k + 1, self.t + self.settings.dt);
         let (field, radius) = (self.world.obstacles, self.world.robot_radius);
-        observe_env_with(core::slice::from_mut(env), self.env0 + e, field, radius, step, time, &mut positions);
+        observe_env_with(
+            core::slice::from_mut(env),
+            self.env0 + e,
+            field,
+            radius,
+            step,
+            time,
+            &mut positions,
+        );
         soa.copy_in(e, env);
         if let Some(err) = o.halt {
             out.halts[e] = Some((self.k, err));

@@ -24,9 +24,16 @@ use crate::system::{PlanarController, PlanarPlant};
 
 /// What one chunk produced: per environment the state bits, halted flag, contact log; the last
 /// inputs, statuses, modes, halts.
-type Outcome = (Vec<Vec<u64>>, Vec<bool>, Vec<ContactLog>, Vec<u64>, Vec<u8>, Vec<u8>, Vec<Option<(usize, Error)>>);
+type Outcome =
+    (Vec<Vec<u64>>, Vec<bool>, Vec<ContactLog>, Vec<u64>, Vec<u8>, Vec<u8>, Vec<Option<(usize, Error)>>);
 
-fn outcome<C, const NX: usize>(envs: &[Agent<C, NX>], u: &[f64], s: &[u8], m: &[u8], h: &[Option<(usize, Error)>]) -> Outcome {
+fn outcome<C, const NX: usize>(
+    envs: &[Agent<C, NX>],
+    u: &[f64],
+    s: &[u8],
+    m: &[u8],
+    h: &[Option<(usize, Error)>],
+) -> Outcome {
     (
         envs.iter().map(|e| e.x.iter().map(|v| v.to_bits()).collect()).collect(),
         envs.iter().map(|e| e.halted).collect(),
@@ -63,7 +70,13 @@ where
         let frame = Frame { plant, settings, t, obstacles: world.obstacles };
         for (i, env) in envs.iter_mut().enumerate() {
             let mut o = [StepOut::halted(None)];
-            step_env(&frame, &EnvRefs { cached: &cached, shift: None }, std::slice::from_mut(env), &mut scratch, &mut o);
+            step_env(
+                &frame,
+                &EnvRefs { cached: &cached, shift: None },
+                std::slice::from_mut(env),
+                &mut scratch,
+                &mut o,
+            );
             if let Some(e) = o[0].halt {
                 h[i] = Some((k, e));
             }
@@ -71,7 +84,15 @@ where
             s[i] = o[0].status.code();
             m[i] = o[0].mode;
             let (field, radius) = (world.obstacles, world.robot_radius);
-            observe_env_with(std::slice::from_mut(env), i, field, radius, k + 1, t + settings.dt, &mut positions);
+            observe_env_with(
+                std::slice::from_mut(env),
+                i,
+                field,
+                radius,
+                k + 1,
+                t + settings.dt,
+                &mut positions,
+            );
         }
     }
     outcome(&envs, &u, &s, &m, &h)
@@ -119,7 +140,9 @@ fn planar_envs(ctrl: &PlanarController) -> Vec<Agent<PlanarController, 3>> {
                 _ => Vector3::new(2.0 * a.cos() + 0.3, 1.5 * a.sin(), 3.0 * (3.0 * a).sin()),
             };
             let controller = match ctrl {
-                PlanarController::FeedbackLinearization(c) => PlanarController::FeedbackLinearization(c.clone()),
+                PlanarController::FeedbackLinearization(c) => {
+                    PlanarController::FeedbackLinearization(c.clone())
+                }
                 PlanarController::FlApf(c) => PlanarController::FlApf(c.clone()),
                 _ => unreachable!(),
             };
@@ -155,7 +178,8 @@ fn planar_kernels_equal_the_scalar_step() {
             // Plain FL monitored among the circles, and FL + APF sensing them.
             cases.push((PlanarController::FeedbackLinearization(fl.clone()), None, true));
             for potential in potentials {
-                let law = FlApf::new(*plant, FlApfSettings { fl: FlSettings::default(), potential }, 0.1).unwrap();
+                let law =
+                    FlApf::new(*plant, FlApfSettings { fl: FlSettings::default(), potential }, 0.1).unwrap();
                 cases.push((PlanarController::FlApf(law), Some((potential, 0.1)), true));
             }
             for (ctrl, potential, with_obstacles) in cases {
@@ -177,7 +201,9 @@ fn planar_kernels_equal_the_scalar_step() {
                 }
                 for isa in Isa::available() {
                     let envs = planar_envs(&ctrl);
-                    let got = run_kernel::<_, _, _, 3, 2>(isa, &kernel, plant, &reference, envs, &settings, world, 40);
+                    let got = run_kernel::<_, _, _, 3, 2>(
+                        isa, &kernel, plant, &reference, envs, &settings, world, 40,
+                    );
                     assert!(got == expected, "{isa:?} {plant:?} {integrator:?} potential {potential:?}");
                     ran += 1;
                 }
@@ -188,7 +214,9 @@ fn planar_kernels_equal_the_scalar_step() {
     // No kernel for exact arcs or obstacles that are not static circles.
     let fl = FeedbackLinearization::new(plants[0], FlSettings::default()).unwrap();
     assert!(PlanarLanes::new(plants[0], fl.clone(), None, None, Integrator::Exact).is_none());
-    let boxes = ObstacleField::new(vec![Obstacle::fixed(Shape::Box { half_extents: [0.2, 0.2] }, [0.0, 0.0])]).unwrap();
+    let boxes =
+        ObstacleField::new(vec![Obstacle::fixed(Shape::Box { half_extents: [0.2, 0.2] }, [0.0, 0.0])])
+            .unwrap();
     assert!(PlanarLanes::new(plants[0], fl, None, Some(&boxes), Integrator::Rk4).is_none());
 }
 
@@ -204,14 +232,17 @@ fn spherical_kernel_equals_the_scalar_step() {
         Waypoints::new(&[[0.0, 0.0], [1.0, 0.5]], &[0.0, 0.3], false).unwrap().into(),
     ];
     let mut ran = 0;
-    for (psi0, h, w, tau_max) in [(0.0, 0.5, 0.0, f64::INFINITY), (0.7, 0.4, 0.0, 0.02), (-2.9, 0.5, 1e-3, 0.05)] {
+    for (psi0, h, w, tau_max) in
+        [(0.0, 0.5, 0.0, f64::INFINITY), (0.7, 0.4, 0.0, 0.02), (-2.9, 0.5, 1e-3, 0.05)]
+    {
         let params = SphericalParams { platform_heading: psi0, ..SphericalParams::default() };
         let robot = SphericalRobot::new(SphericalModel::Level, params).unwrap();
         let plant = SphericalDynamic::new(robot).with_tau_max(0.03).unwrap();
         let law = TaylorPredictive::new(robot, TaylorSettings { horizon: h, control_weight: w }).unwrap();
         let settings = TorqueSettings { tau_max, ..TorqueSettings::default() };
         let cascade = TorqueCascade::new(SphericalLaw::from(law), settings).unwrap();
-        let kernel = LaneKernel::Spherical(Box::new(SphericalLanes::new(plant, &cascade, Integrator::Rk4).unwrap()));
+        let kernel =
+            LaneKernel::Spherical(Box::new(SphericalLanes::new(plant, &cascade, Integrator::Rk4).unwrap()));
         assert!(SphericalLanes::new(plant, &cascade, Integrator::Euler).is_none());
         let envs = || -> Vec<Agent<TorqueCascade<SphericalLaw<f64>>, 7>> {
             (0..CHUNK - 3)
@@ -235,7 +266,8 @@ fn spherical_kernel_equals_the_scalar_step() {
             assert!(expected.6[7].is_some() && expected.6[13].is_some() && expected.1[11]);
             assert!(expected.4.contains(&ControlStatus::Saturated.code()));
             for isa in Isa::available() {
-                let got = run_kernel::<_, _, _, 7, 2>(isa, &kernel, &plant, reference, envs(), &sim, world, 40);
+                let got =
+                    run_kernel::<_, _, _, 7, 2>(isa, &kernel, &plant, reference, envs(), &sim, world, 40);
                 assert!(got == expected, "{isa:?} psi0 {psi0} h {h} w {w}");
                 ran += 1;
             }

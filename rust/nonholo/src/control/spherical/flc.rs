@@ -25,7 +25,13 @@ pub enum ObstacleFeedback {
 /// Settings of [`SphericalFl`] (spec §3.2, §9).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        default,
+        bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")
+    )
+)]
 pub struct SphericalFlSettings<T> {
     /// Per-axis gains `[k₁, k₂]` \[1/s\] of `ė + k e = 0` (> 0). Default `[2, 2]`
     /// (RECONSTRUCTED; 2.0 survives in Table 2). With `k = 1/h` the law equals

@@ -188,7 +188,14 @@ impl<T: Real> LevelLaw<T> {
 /// Which point of the robot a law drives onto the reference.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "snake_case", bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        tag = "kind",
+        rename_all = "snake_case",
+        bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")
+    )
+)]
 pub enum TrackingPoint<T> {
     /// The shell's centre `p = [x, y]` tracks `r` (the paper's position-only laws, spec §3;
     /// default). For Model L the heading and lean are then internal dynamics with the neutrally

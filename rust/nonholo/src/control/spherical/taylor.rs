@@ -13,7 +13,13 @@ use crate::reference::Reference;
 /// Settings of [`TaylorPredictive`] (spec §3.1, §9).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        default,
+        bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")
+    )
+)]
 pub struct TaylorSettings<T> {
     /// Prediction horizon `h` \[s\] (> 0). Default 0.5 s (RECONSTRUCTED). Without input
     /// weight the closed loop is `ė = −e/h`.

@@ -10,7 +10,13 @@ use crate::reference::{RefSample, Reference};
 /// Settings of [`TorqueCascade`] (spec §4, §9).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        default,
+        bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")
+    )
+)]
 pub struct TorqueSettings<T> {
     /// Kinetic gains `K = diag(k_β, k_φ)` \[1/s\] (> 0). Default `[10, 10]` (RECONSTRUCTED).
     pub gains: [T; 2],

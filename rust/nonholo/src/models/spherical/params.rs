@@ -9,7 +9,13 @@ use crate::potential::check_non_negative;
 /// rest are RECONSTRUCTED.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        default,
+        bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>")
+    )
+)]
 pub struct SphericalParams<T> {
     /// Shell radius `R` \[m\] (> 0). Default 0.15 m.
     pub radius: T,
