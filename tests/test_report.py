@@ -46,6 +46,7 @@ class FakeResult:
     seed: int = 7
     obstacles: list = field(default_factory=list)
     robot_radius: float = 0.0
+    mode_names: dict[str, list[str]] = field(default_factory=dict)
 
     def to_json(self) -> str:
         return json.dumps(
@@ -230,6 +231,8 @@ def test_per_robot_tables_group_columns_by_controller() -> None:
 def _moded_result(modes: list[int], robots: int = 1) -> FakeResult:
     """One supervisor-like controller whose robot 0 runs through ``modes`` (one code per step)."""
     res = fake_result("mpc-apf-circle", ("supervisor",), robots=robots)
+    # The supervisor's mode names, as a scenario result carries them (the registry's).
+    res.mode_names = {"supervisor": ["TRACK explicit", "TRACK fallback QP", "AVOID"]}
     traj = res.trajectories["supervisor"]
     mode = np.zeros(traj.status.shape, np.uint8)
     mode[:, 0] = modes
