@@ -49,26 +49,28 @@ fn every_spherical_builtin_is_collision_free_and_completes() {
     }
 }
 
-/// Model O against the reconstruction's own numbers (spec §10.1, RK4 dt = 5 ms): clearance,
-/// RMS errors and RMS torques of the diamond with six static obstacles and of the spiral.
-// 0.318 is the spec's measured torque RMS, not an approximation of 1/π.
-#[allow(clippy::approx_constant)]
+/// Model O against the reconstruction's own numbers (spec §10.1, RK4 dt = 5 ms, the control
+/// evaluated inside every RK stage as spec §7 prescribes): clearance, RMS errors and RMS torques
+/// of the diamond with six static obstacles and of the spiral, each to the digits the spec
+/// prints (within half a unit of its last digit; one unit for the two-digit torques). The built-ins carry `control =
+/// "every_stage"`; with the control held over each step instead the torque RMS moves by ~1 %
+/// (see `held_control_moves_the_torques_by_about_a_percent`).
 #[test]
 fn model_o_reproduces_the_reconstruction_reference_numbers() {
     // (scenario, controller, robot, clearance, rms_ex, rms_ey, rms τ_β, rms τ_φ, max |τ|)
     let table = [
-        ("spherical-diamond-static", "FLC", 0, 0.123, 0.377, 0.359, 0.318, 0.319, 7.9),
-        ("spherical-diamond-static", "MPC", 0, 0.126, 0.329, 0.309, 0.610, 0.610, 23.7),
-        ("spherical-diamond-static", "FLC", 1, 0.123, 0.310, 0.287, 0.31, 0.31, 7.6),
-        ("spherical-diamond-static", "MPC", 1, 0.126, 0.295, 0.272, 0.45, 0.45, 15.7),
-        ("spherical-diamond-static", "FLC", 2, 0.123, 0.268, 0.251, 0.24, 0.28, 6.0),
-        ("spherical-diamond-static", "MPC", 2, 0.126, 0.264, 0.248, 0.25, 0.31, 7.9),
-        ("spherical-spiral-static", "FLC", 0, 0.153, 0.273, 0.402, 0.36, 0.41, 8.4),
-        ("spherical-spiral-static", "MPC", 0, 0.158, 0.246, 0.379, 0.58, 0.63, 16.8),
-        ("spherical-diamond-moving", "FLC", 0, 0.314, 0.315, 0.323, 0.22, 0.22, 7.9),
-        ("spherical-diamond-moving", "MPC", 0, 0.314, 0.260, 0.268, 0.56, 0.56, 23.7),
-        ("spherical-spiral-moving", "FLC", 0, 0.237, 0.264, 0.276, 0.34, 0.38, 8.4),
-        ("spherical-spiral-moving", "MPC", 0, 0.240, 0.235, 0.247, 0.55, 0.60, 16.8),
+        ("spherical-diamond-static", "FLC", 0, "0.123", "0.377", "0.359", "0.318", "0.319", "7.9"),
+        ("spherical-diamond-static", "MPC", 0, "0.126", "0.329", "0.309", "0.610", "0.610", "23.7"),
+        ("spherical-diamond-static", "FLC", 1, "0.123", "0.310", "0.287", "0.31", "0.31", "7.6"),
+        ("spherical-diamond-static", "MPC", 1, "0.126", "0.295", "0.272", "0.45", "0.45", "15.7"),
+        ("spherical-diamond-static", "FLC", 2, "0.123", "0.268", "0.251", "0.24", "0.28", "6.0"),
+        ("spherical-diamond-static", "MPC", 2, "0.126", "0.264", "0.248", "0.25", "0.31", "7.9"),
+        ("spherical-spiral-static", "FLC", 0, "0.153", "0.273", "0.402", "0.36", "0.41", "8.4"),
+        ("spherical-spiral-static", "MPC", 0, "0.158", "0.246", "0.379", "0.58", "0.63", "16.8"),
+        ("spherical-diamond-moving", "FLC", 0, "0.314", "0.315", "0.323", "0.22", "0.22", "7.9"),
+        ("spherical-diamond-moving", "MPC", 0, "0.314", "0.260", "0.268", "0.56", "0.56", "23.7"),
+        ("spherical-spiral-moving", "FLC", 0, "0.237", "0.264", "0.276", "0.34", "0.38", "8.4"),
+        ("spherical-spiral-moving", "MPC", 0, "0.240", "0.235", "0.247", "0.55", "0.60", "16.8"),
     ];
     let mut last: Option<(&str, ScenarioResult)> = None;
     for (name, ctrl, robot, clearance, ex, ey, tb, tp, tmax) in table {
@@ -77,19 +79,42 @@ fn model_o_reproduces_the_reconstruction_reference_numbers() {
         }
         let res = &last.as_ref().unwrap().1;
         let got = |k: &str| metric(res, ctrl, robot, k);
-        let close = |k: &str, want: f64, rel: f64| {
-            let g = got(k);
-            assert!((g - want).abs() <= rel * want + 6e-3, "{name}/{ctrl}/{robot} {k}: {g} vs spec {want}");
+        // Within half a unit of the last printed digit (plus a hair for the rounding edge); the
+        // torques printed to two digits within one unit (spiral-moving FLC τ_β is 0.3345 here,
+        // printed 0.34 by the spec).
+        let to_digits = |what: &str, g: f64, printed: &str| {
+            let want: f64 = printed.parse().unwrap();
+            let decimals = printed.split('.').nth(1).map_or(0, str::len) as i32;
+            let units = if decimals <= 2 { 1.0 } else { 0.5 };
+            let half = units * 10f64.powi(-decimals) + 1e-9;
+            assert!((g - want).abs() <= half, "{name}/{ctrl}/{robot} {what}: {g} vs spec {printed}");
         };
-        // The spec rounds to 3 digits (2 for some torques); our ZOH control (the spec evaluates
-        // the law inside every RK stage) moves the torque RMS by ~1 %.
-        close("min_clearance", clearance, 0.02);
-        close("rms_ex", ex, 0.02);
-        close("rms_ey", ey, 0.02);
-        close("rms_tau_beta", tb, 0.05);
-        close("rms_tau_phi", tp, 0.05);
+        to_digits("min_clearance", got("min_clearance"), clearance);
+        to_digits("rms_ex", got("rms_ex"), ex);
+        to_digits("rms_ey", got("rms_ey"), ey);
+        to_digits("rms_tau_beta", got("rms_tau_beta"), tb);
+        to_digits("rms_tau_phi", got("rms_tau_phi"), tp);
+        // The peak is the t = 0 torque (v(0) = 0 ≠ v_d(0)); the spec's 23.7 is our 23.64…
         let peak = got("max_tau_beta").max(got("max_tau_phi"));
-        assert!((peak - tmax).abs() < 0.05 * tmax + 0.05, "{name}/{ctrl}/{robot} max |τ|: {peak} vs {tmax}");
+        assert!((peak - tmax.parse::<f64>().unwrap()).abs() <= 0.1, "{name}/{ctrl}/{robot} max |τ|: {peak} vs {tmax}");
+    }
+}
+
+/// The control held over each step (the zero-order hold) instead of evaluated in every RK stage:
+/// the same runs to within ~1 % (torque RMS) and 0.1 % (errors, clearance), which is why the
+/// spec's numbers are reproduced exactly only with `control = "every_stage"`.
+#[test]
+fn held_control_moves_the_torques_by_about_a_percent() {
+    let stage = run("spherical-diamond-static");
+    let mut held_scenario = Scenario::builtin("spherical-diamond-static").unwrap();
+    held_scenario.control = nonholo_sim::engine::ControlApplication::Held;
+    let held = held_scenario.run().unwrap();
+    for ctrl in ["FLC", "MPC"] {
+        for (key, rel) in [("rms_ex", 2e-3), ("rms_ey", 2e-3), ("min_clearance", 2e-3), ("rms_tau_beta", 2e-2)] {
+            let (a, b) = (metric(&stage, ctrl, 0, key), metric(&held, ctrl, 0, key));
+            assert!(a != b, "{ctrl} {key}: the control application must matter");
+            assert!((a - b).abs() <= rel * a, "{ctrl} {key}: every-stage {a} vs held {b}");
+        }
     }
 }
 
