@@ -131,9 +131,9 @@ def cond_or_sparse(horizon: int) -> str:
 def bench_horizon(horizon: int, points: np.ndarray, passes: int) -> dict[str, float]:
     n_u = 2 * horizon
     # clarabel every step (cold) and the default, hot-started solver
-    cond = nonholo.LinearMpc(N=horizon, hot_start=False)
-    sparse = nonholo.LinearMpc(N=horizon, formulation="sparse", hot_start=False)
-    hot = nonholo.LinearMpc(N=horizon, formulation=cond_or_sparse(horizon), hot_start=True)
+    cond = nonholo.LinearMpc(horizon=horizon, hot_start=False)
+    sparse = nonholo.LinearMpc(horizon=horizon, formulation="sparse", hot_start=False)
+    hot = nonholo.LinearMpc(horizon=horizon, formulation=cond_or_sparse(horizon), hot_start=True)
     ref = [cond.solve(e).u.ravel().copy() for e in points]
     assert all(cond.solve(e).polished for e in points[:5])
     n_active = sum(bool(cond.solve(e).active) for e in points)

@@ -48,17 +48,21 @@ pub(crate) fn model_spec(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<PlantSp
     }
 }
 
-/// The internal model of a planar law spec (its `model`; a spec without one: an unbounded
-/// unicycle).
-fn law_model(spec: &ControllerSpec) -> PlantSpec {
-    let model = match spec {
+/// The internal model a planar law spec names (`None`: the system's plant).
+fn own_model(spec: &ControllerSpec) -> Option<PlantSpec> {
+    match spec {
         ControllerSpec::FeedbackLinearization(s) => s.model,
         ControllerSpec::PidHeading(s) => s.model,
         ControllerSpec::FlApf(s) => s.model,
         ControllerSpec::MpcApf(s) => s.model,
         _ => None,
-    };
-    model.unwrap_or(PlantSpec::Unicycle(Default::default()))
+    }
+}
+
+/// The model a planar law is evaluated with outside a system: its own, else an unbounded
+/// unicycle.
+fn law_model(spec: &ControllerSpec) -> PlantSpec {
+    own_model(spec).unwrap_or(PlantSpec::Unicycle(Default::default()))
 }
 
 /// `spec` with its internal model set.
@@ -101,11 +105,14 @@ macro_rules! planar_law {
                 &self.spec
             }
             fn from_spec(_py: Python<'_>, spec: ControllerSpec) -> PyResult<Self> {
-                let spec = with_model(spec.clone(), law_model(&spec));
                 Self::checked(spec)
             }
             fn repr_lead(&self, py: Python<'_>) -> PyResult<(Vec<String>, Vec<&'static str>)> {
-                Ok((vec![plant_object(py, &law_model(&self.spec))?.repr()?.to_string()], vec!["model"]))
+                let lead = match own_model(&self.spec) {
+                    Some(m) => vec![plant_object(py, &m)?.repr()?.to_string()],
+                    None => vec!["model=None".to_owned()],
+                };
+                Ok((lead, vec!["model"]))
             }
         }
 
@@ -120,10 +127,11 @@ macro_rules! planar_law {
                 Self::from_spec(py, with_model(spec, m))
             }
 
-            /// The model whose input bounds the law respects (a copy).
+            /// The law's own model of the plant, whose input bounds it respects (a copy); ``None``
+            /// for a law read from a file without one: in a system it uses the plant.
             #[getter]
-            fn model<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-                plant_object(py, &law_model(&self.spec))
+            fn model<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+                own_model(&self.spec).map(|m| plant_object(py, &m)).transpose()
             }
         });
     };
@@ -349,12 +357,17 @@ planar_law!(PyPidHeading, "PidHeading", "pid_heading", &[], &[], {
 /// ``rho_g``), ``pid`` (``kp``, ``ki``, ``kd``, ``i_max``, ``speed`` = the AVOID speed
 /// ``v_c``), ``arrival_tolerance``, ``avoid_timeout``, ``safety_radius``. The MPC period is the
 /// simulation step and the obstacles are the simulation's: use it in :func:`simulate`,
-/// :class:`BatchSim` or a :class:`System`. Mode codes: 0 TRACK explicit, 1 TRACK fallback QP,
-/// 2 AVOID, 3 TRACK online QP, 4 TRACK unconstrained.
-#[pyclass(module = "nonholo._native", name = "MpcApf", frozen, skip_from_py_object)]
+/// :class:`BatchSim` or a :class:`System`, or step it by hand with :meth:`control`. Mode
+/// codes: 0 TRACK explicit, 1 TRACK fallback QP, 2 AVOID, 3 TRACK online QP, 4 TRACK
+/// unconstrained.
+#[pyclass(module = "nonholo._native", name = "MpcApf", skip_from_py_object)]
 #[derive(Debug)]
 pub struct PyMpcApf {
     spec: ControllerSpec,
+    /// One supervisor per row, built by the first :meth:`control` call.
+    memory: Vec<PlanarController>,
+    /// The reference, period and world the memory was built for.
+    bound: Option<(nonholo::reference::AnyReference<f64>, f64, World)>,
 }
 
 impl PyMpcApf {
@@ -364,7 +377,7 @@ impl PyMpcApf {
             let settings = &s.settings;
             settings.supervisor.validate().py()?;
         }
-        Ok(Self { spec })
+        Ok(Self { spec, memory: Vec::new(), bound: None })
     }
 }
 
@@ -382,7 +395,71 @@ planar_law!(
         ("box_hi", &[Dim::Fixed(3)]),
     ],
     &["v_r", "omega_r", "u_min", "u_max"],
-    {}
+    {
+        /// One supervisor step at time ``t`` for ``x`` ``(3,)`` or ``(N, 3)`` among ``obstacles``
+        /// (robot disc ``robot_radius``), the MPC period ``dt``: ``(u, status)`` as
+        /// :meth:`FeedbackLinearization.control`. Each row keeps its own supervisor (mode,
+        /// virtual goal, PID memory, TRACK law), built by the first call for its ``reference``,
+        /// ``dt`` and obstacles; later calls must pass the same ones and the same number of rows
+        /// until :meth:`reset` (else ``ParameterError`` / ``ShapeError``, memory unchanged).
+        #[pyo3(signature = (x, t, reference, dt = 0.01, obstacles = None, robot_radius = 0.0))]
+        #[allow(clippy::too_many_arguments)]
+        fn control<'py>(
+            &mut self,
+            py: Python<'py>,
+            x: &Bound<'py, PyAny>,
+            t: f64,
+            reference: &Bound<'py, PyAny>,
+            dt: f64,
+            obstacles: Option<&Bound<'py, PyAny>>,
+            robot_radius: f64,
+        ) -> PyResult<(F64Array<'py>, Bound<'py, PyAny>)> {
+            let xs = rows::<3>(x, "x")?;
+            let (t, dt) = (finite("t", t)?, positive("dt", dt)?);
+            let r = extract_reference(reference, "reference")?;
+            let world = World::of(obstacles, robot_radius)?;
+            let field = world.field()?;
+            let n = xs.len();
+            if let Some((r0, dt0, w0)) = &self.bound {
+                if self.memory.len() != n {
+                    return Err(ShapeError::new_err(format!(
+                        "`x`: this MpcApf holds memory for {} row(s), got {n} (shape {}); call reset() to resize",
+                        self.memory.len(),
+                        crate::convert::fmt_shape(&xs.shape())
+                    )));
+                }
+                if *r0 != r || *dt0 != dt || w0.obstacles != world.obstacles || w0.robot_radius != world.robot_radius {
+                    return Err(crate::errors::ParameterError::new_err(
+                        "MpcApf.control: the supervisors were built for another reference, dt or obstacles; call reset() first",
+                    ));
+                }
+            } else if n > 0 {
+                let mut built = Vec::with_capacity(n);
+                for _ in 0..n {
+                    built.push(planar(&self.spec, &world, Some(r.clone()), dt, Self::CLASS)?);
+                }
+                self.memory = built;
+                self.bound = Some((r.clone(), dt, world.clone()));
+            }
+            let memory = &mut self.memory;
+            let result = detached(py, || control_rows(memory, &xs.rows, t, &r, dt, field.as_ref()))?;
+            let (u, s) = result.py()?;
+            command_out(py, &xs, u, s)
+        }
+
+        /// Forgets every row's supervisor (and the reference, period and obstacles they were
+        /// built for).
+        fn reset(&mut self) {
+            self.memory.clear();
+            self.bound = None;
+        }
+
+        /// Number of rows with a supervisor (0 before the first call / after ``reset()``).
+        #[getter]
+        fn n_rows(&self) -> usize {
+            self.memory.len()
+        }
+    }
 );
 
 /// The spec of any controller object.

@@ -276,6 +276,9 @@ impl PyExplicitMpc {
         Self::from_law(out.law, Some(out.stats))
     }
 
+    /// A law from a file written by :meth:`save`: ``.json`` (the full law, with its problem
+    /// and regions) or ``.bin`` (the compact binary the evaluator reads); another extension
+    /// is told apart by the binary's magic bytes. The law is validated (hash included).
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         let bytes = detached(py, || std::fs::read(&path))?.map_err(PyErr::from)?;

@@ -29,8 +29,6 @@ use crate::references::extract_reference;
 pub struct PyMotion {
     /// The motion law with `angle = 0` (the obstacle sets its angle).
     pub(crate) inner: Motion,
-    /// `repr` of the reference of an `along_reference` motion.
-    reference_repr: Option<String>,
 }
 
 impl PartialEq for PyMotion {
@@ -40,9 +38,18 @@ impl PartialEq for PyMotion {
 }
 
 impl PyMotion {
-    fn checked(inner: Motion, reference_repr: Option<String>) -> PyResult<Self> {
+    fn checked(inner: Motion) -> PyResult<Self> {
         inner.validate().py()?;
-        Ok(Self { inner, reference_repr })
+        Ok(Self { inner })
+    }
+
+    /// The `Motion` object of an obstacle's motion law (its angle dropped: the obstacle keeps
+    /// it), or `None` for a static obstacle.
+    pub(crate) fn of(law: &Motion) -> Option<Self> {
+        if matches!(law, Motion::Static { .. }) {
+            return None;
+        }
+        Some(Self { inner: Self { inner: law.clone() }.with_angle(0.0) })
     }
 
     /// The motion with the obstacle's orientation.
@@ -68,7 +75,7 @@ impl PyMotion {
     fn constant_velocity(origin: &Bound<'_, PyAny>, velocity: &Bound<'_, PyAny>, t0: f64) -> PyResult<Self> {
         let origin = pair(origin, "origin")?;
         let velocity = pair(velocity, "velocity")?;
-        Self::checked(Motion::ConstantVelocity { origin, velocity, t0, angle: 0.0 }, None)
+        Self::checked(Motion::ConstantVelocity { origin, velocity, t0, angle: 0.0 })
     }
 
     /// Piecewise linear through ``positions`` ``(n, 2)`` at strictly increasing ``times``
@@ -88,7 +95,7 @@ impl PyMotion {
             )));
         }
         let times: Vec<f64> = t.to_owned_array().iter().copied().collect();
-        Self::checked(Motion::Waypoints { times, positions, looping, angle: 0.0 }, None)
+        Self::checked(Motion::Waypoints { times, positions, looping, angle: 0.0 })
     }
 
     /// Uniform circular motion
@@ -97,7 +104,7 @@ impl PyMotion {
     #[pyo3(signature = (center, radius, omega, phase = 0.0))]
     fn circular(center: &Bound<'_, PyAny>, radius: f64, omega: f64, phase: f64) -> PyResult<Self> {
         let center = pair(center, "center")?;
-        Self::checked(Motion::Circular { center, radius, omega, phase, angle: 0.0 }, None)
+        Self::checked(Motion::Circular { center, radius, omega, phase, angle: 0.0 })
     }
 
     /// Harmonic oscillation ``p(t) = center + amplitude sin(omega t + phase)`` (``amplitude``
@@ -112,7 +119,7 @@ impl PyMotion {
     ) -> PyResult<Self> {
         let center = pair(center, "center")?;
         let amplitude = pair(amplitude, "amplitude")?;
-        Self::checked(Motion::Sinusoid { center, amplitude, omega, phase, angle: 0.0 }, None)
+        Self::checked(Motion::Sinusoid { center, amplitude, omega, phase, angle: 0.0 })
     }
 
     /// Along a reference trajectory (``Circle``, ``Diamond``, ``Spiral``, ``Lemniscate`` or
@@ -127,14 +134,10 @@ impl PyMotion {
     ) -> PyResult<Self> {
         let r = extract_reference(reference, "reference")?;
         let offset = offset.map(|o| pair(o, "offset")).transpose()?.unwrap_or([0.0, 0.0]);
-        let repr = reference.repr()?.to_string();
-        Self::checked(
-            Motion::AlongReference { reference: Box::new(r), time_offset, time_scale, offset, angle: 0.0 },
-            Some(repr),
-        )
+        Self::checked(Motion::AlongReference { reference: Box::new(r), time_offset, time_scale, offset, angle: 0.0 })
     }
 
-    /// ``"constant_velocity"``, ``"waypoints"``, ``"circular"``, ``"sinusoid"`` or
+    /// ``"static"``, ``"constant_velocity"``, ``"waypoints"``, ``"circular"``, ``"sinusoid"`` or
     /// ``"along_reference"``.
     #[getter]
     fn kind(&self) -> &'static str {
@@ -148,8 +151,8 @@ impl PyMotion {
         }
     }
 
-    pub(crate) fn __repr__(&self) -> String {
-        match &self.inner {
+    pub(crate) fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        Ok(match &self.inner {
             Motion::Static { position, .. } => format!("Motion.static({})", pair_repr(*position)),
             Motion::ConstantVelocity { origin, velocity, t0, .. } => format!(
                 "Motion.constant_velocity(origin={}, velocity={}, t0={})",
@@ -180,14 +183,14 @@ impl PyMotion {
                 fr(*omega),
                 fr(*phase)
             ),
-            Motion::AlongReference { time_offset, time_scale, offset, .. } => format!(
+            Motion::AlongReference { reference, time_offset, time_scale, offset, .. } => format!(
                 "Motion.along_reference({}, time_offset={}, time_scale={}, offset={})",
-                self.reference_repr.as_deref().unwrap_or("?"),
+                crate::references::reference_object(py, reference)?.repr()?,
                 fr(*time_offset),
                 fr(*time_scale),
                 pair_repr(*offset)
             ),
-        }
+        })
     }
 }
 

@@ -83,7 +83,8 @@ impl PyObstacle {
     pub(crate) fn of(inner: Obstacle) -> PyResult<Self> {
         let shape = inner.shape.clone().validated().py()?;
         inner.motion.validate().py()?;
-        Ok(Self { inner: Obstacle { shape, motion: inner.motion }, motion: None })
+        let motion = PyMotion::of(&inner.motion);
+        Ok(Self { inner: Obstacle { shape, motion: inner.motion }, motion })
     }
 
     fn build(
@@ -137,12 +138,12 @@ impl PyObstacle {
     }
 
     /// `position=…` or `motion=…` for the `repr`.
-    fn placement_repr(&self) -> String {
-        match (&self.motion, &self.inner.motion) {
-            (Some(m), _) => format!("motion={}", m.__repr__()),
+    fn placement_repr(&self, py: Python<'_>) -> PyResult<String> {
+        Ok(match (&self.motion, &self.inner.motion) {
+            (Some(m), _) => format!("motion={}", m.__repr__(py)?),
             (None, Motion::Static { position, .. }) => format!("position={}", pair_repr(*position)),
             (None, other) => format!("motion={other:?}"),
-        }
+        })
     }
 }
 
@@ -269,10 +270,10 @@ impl PyObstacle {
         array(py, vec![v[0], v[1]], &[2])
     }
 
-    fn __repr__(&self) -> String {
-        let place = self.placement_repr();
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let place = self.placement_repr(py)?;
         let angle = fr(self.angle());
-        match &self.inner.shape {
+        Ok(match &self.inner.shape {
             Shape::Circle { radius } => format!("Obstacle.circle({}, {place})", fr(*radius)),
             Shape::Box { half_extents } => {
                 format!("Obstacle.box({}, {place}, angle={angle})", pair_repr(*half_extents))
@@ -283,7 +284,7 @@ impl PyObstacle {
             Shape::Capsule { half_length, radius } => {
                 format!("Obstacle.capsule({}, {}, {place}, angle={angle})", fr(*half_length), fr(*radius))
             }
-        }
+        })
     }
 }
 
@@ -550,11 +551,11 @@ impl PyObstacleField {
         ))
     }
 
-    fn __repr__(&self) -> String {
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
         const FULL: usize = 6;
         if self.items.len() <= FULL {
-            let items: Vec<String> = self.items.iter().map(|o| o.__repr__()).collect();
-            return format!("ObstacleField([{}])", items.join(", "));
+            let items: Vec<String> = self.items.iter().map(|o| o.__repr__(py)).collect::<PyResult<_>>()?;
+            return Ok(format!("ObstacleField([{}])", items.join(", ")));
         }
         let mut counts = [0usize; 4];
         for o in &self.items {
@@ -566,14 +567,14 @@ impl PyObstacleField {
             }] += 1;
         }
         let moving = self.items.iter().filter(|o| !o.inner.motion.is_static()).count();
-        format!(
+        Ok(format!(
             "<ObstacleField: {} obstacles ({} circle, {} box, {} polygon, {} capsule; {moving} moving)>",
             self.items.len(),
             counts[0],
             counts[1],
             counts[2],
             counts[3]
-        )
+        ))
     }
 }
 

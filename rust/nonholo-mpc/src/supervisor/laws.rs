@@ -56,18 +56,13 @@ fn solve_first(mpc: &mut LinearMpc, e: &Vector3<f64>) -> [f64; 2] {
 /// sample as its [`MpcSettings::linearization`] says, its first input `u*₀` (§9, §11.2).
 /// Source [`TrackSource::Online`].
 ///
-/// A clone is a fresh law with the same settings (the solver cannot be copied; a batch clones
-/// the prototype before its first step); two laws are equal when their settings are.
+/// Not `Clone` (a solver cannot be copied): every environment builds its own from the spec
+/// (`TrackPrototype::instance`); two laws are equal when their settings are.
 #[derive(Debug)]
 pub struct OnlineTrack {
     mpc: LinearMpc,
 }
 
-impl Clone for OnlineTrack {
-    fn clone(&self) -> Self {
-        Self { mpc: fresh(&self.mpc) }
-    }
-}
 
 impl PartialEq for OnlineTrack {
     fn eq(&self, other: &Self) -> bool {
@@ -75,11 +70,6 @@ impl PartialEq for OnlineTrack {
     }
 }
 
-/// A new [`LinearMpc`] with the settings of `mpc`. They validated and built a solver once, and
-/// construction is deterministic, so it cannot fail here.
-fn fresh(mpc: &LinearMpc) -> LinearMpc {
-    LinearMpc::new(mpc.settings().clone()).expect("settings that built a LinearMpc build it again")
-}
 
 impl OnlineTrack {
     /// The law of `settings`.
@@ -114,8 +104,8 @@ impl TrackLaw for OnlineTrack {
 /// linearised at the reference). The fallback is counted, never hidden: source
 /// [`TrackSource::FallbackQp`] (mode 1).
 ///
-/// A clone has the same law and a fresh fallback solver and counters; two laws are equal when
-/// their law bytes are.
+/// Not `Clone` (the fallback solver cannot be copied): every environment builds its own from
+/// the spec (`TrackPrototype::instance`); two laws are equal when their law bytes are.
 #[derive(Debug)]
 pub struct ExplicitTrack {
     law: ExplicitLawBuf,
@@ -126,18 +116,6 @@ pub struct ExplicitTrack {
     last_fallback: Option<Fallback>,
 }
 
-impl Clone for ExplicitTrack {
-    fn clone(&self) -> Self {
-        Self {
-            law: self.law.clone(),
-            fallback: fresh(&self.fallback),
-            last_region: None,
-            visited: vec![false; self.visited.len()],
-            fallbacks: 0,
-            last_fallback: None,
-        }
-    }
-}
 
 impl PartialEq for ExplicitTrack {
     fn eq(&self, other: &Self) -> bool {

@@ -207,7 +207,7 @@ impl TrackLaw for UnconstrainedMpc {
 ///
 /// The explicit MPC and the online clarabel QP join as new variants (and a `track_law` option
 /// in the scenario schema).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 #[non_exhaustive]
 pub enum AnyTrackLaw {
     /// [`UnconstrainedMpc`].
