@@ -176,7 +176,10 @@ def test_bad_controller_parameters_name_the_field() -> None:
             "robot_radius",
         ),
         (lambda: TaylorPredictive(r, tracking_point="nose"), "tracking_point"),
-        (lambda: TaylorPredictive(r, tracking_point={"lookahed": 0.1}), "tracking_point.kind"),
+        (
+            lambda: TaylorPredictive(r, tracking_point={"kind": "lean_aware", "lookahed": 0.1}),
+            "tracking_point.lookahed",
+        ),
         (lambda: SphericalFl(r, gains=(0.0, 1.0)), "gains"),
         (lambda: SphericalFl(r, obstacle_feedback="cubic"), "obstacle_feedback"),
         (lambda: TorqueCascade(SphericalFl(r), gains=(1.0, -1.0)), "gains"),

@@ -428,7 +428,11 @@ planar_law!(
                         crate::convert::fmt_shape(&xs.shape())
                     )));
                 }
-                if *r0 != r || *dt0 != dt || w0.obstacles != world.obstacles || w0.robot_radius != world.robot_radius {
+                if *r0 != r
+                    || *dt0 != dt
+                    || w0.obstacles != world.obstacles
+                    || w0.robot_radius != world.robot_radius
+                {
                     return Err(crate::errors::ParameterError::new_err(
                         "MpcApf.control: the supervisors were built for another reference, dt or obstacles; call reset() first",
                     ));

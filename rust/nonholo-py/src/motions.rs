@@ -134,7 +134,13 @@ impl PyMotion {
     ) -> PyResult<Self> {
         let r = extract_reference(reference, "reference")?;
         let offset = offset.map(|o| pair(o, "offset")).transpose()?.unwrap_or([0.0, 0.0]);
-        Self::checked(Motion::AlongReference { reference: Box::new(r), time_offset, time_scale, offset, angle: 0.0 })
+        Self::checked(Motion::AlongReference {
+            reference: Box::new(r),
+            time_offset,
+            time_scale,
+            offset,
+            angle: 0.0,
+        })
     }
 
     /// ``"static"``, ``"constant_velocity"``, ``"waypoints"``, ``"circular"``, ``"sinusoid"`` or

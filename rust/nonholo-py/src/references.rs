@@ -234,29 +234,36 @@ pub struct PyWaypoints {
     spec: AnyReference<f64>,
 }
 
-reference_class!(PyWaypoints, "Waypoints", "waypoints", &["points", "times", "smooth"], &[("points", &[Dim::Named("n"), Dim::Fixed(2)]), ("times", &[Dim::Named("n")])], {
-    fn __len__(&self) -> usize {
-        match &self.spec {
-            AnyReference::Waypoints(w) => w.len(),
-            _ => 0,
+reference_class!(
+    PyWaypoints,
+    "Waypoints",
+    "waypoints",
+    &["points", "times", "smooth"],
+    &[("points", &[Dim::Named("n"), Dim::Fixed(2)]), ("times", &[Dim::Named("n")])],
+    {
+        fn __len__(&self) -> usize {
+            match &self.spec {
+                AnyReference::Waypoints(w) => w.len(),
+                _ => 0,
+            }
+        }
+
+        /// Waypoints, ``(n, 2)`` (a copy).
+        #[getter]
+        fn points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+            let AnyReference::Waypoints(w) = &self.spec else { return array(py, Vec::new(), &[0, 2]) };
+            let flat: Vec<f64> = w.points().iter().flat_map(|p| [p[0], p[1]]).collect();
+            array(py, flat, &[w.len(), 2])
+        }
+
+        /// Waypoint times, ``(n,)`` (a copy).
+        #[getter]
+        fn times<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+            let AnyReference::Waypoints(w) = &self.spec else { return array(py, Vec::new(), &[0]) };
+            array(py, w.times().to_vec(), &[w.len()])
         }
     }
-
-    /// Waypoints, ``(n, 2)`` (a copy).
-    #[getter]
-    fn points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let AnyReference::Waypoints(w) = &self.spec else { return array(py, Vec::new(), &[0, 2]) };
-        let flat: Vec<f64> = w.points().iter().flat_map(|p| [p[0], p[1]]).collect();
-        array(py, flat, &[w.len(), 2])
-    }
-
-    /// Waypoint times, ``(n,)`` (a copy).
-    #[getter]
-    fn times<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let AnyReference::Waypoints(w) = &self.spec else { return array(py, Vec::new(), &[0]) };
-        array(py, w.times().to_vec(), &[w.len()])
-    }
-});
+);
 
 pub(crate) fn register_references(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyCircle>()?;

@@ -183,7 +183,9 @@ pub(crate) fn check_arrays(kwargs: &Bound<'_, PyDict>, fields: &[ArrayField]) ->
                 .iter()
                 .map(|d| match d {
                     Dim::Fixed(n) => n.to_string(),
-                    Dim::Named(k) => bound.iter().find(|(b, _)| b == k).map_or((*k).to_owned(), |(_, n)| n.to_string()),
+                    Dim::Named(k) => {
+                        bound.iter().find(|(b, _)| b == k).map_or((*k).to_owned(), |(_, n)| n.to_string())
+                    }
                 })
                 .collect();
             if parts.len() == 1 {

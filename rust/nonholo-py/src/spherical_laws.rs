@@ -54,7 +54,8 @@ fn law_robot(spec: &ControllerSpec) -> SphericalRobotSpec {
     .unwrap_or_default()
 }
 
-/// `tracking_point="lean_aware"` / `"centre"` as the tagged table the spec reads.
+/// `tracking_point="lean_aware"` / `"centre"` as the tagged table the spec reads; a dict of
+/// parameters without `kind` is the lean-aware point's (the only one with parameters).
 fn tracking_point_shorthand(settings: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
     if let Some(s) = settings {
         if let Some(tp) = s.get_item("tracking_point")? {
@@ -66,6 +67,12 @@ fn tracking_point_shorthand(settings: Option<&Bound<'_, PyDict>>) -> PyResult<()
                 let d = PyDict::new(s.py());
                 d.set_item("kind", kind)?;
                 s.set_item("tracking_point", d)?;
+            } else if let Ok(params) = tp.cast::<PyDict>() {
+                if !params.contains("kind")? {
+                    let d = params.copy()?;
+                    d.set_item("kind", "lean_aware")?;
+                    s.set_item("tracking_point", d)?;
+                }
             }
         }
     }

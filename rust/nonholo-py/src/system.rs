@@ -143,9 +143,11 @@ fn system_of(
             .map(|(i, c)| agent_of(&c?, &format!("controller[{i}]")))
             .collect::<PyResult<_>>()?,
         (Some(c), None) => vec![agent_of(c, "controller")?],
-        (None, Some(a)) => {
-            a.try_iter()?.enumerate().map(|(i, c)| agent_of(&c?, &format!("agents[{i}]"))).collect::<PyResult<_>>()?
-        }
+        (None, Some(a)) => a
+            .try_iter()?
+            .enumerate()
+            .map(|(i, c)| agent_of(&c?, &format!("agents[{i}]")))
+            .collect::<PyResult<_>>()?,
     };
     let shared = if let Ok(l) = reference.cast::<PyList>() {
         if l.len() != list.len() {

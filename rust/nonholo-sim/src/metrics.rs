@@ -167,7 +167,8 @@ impl MetricSettings {
     }
 }
 
-/// Every metric of environment `env` of `traj`, under stable keys:
+/// Every metric of robot `robot` of `traj` (robot `env · K + agent`, see
+/// [`Trajectory::robot`]; with one agent per environment, the environment), under stable keys:
 ///
 /// | key | meaning |
 /// | --- | --- |
@@ -180,7 +181,9 @@ impl MetricSettings {
 /// | `rms_<n>`, `mae_<n>`, `mse_<n>`, `max_<n>` | the same statistics of input component `n` for every name in [`Trajectory::input_names`] (`v`, `omega`, …; `T` samples) |
 /// | `control_effort` | [`control_effort`] of the inputs with the trajectory's sample period |
 /// | `delta_u_rms` | [`delta_u_rms`] of the inputs |
-/// | `halted` | `1` if the simulator halted this environment, else `0` |
+/// | `halted` | `1` if the simulator halted this robot, else `0` |
+/// | `min_clearance`, `collisions`, `time_in_collision` | the obstacle monitor's smallest clearance of the robot disc \[m\] (`inf` without obstacles), contact onsets and time in contact \[s\] |
+/// | `min_robot_clearance`, `robot_collisions`, `time_in_robot_collision` | the same between this robot and the other robots of its environment (only with several agents per environment) |
 ///
 /// The error is the one the simulator recorded ([`Trajectory::err`]), i.e. of the point each
 /// controller tracks (the look-ahead point for feedback linearisation). A thinned trajectory
@@ -190,16 +193,21 @@ impl MetricSettings {
 /// simply never settles).
 ///
 /// # Panics
-/// If `env >= traj.n_envs` or the trajectory's buffers are inconsistent with its shape.
-pub fn trajectory_metrics(traj: &Trajectory, env: usize, settings: &MetricSettings) -> BTreeMap<String, f64> {
-    assert!(env < traj.n_envs, "trajectory_metrics: env {env} out of range (n_envs = {})", traj.n_envs);
-    let ex = traj.error_series(env, 0);
-    let ey = traj.error_series(env, 1);
+/// If `robot >= traj.n_robots()` or the trajectory's buffers are inconsistent with its shape.
+pub fn trajectory_metrics(
+    traj: &Trajectory,
+    robot: usize,
+    settings: &MetricSettings,
+) -> BTreeMap<String, f64> {
+    let n = traj.n_robots();
+    assert!(robot < n, "trajectory_metrics: robot {robot} out of range (n_robots = {n})");
+    let ex = traj.error_series(robot, 0);
+    let ey = traj.error_series(robot, 1);
     let norm: Vec<f64> = ex.iter().zip(&ey).map(|(x, y)| x.hypot(*y)).collect();
-    let inputs: Vec<Vec<f64>> = (0..traj.nu).map(|i| traj.input_series(env, i)).collect();
+    let inputs: Vec<Vec<f64>> = (0..traj.nu).map(|i| traj.input_series(robot, i)).collect();
     // Inputs of this environment, row after row (T × nu).
     let u: Vec<f64> = (0..traj.steps()).flat_map(|k| inputs.iter().map(move |s| s[k])).collect();
-    let halted = traj.halts.iter().any(|h| h.env == env);
+    let halted = traj.halts.iter().any(|h| traj.robot(h.env, h.agent) == robot);
 
     let mut m = BTreeMap::new();
     // One line per metric; keys are part of the public interface (JSON reports, Python).
@@ -217,15 +225,20 @@ pub fn trajectory_metrics(traj: &Trajectory, env: usize, settings: &MetricSettin
     put(&mut m, "halted", if halted { 1.0 } else { 0.0 });
     // Collision monitoring (every step, not only recorded samples); no obstacles: ∞, 0, 0.
     let contacts = traj.contacts.as_ref();
-    put(&mut m, "min_clearance", contacts.map_or(f64::INFINITY, |c| c.min_clearance[env]));
-    put(&mut m, "collisions", contacts.map_or(0.0, |c| c.collisions[env] as f64));
-    put(&mut m, "time_in_collision", contacts.map_or(0.0, |c| c.time_in_collision[env]));
+    put(&mut m, "min_clearance", contacts.map_or(f64::INFINITY, |c| c.min_clearance[robot]));
+    put(&mut m, "collisions", contacts.map_or(0.0, |c| c.collisions[robot] as f64));
+    put(&mut m, "time_in_collision", contacts.map_or(0.0, |c| c.time_in_collision[robot]));
+    if let Some(c) = traj.robot_contacts.as_ref() {
+        put(&mut m, "min_robot_clearance", c.min_clearance[robot]);
+        put(&mut m, "robot_collisions", c.collisions[robot] as f64);
+        put(&mut m, "time_in_robot_collision", c.time_in_collision[robot]);
+    }
     m
 }
 
-/// [`trajectory_metrics`] of every environment of `traj`, in environment order.
+/// [`trajectory_metrics`] of every robot of `traj`, in robot order (environments, then agents).
 pub fn batch_metrics(traj: &Trajectory, settings: &MetricSettings) -> Vec<BTreeMap<String, f64>> {
-    (0..traj.n_envs).map(|env| trajectory_metrics(traj, env, settings)).collect()
+    (0..traj.n_robots()).map(|robot| trajectory_metrics(traj, robot, settings)).collect()
 }
 
 fn put(m: &mut BTreeMap<String, f64>, key: &str, value: f64) {

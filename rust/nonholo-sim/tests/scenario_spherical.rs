@@ -96,7 +96,10 @@ fn model_o_reproduces_the_reconstruction_reference_numbers() {
         to_digits("rms_tau_phi", got("rms_tau_phi"), tp);
         // The peak is the t = 0 torque (v(0) = 0 ≠ v_d(0)); the spec's 23.7 is our 23.64…
         let peak = got("max_tau_beta").max(got("max_tau_phi"));
-        assert!((peak - tmax.parse::<f64>().unwrap()).abs() <= 0.1, "{name}/{ctrl}/{robot} max |τ|: {peak} vs {tmax}");
+        assert!(
+            (peak - tmax.parse::<f64>().unwrap()).abs() <= 0.1,
+            "{name}/{ctrl}/{robot} max |τ|: {peak} vs {tmax}"
+        );
     }
 }
 
@@ -110,7 +113,9 @@ fn held_control_moves_the_torques_by_about_a_percent() {
     held_scenario.control = nonholo_sim::engine::ControlApplication::Held;
     let held = held_scenario.run().unwrap();
     for ctrl in ["FLC", "MPC"] {
-        for (key, rel) in [("rms_ex", 2e-3), ("rms_ey", 2e-3), ("min_clearance", 2e-3), ("rms_tau_beta", 2e-2)] {
+        for (key, rel) in
+            [("rms_ex", 2e-3), ("rms_ey", 2e-3), ("min_clearance", 2e-3), ("rms_tau_beta", 2e-2)]
+        {
             let (a, b) = (metric(&stage, ctrl, 0, key), metric(&held, ctrl, 0, key));
             assert!(a != b, "{ctrl} {key}: the control application must matter");
             assert!((a - b).abs() <= rel * a, "{ctrl} {key}: every-stage {a} vs held {b}");

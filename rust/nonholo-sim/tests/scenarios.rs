@@ -78,6 +78,7 @@ fn builtins_are_listed_parse_and_run() {
             "unicycle-diamond",
             "diffdrive-waypoints",
             "unicycle-obstacles",
+            "unicycle-fleet-circle",
             "mpc-apf-circle",
             "spherical-diamond-static",
             "spherical-spiral-static",
@@ -101,8 +102,10 @@ fn builtins_are_listed_parse_and_run() {
         assert_eq!(Scenario::from_toml_str(Scenario::builtin_source(name).unwrap()).unwrap(), sc);
         let robots = sc.initial.states.len();
         assert_eq!(robots, 3, "{name}: three start poses");
+        let k = sc.n_agents();
         let result = sc.run().unwrap();
-        assert_eq!(result.runs.len(), sc.controllers.len() * robots);
+        assert_eq!(result.runs.len(), sc.controllers.len() * robots * k);
+        assert_eq!(result.n_agents, k);
         assert_eq!(result.trajectories.len(), sc.controllers.len());
         let inputs = result.trajectories[0].1.input_names.clone();
         for (label, traj) in &result.trajectories {
@@ -111,7 +114,14 @@ fn builtins_are_listed_parse_and_run() {
             assert!(traj.halts.is_empty(), "{name}/{label}: {:?}", traj.halts);
         }
         for run in &result.runs {
-            assert_eq!(run.metrics.keys().cloned().collect::<BTreeSet<_>>(), metric_keys(&inputs));
+            let mut keys = metric_keys(&inputs);
+            if k > 1 {
+                keys.extend(
+                    ["min_robot_clearance", "robot_collisions", "time_in_robot_collision"].map(String::from),
+                );
+            }
+            assert_eq!(run.agent.is_some(), k > 1);
+            assert_eq!(run.metrics.keys().cloned().collect::<BTreeSet<_>>(), keys);
             assert_eq!(run.metrics["halted"], 0.0);
             assert!(run.metrics["rms_ex"].is_finite() && run.metrics["control_effort"].is_finite());
         }
@@ -366,4 +376,65 @@ fn diamond_timing_and_waypoints_map_to_the_core() {
         "kind = \"waypoints\"\npoints = [[0, 0], [1, 1]]\ntimes = [0, 1, 2]",
     );
     assert_names(&Scenario::from_toml_str(&waypoints).unwrap_err(), "reference.times", "");
+}
+
+/// The K-agent built-in: five unicycles a fifth of a lap apart on one circle with two obstacles
+/// on it. FL + APF passes both obstacles without contact; plain FL drives through them (the
+/// monitor counts it). Robot–robot clearance is reported per agent and equals the distance of
+/// the recorded positions recomputed here (minus both radii).
+#[test]
+fn the_fleet_scenario_reports_clearances_per_agent() {
+    let sc = Scenario::builtin("unicycle-fleet-circle").unwrap();
+    assert_eq!(sc.n_agents(), 5);
+    let res = sc.run().unwrap();
+    assert_eq!(res.runs.len(), 2 * 3 * 5);
+    let r = sc.robot_radius;
+    for (label, traj) in &res.trajectories {
+        assert_eq!((traj.n_envs, traj.n_agents), (3, 5));
+        let contacts = traj.robot_contacts.as_ref().expect("robot-robot monitor");
+        for env in 0..3 {
+            for a in 0..5 {
+                let me = traj.robot(env, a);
+                // Independent: min over samples and other agents of |p_a - p_b| - 2r.
+                let mut want = f64::INFINITY;
+                for k in 0..traj.t.len() {
+                    let p = |robot: usize| {
+                        let i = (k * traj.n_robots() + robot) * traj.nx;
+                        (traj.x[i], traj.x[i + 1])
+                    };
+                    let (xa, ya) = p(me);
+                    for b in (0..5).filter(|&b| b != a) {
+                        let (xb, yb) = p(traj.robot(env, b));
+                        want = want.min((xa - xb).hypot(ya - yb) - 2.0 * r);
+                    }
+                }
+                let got = contacts.min_clearance[me];
+                assert!((got - want).abs() < 1e-12, "{label} env {env} agent {a}: {got} vs {want}");
+                let run =
+                    res.runs.iter().find(|x| x.controller == *label && x.robot == env && x.agent == Some(a));
+                assert_eq!(run.unwrap().metrics["min_robot_clearance"], got);
+            }
+        }
+    }
+    for run in &res.runs {
+        let m = &run.metrics;
+        assert!(m["min_robot_clearance"] > 0.5 && m["robot_collisions"] == 0.0, "{run:?}");
+        if run.controller == "FL+APF" {
+            assert_eq!(m["collisions"], 0.0, "{run:?}");
+            assert!(m["min_clearance"] > 0.0, "{run:?}");
+        }
+    }
+    // Between obstacles FL + APF returns to its phase point: the median error is under 5 cm
+    // (the field pushes each robot up to ~1 m off around an obstacle; it catches up after).
+    let (_, apf) = &res.trajectories[0];
+    for robot in 0..apf.n_robots() {
+        let (ex, ey) = (apf.error_series(robot, 0), apf.error_series(robot, 1));
+        let mut norm: Vec<f64> = ex.iter().zip(&ey).map(|(x, y)| x.hypot(*y)).collect();
+        norm.sort_by(f64::total_cmp);
+        let median = norm[norm.len() / 2];
+        assert!(median < 0.05, "robot {robot}: median error {median} m");
+    }
+    let fl_contacts: f64 =
+        res.runs.iter().filter(|x| x.controller == "FL").map(|x| x.metrics["collisions"]).sum();
+    assert!(fl_contacts > 0.0, "plain FL drives through the obstacles on its circle");
 }

@@ -63,13 +63,11 @@ pub struct OnlineTrack {
     mpc: LinearMpc,
 }
 
-
 impl PartialEq for OnlineTrack {
     fn eq(&self, other: &Self) -> bool {
         self.mpc.settings() == other.mpc.settings()
     }
 }
-
 
 impl OnlineTrack {
     /// The law of `settings`.
@@ -115,7 +113,6 @@ pub struct ExplicitTrack {
     fallbacks: usize,
     last_fallback: Option<Fallback>,
 }
-
 
 impl PartialEq for ExplicitTrack {
     fn eq(&self, other: &Self) -> bool {

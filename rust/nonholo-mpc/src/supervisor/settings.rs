@@ -64,7 +64,8 @@ pub struct MpcApfSettings {
     /// Diagonal of the terminal weight `P` (≥ 0). Default `[20, 100, 15]`.
     pub p: [f64; 3],
     /// Lower bound `u̲` of the auxiliary input. Default: the plant's limits mapped at
-    /// `(v_r, ω_r)` (§9.1, [`aux_bounds`]; unbounded for a differential drive).
+    /// `(v_r, ω_r)` (§9.1, [`aux_bounds`]; for a differential drive the box inscribed in its
+    /// wheel-speed limit, `DiffDrive::inscribed_bounds`).
     pub u_min: Option<[f64; 2]>,
     /// Upper bound `ū`. Default: as `u_min`.
     pub u_max: Option<[f64; 2]>,

@@ -13,6 +13,7 @@ const SOURCES: &[(&str, &str)] = &[
     ("unicycle-diamond", include_str!("../../scenarios/unicycle-diamond.toml")),
     ("diffdrive-waypoints", include_str!("../../scenarios/diffdrive-waypoints.toml")),
     ("unicycle-obstacles", include_str!("../../scenarios/unicycle-obstacles.toml")),
+    ("unicycle-fleet-circle", include_str!("../../scenarios/unicycle-fleet-circle.toml")),
     ("mpc-apf-circle", include_str!("../../scenarios/mpc-apf-circle.toml")),
     ("spherical-diamond-static", include_str!("../../scenarios/spherical-diamond-static.toml")),
     ("spherical-spiral-static", include_str!("../../scenarios/spherical-spiral-static.toml")),

@@ -264,12 +264,12 @@ impl Linearize<f64, 3, 2> for PlanarPlant {
 }
 
 impl PlanarPlant {
-    /// The input limits as unicycle bounds (unbounded for a differential drive, whose limit is
-    /// per wheel): what the MPC box mappings use.
+    /// The input limits as unicycle bounds: what the MPC box mappings use. A differential
+    /// drive's limit is per wheel; its box is [`DiffDrive::inscribed_bounds`].
     pub fn limits(&self) -> UnicycleBounds<f64> {
         match self {
             Self::Unicycle(m) => m.bounds,
-            Self::DiffDrive(_) => UnicycleBounds::default(),
+            Self::DiffDrive(m) => m.inscribed_bounds(),
         }
     }
 }

@@ -85,6 +85,22 @@ impl<T: Real> DiffDrive<T> {
         Vector2::new(half * (w[0] + w[1]), half * (w[0] - w[1]) / self.half_width)
     }
 
+    /// The largest body-velocity box with equal share for both inputs inside the wheel-speed
+    /// limit: with `V = r_w ω_max` and `W = r_w ω_max / b` the reachable set is the diamond
+    /// `|v|/V + |ω|/W ≤ 1`, and `|v| ≤ V/2, |ω| ≤ W/2` lies in it. The box the MPC mappings
+    /// (spec `mpc-apf.md` §9.1) use for a differential drive; unbounded for an unbounded drive.
+    ///
+    /// ```
+    /// use nonholo::models::DiffDrive;
+    /// let b = DiffDrive::<f64>::default().inscribed_bounds(); // r_w = 0.025, b = 0.06, 27 rad/s
+    /// assert!((b.v_max - 0.3375).abs() < 1e-15 && (b.v_min + 0.3375).abs() < 1e-15);
+    /// assert!((b.omega_max - 5.625).abs() < 1e-12);
+    /// ```
+    pub fn inscribed_bounds(&self) -> UnicycleBounds<T> {
+        let half = T::c(0.5) * self.wheel_radius * self.wheel_speed_max;
+        UnicycleBounds { v_min: -half, v_max: half, omega_max: half / self.half_width }
+    }
+
     /// The equivalent unicycle (same kinematics; its own bounds are not used).
     #[inline]
     fn unicycle(&self) -> Unicycle<T> {
