@@ -8,27 +8,15 @@
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use nonholo::explicit::ExplicitLaw;
+use nonholo::math::SplitMix64;
 use nonholo_mpc::explicit::{build, BuildSettings, ExactBoxQp, ExplicitProblem};
-
-/// SplitMix64: a seeded, dependency-free stream of uniforms in [0, 1).
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
 
 fn bench_evaluate(c: &mut Criterion) {
     let problem = ExplicitProblem::default();
     let law = build(&problem, &BuildSettings::default(), |_| {}).expect("default law").law;
     let bytes = law.to_binary().expect("binary");
     let view = ExplicitLaw::<3, 2>::from_bytes(&bytes).expect("valid binary");
-    let mut rng = Rng(2024);
+    let mut rng = SplitMix64::new(2024);
     let (lo, hi) = (problem.box_lo, problem.box_hi);
     let points: Vec<[f64; 3]> =
         (0..4096).map(|_| core::array::from_fn(|i| lo[i] + (hi[i] - lo[i]) * rng.uniform())).collect();

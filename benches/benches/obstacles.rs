@@ -6,30 +6,14 @@
 //! Run with `cargo bench -p nonholo-benches --bench obstacles` (release; debug builds are slow).
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use nonholo::math::SplitMix64;
 use nonholo::math::Vector2;
 use nonholo::obstacles::{Obstacle, ObstacleField, Shape};
-
-/// SplitMix64: a seeded, dependency-free stream of uniforms in [0, 1).
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-}
 
 /// `n` seeded static obstacles in a square of half-width `half`: circles, boxes, convex
 /// polygons (points on an ellipse in angular order) and capsules, a quarter each.
 fn obstacles(n: usize, half: f64, seed: u64) -> Vec<Obstacle> {
-    let mut rng = Rng(seed);
+    let mut rng = SplitMix64::new(seed);
     (0..n)
         .map(|i| {
             let pos = [rng.range(-half, half), rng.range(-half, half)];
@@ -60,7 +44,7 @@ fn obstacles(n: usize, half: f64, seed: u64) -> Vec<Obstacle> {
 }
 
 fn robots(n: usize, half: f64, seed: u64) -> Vec<Vector2<f64>> {
-    let mut rng = Rng(seed);
+    let mut rng = SplitMix64::new(seed);
     (0..n).map(|_| Vector2::new(rng.range(-half, half), rng.range(-half, half))).collect()
 }
 

@@ -5,6 +5,7 @@
 use nonholo::explicit::{
     ExplicitLaw, Fallback, OperatingPoint, PiecewiseAffineLaw, ScheduledLaw, SchedulingGrid,
 };
+use nonholo::math::SplitMix64;
 use nonholo::models::UnicycleBounds;
 use nonholo_mpc::condensed::CondensedQp;
 use nonholo_mpc::error_model::Discretization;
@@ -16,16 +17,12 @@ use nonholo_mpc::linalg::DVector;
 use nonholo_mpc::online::MpcSettings;
 use std::sync::OnceLock;
 
-/// SplitMix64 uniforms (seeded).
-struct Rng(u64);
+/// Uniforms from the crate's one generator (`SplitMix64`), seeded.
+struct Rng(SplitMix64);
 
 impl Rng {
     fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        self.0.uniform()
     }
 
     fn in_box(&mut self, lo: &[f64; 3], hi: &[f64; 3]) -> [f64; 3] {
@@ -155,7 +152,7 @@ fn explicit_input_equals_the_exact_qp_everywhere_in_the_box() {
     let law = law();
     let ex = exact();
     let (lo, hi) = (law.meta.box_lo, law.meta.box_hi);
-    let mut rng = Rng(20_000);
+    let mut rng = Rng(SplitMix64::new(20_000));
     let random: Vec<[f64; 3]> = (0..20_000).map(|_| rng.in_box(&lo, &hi)).collect();
     let err = max_input_error(law, &ex, &random);
     assert!(err <= 1e-10, "random points: {err:e}");
@@ -200,7 +197,7 @@ fn regions_cover_the_box_without_overlap_and_match_the_oracle() {
     let law = law();
     let ex = exact();
     let (lo, hi) = (law.meta.box_lo, law.meta.box_hi);
-    let mut rng = Rng(4242);
+    let mut rng = Rng(SplitMix64::new(4242));
     for _ in 0..20_000 {
         let x = rng.in_box(&lo, &hi);
         let inside = law.regions.iter().filter(|r| r.violation(&x) <= 1e-9).count();
@@ -273,7 +270,7 @@ fn structure_matches_the_spec() {
     assert_eq!(law.regions.iter().filter(|r| !r.active.contains(&0) && !r.active.contains(&n)).count(), 46);
     // No u₂ bound is active anywhere in the box: the oracle agrees on random points.
     let ex = exact();
-    let mut rng = Rng(77);
+    let mut rng = Rng(SplitMix64::new(77));
     let mut distinct = std::collections::BTreeSet::new();
     for _ in 0..20_000 {
         let x = rng.in_box(&law.meta.box_lo, &law.meta.box_hi);
@@ -315,7 +312,7 @@ fn json_round_trip_is_bit_identical_and_checks_the_hash() {
     let json = law.to_json().unwrap();
     let back = ExplicitMpcLaw::from_json(&json).unwrap();
     assert_eq!(&back, law);
-    let mut rng = Rng(1000);
+    let mut rng = Rng(SplitMix64::new(1000));
     for _ in 0..1000 {
         let x = rng.in_box(&law.meta.box_lo, &law.meta.box_hi);
         let (a, b) = (law.evaluate(&x).unwrap(), back.evaluate(&x).unwrap());
@@ -375,7 +372,7 @@ fn core_evaluator_on_the_binary_equals_the_builder_law() {
     assert_eq!(view.problem_hash(), law.problem_hash().unwrap());
     assert_eq!(view.horizon(), 10);
     assert!(!view.is_zoh());
-    let mut rng = Rng(31337);
+    let mut rng = Rng(SplitMix64::new(31337));
     let mut last = None;
     for _ in 0..1000 {
         let x = rng.in_box(&law.meta.box_lo, &law.meta.box_hi);
@@ -431,7 +428,7 @@ fn a_scheduling_grid_of_laws_matches_each_nodes_exact_qp_and_falls_back_off_grid
     let views: Vec<ExplicitLaw<'_, 3, 2>> =
         bytes.iter().map(|b| ExplicitLaw::from_bytes(b).unwrap()).collect();
     let sched = ScheduledLaw::new(grid, &views).unwrap();
-    let mut rng = Rng(8);
+    let mut rng = Rng(SplitMix64::new(8));
     for (i, view) in views.iter().enumerate() {
         let (v, w) = grid.node(i).unwrap();
         let problem = template.at_operating_point(v, w, &limits);

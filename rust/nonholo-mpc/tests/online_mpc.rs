@@ -4,6 +4,7 @@
 //! (§10.3, §14, §15 item 12), and closed loops on the exact-arc unicycle plant.
 
 use nonholo::control::{Context, ControlStatus, Controller};
+use nonholo::math::SplitMix64;
 use nonholo::math::{Vector2, Vector3};
 use nonholo::models::Unicycle;
 use nonholo::reference::{Circle, Lemniscate, RefSample, Reference};
@@ -69,15 +70,11 @@ fn mpc(formulation: Formulation) -> LinearMpc {
     LinearMpc::new(MpcSettings { formulation, ..MpcSettings::default() }).unwrap()
 }
 
-/// splitmix64: a seeded, dependency-free stream of uniforms in [0, 1).
-struct Rng(u64);
+/// Uniforms from the crate's one generator (`SplitMix64`), seeded.
+struct Rng(SplitMix64);
 impl Rng {
     fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        self.0.uniform()
     }
     /// A point of the spec's parameter box 𝒳 = [±1.5, ±1.5, ±π/2] (§10.1).
     fn in_box(&mut self) -> Vector3<f64> {
@@ -203,7 +200,7 @@ fn exy(r: &dyn Reference<f64>, s: &Step) -> f64 {
 fn gauss_seidel_oracle_equals_active_set_enumeration_for_n2() {
     let qp = spec_condensed(2);
     let (lo, hi) = spec_box(2);
-    let mut rng = Rng(7);
+    let mut rng = Rng(SplitMix64::new(7));
     let mut constrained = 0;
     for _ in 0..200 {
         let x = rng.in_box() * 2.0;
@@ -264,7 +261,7 @@ fn unconstrained_solution_equals_the_condensed_closed_form_and_the_spec_gain() {
     }
     for formulation in [Formulation::Condensed, Formulation::Sparse] {
         let mut m = mpc(formulation);
-        let mut rng = Rng(11);
+        let mut rng = Rng(SplitMix64::new(11));
         for _ in 0..50 {
             // Small errors: every bound inactive (CR_∅ contains the origin).
             let x = rng.in_box() * 0.1;
@@ -322,7 +319,7 @@ fn polished_answers_equal_the_independent_box_qp_solution_over_the_parameter_box
     let mut cond = mpc(Formulation::Condensed);
     let mut sparse = mpc(Formulation::Sparse);
     let mut raw = LinearMpc::new(MpcSettings { polish: false, ..MpcSettings::default() }).unwrap();
-    let mut rng = Rng(2024);
+    let mut rng = Rng(SplitMix64::new(2024));
     let (mut worst, mut worst_cs, mut worst_raw, mut worst_cost) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let mut n_active = 0;
     for _ in 0..1000 {
@@ -358,7 +355,7 @@ fn horizon_30_polished_answers_are_exact_too() {
     for formulation in [Formulation::Condensed, Formulation::Sparse] {
         let mut m = LinearMpc::new(MpcSettings { weights: w.clone(), formulation, ..MpcSettings::default() })
             .unwrap();
-        let mut rng = Rng(5);
+        let mut rng = Rng(SplitMix64::new(5));
         for _ in 0..100 {
             let x = rng.in_box();
             let s = m.solve(&x);
@@ -515,7 +512,7 @@ fn ltv_models_follow_the_reference_along_the_horizon() {
     let models = m.models().to_vec();
     let w = m.settings().weights.clone();
     let pred = m.prediction().clone();
-    let mut rng = Rng(3);
+    let mut rng = Rng(SplitMix64::new(3));
     for _ in 0..5 {
         let x = rng.in_box();
         let u: Vec<f64> = (0..60).map(|_| rng.uniform() - 0.5).collect();

@@ -51,7 +51,7 @@ pub struct PyDiffDrive {
 
 /// Builds a planar plant from its spec.
 fn planar(spec: PlantSpec) -> PyResult<PlanarPlant> {
-    match spec.build().map_err(|e| crate::errors::core_err(e))? {
+    match spec.build().map_err(crate::errors::core_err)? {
         BuiltPlant::Planar(p) => Ok(p),
         BuiltPlant::Spherical(_) => Err(UnsupportedError::new_err("expected a planar plant")),
     }

@@ -418,11 +418,9 @@ pub(crate) fn class_from_dict<T: PySpec>(py: Python<'_>, d: &Bound<'_, PyAny>) -
 }
 
 /// `(Class.from_dict, (dict,))`: what `__reduce__` returns.
-pub(crate) fn reduce<'py, T: PySpec>(
-    slf: &Bound<'py, T>,
-) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyAny>,))>
+pub(crate) fn reduce<'py, T>(slf: &Bound<'py, T>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyAny>,))>
 where
-    T: pyo3::PyClass,
+    T: PySpec + pyo3::PyClass,
 {
     let py = slf.py();
     let ctor = slf.as_any().get_type().getattr("from_dict")?;

@@ -3,6 +3,7 @@
 //! along the closed loop, the explicit and online closed loops give the same states to 1e-9,
 //! zero fallbacks, the episode of §14, and a fallback outside the explored box.
 
+use nonholo::math::SplitMix64;
 use std::sync::Arc;
 
 use nonholo::control::{Context, Controller};
@@ -24,18 +25,6 @@ fn online_fixed() -> LinearMpc {
     LinearMpc::new(MpcSettings { linearization: Linearization::Fixed, ..MpcSettings::default() }).unwrap()
 }
 
-/// SplitMix64 uniforms in [0, 1).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// §15 item 9 against the *online* solver of this crate (clarabel + exact polish), not the
 /// builder's own oracle: 20,000 seeded points in the box, its corners and face centres.
 #[test]
@@ -46,9 +35,9 @@ fn explicit_law_equals_the_online_qp_in_the_box() {
     let mut mpc = online_fixed();
     let (lo, hi) = (law.meta.box_lo, law.meta.box_hi);
     let mut points: Vec<[f64; 3]> = Vec::new();
-    let mut rng = Rng(7);
+    let mut rng = SplitMix64::new(7);
     for _ in 0..20_000 {
-        points.push(std::array::from_fn(|c| lo[c] + (hi[c] - lo[c]) * rng.next()));
+        points.push(std::array::from_fn(|c| lo[c] + (hi[c] - lo[c]) * rng.uniform()));
     }
     for corner in 0..8 {
         points.push(std::array::from_fn(|c| if corner >> c & 1 == 1 { hi[c] } else { lo[c] }));

@@ -8,6 +8,7 @@ use nonholo::explicit::format::{encode, fnv1a64, EncodeHeader, EncodeRegion, Exp
 use nonholo::explicit::{
     DecodeError, ExplicitLaw, Fallback, OperatingPoint, PiecewiseAffineLaw, ScheduledLaw, SchedulingGrid,
 };
+use nonholo::math::SplitMix64;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -30,21 +31,6 @@ unsafe impl GlobalAlloc for Counting {
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
-
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-}
 
 /// The continuous PWA law `u₀ = sat(x₀) = clamp(x₀, −½, ½)`, `u₁ = 2x₁ + x₂ + c` on the box
 /// `[−1, 1]³`, as three slabs in x₀ (region order 0: x₀ ≤ −½, 1: middle, 2: x₀ ≥ ½);
@@ -119,7 +105,7 @@ fn point_location_reproduces_the_closed_form_law() {
     assert_eq!((law.n_regions(), law.n_rows(), law.horizon()), (3, 4, 10));
     assert_eq!(law.operating_point(), (0.45, -0.3));
     assert_eq!(law.problem_hash(), [7u8; 32]);
-    let mut rng = Rng(1);
+    let mut rng = SplitMix64::new(1);
     let mut last = None;
     for _ in 0..10_000 {
         let x = [rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)];
@@ -179,7 +165,7 @@ fn outside_the_box_or_in_a_hole_asks_for_the_fallback() {
 fn evaluation_does_not_allocate() {
     let bytes = slab_law(0.45, -0.3, 0.0, false);
     let law = ExplicitLaw::<3, 2>::from_bytes(&bytes).unwrap();
-    let mut rng = Rng(5);
+    let mut rng = SplitMix64::new(5);
     let xs: Vec<[f64; 3]> = (0..1000).map(|_| [rng.range(-1.2, 1.2), rng.range(-1.0, 1.0), 0.0]).collect();
     let before = ALLOCS.with(Cell::get);
     let mut acc = 0.0;
@@ -297,7 +283,7 @@ fn the_grid_picks_the_nearest_node_within_radius_one_or_reports_off_grid() {
     let node = grid.locate(0.45 - 0.049, -0.3).unwrap();
     assert!((node.v_r - 0.4).abs() < 1e-12 && (node.omega_r + 0.3).abs() < 1e-12);
     // Brute force over all nodes.
-    let mut rng = Rng(9);
+    let mut rng = SplitMix64::new(9);
     let (mut on, mut off) = (0, 0);
     for _ in 0..20_000 {
         let (v, w) = (rng.range(0.0, 0.7), rng.range(-1.1, 1.1));

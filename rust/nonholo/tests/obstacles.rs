@@ -1,18 +1,8 @@
 //! Obstacle geometry against independent computations (issue: obstacles, "Must show").
 
+use nonholo::math::SplitMix64;
 use nonholo::math::Vector2;
 use nonholo::obstacles::{Motion, Obstacle, ObstacleField, Shape};
-
-/// Deterministic xorshift uniform in [lo, hi).
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
-    }
-}
 
 fn rot(a: f64, v: Vector2<f64>) -> Vector2<f64> {
     let (s, c) = a.sin_cos();
@@ -100,12 +90,12 @@ fn cases() -> Vec<Case> {
 
 #[test]
 fn signed_distance_matches_independent_computation_on_10k_points_per_shape() {
-    let mut rng = Rng(0x1234_5678_9abc_def0);
+    let mut rng = SplitMix64::new(0x1234_5678_9abc_def0);
     for case in cases() {
         let mut inside = 0;
         for _ in 0..10_000 {
-            let p = Vector2::new(rng.uniform(-3.0, 4.0), rng.uniform(-4.0, 3.0));
-            let r = rng.uniform(0.0, 0.5);
+            let p = Vector2::new(rng.range(-3.0, 4.0), rng.range(-4.0, 3.0));
+            let r = rng.range(0.0, 0.5);
             let got = case.field.signed_distance(&p, r, 0.0);
             let want = (case.exact)(p) - r;
             assert!((got - want).abs() < 1e-9, "{}: p={p} r={r}: {got} vs {want}", case.name);
@@ -117,12 +107,12 @@ fn signed_distance_matches_independent_computation_on_10k_points_per_shape() {
 
 #[test]
 fn signed_distance_is_1_lipschitz_and_its_gradient_is_the_normal() {
-    let mut rng = Rng(42);
+    let mut rng = SplitMix64::new(42);
     for case in cases() {
         let mut checked = 0;
         for _ in 0..3000 {
-            let p = Vector2::new(rng.uniform(-3.0, 4.0), rng.uniform(-4.0, 3.0));
-            let q = p + Vector2::new(rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3));
+            let p = Vector2::new(rng.range(-3.0, 4.0), rng.range(-4.0, 3.0));
+            let q = p + Vector2::new(rng.range(-0.3, 0.3), rng.range(-0.3, 0.3));
             let (dp, dq) =
                 (case.field.signed_distance(&p, 0.1, 0.0), case.field.signed_distance(&q, 0.1, 0.0));
             assert!((dp - dq).abs() <= (p - q).norm() * (1.0 + 1e-12) + 1e-15, "{}: Lipschitz", case.name);
@@ -146,15 +136,15 @@ fn signed_distance_is_1_lipschitz_and_its_gradient_is_the_normal() {
 
 #[test]
 fn bvh_queries_equal_brute_force_on_a_large_mixed_field() {
-    let mut rng = Rng(7);
+    let mut rng = SplitMix64::new(7);
     let mut obstacles = Vec::new();
     for i in 0..400 {
-        let pos = [rng.uniform(-50.0, 50.0), rng.uniform(-50.0, 50.0)];
-        let angle = rng.uniform(-3.0, 3.0);
+        let pos = [rng.range(-50.0, 50.0), rng.range(-50.0, 50.0)];
+        let angle = rng.range(-3.0, 3.0);
         let shape = match i % 4 {
-            0 => Shape::Circle { radius: rng.uniform(0.2, 2.0) },
-            1 => Shape::Box { half_extents: [rng.uniform(0.2, 2.0), rng.uniform(0.2, 2.0)] },
-            2 => Shape::Capsule { half_length: rng.uniform(0.0, 2.0), radius: rng.uniform(0.1, 0.5) },
+            0 => Shape::Circle { radius: rng.range(0.2, 2.0) },
+            1 => Shape::Box { half_extents: [rng.range(0.2, 2.0), rng.range(0.2, 2.0)] },
+            2 => Shape::Capsule { half_length: rng.range(0.0, 2.0), radius: rng.range(0.1, 0.5) },
             _ => Shape::ConvexPolygon { vertices: vec![[1.0, 0.0], [0.0, 1.0], [-1.0, 0.2], [-0.3, -0.9]] },
         };
         obstacles.push(Obstacle { shape, motion: Motion::Static { position: pos, angle } });
@@ -165,7 +155,7 @@ fn bvh_queries_equal_brute_force_on_a_large_mixed_field() {
     });
     let field = ObstacleField::new(obstacles).unwrap();
     for k in 0..5000 {
-        let p = Vector2::new(rng.uniform(-55.0, 55.0), rng.uniform(-55.0, 55.0));
+        let p = Vector2::new(rng.range(-55.0, 55.0), rng.range(-55.0, 55.0));
         let t = (k % 10) as f64;
         let a = field.nearest(&p, 0.3, t).unwrap();
         let b = field.nearest_brute_force(&p, 0.3, t).unwrap();
@@ -179,12 +169,12 @@ fn bvh_queries_equal_brute_force_on_a_large_mixed_field() {
 
 #[test]
 fn time_to_contact_matches_the_analytic_circle_circle_solution() {
-    let mut rng = Rng(99);
+    let mut rng = SplitMix64::new(99);
     let mut hits = 0;
     for _ in 0..2000 {
-        let (ro, r) = (rng.uniform(0.2, 1.5), rng.uniform(0.1, 0.5));
-        let po = Vector2::new(rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0));
-        let vo = Vector2::new(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0));
+        let (ro, r) = (rng.range(0.2, 1.5), rng.range(0.1, 0.5));
+        let po = Vector2::new(rng.range(-3.0, 3.0), rng.range(-3.0, 3.0));
+        let vo = Vector2::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
         let field = ObstacleField::new(vec![Obstacle {
             shape: Shape::Circle { radius: ro },
             motion: Motion::ConstantVelocity {
@@ -195,8 +185,8 @@ fn time_to_contact_matches_the_analytic_circle_circle_solution() {
             },
         }])
         .unwrap();
-        let p = Vector2::new(rng.uniform(-6.0, 6.0), rng.uniform(-6.0, 6.0));
-        let v = Vector2::new(rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0));
+        let p = Vector2::new(rng.range(-6.0, 6.0), rng.range(-6.0, 6.0));
+        let v = Vector2::new(rng.range(-2.0, 2.0), rng.range(-2.0, 2.0));
         // |(p − po) + (v − vo) s| = ro + r: smallest s ≥ 0.
         let (d, w, rr) = (p - po, v - vo, ro + r);
         let (qa, qb, qc) = (w.norm_squared(), 2.0 * d.dot(&w), d.norm_squared() - rr * rr);
@@ -309,9 +299,9 @@ fn degenerate_points_get_finite_exact_answers() {
         );
     }
     // Boundary points returned by `nearest` are on the boundary (distance 0) when queried again.
-    let mut rng = Rng(5);
+    let mut rng = SplitMix64::new(5);
     for _ in 0..2000 {
-        let p = Vector2::new(rng.uniform(-5.0, 5.0), rng.uniform(-6.0, 6.0));
+        let p = Vector2::new(rng.range(-5.0, 5.0), rng.range(-6.0, 6.0));
         let n = field.nearest(&p, 0.0, 0.0).unwrap();
         let again = field.contact(n.obstacle, &n.contact.point, 0.0, 0.0).distance;
         assert!(again.abs() < 1e-12, "p={p}: boundary point at distance {again}");

@@ -2,6 +2,7 @@
 //! list (spherical.md §5 and §11 T16; mpc-apf.md §4–§5, §15 item 4).
 
 use nonholo::error::Error;
+use nonholo::math::SplitMix64;
 use nonholo::math::{Matrix2, Vector2};
 use nonholo::obstacles::{Motion, Obstacle, ObstacleField, Shape};
 use nonholo::potential::{
@@ -9,14 +10,11 @@ use nonholo::potential::{
     AttractiveWell, EllipseRepulsion, Firas, TanhRepulsion, TANH_CUTOFF_FRACTION,
 };
 
-/// Deterministic xorshift uniform in [lo, hi).
-struct Rng(u64);
+/// Uniforms from the crate's one generator (`SplitMix64`), seeded.
+struct Rng(SplitMix64);
 impl Rng {
     fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
+        self.0.range(lo, hi)
     }
     fn point(&mut self, lo: f64, hi: f64) -> Vector2<f64> {
         Vector2::new(self.uniform(lo, hi), self.uniform(lo, hi))
@@ -59,7 +57,7 @@ fn assert_minus_gradient(
 #[test]
 fn tanh_circle_force_is_minus_gradient_of_its_potential() {
     // F = η g n is the gradient field of Φ = η/(2σ) ln(1 + e^{−2σs}), s = d − D.
-    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let mut rng = Rng(SplitMix64::new(0x9e37_79b9_7f4a_7c15));
     for sigma in [2.0, 0.7, 5.0] {
         let rep = TanhRepulsion { eta: 4.0, sigma };
         for _ in 0..POINTS {
@@ -74,7 +72,7 @@ fn tanh_circle_force_is_minus_gradient_of_its_potential() {
 
 #[test]
 fn tanh_circle_jacobian_matches_finite_differences_and_is_symmetric() {
-    let mut rng = Rng(0x1234_5678_9abc_def1);
+    let mut rng = Rng(SplitMix64::new(0x1234_5678_9abc_def1));
     let rep = TanhRepulsion::<f64>::default();
     let h = 1e-6;
     for _ in 0..POINTS {
@@ -103,7 +101,7 @@ fn tanh_field_force_is_minus_gradient_of_the_field_potential_away_from_the_cutof
     let rep = TanhRepulsion::<f64>::default();
     let (r, t) = (0.2, 0.0);
     let cutoff = rep.cutoff();
-    let mut rng = Rng(0xdead_beef_cafe_f00d);
+    let mut rng = Rng(SplitMix64::new(0xdead_beef_cafe_f00d));
     let mut checked = 0;
     while checked < POINTS {
         let p = rng.point(-9.0, 9.0);
@@ -125,7 +123,7 @@ fn tanh_field_force_is_minus_gradient_of_the_field_potential_away_from_the_cutof
 
 #[test]
 fn firas_force_is_minus_gradient_of_its_potential() {
-    let mut rng = Rng(0x0bad_f00d_1234_5678);
+    let mut rng = Rng(SplitMix64::new(0x0bad_f00d_1234_5678));
     for (eta, rho0) in [(0.5, 1.0), (2.0, 0.4), (1.0, 3.0)] {
         let firas = Firas { eta, rho0, rho_min: 1e-3 };
         for _ in 0..POINTS {
@@ -145,7 +143,7 @@ fn firas_field_force_is_minus_gradient_of_the_field_potential() {
     let field = circle_field();
     let firas = Firas::<f64>::default();
     let (r, t) = (0.2, 0.0);
-    let mut rng = Rng(0x5555_aaaa_3333_cccc);
+    let mut rng = Rng(SplitMix64::new(0x5555_aaaa_3333_cccc));
     let mut checked = 0;
     while checked < POINTS {
         let p = rng.point(-6.0, 6.0);
@@ -162,7 +160,7 @@ fn firas_field_force_is_minus_gradient_of_the_field_potential() {
 
 #[test]
 fn ellipse_force_is_minus_gradient_of_its_potential() {
-    let mut rng = Rng(0x7777_1111_2222_9999);
+    let mut rng = Rng(SplitMix64::new(0x7777_1111_2222_9999));
     for rep in [
         EllipseRepulsion::<f64>::default(),
         EllipseRepulsion { a: 9.0, b: 0.5, eta: 2.0, rho0: 1.0, rho_min: 1e-3 },
@@ -185,7 +183,7 @@ fn ellipse_force_is_minus_gradient_of_its_potential() {
 
 #[test]
 fn attractive_and_total_forces_are_minus_gradients() {
-    let mut rng = Rng(0x4242_4242_4242_4242);
+    let mut rng = Rng(SplitMix64::new(0x4242_4242_4242_4242));
     let well = AttractiveWell { xi: 1.3 };
     let rep = EllipseRepulsion::<f64>::default();
     for _ in 0..POINTS {
@@ -209,7 +207,7 @@ fn firas_vanishes_beyond_rho0_and_is_continuous_there() {
     let firas = Firas::<f64>::default();
     let c = Vector2::new(0.5, -0.5);
     let size = 0.6;
-    let mut rng = Rng(0x1111_2222_3333_4444);
+    let mut rng = Rng(SplitMix64::new(0x1111_2222_3333_4444));
     for _ in 0..POINTS {
         let u = rng.unit();
         let beyond = c + u * (size + firas.rho0 * (1.0 + rng.uniform(1e-12, 3.0)));
@@ -235,7 +233,7 @@ fn firas_vanishes_beyond_rho0_and_is_continuous_there() {
 #[test]
 fn ellipse_repulsion_vanishes_beyond_rho_star_one_and_is_continuous_there() {
     let rep = EllipseRepulsion::<f64>::default();
-    let mut rng = Rng(0x2468_ace0_1357_9bdf);
+    let mut rng = Rng(SplitMix64::new(0x2468_ace0_1357_9bdf));
     for _ in 0..POINTS {
         let m = rep.matrix(rng.uniform(-4.0, 4.0));
         let p_o = rng.point(-2.0, 2.0);
@@ -267,7 +265,7 @@ fn tanh_field_falls_below_the_fraction_beyond_the_cutoff_and_is_continuous_acros
     assert!((sc - (1e12f64).ln() / 4.0).abs() < 1e-12); // 6.9 m at σ = 2
     let c = Vector2::new(1.0, 2.0);
     let size = 0.8;
-    let mut rng = Rng(0x0f0f_0f0f_f0f0_f0f0);
+    let mut rng = Rng(SplitMix64::new(0x0f0f_0f0f_f0f0_f0f0));
     for _ in 0..POINTS {
         let u = rng.unit();
         let p = c + u * (size + sc * (1.0 + rng.uniform(0.0, 2.0)));
@@ -293,7 +291,7 @@ fn tanh_field_falls_below_the_fraction_beyond_the_cutoff_and_is_continuous_acros
 
 #[test]
 fn tanh_repulsion_has_the_properties_of_t16() {
-    let mut rng = Rng(0xabcd_ef01_2345_6789);
+    let mut rng = Rng(SplitMix64::new(0xabcd_ef01_2345_6789));
     for (eta, sigma) in [(4.0, 2.0), (1.0, 0.5), (10.0, 8.0)] {
         let rep = TanhRepulsion { eta, sigma };
         for _ in 0..POINTS {
@@ -324,7 +322,7 @@ fn tanh_repulsion_has_the_properties_of_t16() {
 fn tanh_force_is_continuous_with_the_lipschitz_bound_of_its_jacobian() {
     // ‖∂F/∂p‖₂ = η max(|g'(s)|, g(s)/d) ≤ η max(σ/2, 1/d): steps of 10⁻³ change F by at most that.
     let rep = TanhRepulsion::<f64>::default();
-    let mut rng = Rng(0x1357_2468_9bdf_ace0);
+    let mut rng = Rng(SplitMix64::new(0x1357_2468_9bdf_ace0));
     for _ in 0..20 * POINTS {
         let c = rng.point(-2.0, 2.0);
         let size = rng.uniform(0.2, 1.5);
@@ -340,7 +338,7 @@ fn tanh_force_is_continuous_with_the_lipschitz_bound_of_its_jacobian() {
 
 #[test]
 fn ellipse_repulsion_points_away_in_the_m_metric() {
-    let mut rng = Rng(0xfeed_face_dead_beef);
+    let mut rng = Rng(SplitMix64::new(0xfeed_face_dead_beef));
     for rep in
         [EllipseRepulsion::<f64>::default(), EllipseRepulsion { a: 25.0, b: 0.3, ..Default::default() }]
     {
@@ -397,7 +395,7 @@ fn field_force_equals_the_brute_force_sum_over_circles() {
     let firas = Firas::<f64>::default();
     let r = 0.2;
     let cutoff = rep.cutoff();
-    let mut rng = Rng(0xc0ff_ee00_c0ff_ee00);
+    let mut rng = Rng(SplitMix64::new(0xc0ff_ee00_c0ff_ee00));
     for k in 0..POINTS {
         let t = 0.01 * k as f64;
         let p = rng.point(-9.0, 9.0);
@@ -505,7 +503,7 @@ fn bad_settings_are_typed_errors_naming_the_field() {
 
 #[test]
 fn ellipse_matrix_and_detection_follow_mpc_apf_section_4() {
-    let mut rng = Rng(0x2718_2818_2845_9045);
+    let mut rng = Rng(SplitMix64::new(0x2718_2818_2845_9045));
     for _ in 0..POINTS {
         let (a, b, phi) = (rng.uniform(0.1, 10.0), rng.uniform(0.1, 10.0), rng.uniform(-4.0, 4.0));
         let m = ellipse_matrix(a, b, phi);
@@ -537,7 +535,7 @@ fn ellipse_matrix_and_detection_follow_mpc_apf_section_4() {
 
 #[test]
 fn steering_direction_is_atan2_and_keeps_the_previous_heading_when_degenerate() {
-    let mut rng = Rng(0x3141_5926_5358_9793);
+    let mut rng = Rng(SplitMix64::new(0x3141_5926_5358_9793));
     for _ in 0..POINTS {
         let f = rng.point(-2.0, 2.0);
         assert_eq!(steering_direction(&f, 9.0), f[1].atan2(f[0]));

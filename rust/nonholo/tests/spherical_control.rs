@@ -1,5 +1,6 @@
 //! Spherical-robot control (spec `spherical.md` §3–§6, §10, §11 T6–T18).
 
+use nonholo::math::SplitMix64;
 use std::sync::Arc;
 
 use nonholo::control::{
@@ -352,16 +353,15 @@ fn pos(q: &Q) -> Vector2<f64> {
     Vector2::new(q[0], q[1])
 }
 
-/// Deterministic pseudo-random numbers in [−1, 1) (a 64-bit LCG).
-struct Lcg(u64);
-impl Lcg {
+/// Deterministic pseudo-random numbers in [−1, 1) (the crate's one generator).
+struct Uniforms(SplitMix64);
+impl Uniforms {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        self.0.range(-1.0, 1.0)
     }
 }
 
-fn random_q(rng: &mut Lcg, model: SphericalModel) -> Q {
+fn random_q(rng: &mut Uniforms, model: SphericalModel) -> Q {
     let phi = match model {
         SphericalModel::Lean => 1.3 * rng.next(),
         SphericalModel::Level => 3.0 * rng.next(),
@@ -418,7 +418,7 @@ fn t6_flc_exponential_decay_and_lyapunov() {
 
 #[test]
 fn t7_taylor_equals_fl_with_inverse_horizon() {
-    let mut rng = Lcg(7);
+    let mut rng = Uniforms(SplitMix64::new(7));
     let h = 0.3;
     let refs: [Box<dyn Reference<f64>>; 3] = [
         Box::new(diamond()),
@@ -537,7 +537,7 @@ fn numerical_minimiser(j: impl Fn(&Vector2<f64>) -> f64) -> Vector2<f64> {
 
 #[test]
 fn t9_closed_form_minimises_the_cost() {
-    let mut rng = Lcg(9);
+    let mut rng = Uniforms(SplitMix64::new(9));
     let field = spiral_obstacles();
     let mut worst: f64 = 0.0;
     let mut worst_grad: f64 = 0.0;
@@ -647,7 +647,7 @@ fn desired_acceleration_matches_the_analytic_form() {
     let robot = robot(SphericalModel::Level);
     let g = robot.position_map(&Q::zeros());
     let ginv = robot.position_map_inverse(&Q::zeros()).unwrap();
-    let mut rng = Lcg(11);
+    let mut rng = Uniforms(SplitMix64::new(11));
     let fl = TorqueCascade::new(
         SphericalFl::new(robot, SphericalFlSettings::default()).unwrap(),
         TorqueSettings::default(),
@@ -938,7 +938,7 @@ fn lean_aware_map_is_the_derivative_of_the_point() {
     let robot = robot(SphericalModel::Lean);
     let l = 0.15;
     let point = TrackingPoint::LeanAware { lookahead: l, window: 1.0, max_angle: 1.5, speed_floor: 0.01 };
-    let mut rng = Lcg(5);
+    let mut rng = Uniforms(SplitMix64::new(5));
     // A reference at rest at the origin: r_ℓ = r, ṙ_ℓ = 0, so the FL law is u = G_ℓ⁻¹ K (r − p_ℓ).
     let rest = Line { p0: Vector2::zeros(), v: Vector2::zeros() };
     let fl = SphericalFl::new(robot, SphericalFlSettings { gains: [1.0, 1.0], ..Default::default() })

@@ -207,20 +207,7 @@ fn pivot(t: &mut [f64], basis: &mut [usize], m: usize, width: usize, l: usize, e
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    struct Rng(u64);
-    impl Rng {
-        fn uniform(&mut self) -> f64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-        }
-        fn range(&mut self, lo: f64, hi: f64) -> f64 {
-            lo + (hi - lo) * self.uniform()
-        }
-    }
+    use nonholo::math::SplitMix64;
 
     /// Brute force: every vertex of {A z ≤ b, z ≥ l} is the solution of n tight constraints.
     fn brute_force(c: &[f64], rows: &[Vec<f64>], b: &[f64], lower: &[f64]) -> Option<f64> {
@@ -264,7 +251,7 @@ mod tests {
 
     #[test]
     fn matches_brute_force_vertex_enumeration_on_random_bounded_lps() {
-        let mut rng = Rng(7);
+        let mut rng = SplitMix64::new(7);
         let mut solved = 0;
         let mut infeasible = 0;
         for trial in 0..400 {

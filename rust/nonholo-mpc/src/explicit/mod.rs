@@ -35,6 +35,7 @@ pub use region::{HalfSpace, ParamBox, RowTag};
 use crate::condensed::{CondensedError, CondensedQp, MpcWeights, NU, NX};
 use crate::error_model::{aux_bounds, discretize, Discretization};
 use crate::linalg::SMatrix;
+use nonholo::math::SplitMix64;
 use nonholo::models::UnicycleBounds;
 use region::{affine_law, chebyshev_ball, facet_ball, region_rows, remove_redundant};
 use serde::{Deserialize, Serialize};
@@ -339,25 +340,6 @@ impl core::fmt::Display for BuildError {
 
 impl std::error::Error for BuildError {}
 
-/// SplitMix64 uniforms and Box–Muller normals (seeded; the build is deterministic).
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn normal(&mut self) -> f64 {
-        let u1 = self.uniform().max(1e-300);
-        let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (2.0 * core::f64::consts::PI * u2).cos()
-    }
-}
-
 /// A region during the build.
 pub(crate) struct Built {
     pub active: Vec<usize>,
@@ -382,7 +364,8 @@ struct Explorer<'s> {
     regions: Vec<Built>,
     seen: HashSet<Vec<usize>>,
     queue: VecDeque<[f64; NX]>,
-    rng: Rng,
+    /// The probes' uniforms and normals (seeded: the build is deterministic).
+    rng: SplitMix64,
     stats: BuildStats,
 }
 
@@ -505,7 +488,7 @@ pub fn build(
         regions: Vec::new(),
         seen: HashSet::new(),
         queue: VecDeque::new(),
-        rng: Rng(settings.seed),
+        rng: SplitMix64::new(settings.seed),
         stats: BuildStats::default(),
     };
     ex.queue.push_back(core::array::from_fn(|i| 0.5 * (x_box.lo[i] + x_box.hi[i])));

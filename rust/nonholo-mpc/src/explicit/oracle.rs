@@ -274,11 +274,8 @@ mod tests {
     fn satisfies_kkt_and_beats_every_feasible_perturbation() {
         let cq = qp();
         let o = ExactBoxQp::new(&cq).unwrap();
-        let mut seed = 1u64;
-        let mut uniform = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = nonholo::math::SplitMix64::new(1);
+        let mut uniform = || rng.uniform();
         let mut constrained = 0;
         for _ in 0..300 {
             // Beyond the explored box as well, so that many bounds bind.

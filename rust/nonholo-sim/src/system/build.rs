@@ -106,6 +106,10 @@ impl BuiltSystem {
 
 /// A controller built from a system, by plant family ([`SystemSpec::build_controller`]).
 #[derive(Debug)]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "built once per run and moved into the engine; boxing the cascade buys nothing"
+)]
 pub enum BuiltController {
     /// A planar controller.
     Planar(PlanarController),

@@ -20,6 +20,10 @@ use super::plant::{PlanarPlant, PlantSpec, SphericalRobotSpec};
 /// is closed; [`super::registry::CONTROLLERS`] describes each one.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "plain data, a few per scenario; boxing would only complicate the serde form"
+)]
 pub enum ControllerSpec {
     /// `kind = "feedback_linearization"`: [`FeedbackLinearization`] of the look-ahead point
     /// (spec `spherical.md` §3.2 on the unicycle).

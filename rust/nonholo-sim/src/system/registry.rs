@@ -183,6 +183,10 @@ pub(crate) struct BuildCx<'a> {
 
 /// What builds one controller per robot from one spec, by plant family.
 #[derive(Debug)]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "one factory per controller of a run, copied from per robot; no box on that path"
+)]
 pub(crate) enum Factory {
     /// Planar controllers.
     Planar(PlanarFactory),

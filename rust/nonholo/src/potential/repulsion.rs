@@ -96,8 +96,8 @@ impl Potential<f64> {
                     (c.normal[0] * m, c.normal[1] * m)
                 }
             };
-            fx = fx + ix;
-            fy = fy + iy;
+            fx += ix;
+            fy += iy;
         }
         Vector2::new(fx, fy)
     }

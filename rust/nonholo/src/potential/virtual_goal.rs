@@ -132,19 +132,8 @@ pub fn virtual_goal<T: Real>(
 mod tests {
     use super::*;
     use crate::error::Error;
+    use crate::math::SplitMix64;
     use crate::potential::ellipse_matrix;
-
-    /// xorshift64*, uniform in `[lo, hi)`.
-    struct Rng(u64);
-    impl Rng {
-        fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-            self.0 ^= self.0 >> 12;
-            self.0 ^= self.0 << 25;
-            self.0 ^= self.0 >> 27;
-            let u = (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64;
-            lo + (hi - lo) * u
-        }
-    }
 
     /// The §6 rule written out independently: angles instead of vectors, and `ρ*` from the
     /// semi-axis projections `ρ² = a·along² + b·across²` instead of the matrix.
@@ -173,13 +162,13 @@ mod tests {
     fn goal_follows_the_rule_written_by_hand_and_stays_outside_rho_g() {
         let s = VirtualGoalSettings::<f64>::default();
         let (a, b) = (1.5625, 4.0);
-        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let mut rng = SplitMix64::new(0x9e37_79b9_7f4a_7c15);
         let mut scaled = 0;
         for _ in 0..2000 {
-            let p = [rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0)];
-            let theta = rng.uniform(-3.1, 3.1);
+            let p = [rng.range(-2.0, 2.0), rng.range(-2.0, 2.0)];
+            let theta = rng.range(-3.1, 3.1);
             // An obstacle in the forward detection ellipse (the case the supervisor sees).
-            let (along, across) = (rng.uniform(0.05, 0.8), rng.uniform(-0.5, 0.5));
+            let (along, across) = (rng.range(0.05, 0.8), rng.range(-0.5, 0.5));
             let p_o = [
                 p[0] + along * theta.cos() - across * theta.sin(),
                 p[1] + along * theta.sin() + across * theta.cos(),

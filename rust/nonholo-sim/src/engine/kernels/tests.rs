@@ -173,7 +173,9 @@ fn planar_kernels_equal_the_scalar_step() {
         for integrator in [Integrator::Rk4, Integrator::Euler] {
             let settings = SimSettings { integrator, t0: 0.1, ..SimSettings::default() };
             let fl = FeedbackLinearization::new(*plant, FlSettings::default()).unwrap();
-            let mut cases: Vec<(PlanarController, Option<(Potential<f64>, f64)>, bool)> =
+            // (controller, the potential its lanes sense with the robot radius, with obstacles)
+            type Case = (PlanarController, Option<(Potential<f64>, f64)>, bool);
+            let mut cases: Vec<Case> =
                 vec![(PlanarController::FeedbackLinearization(fl.clone()), None, false)];
             // Plain FL monitored among the circles, and FL + APF sensing them.
             cases.push((PlanarController::FeedbackLinearization(fl.clone()), None, true));
@@ -188,7 +190,7 @@ fn planar_kernels_equal_the_scalar_step() {
                 let kernel = LaneKernel::Planar(Box::new(
                     PlanarLanes::new(*plant, fl.clone(), potential, obstacles, integrator).unwrap(),
                 ));
-                assert!(kernel.handles(obstacles) && !kernel.handles(None) == with_obstacles);
+                assert!(kernel.handles(obstacles) && kernel.handles(None) != with_obstacles);
                 let envs = planar_envs(&ctrl);
                 let expected = run_scalar::<_, _, _, 3, 2>(plant, &reference, envs, &settings, world, 40);
                 assert!(expected.4.contains(&ControlStatus::Saturated.code()));
