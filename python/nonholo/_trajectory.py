@@ -8,15 +8,17 @@ the Rust metrics function either way.
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass, field, replace
+from typing import Any, TypeVar, cast
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .errors import ShapeError
 
-__all__ = ["RunResult", "ScenarioResult", "Trajectory"]
+__all__ = ["RunResult", "ScenarioResult", "Trajectory", "folded"]
+
+_T = TypeVar("_T")
 
 
 def _array(name: str, value: Any, dtype: type[np.generic], ndim: int) -> NDArray[Any]:
@@ -47,7 +49,8 @@ class Trajectory:
     - ``dt`` float: period between recorded samples (``dt * stride``);
     - ``state_names``, ``input_names``: component names (``["x", "y", "theta"]``, ``["v", "omega"]``);
       ``state_units``, ``input_units``: their units (``"m"``, ``"rad"``, ``"m/s"``, ...);
-    - ``n_agents``: agents per environment ``K``;
+    - ``n_agents``: agents per environment ``K`` (:meth:`fold_agents` folds them into the robot
+      axis: robot ``env·K + agent``);
     - ``halts``: robots the simulator halted, as ``(env, step, reason, agent)``;
     - ``contacts``: ``None`` without obstacles, else the collision monitor's record (every
       simulated step is checked): ``{"robot_radius": float, "clearance": (T+1, N) float64 (signed
@@ -187,6 +190,50 @@ class Trajectory:
 
         return trajectory_metrics(self, settle_threshold)
 
+    def fold_agents(self) -> Trajectory:
+        """The same rollout with the agent axis folded into the robot axis.
+
+        With ``K = n_agents > 1``, the ``N`` environments of ``K`` agents become ``N·K`` robots
+        of one agent each: robot ``env·K + agent`` is agent ``agent`` of environment ``env``, so
+        ``folded.x[:, env * K + agent] == x[:, env, agent]`` (likewise ``u``, ``status``,
+        ``mode``, ``err``). A per-robot reference ``(T+1, N, K, 2)`` becomes ``(T+1, N·K, 2)``
+        (a shared ``(T+1, 2)`` one stays shared); ``halts`` become ``(env·K + agent, step,
+        reason, 0)``; the ``contacts`` and ``robot_contacts`` arrays ``(T+1, N, K)`` / ``(N, K)``
+        become ``(T+1, N·K)`` / ``(N·K,)``, their events ``(env·K + agent, 0, step, time,
+        other)``, where the other robot of a ``robot_contacts`` event is folded the same way
+        (``env·K + other``). The folded trajectory has ``n_agents == 1`` and keeps its
+        ``robot_contacts``. The arrays are reshaped views where NumPy allows it (no copy).
+
+        Returns ``self`` when there is one agent per environment: nothing to fold (a per-robot
+        reference ``(T+1, N, 2)`` stays as it is).
+        """
+        k = self.n_agents
+        if k == 1:
+            return self
+        n = self.n_envs
+
+        def fold(a: NDArray[Any]) -> NDArray[Any]:
+            return a.reshape(a.shape[0], n * k, *a.shape[3:])
+
+        return Trajectory(
+            self.t,
+            fold(self.x),
+            fold(self.u),
+            fold(self.status),
+            fold(self.err),
+            self.reference if self.reference.ndim == 2 else fold(self.reference),
+            self.dt,
+            self.state_names,
+            self.input_names,
+            [(env * k + agent, step, reason, 0) for env, step, reason, agent in self.halts],
+            _fold_contacts(self.contacts, n, k, robots=False),
+            fold(self.mode),
+            n_agents=1,
+            state_units=self.state_units,
+            input_units=self.input_units,
+            robot_contacts=_fold_contacts(self.robot_contacts, n, k, robots=True),
+        )
+
     def __len__(self) -> int:
         return int(self.t.shape[0])
 
@@ -204,6 +251,34 @@ def _halt(h: Sequence[Any]) -> tuple[int, int, str, int]:
         raise ShapeError(f"`halts`: expected (env, step, reason[, agent]) tuples, got {tuple(h)!r}")
     agent = int(h[3]) if len(h) == 4 else 0
     return (int(h[0]), int(h[1]), str(h[2]), agent)
+
+
+def _fold_contacts(contacts: dict[str, Any] | None, n: int, k: int, *, robots: bool) -> dict[str, Any] | None:
+    """A collision monitor's record with the agent axis folded (see :meth:`Trajectory.fold_agents`):
+    arrays ending in ``(N, K)`` end in ``(N·K,)``; events ``(env, agent, step, time, other)``
+    become ``(env·K + agent, 0, step, time, other)``, ``other`` folded too when it is a robot."""
+    if contacts is None:
+        return None
+    out: dict[str, Any] = {}
+    for key, value in contacts.items():
+        if isinstance(value, np.ndarray) and value.ndim >= 2 and value.shape[-2:] == (n, k):
+            value = value.reshape(*value.shape[:-2], n * k)
+        elif key == "events":
+            value = [
+                (env * k + agent, 0, step, time, env * k + other if robots else other)
+                for env, agent, step, time, other in value
+            ]
+        out[key] = value
+    return out
+
+
+def folded(result: _T) -> _T:
+    """``result.fold_agents()`` (a :class:`ScenarioResult` or :class:`Trajectory` with the agent
+    axis folded into the robot axis), or ``result`` itself when it has no such method (e.g. a
+    hand-made result with one agent per environment). The entry points of the plots and the
+    report call it, so the rest of their code sees one robot axis."""
+    fold = getattr(result, "fold_agents", None)
+    return cast(_T, fold()) if callable(fold) else result
 
 
 @dataclass(frozen=True)
@@ -228,7 +303,8 @@ class ScenarioResult:
     row order; ``trajectories`` maps each controller label to its batch trajectory (robots along
     the batch axis). ``control`` is how the control was applied (``"held"`` or
     ``"every_stage"``), ``n_agents`` the agents per environment and ``mode_names`` the names of
-    each controller label's mode codes (from the registry).
+    each controller label's mode codes (from the registry). :meth:`fold_agents` gives the same
+    result with one robot per (environment, agent), as the plots and the report show it.
     """
 
     name: str
@@ -242,6 +318,28 @@ class ScenarioResult:
     control: str = "held"
     n_agents: int = 1
     mode_names: dict[str, list[str]] = field(default_factory=dict, repr=False)
+
+    def fold_agents(self) -> ScenarioResult:
+        """The same result with the agent axis folded into the robot axis.
+
+        Every trajectory is :meth:`Trajectory.fold_agents`-ed, and every run of agent ``a`` of
+        environment ``e`` becomes the run of robot ``e·K + a`` (``K = n_agents``) with ``agent =
+        None``, so ``run.robot`` indexes the folded trajectories' robot axis. ``n_agents`` stays
+        ``K`` (the scenario's agents per environment): robot ``r`` of the folded result is agent
+        ``r % K`` of environment ``r // K``. ``to_json`` is unchanged (the scenario layer's record,
+        ``robot`` = environment and ``agent``). Folding a folded result (or one with one agent
+        per environment) returns it unchanged.
+        """
+        k = self.n_agents
+        trajectories = {label: traj.fold_agents() for label, traj in self.trajectories.items()}
+        runs = [
+            run if run.agent is None else replace(run, robot=run.robot * k + run.agent, agent=None)
+            for run in self.runs
+        ]
+        same_trajectories = all(a is b for a, b in zip(trajectories.values(), self.trajectories.values()))
+        if same_trajectories and all(a is b for a, b in zip(runs, self.runs)):
+            return self
+        return replace(self, runs=runs, trajectories=trajectories)
 
     def to_json(self) -> str:
         """The result as JSON, as written by the Rust scenario layer: ``{"scenario", "description",

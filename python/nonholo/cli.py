@@ -2,7 +2,9 @@
 
 ``nonholo list`` · ``nonholo run FILE.toml|NAME [--json OUT] [--plot DIR]`` ·
 ``nonholo demo [--out DIR] [--only NAME ...] [--no-plots]``. Also ``python -m nonholo``.
-A library error is one line on stderr and exit code 2; see ``docs/cli.md``.
+A library error is one line on stderr and exit code 2; see ``docs/cli.md``. Results with several
+agents per environment are shown folded (:meth:`nonholo.ScenarioResult.fold_agents`): the table
+of ``run`` has one row per robot ``env·K + agent``, with its ``env`` and ``agent`` columns.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
+from ._trajectory import folded
 from .errors import NonholoError
 
 __all__ = ["build_parser", "main"]
@@ -85,7 +88,9 @@ def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
     from . import report
 
     api = _api()
-    result = _run_one(api, args.scenario)
+    # several agents per environment: one row and one line per robot env·K + agent (the JSON
+    # keeps the scenario layer's record)
+    result = folded(_run_one(api, args.scenario))
     header = f"{result.name}: {result.description}" if result.description else str(result.name)
     out.write(header + "\n\n" + report.render_text(report.run_table(result)))
     if args.json is not None:
@@ -116,7 +121,7 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
         names = [n for n in known if n in args.only]
     results = []
     for name in names:
-        results.append(api.run_scenario(name))
+        results.append(folded(api.run_scenario(name)))
         if not args.quiet:
             print(f"ran {name}", file=sys.stderr)
     from . import studies

@@ -9,6 +9,10 @@ A figure is built from *layers*, plain functions ``draw_*(ax, ...)`` that add on
 to an axes (reference, robot paths, start markers, obstacles). A new overlay is one more
 ``draw_*`` function and one call in the ``plot_*`` function that composes the figure.
 
+Results with several agents per environment (``n_agents = K > 1``) are drawn folded
+(:meth:`nonholo.ScenarioResult.fold_agents`): robot ``env·K + agent`` is one more robot, with its
+own reference when the robots track different ones (:func:`draw_reference`).
+
 Trajectories whose controller switches modes (``Trajectory.mode``, e.g. the MPC + APF supervisor
 of spec mpc-apf.md §12: 0 = TRACK with the explicit law, 1 = TRACK with the online-QP fallback,
 2 = AVOID) get the mode intervals shaded on the error and input plots and a mode timeline
@@ -25,11 +29,13 @@ from typing import Any
 
 import numpy as np
 
+from ._trajectory import folded
 from .errors import NonholoError, ParameterError, ShapeError
 
 __all__ = [
     "ERROR_AXES",
     "INPUT_UNITS",
+    "LEGEND_MAX_SERIES",
     "MODE_COLORS",
     "STATE_UNITS",
     "MissingPlotDependency",
@@ -131,6 +137,11 @@ _MODE_ALPHA = {0: 0.08}  # TRACK explicit is the normal case: barely tinted
 
 _LINESTYLES = ("-", "--", "-.", ":")
 
+#: Up to this many (controller, robot) series a figure's legend names every robot; above it (a
+#: fleet of several agents per environment, say) one entry per controller, ``"<label> · robots
+#: 0–<R-1>"``, on its first robot's line.
+LEGEND_MAX_SERIES = 12
+
 
 def _matplotlib() -> tuple[Any, Any]:
     """Imports matplotlib on first use; returns ``(Figure, FigureCanvasAgg)``."""
@@ -213,12 +224,16 @@ def series(result: Any) -> list[Series]:
     """Every (controller, robot) pair of a result, in trajectory order, with colours and styles.
 
     One colour per controller and one line style per robot when several controllers are compared;
-    one colour per robot when there is a single controller (formations).
+    one colour per robot when there is a single controller (formations). A result with several
+    agents per environment is folded first: robot ``env·K + agent``. With more than
+    :data:`LEGEND_MAX_SERIES` series only each controller's first robot is labelled (for every
+    robot of that controller); the other labels start with ``_`` (no legend entry).
     """
-    trajs: Mapping[str, Any] = result.trajectories
+    trajs: Mapping[str, Any] = folded(result).trajectories
     colors = [f"C{i}" for i in range(10)]
     out: list[Series] = []
     single = len(trajs) == 1
+    every_robot = sum(int(np.asarray(t.x).shape[1]) for t in trajs.values()) <= LEGEND_MAX_SERIES
     for ci, (label, traj) in enumerate(trajs.items()):
         n = int(np.asarray(traj.x).shape[1])
         for r in range(n):
@@ -226,13 +241,20 @@ def series(result: Any) -> list[Series]:
                 color, ls = colors[r % 10], _LINESTYLES[(r // 10) % len(_LINESTYLES)]
             else:
                 color, ls = colors[ci % 10], _LINESTYLES[r % len(_LINESTYLES)]
-            name = label if n == 1 else f"{label} · robot {r}"
+            if n == 1:
+                name = label
+            elif every_robot:
+                name = f"{label} · robot {r}"
+            else:
+                name = f"{label} · robots 0–{n - 1}" if r == 0 else f"_{label} · robot {r}"
             out.append(Series(label, r, traj, color, ls, name))
     return out
 
 
 def _reference(result: Any) -> np.ndarray | None:
-    for traj in result.trajectories.values():
+    """The reference of the first trajectory that has one: ``(T+1, 2)``, or ``(T+1, R, 2)`` per
+    robot of the folded result (robot ``env·K + agent``)."""
+    for traj in folded(result).trajectories.values():
         ref = getattr(traj, "reference", None)
         if ref is not None:
             return np.asarray(ref)
@@ -243,15 +265,19 @@ def _reference(result: Any) -> np.ndarray | None:
 
 
 def draw_reference(ax: Any, reference: np.ndarray | None) -> None:
-    """The reference path ``(T+1, 2)`` as a thin dashed black line with a star at its start.
+    """The reference path ``(T+1, 2)`` as a thin dashed black line with a star at its start; a
+    per-robot reference ``(T+1, R, 2)`` as one such line per robot, only the first labelled.
 
     Drawn above the robot paths, so it stays visible where the tracking is exact.
     """
     if reference is None or len(reference) == 0:
         return
     ref = np.asarray(reference)
-    ax.plot(ref[:, 0], ref[:, 1], color="k", linestyle="--", linewidth=0.9, label="reference", zorder=4)
-    ax.plot(ref[0, 0], ref[0, 1], marker="*", color="k", markersize=10, linestyle="none", zorder=6)
+    paths = [ref[:, r] for r in range(ref.shape[1])] if ref.ndim == 3 else [ref]
+    for i, path in enumerate(paths):
+        label = "reference" if i == 0 else "_nolegend_"
+        ax.plot(path[:, 0], path[:, 1], color="k", linestyle="--", linewidth=0.9, label=label, zorder=4)
+        ax.plot(path[0, 0], path[0, 1], marker="*", color="k", markersize=10, linestyle="none", zorder=6)
 
 
 def draw_robot_paths(ax: Any, items: Iterable[Series]) -> None:
@@ -526,11 +552,13 @@ def plot_modes(
     items = [s for s in series(result) if getattr(s.traj, "mode", None) is not None]
     fig, (ax,) = _new_figure(figsize=(7.0, 1.6 + 0.25 * max(len(items), 1)))
     codes: set[int] = set()
+    spread = min(0.08, 0.7 / max(len(items) - 1, 1))
     for j, s in enumerate(items):
         mode = np.asarray(s.traj.mode)[:, s.robot].astype(float)
         t = np.asarray(s.traj.t)
         codes.update(int(c) for c in np.unique(mode))
-        offset = 0.08 * (j - (len(items) - 1) / 2)  # overlapping staircases stay distinguishable
+        # overlapping staircases stay distinguishable, and inside their mode's band (±0.35)
+        offset = spread * (j - (len(items) - 1) / 2)
         ax.stairs(
             mode + offset,
             t[: len(mode) + 1],

@@ -5,15 +5,23 @@ physically faithful Model L, the paper's position-only laws (the shell's centre 
 reference) drive the lean to the singularity ``|cos φ| ≤ 0.05`` in most obstacle runs. It reruns
 the built-in ``spherical-lean-*-static`` scenarios with the centre as tracked point instead of the
 lean-aware point they ship with (``docs/spherical.md``); the simulator reports each singular run
-as halted (never a NaN). :func:`singularity_table` lays the outcome out for the report.
+as halted (never a NaN). The study's cases, names and control applications are the data of
+:mod:`nonholo.model_l_cases`; its outcome is laid out for the report by
+:func:`singularity_table` and :func:`singularity_summary` (:mod:`nonholo.report.model_l`). All
+of these are re-exported here.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
+
+from ._native import ExplicitMpc, Scenario, load_scenario
+from .model_l_cases import CONTROL_MODES, PAPER_LAW_CASES, PAPER_LAW_PREFIX
+from .report.model_l import singularity_summary, singularity_table
+from .report.table import fmt
 
 __all__ = [
     "CONTROL_MODES",
@@ -26,20 +34,6 @@ __all__ = [
     "singularity_summary",
     "singularity_table",
 ]
-
-#: The built-in Model L scenarios rerun with the paper's laws (spec §10.3: diamond and spiral
-#: with static obstacles).
-PAPER_LAW_CASES: tuple[str, ...] = ("spherical-lean-diamond-static", "spherical-lean-spiral-static")
-
-#: Name prefix of the rerun scenarios (``spherical-lean-diamond-static`` →
-#: ``spherical-lean-paper-diamond-static``).
-PAPER_LAW_PREFIX = "spherical-lean-paper-"
-
-#: How the study applies the control over a step: held over the step (zero-order hold, the
-#: built-ins' default) and evaluated at every RK stage (the continuous-time law of the paper's
-#: simulations). The study runs both, since a singularity reached under one need not be
-#: reached under the other.
-CONTROL_MODES: tuple[str, ...] = ("held", "every_stage")
 
 
 def _innermost_law(controller: dict[str, Any]) -> dict[str, Any]:
@@ -57,8 +51,6 @@ def paper_law_scenario(name: str, control: str = "held") -> Any:
 
     Raises ``ValueError`` for a scenario whose controllers have no tracking point to replace.
     """
-    from ._native import Scenario, load_scenario
-
     if control not in CONTROL_MODES:
         raise ValueError(f"`control` must be one of {CONTROL_MODES}, got {control!r}")
     spec = load_scenario(name).to_dict()
@@ -86,61 +78,6 @@ def paper_laws_on_model_l(
     return [paper_law_scenario(n, c).run() for n in names for c in controls]
 
 
-def _halt_time(result: Any, controller: str, robot: int) -> float | None:
-    traj = result.trajectories.get(controller)
-    for env, step, *_rest in getattr(traj, "halts", None) or []:
-        if int(env) == robot:
-            return float(traj.t[0]) + step * float(traj.dt)
-    return None
-
-
-def singularity_table(results: Iterable[Any]) -> Any:
-    """Per rerun scenario, controller and robot: singular (at which time) or completed, and the
-    lowest clearance. Only results named with :data:`PAPER_LAW_PREFIX` are used."""
-    from .report import Table
-
-    rows: list[list[Any]] = []
-    for res in results:
-        if not str(res.name).startswith(PAPER_LAW_PREFIX):
-            continue
-        for run in res.runs:
-            t = _halt_time(res, str(run.controller), int(run.robot))
-            outcome = "completes" if t is None else f"singular at {t:.1f} s"
-            rows.append(
-                [
-                    str(res.name),
-                    str(getattr(res, "control", "held")),
-                    str(run.controller),
-                    int(run.robot),
-                    outcome,
-                    run.metrics.get("min_clearance"),
-                ]
-            )
-    return Table(
-        ["scenario", "control", "controller", "robot", "outcome", "min clearance [m]"],
-        rows,
-        caption="Model L under the paper's centre-tracking laws (|cos φ| ≤ 0.05 halts the run)",
-        align=["l", "l", "l", "r", "l", "r"],
-    )
-
-
-def singularity_summary(results: Iterable[Any]) -> str:
-    """Per control application: ``"held: k of n runs went singular; of the spec's 8 runs (its
-    two starts per case, robots 0 and 1) m (the spec reports 5 of 8)"``, joined by ``"; "``."""
-    rows = singularity_table(results).rows
-    parts = []
-    for control in dict.fromkeys(str(r[1]) for r in rows):
-        mine = [r for r in rows if r[1] == control]
-        singular = [r for r in mine if str(r[4]).startswith("singular")]
-        spec_rows = [r for r in mine if int(r[3]) in (0, 1)]
-        spec_singular = [r for r in spec_rows if str(r[4]).startswith("singular")]
-        parts.append(
-            f"{control}: {len(singular)} of {len(mine)} runs went singular, of the spec's "
-            f"{len(spec_rows)} runs (its two starts per case) {len(spec_singular)}"
-        )
-    return "; ".join(parts) + " (the spec reports 5 of 8)"
-
-
 #: The partition slices drawn by :func:`explicit_partition_markdown`: ``(file stem, fixed axis,
 #: fixed value)`` (axes e₁, e₂, e₃ = 0, 1, 2).
 EXPLICIT_SLICES: tuple[tuple[str, int, float], ...] = (
@@ -153,9 +90,6 @@ def explicit_partition_markdown(out_dir: str | Path, *, plots: bool = True) -> s
     """Builds the explicit MPC of spec ``mpc-apf.md`` §10 (the law of the ``mpc-apf-circle``
     scenario: default problem), measures the build, draws the :data:`EXPLICIT_SLICES` of its
     partition into ``out_dir`` and returns the report section."""
-    from ._native import ExplicitMpc
-    from .report import fmt
-
     start = time.perf_counter()
     law = ExplicitMpc.build()
     seconds = time.perf_counter() - start

@@ -36,6 +36,12 @@
 #![no_std]
 #![warn(missing_docs)]
 
+/// The README's Rust example (its other blocks are Python, shell and TOML: not Rust), compiled
+/// and run by `cargo test --doc`.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeDoctests;
+
 #[cfg(feature = "alloc")]
 extern crate alloc;
 #[cfg(feature = "std")]

@@ -1,0 +1,58 @@
+"""The report on disk: ``report.md`` with its figures (:func:`write_report`) and ``results.json``
+(:func:`write_results_json`)."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from .. import plotting
+from ..model_l_cases import is_paper_law_result
+from .sections import render_report
+
+__all__ = ["write_report", "write_results_json"]
+
+
+def write_results_json(results: Sequence[Any], path: str | Path) -> Path:
+    """``{"scenarios": [ScenarioResult.to_json(), ...]}`` to ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    doc = {"scenarios": [json.loads(r.to_json()) for r in results]}
+    path.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
+    return path
+
+
+def write_report(
+    results: Sequence[Any],
+    out_dir: str | Path,
+    *,
+    plots: bool = True,
+    title: str = "nonholo demo report",
+    extra_sections: Sequence[str] = (),
+) -> Path:
+    """Writes ``report.md``, ``results.json`` and (if ``plots``) the PNGs into ``out_dir``.
+
+    Returns the path of ``report.md``.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    images: dict[str, dict[str, str]] = {}
+    if plots:
+        stems: set[str] = set()
+        for res in results:
+            stem = plotting.slug(res.name)
+            while stem in stems:  # two scenarios with one slug keep separate files
+                stem += "_"
+            stems.add(stem)
+            if is_paper_law_result(res):  # the Model L study shows its paths only
+                obstacles = getattr(res, "obstacles", None)
+                files = {"paths": plotting.plot_paths(res, out / f"{stem}_paths.png", obstacles=obstacles)}
+            else:
+                files = plotting.save_scenario_plots(res, out, stem=stem)
+            images[res.name] = {k: p.name for k, p in files.items()}
+    write_results_json(results, out / "results.json")
+    report = out / "report.md"
+    report.write_text(render_report(results, images, title, extra_sections), encoding="utf-8")
+    return report
