@@ -46,7 +46,94 @@ pub(crate) fn exp_lanes<const W: usize>(x: F64Lanes<W>) -> F64Lanes<W> {
     if !x.all(in_kernel_range) {
         return x.map(exp_f64);
     }
-    exp_kernel(x)
+    // Left to the auto-vectorizer, the kernel came out scalar or 2 lanes wide (it was 40 % of
+    // an FL + APF batch step), so x86-64 gets it written in packed instructions: the same
+    // operations in the same order, hence the same bits on every lane.
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    if let Some(y) = x86::exp_kernel(&x.0) {
+        return F64Lanes(y);
+    }
+    x.map(exp_kernel::<f64>)
+}
+
+/// [`exp_kernel`] in AVX-512F / AVX2 instructions, chosen at run time (std caches the
+/// detection). Each intrinsic is one IEEE operation of the scalar kernel — no FMA, no
+/// reassociation — so every lane equals [`exp_kernel`] bit for bit.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[allow(unsafe_code)]
+mod x86 {
+    use super::{INV_LN2, LN2_HI, LN2_LO, P1, P2, P3, P4, P5, SHIFTER};
+    use core::arch::x86_64::*;
+
+    /// The kernel on `W` lanes, 8 (AVX-512F) or 4 (AVX2) at a time; `None` when the CPU has
+    /// neither or `W` is not a multiple of the width.
+    #[inline]
+    pub(super) fn exp_kernel<const W: usize>(x: &[f64; W]) -> Option<[f64; W]> {
+        let mut out = [0.0; W];
+        if W % 8 == 0 && std::is_x86_feature_detected!("avx512f") {
+            for (o, i) in out.chunks_exact_mut(8).zip(x.chunks_exact(8)) {
+                // SAFETY: AVX-512F was detected; both chunks hold 8 values.
+                unsafe { exp8(i.as_ptr(), o.as_mut_ptr()) };
+            }
+            return Some(out);
+        }
+        if W % 4 == 0 && std::is_x86_feature_detected!("avx2") {
+            for (o, i) in out.chunks_exact_mut(4).zip(x.chunks_exact(4)) {
+                // SAFETY: AVX2 was detected; both chunks hold 4 values.
+                unsafe { exp4(i.as_ptr(), o.as_mut_ptr()) };
+            }
+            return Some(out);
+        }
+        None
+    }
+
+    /// Eight lanes. SAFETY: AVX-512F; `x` and `out` point at 8 values.
+    #[target_feature(enable = "avx512f")]
+    unsafe fn exp8(x: *const f64, out: *mut f64) {
+        let k = _mm512_set1_pd;
+        let (mul, add, sub, div) = (_mm512_mul_pd, _mm512_add_pd, _mm512_sub_pd, _mm512_div_pd);
+        // SAFETY: the caller's pointers hold 8 values (unaligned loads and stores).
+        let x = unsafe { _mm512_loadu_pd(x) };
+        let shifted = add(mul(x, k(INV_LN2)), k(SHIFTER));
+        let n = sub(shifted, k(SHIFTER));
+        let hi = sub(x, mul(n, k(LN2_HI)));
+        let lo = mul(n, k(LN2_LO));
+        let r = sub(hi, lo);
+        let z = mul(r, r);
+        let poly = add(k(P1), mul(z, add(k(P2), mul(z, add(k(P3), mul(z, add(k(P4), mul(z, k(P5)))))))));
+        let c = sub(r, mul(z, poly));
+        let y = sub(k(1.0), sub(sub(lo, div(mul(r, c), sub(k(2.0), c))), hi));
+        let bits =
+            _mm512_sub_epi64(_mm512_castpd_si512(shifted), _mm512_set1_epi64(SHIFTER.to_bits() as i64));
+        let pow2 =
+            _mm512_castsi512_pd(_mm512_slli_epi64::<52>(_mm512_add_epi64(bits, _mm512_set1_epi64(1023))));
+        // SAFETY: as above.
+        unsafe { _mm512_storeu_pd(out, mul(y, pow2)) };
+    }
+
+    /// Four lanes. SAFETY: AVX2; `x` and `out` point at 4 values.
+    #[target_feature(enable = "avx2")]
+    unsafe fn exp4(x: *const f64, out: *mut f64) {
+        let k = _mm256_set1_pd;
+        let (mul, add, sub, div) = (_mm256_mul_pd, _mm256_add_pd, _mm256_sub_pd, _mm256_div_pd);
+        // SAFETY: the caller's pointers hold 4 values (unaligned loads and stores).
+        let x = unsafe { _mm256_loadu_pd(x) };
+        let shifted = add(mul(x, k(INV_LN2)), k(SHIFTER));
+        let n = sub(shifted, k(SHIFTER));
+        let hi = sub(x, mul(n, k(LN2_HI)));
+        let lo = mul(n, k(LN2_LO));
+        let r = sub(hi, lo);
+        let z = mul(r, r);
+        let poly = add(k(P1), mul(z, add(k(P2), mul(z, add(k(P3), mul(z, add(k(P4), mul(z, k(P5)))))))));
+        let c = sub(r, mul(z, poly));
+        let y = sub(k(1.0), sub(sub(lo, div(mul(r, c), sub(k(2.0), c))), hi));
+        let bits =
+            _mm256_sub_epi64(_mm256_castpd_si256(shifted), _mm256_set1_epi64x(SHIFTER.to_bits() as i64));
+        let pow2 =
+            _mm256_castsi256_pd(_mm256_slli_epi64::<52>(_mm256_add_epi64(bits, _mm256_set1_epi64x(1023))));
+        // SAFETY: as above.
+        unsafe { _mm256_storeu_pd(out, mul(y, pow2)) };
+    }
 }
 
 /// True when the kernel applies (false for NaN and `|x| > 707`).
@@ -70,13 +157,6 @@ impl KernelLane for f64 {
         // AVX-512) moves it into the exponent field.
         let k = shifted.to_bits().wrapping_sub(SHIFTER.to_bits());
         f64::from_bits(k.wrapping_add(1023) << 52)
-    }
-}
-
-impl<const W: usize> KernelLane for F64Lanes<W> {
-    #[inline(always)]
-    fn pow2(shifted: Self) -> Self {
-        shifted.map(f64::pow2)
     }
 }
 
@@ -146,13 +226,21 @@ mod tests {
 
     #[test]
     fn lanes_equal_the_scalar_function() {
-        let mut g = SplitMix64::new(9);
-        for _ in 0..20_000 {
-            let x = F64Lanes::<8>(core::array::from_fn(|_| g.range(-40.0, 40.0)));
+        fn check<const W: usize>(g: &mut SplitMix64, span: f64) {
+            let x = F64Lanes::<W>(core::array::from_fn(|_| g.range(-span, span)));
             let e = exp_lanes(x);
-            for i in 0..8 {
-                assert_eq!(e.0[i].to_bits(), exp_f64(x.0[i]).to_bits());
+            for i in 0..W {
+                assert_eq!(e.0[i].to_bits(), exp_f64(x.0[i]).to_bits(), "W = {W}, x = {}", x.0[i]);
             }
+        }
+        let mut g = SplitMix64::new(9);
+        // 8 and 16: AVX-512 on such CPUs; 4: AVX2; 2 and 3: the portable loop. The whole range.
+        for _ in 0..20_000 {
+            check::<8>(&mut g, 40.0);
+            check::<16>(&mut g, 707.0);
+            check::<4>(&mut g, 707.0);
+            check::<2>(&mut g, 40.0);
+            check::<3>(&mut g, 1.0);
         }
         // One lane out of range: the whole batch lane by lane, same numbers.
         let x = F64Lanes([1.0, 800.0, f64::NAN, -3.0]);

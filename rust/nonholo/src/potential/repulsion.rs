@@ -67,12 +67,27 @@ impl<T: Real> Potential<T> {
     /// radius) centred at `(cx, cy)` on robots at `(px, py)`, per lane: with
     /// `d = max(‖p − c‖, 10⁻⁹)` (spec `spherical.md` §5, Eq. 34), `n = (p − c)/d`,
     /// `F = m(d − size) n`.
+    ///
+    /// Evaluated as `F = (p − c)·k` with `k = m/d` from one division (the batch kernels' hot
+    /// spot): tanh `k = η/((1 + e)·d)` inside the fold (`2σs < 0`) and `e·η/((1 + e)·d)` outside,
+    /// `e = e^{−|2σs|}` (the overflow-free form of `η/(1 + e^{2σs})/d`); FIRAS `k = m(s)/d`.
+    /// Equal to `m·(p − c)/d` to a few ulp, and the same bits for scalars and lanes.
     #[inline(always)]
     pub fn circle_force_lanes<L: Lane<T>>(&self, px: L, py: L, cx: T, cy: T, size: T) -> (L, L) {
         let (dx, dy) = (px - L::splat(cx), py - L::splat(cy));
         let d = (dx * dx + dy * dy).sqrt().max(L::splat(T::c(MIN_CENTRE_DISTANCE)));
-        let m = self.magnitude_lanes(d - L::splat(size));
-        (dx / d * m, dy / d * m)
+        let s = d - L::splat(size);
+        let k = match self {
+            Self::Tanh(p) => {
+                let zero = L::splat(T::zero());
+                let x = L::splat(T::c(2.0) * p.sigma) * s;
+                let e = (zero - x.abs()).exp();
+                let q = L::splat(p.eta) / ((L::splat(T::one()) + e) * d);
+                L::select(x.lt(zero), q, e * q)
+            }
+            Self::Firas(p) => p.magnitude_lanes(s) / d,
+        };
+        (dx * k, dy * k)
     }
 }
 
@@ -129,7 +144,8 @@ mod tests {
             let c = Vector2::new(cx, cy);
             let (fx, fy) = firas.circle_force_lanes(p[0], p[1], cx, cy, size);
             let Potential::Firas(f) = firas else { unreachable!() };
-            assert_eq!(Vector2::new(fx, fy), f.circle_force(&p, &c, size));
+            let want = f.circle_force(&p, &c, size);
+            assert!((Vector2::new(fx, fy) - want).norm() <= 1e-15 * (1.0 + want.norm()));
             let (fx, fy) = tanh.circle_force_lanes(p[0], p[1], cx, cy, size);
             let Potential::Tanh(t) = tanh else { unreachable!() };
             assert!((Vector2::new(fx, fy) - t.circle_force(&p, &c, size)).norm() < 1e-14);

@@ -226,6 +226,10 @@ pub(crate) enum Isa {
     /// AVX2, detected at run time.
     #[cfg(target_arch = "x86_64")]
     Avx2,
+    /// AVX-512 (foundation), detected at run time: a lane group of 8 is one register (measured:
+    /// 1.45× AVX2 on plain FL, 1.44× on FL + APF, `benches/benches/batch.rs`).
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
 }
 
 impl Isa {
@@ -233,8 +237,13 @@ impl Isa {
     #[inline]
     pub(crate) fn detect() -> Self {
         #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
-            return Self::Avx2;
+        {
+            if std::is_x86_feature_detected!("avx512f") {
+                return Self::Avx512;
+            }
+            if std::is_x86_feature_detected!("avx2") {
+                return Self::Avx2;
+            }
         }
         Self::Baseline
     }
@@ -244,8 +253,13 @@ impl Isa {
     pub(crate) fn available() -> Vec<Self> {
         let mut isas = vec![Self::Baseline];
         #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
-            isas.push(Self::Avx2);
+        {
+            if std::is_x86_feature_detected!("avx2") {
+                isas.push(Self::Avx2);
+            }
+            if std::is_x86_feature_detected!("avx512f") {
+                isas.push(Self::Avx512);
+            }
         }
         isas
     }
@@ -258,6 +272,9 @@ impl Isa {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `Avx2` is only constructed after detecting AVX2 on this CPU.
             Self::Avx2 => unsafe { run_avx2(call) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Avx512` is only constructed after detecting AVX-512F on this CPU.
+            Self::Avx512 => unsafe { run_avx512(call) },
         }
     }
 }
@@ -269,6 +286,16 @@ impl Isa {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn run_avx2(call: impl RunLanes) {
+    call.run::<LANES>();
+}
+
+/// The kernel compiled for AVX-512F (no FMA either).
+///
+/// # Safety
+/// The CPU must support AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn run_avx512(call: impl RunLanes) {
     call.run::<LANES>();
 }
 
