@@ -2,7 +2,7 @@
 //! batch calls (`step`, `derivative` through the lane kernels and threads, `jacobians`,
 //! `saturate`).
 
-use numpy::PyArrayDyn;
+use numpy::{PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -11,7 +11,7 @@ use nonholo::models::{Dynamics, Linearize};
 use nonholo_sim::engine::rows::{derivative_rows, step_rows};
 use nonholo_sim::system::{BuiltPlant, PlanarPlant, PlantSpec};
 
-use crate::convert::{array, detached, positive, rows, rows_like, rows_out, Rows};
+use crate::convert::{array, detached, positive, rows, rows_like, rows_out};
 use crate::errors::{CoreResultExt, ParameterError, UnsupportedError};
 use crate::spec::{from_value_args, spec_class, PySpec};
 
@@ -104,12 +104,73 @@ pub(crate) fn fr(v: f64) -> String {
 }
 
 /// The rows of `x` and `u` as flat buffers (shapes checked alike).
-fn flat_rows<'py>(x: &Bound<'py, PyAny>, u: &Bound<'py, PyAny>) -> PyResult<(Rows<3>, Vec<f64>, Vec<f64>)> {
-    let xs = rows::<3>(x, "x")?;
-    let us = rows_like::<2, 3>(u, "u", &xs, "x")?;
-    let xf = xs.rows.iter().flat_map(|v| [v[0], v[1], v[2]]).collect();
-    let uf = us.rows.iter().flat_map(|v| [v[0], v[1]]).collect();
-    Ok((xs, xf, uf))
+/// The rows of `x` and `u` as flat row-major numbers: borrowed from the arrays when both are
+/// C-contiguous float64 with matching `(N, 3)` / `(N, 2)` (or `(3,)` / `(2,)`) shapes (the
+/// usual case: no copy; the batch call checks the numbers are finite), else read and checked
+/// row by row by [`rows`], which names the offending argument and row. A batch call that fails
+/// on borrowed rows re-reads them that way for its error ([`FlatRows::error`]).
+enum FlatRows<'py> {
+    Borrowed { x: PyReadonlyArrayDyn<'py, f64>, u: PyReadonlyArrayDyn<'py, f64>, n: usize, batched: bool },
+    Copied { x: Vec<f64>, u: Vec<f64>, n: usize, batched: bool },
+}
+
+impl<'py> FlatRows<'py> {
+    fn read(x: &Bound<'py, PyAny>, u: &Bound<'py, PyAny>) -> PyResult<Self> {
+        if let Some(borrowed) = Self::borrow(x, u) {
+            return Ok(borrowed);
+        }
+        let xs = rows::<3>(x, "x")?;
+        let us = rows_like::<2, 3>(u, "u", &xs, "x")?;
+        Ok(Self::Copied {
+            x: xs.rows.iter().flat_map(|v| [v[0], v[1], v[2]]).collect(),
+            u: us.rows.iter().flat_map(|v| [v[0], v[1]]).collect(),
+            n: xs.len(),
+            batched: xs.batched,
+        })
+    }
+
+    fn borrow(x: &Bound<'py, PyAny>, u: &Bound<'py, PyAny>) -> Option<Self> {
+        let (xa, ua) = (
+            x.extract::<PyReadonlyArrayDyn<'py, f64>>().ok()?,
+            u.extract::<PyReadonlyArrayDyn<'py, f64>>().ok()?,
+        );
+        let (n, batched) = match (xa.shape(), ua.shape()) {
+            (&[n, 3], &[m, 2]) if n == m => (n, true),
+            (&[3], &[2]) => (1, false),
+            _ => return None,
+        };
+        (xa.as_slice().is_ok() && ua.as_slice().is_ok()).then_some(Self::Borrowed {
+            x: xa,
+            u: ua,
+            n,
+            batched,
+        })
+    }
+
+    /// The error of a batch call that failed on these rows: the row-by-row reading's when it
+    /// finds a bad row (it names the argument and the row), else the call's own.
+    fn error(x: &Bound<'py, PyAny>, u: &Bound<'py, PyAny>, err: nonholo::error::Error) -> PyErr {
+        match rows::<3>(x, "x").and_then(|xs| rows_like::<2, 3>(u, "u", &xs, "x")) {
+            Err(precise) => precise,
+            Ok(_) => crate::errors::core_err(err),
+        }
+    }
+
+    /// `(x, u)` as flat slices.
+    fn slices(&self) -> (&[f64], &[f64]) {
+        match self {
+            // `borrow` checked both are contiguous
+            Self::Borrowed { x, u, .. } => (x.as_slice().unwrap_or(&[]), u.as_slice().unwrap_or(&[])),
+            Self::Copied { x, u, .. } => (x, u),
+        }
+    }
+
+    /// Rows and whether the input was a batch.
+    fn shape(&self) -> (usize, bool) {
+        match self {
+            Self::Borrowed { n, batched, .. } | Self::Copied { n, batched, .. } => (*n, *batched),
+        }
+    }
 }
 
 fn step_impl<'py>(
@@ -122,9 +183,11 @@ fn step_impl<'py>(
 ) -> PyResult<F64Array<'py>> {
     let integ = Integrator::from_name(integrator).py()?;
     positive("dt", dt)?;
-    let (xs, xf, uf) = flat_rows(x, u)?;
-    let out = detached(py, || step_rows(m, integ, &xf, &uf, dt))?.py()?;
-    rows_out(py, out, xs.len(), &[3], xs.batched)
+    let rows = FlatRows::read(x, u)?;
+    let (xf, uf) = rows.slices();
+    let out = detached(py, || step_rows(m, integ, xf, uf, dt))?.map_err(|e| FlatRows::error(x, u, e))?;
+    let (n, batched) = rows.shape();
+    rows_out(py, out, n, &[3], batched)
 }
 
 fn derivative_impl<'py>(
@@ -133,9 +196,11 @@ fn derivative_impl<'py>(
     x: &Bound<'py, PyAny>,
     u: &Bound<'py, PyAny>,
 ) -> PyResult<F64Array<'py>> {
-    let (xs, xf, uf) = flat_rows(x, u)?;
-    let out = detached(py, || derivative_rows(m, &xf, &uf))?.py()?;
-    rows_out(py, out, xs.len(), &[3], xs.batched)
+    let rows = FlatRows::read(x, u)?;
+    let (xf, uf) = rows.slices();
+    let out = detached(py, || derivative_rows(m, xf, uf))?.map_err(|e| FlatRows::error(x, u, e))?;
+    let (n, batched) = rows.shape();
+    rows_out(py, out, n, &[3], batched)
 }
 
 type ArrayPair<'py> = (F64Array<'py>, F64Array<'py>);

@@ -128,7 +128,7 @@ pub fn control_effort(u: &[f64], dt: f64) -> f64 {
 /// # Panics
 /// If `nu == 0` or `u.len()` is not a multiple of `nu`.
 pub fn delta_u_rms(u: &[f64], nu: usize) -> f64 {
-    assert!(nu > 0 && u.len() % nu == 0, "delta_u_rms: u.len() must be a multiple of nu > 0");
+    assert!(nu > 0 && u.len().is_multiple_of(nu), "delta_u_rms: u.len() must be a multiple of nu > 0");
     let rows = u.len() / nu;
     if rows < 2 {
         return f64::NAN;

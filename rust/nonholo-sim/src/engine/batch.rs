@@ -109,7 +109,7 @@ where
         if k == 0 {
             return Err(Error::InvalidParameter { field: "references", reason: "need one per agent (>= 1)" });
         }
-        if controllers.len() != x0.len() || x0.len() % k != 0 {
+        if controllers.len() != x0.len() || !x0.len().is_multiple_of(k) {
             return Err(Error::InvalidParameter {
                 field: "x0",
                 reason: "need one start state and one controller per agent of every environment",

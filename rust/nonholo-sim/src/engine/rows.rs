@@ -42,7 +42,7 @@ pub fn step_rows(
     integrator.check_model(plant)?;
     check_rows(xs, us)?;
     let out = run(plant, Op::Step(integrator, dt), xs, us);
-    if out.iter().any(|v| !v.is_finite()) {
+    if any_non_finite(&out) {
         return Err(Error::NonFinite { field: "next state" });
     }
     Ok(out)
@@ -59,16 +59,22 @@ pub fn derivative_rows(plant: &PlanarPlant, xs: &[f64], us: &[f64]) -> Result<Ve
 }
 
 fn check_rows(xs: &[f64], us: &[f64]) -> Result<()> {
-    if xs.len() % 3 != 0 || us.len() % 2 != 0 || xs.len() / 3 != us.len() / 2 {
+    if !xs.len().is_multiple_of(3) || !us.len().is_multiple_of(2) || xs.len() / 3 != us.len() / 2 {
         return Err(Error::InvalidParameter { field: "u", reason: "need one input row per state row" });
     }
-    if xs.iter().any(|v| !v.is_finite()) {
+    if any_non_finite(xs) {
         return Err(Error::NonFinite { field: "state" });
     }
-    if us.iter().any(|v| !v.is_finite()) {
+    if any_non_finite(us) {
         return Err(Error::NonFinite { field: "input" });
     }
     Ok(())
+}
+
+/// Whether some number is NaN or infinite, checked in parallel blocks (a serial pass over the
+/// inputs and outputs took a third of a 200,000-row call).
+fn any_non_finite(v: &[f64]) -> bool {
+    v.par_chunks(1 << 14).any(|c| !c.iter().fold(true, |ok, x| ok & x.is_finite()))
 }
 
 /// Every row through [`Chunk`], in parallel chunks.

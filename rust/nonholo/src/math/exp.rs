@@ -70,14 +70,14 @@ mod x86 {
     #[inline]
     pub(super) fn exp_kernel<const W: usize>(x: &[f64; W]) -> Option<[f64; W]> {
         let mut out = [0.0; W];
-        if W % 8 == 0 && std::is_x86_feature_detected!("avx512f") {
+        if W.is_multiple_of(8) && std::is_x86_feature_detected!("avx512f") {
             for (o, i) in out.chunks_exact_mut(8).zip(x.chunks_exact(8)) {
                 // SAFETY: AVX-512F was detected; both chunks hold 8 values.
                 unsafe { exp8(i.as_ptr(), o.as_mut_ptr()) };
             }
             return Some(out);
         }
-        if W % 4 == 0 && std::is_x86_feature_detected!("avx2") {
+        if W.is_multiple_of(4) && std::is_x86_feature_detected!("avx2") {
             for (o, i) in out.chunks_exact_mut(4).zip(x.chunks_exact(4)) {
                 // SAFETY: AVX2 was detected; both chunks hold 4 values.
                 unsafe { exp4(i.as_ptr(), o.as_mut_ptr()) };
