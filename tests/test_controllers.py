@@ -212,3 +212,43 @@ def test_controllers_accept_any_model_and_every_reference(reference: Any) -> Non
             assert np.isfinite(u).all()
             if isinstance(model, DiffDrive):
                 assert (np.abs(model.wheel_speeds(u)) <= model.wheel_speed_max + 1e-9).all()
+
+
+def test_mpc_apf_from_python_avoids_the_obstacle_of_the_builtin() -> None:
+    """The MPC + APF supervisor built in Python, run with simulate among the built-in's obstacle,
+    equals the scenario file's run (one spec) and keeps clear of the obstacle."""
+    sc = nonholo.load_scenario("mpc-apf-circle")
+    spec = sc.to_dict()
+    entry = spec["controllers"][0]
+    law = nonholo.MpcApf.from_dict({k: v for k, v in entry.items() if k != "name"})  # `name`: a label
+    model = nonholo.Unicycle.from_dict(spec["plant"])
+    reference = nonholo.Circle.from_dict(spec["reference"])
+    field = nonholo.ObstacleField([nonholo.Obstacle.from_dict(o) for o in spec["obstacles"]])
+    x0 = np.asarray(sc.starts, dtype=float).reshape(-1, 3)[:1]
+    traj = nonholo.simulate(
+        model,
+        law,
+        reference,
+        x0,
+        dt=spec["dt"],
+        duration=spec["duration"],
+        integrator=spec.get("integrator", "rk4"),
+        obstacles=field,
+        robot_radius=spec.get("robot_radius", 0.0),
+    )
+    assert traj.contacts is not None and traj.contacts["collisions"][0] == 0
+    assert traj.contacts["min_clearance"][0] > 0.0
+    assert 2 in set(np.unique(traj.mode))  # an AVOID episode happened
+    result = sc.run()
+    ours = next(r for r in result.runs if r.robot == 0)
+    np.testing.assert_array_equal(result.trajectories[ours.controller].x[:, 0], traj.x[:, 0])
+
+
+def test_mpc_apf_explicit_law_needs_a_bounded_input_box() -> None:
+    free = nonholo.Unicycle()  # infinite limits
+    law = nonholo.MpcApf(free)
+    with pytest.raises(nonholo.ParameterError, match="u_min"):
+        nonholo.simulate(free, law, nonholo.Circle(1.5, 0.3), [1.5, 0.0, 1.6], dt=0.02, steps=2)
+    online = nonholo.MpcApf(free, track_law="online")
+    with pytest.raises(nonholo.ParameterError, match="u_min"):
+        nonholo.simulate(free, online, nonholo.Circle(1.5, 0.3), [1.5, 0.0, 1.6], dt=0.02, steps=2)

@@ -644,7 +644,7 @@ class MpcApf:
     track_law: Final[str]
     """``"explicit"``, ``"online"`` or ``"unconstrained"``."""
     box_clip: Final[bool]
-    """Clip the error into the explicit law's box."""
+    """``track_law = "unconstrained"`` only: clip its ``u`` to ``[u_min, u_max]``."""
     box_lo: Final[_T3]
     """Lower corner of the explicit law's error box."""
     box_hi: Final[_T3]

@@ -167,6 +167,16 @@ impl MpcApfSettings {
                 TrackPrototype::Online(Box::new(settings))
             }
             TrackLawKind::Explicit => {
+                // The explicit law partitions a bounded problem; an unbounded input box would
+                // otherwise surface as an unreadable law buffer.
+                for (field, bound) in [("u_min", weights.u_min), ("u_max", weights.u_max)] {
+                    if !bound.iter().all(|b| b.is_finite()) {
+                        return Err(Error::InvalidParameter {
+                            field,
+                            reason: "must be finite for track_law = \"explicit\" (give u_min / u_max, or a plant with finite limits)",
+                        });
+                    }
+                }
                 let problem = ExplicitProblem {
                     v_r,
                     omega_r,
