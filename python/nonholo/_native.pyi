@@ -681,6 +681,22 @@ class MpcApf:
     """Longest AVOID phase [s]."""
     safety_radius: Final[float]
     """Safety radius [m]."""
+    def control(
+        self,
+        x: _Rows,
+        t: float,
+        reference: _Reference,
+        dt: float = 0.01,
+        obstacles: _Obstacles | None = None,
+        robot_radius: float = 0.0,
+    ) -> _Command:
+        """``(u, status)`` at time ``t`` for ``x`` ``(3,)`` / ``(N, 3)`` among ``obstacles``; each
+        row keeps its own supervisor (built by the first call for its ``reference``)."""
+    def reset(self) -> None:
+        """Forgets every row's supervisor (and the number of rows)."""
+    @property
+    def n_rows(self) -> int:
+        """Rows with a supervisor (0 before the first call / after ``reset()``)."""
     @property
     def model(self) -> _PlanarModel:
         """The model whose input bounds the law respects (a copy)."""

@@ -74,13 +74,25 @@ fn check_rows(xs: &[f64], us: &[f64]) -> Result<()> {
 /// Whether some number is NaN or infinite, checked in parallel blocks (a serial pass over the
 /// inputs and outputs took a third of a 200,000-row call).
 fn any_non_finite(v: &[f64]) -> bool {
-    v.par_chunks(1 << 14).any(|c| !c.iter().fold(true, |ok, x| ok & x.is_finite()))
+    const BLOCK: usize = 1 << 14;
+    let bad = |c: &[f64]| !c.iter().fold(true, |ok, x| ok & x.is_finite());
+    // one block (a single robot's call, say) stays on this thread: no pool round trip
+    if v.len() <= BLOCK {
+        bad(v)
+    } else {
+        v.par_chunks(BLOCK).any(bad)
+    }
 }
 
 /// Every row through [`Chunk`], in parallel chunks.
 fn run(plant: &PlanarPlant, op: Op, xs: &[f64], us: &[f64]) -> Vec<f64> {
     let mut out = vec![0.0; xs.len()];
     let isa = Isa::detect();
+    if xs.len() <= ROWS_PER_TASK * 3 {
+        // one task's rows stay on this thread: no pool round trip
+        isa.run(Chunk { plant, op, xs, us, out: &mut out });
+        return out;
+    }
     out.par_chunks_mut(ROWS_PER_TASK * 3)
         .zip(xs.par_chunks(ROWS_PER_TASK * 3))
         .zip(us.par_chunks(ROWS_PER_TASK * 2))
