@@ -168,9 +168,11 @@ impl MpcApfSettings {
             }
             TrackLawKind::Explicit => {
                 // The explicit law partitions a bounded problem; an unbounded input box would
-                // otherwise surface as an unreadable law buffer.
+                // otherwise surface as an unreadable law buffer. (A non-finite operating point
+                // is the problem's own error, naming `v_r` / `omega_r`.)
+                let point_finite = v_r.is_finite() && omega_r.is_finite();
                 for (field, bound) in [("u_min", weights.u_min), ("u_max", weights.u_max)] {
-                    if !bound.iter().all(|b| b.is_finite()) {
+                    if point_finite && !bound.iter().all(|b| b.is_finite()) {
                         return Err(Error::InvalidParameter {
                             field,
                             reason: "must be finite for track_law = \"explicit\" (give u_min / u_max, or a plant with finite limits)",
