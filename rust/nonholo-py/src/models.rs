@@ -103,7 +103,6 @@ pub(crate) fn fr(v: f64) -> String {
     }
 }
 
-/// The rows of `x` and `u` as flat buffers (shapes checked alike).
 /// The rows of `x` and `u` as flat row-major numbers: borrowed from the arrays when both are
 /// C-contiguous float64 with matching `(N, 3)` / `(N, 2)` (or `(3,)` / `(2,)`) shapes (the
 /// usual case: no copy; the batch call checks the numbers are finite), else read and checked
