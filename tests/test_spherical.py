@@ -190,7 +190,7 @@ def test_bad_controller_parameters_name_the_field() -> None:
         with raises_exactly(ParameterError, f"`{name}`"):
             build()
     lean = SphericalRobot("lean", "torque")
-    with raises_exactly(ParameterError, "`max_angle`"):
+    with raises_exactly(ParameterError, "`tracking_point.max_angle`", "< pi/2"):
         SphericalFl(lean, tracking_point={"max_angle": 2.0})
 
 
@@ -209,7 +209,7 @@ def test_unsupported_combinations() -> None:
     kin = SphericalRobot("level", "velocity")
     with raises_exactly(UnsupportedError, 'inputs = "torque"', 'inputs = "velocity"'):
         simulate(kin, TorqueCascade(TaylorPredictive(kin)), SPIRAL, np.zeros(5), steps=1)
-    with raises_exactly(UnsupportedError, "a PidHeading or a LinearMpc"):
+    with raises_exactly(UnsupportedError, '`taylor_predictive` needs model = "spherical"', '"unicycle"'):
         simulate(nonholo.Unicycle(), TaylorPredictive(level), SPIRAL, np.zeros(3), steps=1)
 
 
