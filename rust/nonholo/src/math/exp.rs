@@ -87,53 +87,74 @@ mod x86 {
         None
     }
 
-    /// Eight lanes. SAFETY: AVX-512F; `x` and `out` point at 8 values.
-    #[target_feature(enable = "avx512f")]
-    unsafe fn exp8(x: *const f64, out: *mut f64) {
-        let k = _mm512_set1_pd;
-        let (mul, add, sub, div) = (_mm512_mul_pd, _mm512_add_pd, _mm512_sub_pd, _mm512_div_pd);
-        // SAFETY: the caller's pointers hold 8 values (unaligned loads and stores).
-        let x = unsafe { _mm512_loadu_pd(x) };
-        let shifted = add(mul(x, k(INV_LN2)), k(SHIFTER));
-        let n = sub(shifted, k(SHIFTER));
-        let hi = sub(x, mul(n, k(LN2_HI)));
-        let lo = mul(n, k(LN2_LO));
-        let r = sub(hi, lo);
-        let z = mul(r, r);
-        let poly = add(k(P1), mul(z, add(k(P2), mul(z, add(k(P3), mul(z, add(k(P4), mul(z, k(P5)))))))));
-        let c = sub(r, mul(z, poly));
-        let y = sub(k(1.0), sub(sub(lo, div(mul(r, c), sub(k(2.0), c))), hi));
-        let bits =
-            _mm512_sub_epi64(_mm512_castpd_si512(shifted), _mm512_set1_epi64(SHIFTER.to_bits() as i64));
-        let pow2 =
-            _mm512_castsi512_pd(_mm512_slli_epi64::<52>(_mm512_add_epi64(bits, _mm512_set1_epi64(1023))));
-        // SAFETY: as above.
-        unsafe { _mm512_storeu_pd(out, mul(y, pow2)) };
+    /// One packed form of the kernel per instruction set, from one text: `$w` lanes under
+    /// `$feature`, with that set's intrinsics. SAFETY of the generated fn: the CPU has
+    /// `$feature`; `x` and `out` point at `$w` values.
+    macro_rules! packed_kernel {
+        ($name:ident, $feature:literal, $w:literal, $set1:ident, $mul:ident, $add:ident, $sub:ident,
+         $div:ident, $load:ident, $store:ident, $to_int:ident, $to_f64:ident, $set1_i:ident,
+         $sub_i:ident, $add_i:ident, $shl_i:ident) => {
+            #[doc = concat!(stringify!($w), " lanes. SAFETY: ", $feature, "; `x` and `out` point at ",
+                                        stringify!($w), " values.")]
+            #[target_feature(enable = $feature)]
+            unsafe fn $name(x: *const f64, out: *mut f64) {
+                let (k, mul, add, sub, div) = ($set1, $mul, $add, $sub, $div);
+                // SAFETY: the caller's pointers hold `$w` values (unaligned loads and stores).
+                let x = unsafe { $load(x) };
+                let shifted = add(mul(x, k(INV_LN2)), k(SHIFTER));
+                let n = sub(shifted, k(SHIFTER));
+                let hi = sub(x, mul(n, k(LN2_HI)));
+                let lo = mul(n, k(LN2_LO));
+                let r = sub(hi, lo);
+                let z = mul(r, r);
+                let poly =
+                    add(k(P1), mul(z, add(k(P2), mul(z, add(k(P3), mul(z, add(k(P4), mul(z, k(P5)))))))));
+                let c = sub(r, mul(z, poly));
+                let y = sub(k(1.0), sub(sub(lo, div(mul(r, c), sub(k(2.0), c))), hi));
+                let bits = $sub_i($to_int(shifted), $set1_i(SHIFTER.to_bits() as i64));
+                let pow2 = $to_f64($shl_i::<52>($add_i(bits, $set1_i(1023))));
+                // SAFETY: as above.
+                unsafe { $store(out, mul(y, pow2)) };
+            }
+        };
     }
 
-    /// Four lanes. SAFETY: AVX2; `x` and `out` point at 4 values.
-    #[target_feature(enable = "avx2")]
-    unsafe fn exp4(x: *const f64, out: *mut f64) {
-        let k = _mm256_set1_pd;
-        let (mul, add, sub, div) = (_mm256_mul_pd, _mm256_add_pd, _mm256_sub_pd, _mm256_div_pd);
-        // SAFETY: the caller's pointers hold 4 values (unaligned loads and stores).
-        let x = unsafe { _mm256_loadu_pd(x) };
-        let shifted = add(mul(x, k(INV_LN2)), k(SHIFTER));
-        let n = sub(shifted, k(SHIFTER));
-        let hi = sub(x, mul(n, k(LN2_HI)));
-        let lo = mul(n, k(LN2_LO));
-        let r = sub(hi, lo);
-        let z = mul(r, r);
-        let poly = add(k(P1), mul(z, add(k(P2), mul(z, add(k(P3), mul(z, add(k(P4), mul(z, k(P5)))))))));
-        let c = sub(r, mul(z, poly));
-        let y = sub(k(1.0), sub(sub(lo, div(mul(r, c), sub(k(2.0), c))), hi));
-        let bits =
-            _mm256_sub_epi64(_mm256_castpd_si256(shifted), _mm256_set1_epi64x(SHIFTER.to_bits() as i64));
-        let pow2 =
-            _mm256_castsi256_pd(_mm256_slli_epi64::<52>(_mm256_add_epi64(bits, _mm256_set1_epi64x(1023))));
-        // SAFETY: as above.
-        unsafe { _mm256_storeu_pd(out, mul(y, pow2)) };
-    }
+    packed_kernel!(
+        exp8,
+        "avx512f",
+        8,
+        _mm512_set1_pd,
+        _mm512_mul_pd,
+        _mm512_add_pd,
+        _mm512_sub_pd,
+        _mm512_div_pd,
+        _mm512_loadu_pd,
+        _mm512_storeu_pd,
+        _mm512_castpd_si512,
+        _mm512_castsi512_pd,
+        _mm512_set1_epi64,
+        _mm512_sub_epi64,
+        _mm512_add_epi64,
+        _mm512_slli_epi64
+    );
+    packed_kernel!(
+        exp4,
+        "avx2",
+        4,
+        _mm256_set1_pd,
+        _mm256_mul_pd,
+        _mm256_add_pd,
+        _mm256_sub_pd,
+        _mm256_div_pd,
+        _mm256_loadu_pd,
+        _mm256_storeu_pd,
+        _mm256_castpd_si256,
+        _mm256_castsi256_pd,
+        _mm256_set1_epi64x,
+        _mm256_sub_epi64,
+        _mm256_add_epi64,
+        _mm256_slli_epi64
+    );
 }
 
 /// True when the kernel applies (false for NaN and `|x| > 707`).
