@@ -94,8 +94,7 @@ mod x86 {
         ($name:ident, $feature:literal, $w:literal, $set1:ident, $mul:ident, $add:ident, $sub:ident,
          $div:ident, $load:ident, $store:ident, $to_int:ident, $to_f64:ident, $set1_i:ident,
          $sub_i:ident, $add_i:ident, $shl_i:ident) => {
-            #[doc = concat!(stringify!($w), " lanes. SAFETY: ", $feature, "; `x` and `out` point at ",
-                                        stringify!($w), " values.")]
+            #[doc = concat!(stringify!($w), " lanes under ", $feature, ".")]
             #[target_feature(enable = $feature)]
             unsafe fn $name(x: *const f64, out: *mut f64) {
                 let (k, mul, add, sub, div) = ($set1, $mul, $add, $sub, $div);
