@@ -19,7 +19,7 @@ const P3: f64 = 6.613_756_321_437_934e-5;
 const P4: f64 = -1.653_390_220_546_525_2e-6;
 const P5: f64 = 4.138_136_797_057_238_5e-8;
 /// Arguments beyond this use the platform `exp` (`2ᵏ` stays a normal number inside).
-const KERNEL_LIMIT: f64 = 707.0;
+pub(crate) const KERNEL_LIMIT: f64 = 707.0;
 /// `1.5 · 2⁵²`: `y + SHIFTER` rounds `y` to an integer held in the low mantissa bits.
 const SHIFTER: f64 = 6_755_399_441_055_744.0;
 
@@ -163,10 +163,17 @@ fn in_kernel_range(x: f64) -> bool {
 }
 
 /// What the kernel needs beyond [`Lane`] arithmetic: `2ᵏ` from the shifted sum's bits.
-trait KernelLane: Lane<f64> {
+pub(crate) trait KernelLane: Lane<f64> {
     /// `2ᵏ` where `k` is the integer held in the low mantissa bits of `shifted = y + SHIFTER`
     /// (two's complement); `|k| ≤ 1021` in range.
     fn pow2(shifted: Self) -> Self;
+}
+
+impl<const W: usize> KernelLane for F64Lanes<W> {
+    #[inline(always)]
+    fn pow2(shifted: Self) -> Self {
+        Self(core::array::from_fn(|i| f64::pow2(shifted.0[i])))
+    }
 }
 
 impl KernelLane for f64 {
@@ -194,6 +201,23 @@ fn exp_kernel<L: KernelLane>(x: L) -> L {
     let c = r - z * (k(P1) + z * (k(P2) + z * (k(P3) + z * (k(P4) + z * k(P5)))));
     let y = k(1.0) - ((lo - (r * c) / (k(2.0) - c)) - hi);
     y * L::pow2(shifted)
+}
+
+/// `eˣ` as a fraction `(num, den)`, `eˣ = num/den`, for `x` in `[−KERNEL_LIMIT, 0]` (the
+/// caller clamps; outside, the numbers mean nothing): the kernel's reduction and polynomial with
+/// its rational step left undivided, `eʳ = 1 + r + r·c/(2 − c) = (2 + 2r − c)/(2 − c)`, so
+/// `num = (2 + 2r − c)·2ⁿ ≤ 2.7` and `den = 2 − c ∈ [1.6, 2.4]`. For a caller that divides
+/// anyway (the tanh force folds this division into its own); `num/den` is within 3 ulp of `eˣ`.
+/// Branch-free, the same bits for scalars and lanes.
+#[inline(always)]
+pub(crate) fn exp_fraction<L: KernelLane>(x: L) -> (L, L) {
+    let k = L::splat;
+    let shifted = x * k(INV_LN2) + k(SHIFTER);
+    let n = shifted - k(SHIFTER);
+    let r = (x - n * k(LN2_HI)) - n * k(LN2_LO);
+    let z = r * r;
+    let c = r - z * (k(P1) + z * (k(P2) + z * (k(P3) + z * (k(P4) + z * k(P5)))));
+    ((k(2.0) + k(2.0) * r - c) * L::pow2(shifted), k(2.0) - c)
 }
 
 #[cfg(feature = "std")]
@@ -242,6 +266,32 @@ mod tests {
         assert_eq!(exp_f64(f64::NEG_INFINITY), 0.0);
         assert!(exp_f64(f64::NAN).is_nan());
         assert_eq!(exp_f64(1000.0), f64::INFINITY);
+    }
+
+    #[test]
+    fn the_fraction_is_within_three_ulp_and_lanes_equal_scalars() {
+        let mut g = SplitMix64::new(11);
+        let mut worst = 0.0f64;
+        for i in 0..200_000 {
+            let x = -g.range(0.0, [1.0, 20.0, 300.0, KERNEL_LIMIT][i % 4]);
+            let (num, den) = exp_fraction(x);
+            let e = ulps(num / den, x.exp());
+            worst = worst.max(e);
+            assert!(e <= 3.0, "x = {x}: {} vs {}", num / den, x.exp());
+        }
+        assert!(worst > 0.0, "suspicious: bit-identical everywhere");
+        for x in [0.0, -0.0, -1e-300, -KERNEL_LIMIT] {
+            let (num, den) = exp_fraction(x);
+            assert!(ulps(num / den, x.exp()) <= 3.0, "{x}");
+        }
+        for _ in 0..10_000 {
+            let x = F64Lanes::<8>(core::array::from_fn(|_| -g.range(0.0, 50.0)));
+            let (num, den) = exp_fraction(x);
+            for i in 0..8 {
+                let (sn, sd) = exp_fraction(x.0[i]);
+                assert_eq!((num.0[i].to_bits(), den.0[i].to_bits()), (sn.to_bits(), sd.to_bits()));
+            }
+        }
     }
 
     #[test]

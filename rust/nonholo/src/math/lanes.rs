@@ -29,6 +29,9 @@ pub trait Lane<T>:
     fn sin_cos(self) -> (Self, Self);
     /// `eˣ` per lane, the same numbers as [`Real::exp_fast`] on each lane.
     fn exp(self) -> Self;
+    /// `eˣ` for `x ≤ 0` as a fraction `(num, den)` per lane, the same numbers as
+    /// [`Real::exp_fraction`] on each lane.
+    fn exp_fraction(self) -> (Self, Self);
     /// `f` applied to each lane (for rare, branchy corrections such as angle wrapping).
     fn map(self, f: impl Fn(T) -> T) -> Self;
     /// True when `p` holds for every lane. Evaluates `p` on all lanes, without early exit, so
@@ -79,6 +82,10 @@ impl<T: Real> Lane<T> for T {
     #[inline(always)]
     fn exp(self) -> Self {
         self.exp_fast()
+    }
+    #[inline(always)]
+    fn exp_fraction(self) -> (Self, Self) {
+        Real::exp_fraction(self)
     }
     #[inline(always)]
     fn map(self, f: impl Fn(T) -> T) -> Self {
@@ -252,6 +259,10 @@ impl<const W: usize> Lane<f64> for F64Lanes<W> {
     #[inline(always)]
     fn exp(self) -> Self {
         super::exp::exp_lanes(self)
+    }
+    #[inline(always)]
+    fn exp_fraction(self) -> (Self, Self) {
+        super::exp::exp_fraction(self.max(Self::splat(-super::exp::KERNEL_LIMIT)))
     }
     #[inline(always)]
     fn map(self, f: impl Fn(f64) -> f64) -> Self {

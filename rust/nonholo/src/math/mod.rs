@@ -29,6 +29,11 @@ pub trait Real: RealField + Copy + Default {
     /// platform function. The lane-generic laws ([`Lane::exp`]) use this; the older scalar laws
     /// call the platform `exp` through [`RealField`].
     fn exp_fast(self) -> Self;
+    /// `eˣ` for `x ≤ 0` as a fraction `(num, den)`, `eˣ ≈ num/den`, for callers that divide
+    /// anyway. For `f64` the kernel's undivided rational step (`num/den` within 3 ulp of `eˣ`;
+    /// `x` below `−707` is taken as `−707`, where `eˣ < 10⁻³⁰⁷`, and NaN as `−707`), otherwise
+    /// `(eˣ, 1)`.
+    fn exp_fraction(self) -> (Self, Self);
 }
 
 impl Real for f64 {
@@ -52,6 +57,10 @@ impl Real for f64 {
     fn exp_fast(self) -> Self {
         exp_f64(self)
     }
+    #[inline(always)]
+    fn exp_fraction(self) -> (Self, Self) {
+        exp::exp_fraction(RealField::max(self, -exp::KERNEL_LIMIT))
+    }
 }
 
 impl Real for f32 {
@@ -74,6 +83,10 @@ impl Real for f32 {
     #[inline(always)]
     fn exp_fast(self) -> Self {
         nalgebra::ComplexField::exp(self)
+    }
+    #[inline(always)]
+    fn exp_fraction(self) -> (Self, Self) {
+        (nalgebra::ComplexField::exp(self), 1.0)
     }
 }
 

@@ -69,21 +69,30 @@ impl<T: Real> Potential<T> {
     /// `F = m(d − size) n`.
     ///
     /// Evaluated as `F = (p − c)·k` with `k = m/d` from one division (the batch kernels' hot
-    /// spot): tanh `k = η/((1 + e)·d)` inside the fold (`2σs < 0`) and `e·η/((1 + e)·d)` outside,
-    /// `e = e^{−|2σs|}` (the overflow-free form of `η/(1 + e^{2σs})/d`); FIRAS `k = m(s)/d`.
-    /// Equal to `m·(p − c)/d` to a few ulp, and the same bits for scalars and lanes.
+    /// spot): tanh with `e = e^{−|2σs|} = a/b` ([`Lane::exp_fraction`], the exponential's own
+    /// division folded into this one) `k = η·b/((a + b)·d)` inside the fold (`2σs < 0`) and
+    /// `η·a/((a + b)·d)` outside — the overflow-free forms of `η/(1 + e^{2σs})/d`, where
+    /// `|2σs| > 707` counts as 707 (a term below `10⁻³⁰⁷ η`); FIRAS `k = m(s)/d`. Equal to
+    /// `m·(p − c)/d` to a few ulp, and the same bits for scalars and lanes.
     #[inline(always)]
     pub fn circle_force_lanes<L: Lane<T>>(&self, px: L, py: L, cx: T, cy: T, size: T) -> (L, L) {
         let (dx, dy) = (px - L::splat(cx), py - L::splat(cy));
-        let d = (dx * dx + dy * dy).sqrt().max(L::splat(T::c(MIN_CENTRE_DISTANCE)));
+        self.offset_force_lanes(dx, dy, (dx * dx + dy * dy).sqrt(), size)
+    }
+
+    /// [`Potential::circle_force_lanes`] from the offset `(dx, dy) = p − c` and its norm
+    /// `‖p − c‖ = √(dx² + dy²)` (before the guard), for a caller that has the norm already
+    /// (the batch kernel's monitor computed it at the same position): the same bits.
+    #[inline(always)]
+    pub fn offset_force_lanes<L: Lane<T>>(&self, dx: L, dy: L, norm: L, size: T) -> (L, L) {
+        let d = norm.max(L::splat(T::c(MIN_CENTRE_DISTANCE)));
         let s = d - L::splat(size);
         let k = match self {
             Self::Tanh(p) => {
                 let zero = L::splat(T::zero());
                 let x = L::splat(T::c(2.0) * p.sigma) * s;
-                let e = (zero - x.abs()).exp();
-                let q = L::splat(p.eta) / ((L::splat(T::one()) + e) * d);
-                L::select(x.lt(zero), q, e * q)
+                let (a, b) = (zero - x.abs()).exp_fraction();
+                L::splat(p.eta) * L::select(x.lt(zero), b, a) / ((a + b) * d)
             }
             Self::Firas(p) => p.magnitude_lanes(s) / d,
         };

@@ -124,12 +124,16 @@ struct Call<'a, Q, M, P, C, R, const NX: usize, const NU: usize> {
 }
 
 /// A chunk's states as structure of arrays (so `W` consecutive environments load as lanes),
-/// and which environments are halted.
+/// which environments are halted, and the centre distances the monitor computed at each
+/// environment's current position (`norms[o·CHUNK + e]` for circle `o`; valid where `fresh[e]`):
+/// the FL + APF field at the next step starts from them, as the peers' loops share them.
 struct Soa {
     x: [f64; CHUNK],
     y: [f64; CHUNK],
     th: [f64; CHUNK],
     halted: [bool; CHUNK],
+    norms: Vec<f64>,
+    fresh: [bool; CHUNK],
 }
 
 impl SoaStates for Soa {
@@ -159,7 +163,16 @@ where
         let ChunkJob { plant, reference, settings, world, env0, k0, block, envs, mut out } = job;
         let n = envs.len();
         assert!(n <= CHUNK && NX == 3 && NU == 2);
-        let mut soa = Soa { x: [0.0; CHUNK], y: [0.0; CHUNK], th: [0.0; CHUNK], halted: [false; CHUNK] };
+        // The distance cache only serves the field (one slot per circle and environment).
+        let cached = if kernel.potential.is_some() { kernel.circles.len() * CHUNK } else { 0 };
+        let mut soa = Soa {
+            x: [0.0; CHUNK],
+            y: [0.0; CHUNK],
+            th: [0.0; CHUNK],
+            halted: [false; CHUNK],
+            norms: vec![0.0; cached],
+            fresh: [false; CHUNK],
+        };
         for (e, env) in envs.iter().enumerate() {
             soa.copy_in(e, env);
         }
@@ -189,11 +202,13 @@ where
                 };
                 for l in (0..W).filter(|l| redo & (1 << l) != 0) {
                     scalar.run(&mut envs[i + l], &mut soa, i + l, &mut out, &mut scratch);
+                    soa.fresh[i + l] = false;
                 }
             }
             // The tail that fills no lane group.
             for (e, env) in envs.iter_mut().enumerate().skip(groups) {
                 scalar.run(env, &mut soa, e, &mut out, &mut scratch);
+                soa.fresh[e] = false;
             }
         }
         for (e, env) in envs.iter_mut().enumerate() {
@@ -218,17 +233,28 @@ struct Group<'a, Q, M> {
 }
 
 impl<Q: SaturateLanes<f64, 2>, M: SaturateLanes<f64, 2>> Group<'_, Q, M> {
-    /// The FL + APF field on the lanes (`None` for plain feedback linearisation or without
-    /// obstacles, as the scalar law): `Σ_i F_i` in obstacle order.
+    /// The FL + APF field on the lanes of environments `i..i + W` at `(x, y)` (`None` for plain
+    /// feedback linearisation or without obstacles, as the scalar law): `Σ_i F_i` in obstacle
+    /// order, from the monitor's centre distances where all `W` are fresh.
     #[inline(always)]
-    fn force<const W: usize>(&self, x: F64Lanes<W>, y: F64Lanes<W>) -> Option<(F64Lanes<W>, F64Lanes<W>)> {
+    fn force<const W: usize>(
+        &self,
+        x: F64Lanes<W>,
+        y: F64Lanes<W>,
+        soa: &Soa,
+        i: usize,
+    ) -> Option<(F64Lanes<W>, F64Lanes<W>)> {
         let (potential, radius) = self.kernel.potential.as_ref()?;
         if self.kernel.circles.is_empty() {
             return None;
         }
+        let fresh = soa.fresh[i..i + W].iter().all(|&f| f);
         let (mut fx, mut fy) = (F64Lanes::splat(0.0), F64Lanes::splat(0.0));
-        for &[cx, cy, r] in &self.kernel.circles {
-            let (ix, iy) = potential.circle_force_lanes(x, y, cx, cy, r + radius);
+        for (o, &[cx, cy, r]) in self.kernel.circles.iter().enumerate() {
+            let (dx, dy) = (x - F64Lanes::splat(cx), y - F64Lanes::splat(cy));
+            let norm =
+                if fresh { F64Lanes::load(&soa.norms, o * CHUNK + i) } else { (dx * dx + dy * dy).sqrt() };
+            let (ix, iy) = potential.offset_force_lanes(dx, dy, norm, r + radius);
             (fx, fy) = (fx + ix, fy + iy);
         }
         Some((fx, fy))
@@ -250,7 +276,7 @@ impl<Q: SaturateLanes<f64, 2>, M: SaturateLanes<f64, 2>> Group<'_, Q, M> {
             (F64Lanes::<W>::load(&soa.x, i), F64Lanes::load(&soa.y, i), F64Lanes::load(&soa.th, i));
         // One sin/cos of the heading serves the law and the integrator's first stage.
         let sin_cos = th.sin_cos();
-        let force = self.force(x, y);
+        let force = self.force(x, y, soa, i);
         let fl = &self.kernel.fl;
         let (v, w) = fl.law_with_force_lanes(x, y, sin_cos, &self.r.pos, &self.r.vel, force);
         let mut modes = [0u8; W];
@@ -308,7 +334,7 @@ impl<Q: SaturateLanes<f64, 2>, M: SaturateLanes<f64, 2>> Group<'_, Q, M> {
                 (soa.x[i + l], soa.y[i + l], soa.th[i + l]) = (next[0].0[l], next[1].0[l], next[2].0[l]);
             }
         }
-        self.observe(next[0], next[1], envs, i, redo);
+        self.observe(next[0], next[1], soa, envs, i, redo);
         if self.last {
             write_lane_outputs(out, i, redo, &u, &codes, &modes);
         }
@@ -317,12 +343,14 @@ impl<Q: SaturateLanes<f64, 2>, M: SaturateLanes<f64, 2>> Group<'_, Q, M> {
 
     /// The obstacle monitor on the committed lanes' new positions: the clearance of the robot
     /// disc to the nearest circle, `min_i ((‖p − c_i‖ − R_i) − r)` — the numbers of the scalar
-    /// monitor's exact circle contact — recorded in each environment's log.
+    /// monitor's exact circle contact — recorded in each environment's log; the centre
+    /// distances kept for the next step's field (fresh on the committed lanes).
     #[inline(always)]
     fn observe<C, const NX: usize, const W: usize>(
         &self,
         x: F64Lanes<W>,
         y: F64Lanes<W>,
+        soa: &mut Soa,
         envs: &mut [Agent<C, NX>],
         i: usize,
         redo: u32,
@@ -334,9 +362,14 @@ impl<Q: SaturateLanes<f64, 2>, M: SaturateLanes<f64, 2>> Group<'_, Q, M> {
         let (radius, env0, step, time) = self.monitor;
         let mut best = F64Lanes::<W>::splat(f64::INFINITY);
         let mut which = [0usize; W];
+        let keep = !soa.norms.is_empty();
         for (o, &[cx, cy, r]) in circles.iter().enumerate() {
             let (dx, dy) = (x - F64Lanes::splat(cx), y - F64Lanes::splat(cy));
-            let c = ((dx * dx + dy * dy).sqrt() - F64Lanes::splat(r)) - F64Lanes::splat(radius);
+            let norm = (dx * dx + dy * dy).sqrt();
+            if keep {
+                norm.store(&mut soa.norms, o * CHUNK + i);
+            }
+            let c = (norm - F64Lanes::splat(r)) - F64Lanes::splat(radius);
             let closer = c.lt(best);
             if closer.any() {
                 for (l, w) in which.iter_mut().enumerate() {
@@ -346,6 +379,9 @@ impl<Q: SaturateLanes<f64, 2>, M: SaturateLanes<f64, 2>> Group<'_, Q, M> {
                 }
                 best = F64Lanes::select(closer, c, best);
             }
+        }
+        for l in 0..W {
+            soa.fresh[i + l] = redo & (1 << l) == 0;
         }
         for l in (0..W).filter(|l| redo & (1 << l) == 0) {
             let who = (env0 + i + l, 0);
