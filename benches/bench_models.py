@@ -25,8 +25,10 @@ Peers:
   llvmlite wheels from PyPI have no SVML; the numba line prints the state).
 
 Each call is timed ``--repeats`` times, interleaved (every implementation once per repeat, so
-load drift affects all alike); the script prints the median and p99 per call, M rows/s, and the
-ratios (target: ``Unicycle.step`` ≥ 10x NumPy RK4), never asserting on time.
+load drift affects all alike) in a seeded random order per repeat (a call right after some
+others runs slower; a fixed order would charge that to the same call every time);
+the script prints the median and p99 per call, M rows/s, and the ratios (target:
+``Unicycle.step`` ≥ 10x NumPy RK4), never asserting on time.
 
 Agreement: nonholo vs NumPy to 1e-12 relative (|a − b| ≤ 1e-12 max(|b|, 1), headings modulo 2π)
 for step and derivative, both models; nonholo evaluates sin/cos with its own kernel (within 2 ulp
@@ -44,6 +46,7 @@ import argparse
 import math
 import os
 import platform
+import random
 import time
 from typing import Any, Callable
 
@@ -234,9 +237,14 @@ def main() -> None:
 
     times: dict[str, list[float]] = {name: [] for name in calls}
     results: dict[str, np.ndarray] = {}
-    for _ in range(repeats):  # interleaved, so load drift affects all alike
-        for name, (_, call) in calls.items():
-            t, results[name] = timed(call)
+    order, shuffle = list(calls), random.Random(0).shuffle
+    for _ in range(repeats):
+        # Interleaved, so load drift affects all alike, in a seeded random order per repeat: a
+        # call runs slower right after some others (their threads still spinning, the pages of
+        # their freed arrays), and a fixed order would charge that to the same call every time.
+        shuffle(order)
+        for name in order:
+            t, results[name] = timed(calls[name][1])
             times[name].append(t)
 
     print(f"bare batch model calls: {n} rows (x (N, 3), u (N, 2) float64), dt {DT}, {repeats} repeats")

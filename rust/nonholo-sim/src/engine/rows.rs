@@ -41,10 +41,8 @@ pub fn step_rows(
     nonholo::error::check_positive("dt", dt)?;
     integrator.check_model(plant)?;
     check_rows(xs, us)?;
-    let out = run(plant, Op::Step(integrator, dt), xs, us);
-    if any_non_finite(&out) {
-        return Err(Error::NonFinite { field: "next state" });
-    }
+    let (out, flags) = run(plant, Op::Step(integrator, dt), xs, us);
+    flags.check(true)?;
     Ok(out)
 }
 
@@ -55,70 +53,99 @@ pub fn step_rows(
 /// rows.
 pub fn derivative_rows(plant: &PlanarPlant, xs: &[f64], us: &[f64]) -> Result<Vec<f64>> {
     check_rows(xs, us)?;
-    Ok(run(plant, Op::Derivative, xs, us))
+    let (out, flags) = run(plant, Op::Derivative, xs, us);
+    flags.check(false)?;
+    Ok(out)
 }
 
 fn check_rows(xs: &[f64], us: &[f64]) -> Result<()> {
     if !xs.len().is_multiple_of(3) || !us.len().is_multiple_of(2) || xs.len() / 3 != us.len() / 2 {
         return Err(Error::InvalidParameter { field: "u", reason: "need one input row per state row" });
     }
-    if any_non_finite(xs) {
-        return Err(Error::NonFinite { field: "state" });
-    }
-    if any_non_finite(us) {
-        return Err(Error::NonFinite { field: "input" });
-    }
     Ok(())
 }
 
-/// Whether some number is NaN or infinite, checked in parallel blocks (a serial pass over the
-/// inputs and outputs took a third of a 200,000-row call).
-fn any_non_finite(v: &[f64]) -> bool {
-    const BLOCK: usize = 1 << 14;
-    let bad = |c: &[f64]| !c.iter().fold(true, |ok, x| ok & x.is_finite());
-    // one block (a single robot's call, say) stays on this thread: no pool round trip
-    if v.len() <= BLOCK {
-        bad(v)
-    } else {
-        v.par_chunks(BLOCK).any(bad)
+/// Which of the rows' numbers were not finite, found while the chunks read and wrote them (a
+/// separate pass over the inputs and outputs took a third of a 200,000-row call).
+#[derive(Clone, Copy, Default)]
+struct NonFinite {
+    state: bool,
+    input: bool,
+    output: bool,
+}
+
+impl NonFinite {
+    fn or(self, other: Self) -> Self {
+        Self {
+            state: self.state | other.state,
+            input: self.input | other.input,
+            output: self.output | other.output,
+        }
+    }
+
+    /// The call's error, in the order of the scalar checks: the state, the input, then (for a
+    /// step, `output`) the next state.
+    fn check(self, output: bool) -> Result<()> {
+        if self.state {
+            return Err(Error::NonFinite { field: "state" });
+        }
+        if self.input {
+            return Err(Error::NonFinite { field: "input" });
+        }
+        if output && self.output {
+            return Err(Error::NonFinite { field: "next state" });
+        }
+        Ok(())
     }
 }
 
-/// Every row through [`Chunk`], in parallel chunks.
-fn run(plant: &PlanarPlant, op: Op, xs: &[f64], us: &[f64]) -> Vec<f64> {
+/// Every row through [`Chunk`], in parallel chunks; the result and what was not finite.
+fn run(plant: &PlanarPlant, op: Op, xs: &[f64], us: &[f64]) -> (Vec<f64>, NonFinite) {
     let mut out = vec![0.0; xs.len()];
     let isa = Isa::detect();
+    let chunk = |xs, us, out| {
+        let mut flags = NonFinite::default();
+        isa.run(Chunk { plant, op, xs, us, out, flags: &mut flags });
+        flags
+    };
     if xs.len() <= ROWS_PER_TASK * 3 {
         // one task's rows stay on this thread: no pool round trip
-        isa.run(Chunk { plant, op, xs, us, out: &mut out });
-        return out;
+        let flags = chunk(xs, us, &mut out);
+        return (out, flags);
     }
-    out.par_chunks_mut(ROWS_PER_TASK * 3)
+    let flags = out
+        .par_chunks_mut(ROWS_PER_TASK * 3)
         .zip(xs.par_chunks(ROWS_PER_TASK * 3))
         .zip(us.par_chunks(ROWS_PER_TASK * 2))
-        .for_each(|((out, xs), us)| isa.run(Chunk { plant, op, xs, us, out }));
-    out
+        .map(|((out, xs), us)| chunk(xs, us, out))
+        .reduce(NonFinite::default, NonFinite::or);
+    (out, flags)
 }
 
-/// One chunk of rows.
+/// One chunk of rows, and where to note what was not finite.
 struct Chunk<'a> {
     plant: &'a PlanarPlant,
     op: Op,
     xs: &'a [f64],
     us: &'a [f64],
     out: &'a mut [f64],
+    flags: &'a mut NonFinite,
 }
 
 impl RunLanes for Chunk<'_> {
     #[inline(always)]
     fn run<const L: usize>(self) {
-        let Chunk { plant, op, xs, us, out } = self;
+        let Chunk { plant, op, xs, us, out, flags } = self;
         let n = xs.len() / 3;
         let groups = n / W * W;
+        let finite = |v: &[F64Lanes<W>]| v.iter().fold(true, |ok, c| ok & c.all(f64::is_finite));
+        let mut bad = NonFinite::default();
         for i in (0..groups).step_by(W) {
             let lane =
                 |s: &[f64], k: usize, c: usize| F64Lanes::<W>(core::array::from_fn(|l| s[(i + l) * k + c]));
             let (x, u) = ([lane(xs, 3, 0), lane(xs, 3, 1), lane(xs, 3, 2)], [lane(us, 2, 0), lane(us, 2, 1)]);
+            bad.state |= !finite(&x);
+            bad.input |= !finite(&u);
             let sc = x[2].sin_cos();
             let next = match op {
                 Op::Step(Integrator::Rk4, dt) => Some(Unicycle::rk4_fused_lanes(x, sc, u, dt)),
@@ -131,21 +158,25 @@ impl RunLanes for Chunk<'_> {
                     if matches!(op, Op::Step(..)) {
                         v[2] = wrap_angle_lanes(v[2]);
                     }
+                    bad.output |= !finite(&v);
                     for l in 0..W {
                         for c in 0..3 {
                             out[(i + l) * 3 + c] = v[c].0[l];
                         }
                     }
                 }
-                None => (i..i + W).for_each(|r| scalar(plant, op, xs, us, out, r)),
+                None => (i..i + W).for_each(|r| bad = bad.or(scalar(plant, op, xs, us, out, r))),
             }
         }
-        (groups..n).for_each(|r| scalar(plant, op, xs, us, out, r));
+        for r in groups..n {
+            bad = bad.or(scalar(plant, op, xs, us, out, r));
+        }
+        *flags = bad;
     }
 }
 
-/// Row `r` by the scalar definition.
-fn scalar(plant: &PlanarPlant, op: Op, xs: &[f64], us: &[f64], out: &mut [f64], r: usize) {
+/// Row `r` by the scalar definition; what of it was not finite.
+fn scalar(plant: &PlanarPlant, op: Op, xs: &[f64], us: &[f64], out: &mut [f64], r: usize) -> NonFinite {
     let x = Vector3::new(xs[3 * r], xs[3 * r + 1], xs[3 * r + 2]);
     let u = Vector2::new(us[2 * r], us[2 * r + 1]);
     let v = match op {
@@ -153,6 +184,8 @@ fn scalar(plant: &PlanarPlant, op: Op, xs: &[f64], us: &[f64], out: &mut [f64], 
         Op::Derivative => plant.derivative(0.0, &x, &u),
     };
     out[3 * r..3 * r + 3].copy_from_slice(v.as_slice());
+    let finite = |v: &[f64]| v.iter().all(|c| c.is_finite());
+    NonFinite { state: !finite(x.as_slice()), input: !finite(u.as_slice()), output: !finite(v.as_slice()) }
 }
 
 #[cfg(test)]
@@ -205,5 +238,25 @@ mod tests {
             step_rows(&plant, Integrator::Rk4, &[0.0; 3], &[1e308, 0.0], 1e10),
             Err(Error::NonFinite { field: "next state" })
         );
+        // Found wherever they are (a lane group of a later task, the tail), state before input
+        // before the next state, for every integrator and the derivative.
+        for row in [5, ROWS_PER_TASK + 8, n - 2] {
+            for integrator in [Integrator::Rk4, Integrator::Euler, Integrator::Exact] {
+                let (mut bad_x, mut bad_u) = (xs.clone(), us.clone());
+                bad_x[3 * row + 2] = f64::INFINITY;
+                bad_u[2 * row + 1] = f64::NAN;
+                let state = Err(Error::NonFinite { field: "state" });
+                let input = Err(Error::NonFinite { field: "input" });
+                assert_eq!(step_rows(&plant, integrator, &bad_x, &us, 0.01), state, "{row}");
+                assert_eq!(step_rows(&plant, integrator, &bad_x, &bad_u, 0.01), state, "{row}");
+                assert_eq!(step_rows(&plant, integrator, &xs, &bad_u, 0.01), input, "{row}");
+                assert_eq!(derivative_rows(&plant, &bad_x, &us), state, "{row}");
+                assert_eq!(derivative_rows(&plant, &xs, &bad_u), input, "{row}");
+                let mut big_u = us.clone();
+                big_u[2 * row] = 1e308;
+                let next = Err(Error::NonFinite { field: "next state" });
+                assert_eq!(step_rows(&plant, integrator, &xs, &big_u, 1e10), next, "{row}");
+            }
+        }
     }
 }
