@@ -39,7 +39,8 @@ never asserts on time.
 
 Agreement. The implementations differ in the last bits (nonholo's own exp and sin/cos kernels
 within 1-2 ulp, NumPy's SIMD ones, libm in Numba; nonholo multiplies by 1/ℓ and writes the
-profile as e/(1 + e), e = exp(−|2σs|)), and near the obstacles, where the field bends the flow, such
+profile as a/(a + b), exp(−|2σs|) = a/b, one division per obstacle), and near the obstacles, where
+the field bends the flow, such
 differences can grow over 1000 steps (a robot on the boundary between passing an obstacle left or
 right picks either side). So the check is two-fold: after a short horizon (``--check-steps``, 100)
 every robot's state must agree to 1e-9 between every pair; after the full horizon the script prints
