@@ -1241,6 +1241,40 @@ class Obstacle:
     __hash__: ClassVar[None]  # type: ignore[assignment]
 
 @final
+class FuzzyEngine:
+    """A Mamdani fuzzy engine of the leader–follower formation method (spec formation §7.2, §8,
+    §9; see docs/fuzzy.md): ``"tracking"`` ``(d, alpha) -> (v_c, omega_c)``,
+    ``"obstacle_avoiding"`` ``(d_TO, theta_TO) -> omega'`` and ``"vehicle_avoiding"``
+    ``(d_TV, v_ap, theta_TV) -> omega'``."""
+
+    def __new__(
+        cls,
+        table: Literal["tracking", "obstacle_avoiding", "vehicle_avoiding"] = "tracking",
+        defuzz: Literal["grid", "exact"] = "grid",
+        points: int = 361,
+        extend: float = 0.4,
+    ) -> Self:
+        """The table's engine; the centroid on ``points`` uniform points of the output universe
+        extended by ``extend`` (``"grid"``, the spec's) or exactly (``"exact"``)."""
+    @property
+    def table(self) -> str:
+        """The table's name."""
+    @property
+    def n_inputs(self) -> int:
+        """Number of inputs."""
+    @property
+    def n_outputs(self) -> int:
+        """Number of outputs."""
+    @property
+    def input_universes(self) -> list[tuple[float, float]]:
+        """The inputs' universes ``[(lo, hi), ...]``."""
+    @property
+    def output_universes(self) -> list[tuple[float, float]]:
+        """The outputs' universes ``[(lo, hi), ...]``."""
+    def infer(self, x: _Rows) -> _F64:
+        """``(n_inputs,)`` gives ``(n_outputs,)``, ``(N, n_inputs)`` gives ``(N, n_outputs)``."""
+
+@final
 class ObstacleField:
     """Obstacles with time-dependent queries for a robot disc (batched over points)."""
 

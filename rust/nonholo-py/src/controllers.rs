@@ -2,14 +2,13 @@
 //! and `MpcApf` (the MPC + APF supervisor), thin builders of a [`ControllerSpec`] whose `model`
 //! is the law's internal model; `control()` evaluates the registry's controller.
 
-use numpy::PyArrayDyn;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
 use nonholo::control::{ControlStatus, PidHeading};
 use nonholo_sim::system::{BuiltController, ControllerSpec, PlanarController, PlanarPlant, PlantSpec};
 
-use crate::convert::{array, detached, finite, positive, rows, rows_out, type_name};
+use crate::convert::{array, detached, finite, positive, rows, rows_out, type_name, F64Array};
 use crate::errors::{CoreResultExt, ShapeError, UnsupportedError};
 use crate::evaluate::{any_reference, build, command_out, control_rows, World};
 use crate::models::plant_object;
@@ -18,8 +17,6 @@ use crate::spec::{from_checked_kwargs, spec_class, ArrayField, Dim, PySpec};
 
 /// The `gains` setting of the feedback-linearising laws.
 const GAINS: &[ArrayField] = &[("gains", &[Dim::Fixed(2)])];
-
-type F64Array<'py> = Bound<'py, PyArrayDyn<f64>>;
 
 /// The names of the status codes, indexed by code (`status[k, i]` of a trajectory).
 pub(crate) const STATUS_NAMES: [ControlStatus; 6] = [

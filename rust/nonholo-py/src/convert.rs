@@ -236,6 +236,9 @@ pub(crate) fn array<'py, T: Element>(
     Ok(a.into_pyarray(py))
 }
 
+/// A float64 NumPy array of any shape (what the batch calls return).
+pub(crate) type F64Array<'py> = Bound<'py, PyArrayDyn<f64>>;
+
 /// Output rows of width `n`, shaped `(n,)` or `(N, n)` like the input.
 ///
 /// # Errors

@@ -14,6 +14,7 @@ mod convert;
 mod errors;
 mod evaluate;
 mod explicit_mpc;
+mod fuzzy;
 mod linear_mpc;
 mod models;
 mod motions;
@@ -37,6 +38,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     obstacles::register_obstacles(m)?;
     controllers::register_controllers(m)?;
     spherical_laws::register_spherical_laws(m)?;
+    fuzzy::register_fuzzy(m)?;
     linear_mpc::register_linear_mpc(m)?;
     explicit_mpc::register_explicit_mpc(m)?;
     trajectory::register_trajectory(m)?;

@@ -2,7 +2,7 @@
 //! batch calls (`step`, `derivative` through the lane kernels and threads, `jacobians`,
 //! `saturate`).
 
-use numpy::{PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -11,11 +11,9 @@ use nonholo::models::{Dynamics, Linearize};
 use nonholo_sim::engine::rows::{derivative_rows, step_rows};
 use nonholo_sim::system::{BuiltPlant, PlanarPlant, PlantSpec};
 
-use crate::convert::{array, detached, positive, rows, rows_like, rows_out};
+use crate::convert::{array, detached, positive, rows, rows_like, rows_out, F64Array};
 use crate::errors::{CoreResultExt, ParameterError, UnsupportedError};
 use crate::spec::{from_value_args, spec_class, PySpec};
-
-type F64Array<'py> = Bound<'py, PyArrayDyn<f64>>;
 
 /// Unicycle kinematics with box input bounds (spec ``mpc-apf.md`` §2).
 ///

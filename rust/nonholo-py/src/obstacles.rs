@@ -13,7 +13,7 @@ use nonholo::math::{wrap_angle, Vector2};
 use nonholo::obstacles::{Motion, Nearest, Obstacle, ObstacleField, Shape};
 
 use crate::convert::{
-    array, detached, f64_array, finite, fmt_shape, pair, par_map, rows, rows_like, type_name,
+    array, detached, f64_array, finite, fmt_shape, pair, par_map, rows, rows_like, type_name, F64Array,
 };
 use crate::errors::{CoreResultExt, ParameterError, ShapeError, UnsupportedError};
 use crate::models::fr;
@@ -303,8 +303,6 @@ pub struct PyObstacleField {
     pub(crate) field: ObstacleField,
     items: Vec<PyObstacle>,
 }
-
-type F64Array<'py> = Bound<'py, PyArrayDyn<f64>>;
 
 impl PyObstacleField {
     /// The field of core obstacles.

@@ -3,7 +3,6 @@
 //! builders of their [`ControllerSpec`]; `control()` evaluates the registry's controller among
 //! the given obstacles.
 
-use numpy::PyArrayDyn;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
@@ -17,14 +16,12 @@ use nonholo_sim::system::{
     TorqueCascadeSpec,
 };
 
-use crate::convert::{detached, finite, positive, rows, rows_out, type_name, Rows};
+use crate::convert::{detached, finite, positive, rows, rows_out, type_name, F64Array, Rows};
 use crate::errors::{ParameterError, SolverError, UnsupportedError};
 use crate::evaluate::{any_reference, build, command_out, control_rows, World};
 use crate::references::extract_reference;
 use crate::spec::{from_kwargs, spec_class, PySpec};
 use crate::spherical_model::{extract_robot, PySphericalRobot};
-
-type F64Array<'py> = Bound<'py, PyArrayDyn<f64>>;
 
 /// A core error raised for row `i` of a batch argument `name` (the class follows
 /// [`crate::errors::core_err`]; the message names the row).

@@ -2,7 +2,6 @@
 //! `SphericalRobot`, Model O / Model L with velocity or torque inputs, a thin builder of the
 //! `model = "spherical"` plant spec, with its batched model maps.
 
-use numpy::PyArrayDyn;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -14,11 +13,9 @@ use nonholo_sim::system::{
     BuiltPlant, PlantSpec, SphericalInputs, SphericalPlant, SphericalRobotSpec, SphericalSpec,
 };
 
-use crate::convert::{array, detached, positive, rows, rows_like, rows_out, type_name, Rows};
+use crate::convert::{array, detached, positive, rows, rows_like, rows_out, type_name, F64Array, Rows};
 use crate::errors::{CoreResultExt, ParameterError, SolverError, UnsupportedError};
 use crate::spec::{from_value_args, spec_class, PySpec};
-
-type F64Array<'py> = Bound<'py, PyArrayDyn<f64>>;
 
 /// A core error raised for row `i` of a batch argument `name` (the class follows
 /// [`crate::errors::core_err`]; the message names the row).

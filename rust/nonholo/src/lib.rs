@@ -50,6 +50,7 @@ extern crate std;
 pub mod control;
 pub mod error;
 pub mod explicit;
+pub mod fuzzy;
 pub mod integrate;
 pub mod math;
 pub mod models;

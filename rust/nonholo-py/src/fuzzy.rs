@@ -1,0 +1,119 @@
+//! `FuzzyEngine`: the formation method's three Mamdani controllers (`nonholo::fuzzy`), batched.
+
+use nonholo::fuzzy::{Defuzz, FormationTable, Mamdani};
+use pyo3::prelude::*;
+
+use crate::convert::{detached, par_map, rows, rows_out, F64Array};
+use crate::errors::{core_err, ParameterError};
+
+/// The table names, as Python spells them.
+const TABLES: [(&str, FormationTable); 3] = [
+    ("tracking", FormationTable::Tracking),
+    ("obstacle_avoiding", FormationTable::ObstacleAvoiding),
+    ("vehicle_avoiding", FormationTable::VehicleAvoiding),
+];
+
+/// A Mamdani fuzzy engine of the leader–follower formation method (spec formation §7.2, §8,
+/// §9; see docs/fuzzy.md): ``"tracking"`` ``(d, alpha) -> (v_c, omega_c)``,
+/// ``"obstacle_avoiding"`` ``(d_TO, theta_TO) -> omega'`` and ``"vehicle_avoiding"``
+/// ``(d_TV, v_ap, theta_TV) -> omega'``. AND and implication are min, aggregation max; the
+/// centroid is taken on ``points`` uniform points of the output universe extended by
+/// ``extend`` on each side (``defuzz="grid"``, the spec's 361 and 0.4) or exactly
+/// (``defuzz="exact"``), then clipped to the universe; 0 when no rule fires.
+#[pyclass(module = "nonholo._native", name = "FuzzyEngine", frozen, skip_from_py_object)]
+pub(crate) struct PyFuzzyEngine {
+    table: &'static str,
+    engine: Mamdani<f64>,
+}
+
+#[pymethods]
+impl PyFuzzyEngine {
+    #[new]
+    #[pyo3(signature = (table = "tracking", defuzz = "grid", points = 361, extend = 0.4))]
+    fn new(table: &str, defuzz: &str, points: i64, extend: f64) -> PyResult<Self> {
+        let Some(&(name, which)) = TABLES.iter().find(|(n, _)| *n == table) else {
+            return Err(ParameterError::new_err(format!(
+                "`table`: unknown fuzzy table {table:?}, expected one of \"tracking\", \"obstacle_avoiding\", \"vehicle_avoiding\""
+            )));
+        };
+        let defuzz = match defuzz {
+            "grid" => Defuzz::Grid {
+                points: usize::try_from(points).map_err(|_| {
+                    ParameterError::new_err(format!("`points`: must be in 2..=100001, got {points}"))
+                })?,
+                extend,
+            },
+            "exact" => Defuzz::Exact { extend },
+            other => {
+                return Err(ParameterError::new_err(format!(
+                    "`defuzz`: unknown defuzzification {other:?}, expected \"grid\" or \"exact\""
+                )))
+            }
+        };
+        Ok(Self { table: name, engine: which.engine_with(defuzz).map_err(core_err)? })
+    }
+
+    /// The table's name.
+    #[getter]
+    fn table(&self) -> &'static str {
+        self.table
+    }
+
+    /// Number of inputs.
+    #[getter]
+    fn n_inputs(&self) -> usize {
+        self.engine.inputs().len()
+    }
+
+    /// Number of outputs.
+    #[getter]
+    fn n_outputs(&self) -> usize {
+        self.engine.outputs().len()
+    }
+
+    /// The inputs' universes ``[(lo, hi), ...]``.
+    #[getter]
+    fn input_universes(&self) -> Vec<(f64, f64)> {
+        self.engine.inputs().iter().map(|v| v.universe()).collect()
+    }
+
+    /// The outputs' universes ``[(lo, hi), ...]``.
+    #[getter]
+    fn output_universes(&self) -> Vec<(f64, f64)> {
+        self.engine.outputs().iter().map(|v| v.universe()).collect()
+    }
+
+    /// The crisp outputs for ``x``: ``(n_inputs,)`` gives ``(n_outputs,)``, ``(N, n_inputs)``
+    /// gives ``(N, n_outputs)`` (rows in parallel, the GIL released).
+    fn infer<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<F64Array<'py>> {
+        let n_out = self.engine.outputs().len();
+        let engine = &self.engine;
+        let run = |xs: Vec<Vec<f64>>, batched: bool| -> PyResult<F64Array<'py>> {
+            let n = xs.len();
+            let ys = detached(py, || par_map(&xs, |x| engine.infer(x)))?;
+            let mut out = Vec::with_capacity(n * n_out);
+            for y in ys {
+                out.extend_from_slice(&y.map_err(core_err)?[..n_out]);
+            }
+            rows_out(py, out, n, &[n_out], batched)
+        };
+        match self.engine.inputs().len() {
+            2 => {
+                let r = rows::<2>(x, "x")?;
+                run(r.rows.iter().map(|v| v.as_slice().to_vec()).collect(), r.batched)
+            }
+            _ => {
+                let r = rows::<3>(x, "x")?;
+                run(r.rows.iter().map(|v| v.as_slice().to_vec()).collect(), r.batched)
+            }
+        }
+    }
+
+    fn __repr__(&self) -> String {
+        format!("FuzzyEngine({:?}, defuzz={:?})", self.table, self.engine.defuzz())
+    }
+}
+
+pub(crate) fn register_fuzzy(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyFuzzyEngine>()
+}

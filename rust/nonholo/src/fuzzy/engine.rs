@@ -1,0 +1,427 @@
+//! A Mamdani inference engine with fixed capacity (no allocator): min for AND and for the
+//! implication, max for the aggregation, the centroid on a grid or exactly (spec `formation.md`
+//! §7.2, "Inference").
+
+use super::FuzzySet;
+use crate::error::{Error, Result};
+use crate::math::Real;
+
+/// Most sets of one variable.
+pub const MAX_SETS: usize = 8;
+/// Most inputs of an engine.
+pub const MAX_INPUTS: usize = 3;
+/// Most outputs of an engine.
+pub const MAX_OUTPUTS: usize = 2;
+/// Most rules of an engine.
+pub const MAX_RULES: usize = 48;
+/// Most points of a centroid grid.
+pub const MAX_GRID_POINTS: usize = 100_001;
+/// In a [`Rule`]: this input does not take part / this output is not set.
+pub const ANY: u8 = u8::MAX;
+
+/// A linguistic variable: its universe `[lo, hi]`, whether inputs are clamped into it, and its
+/// sets (at most [`MAX_SETS`]), indexed by a [`Rule`] in the order given.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Variable<T> {
+    lo: T,
+    hi: T,
+    clamp: bool,
+    sets: [FuzzySet<T>; MAX_SETS],
+    len: usize,
+}
+
+impl<T: Real> Variable<T> {
+    /// The variable on `[lo, hi]` with `sets`; `clamp`: inputs outside the universe are moved
+    /// to its edge (else they keep their value, and sets that do not cover it give 0).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `field` for no sets, more than [`MAX_SETS`], or
+    /// `lo ≥ hi`; a bad set's error.
+    pub fn new(field: &'static str, lo: T, hi: T, clamp: bool, sets: &[FuzzySet<T>]) -> Result<Self> {
+        if !(lo.is_finite() && hi.is_finite()) {
+            return Err(Error::NonFinite { field });
+        }
+        if lo >= hi {
+            return Err(Error::InvalidParameter { field, reason: "the universe needs lo < hi" });
+        }
+        if sets.is_empty() || sets.len() > MAX_SETS {
+            return Err(Error::InvalidParameter { field, reason: "needs 1 to 8 sets" });
+        }
+        let mut all = [sets[0]; MAX_SETS];
+        for (slot, set) in all.iter_mut().zip(sets) {
+            set.validate(field)?;
+            *slot = *set;
+        }
+        Ok(Self { lo, hi, clamp, sets: all, len: sets.len() })
+    }
+
+    /// A variable from checked parts (the tables' constants).
+    pub(super) fn from_parts(lo: T, hi: T, clamp: bool, sets: [FuzzySet<T>; MAX_SETS], len: usize) -> Self {
+        Self { lo, hi, clamp, sets, len }
+    }
+
+    /// The universe `(lo, hi)`.
+    pub fn universe(&self) -> (T, T) {
+        (self.lo, self.hi)
+    }
+
+    /// Whether inputs are clamped into the universe.
+    pub fn clamps(&self) -> bool {
+        self.clamp
+    }
+
+    /// The sets, in rule-index order.
+    pub fn sets(&self) -> &[FuzzySet<T>] {
+        &self.sets[..self.len]
+    }
+}
+
+/// One rule: `IF input_0 IS when[0] AND input_1 IS when[1] … THEN output_0 IS then[0] …`, set
+/// indices into each variable ([`ANY`]: the input is not part of the rule / the output is not
+/// set by it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Rule {
+    /// The antecedent's set per input.
+    pub when: [u8; MAX_INPUTS],
+    /// The consequent's set per output.
+    pub then: [u8; MAX_OUTPUTS],
+}
+
+/// How a crisp output is taken from the aggregated output set `μ(y)`, on the universe extended
+/// by `extend` on both sides, `[lo − extend, hi + extend]` (so the edge sets are not cut and a
+/// single fired rule gives its set's peak); the centroid is then clipped to `[lo, hi]`, and 0
+/// when no rule fires.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Defuzz<T> {
+    /// `Σ y_j μ(y_j) / Σ μ(y_j)` over `points` uniform points `y_j` (both ends included): the
+    /// spec's choice, 361 points, `extend = 0.4`.
+    Grid {
+        /// Number of grid points (2 to [`MAX_GRID_POINTS`]).
+        points: usize,
+        /// The extension of the universe on each side.
+        extend: T,
+    },
+    /// `∫ y μ(y) dy / ∫ μ(y) dy` over the extended universe, exactly (the aggregate is piecewise
+    /// linear: integrated between its knots and the crossings of its sets).
+    Exact {
+        /// The extension of the universe on each side.
+        extend: T,
+    },
+}
+
+impl<T: Real> Default for Defuzz<T> {
+    /// The spec's grid: 361 points on `[lo − 0.4, hi + 0.4]`.
+    fn default() -> Self {
+        Self::Grid { points: 361, extend: T::c(0.4) }
+    }
+}
+
+impl<T: Real> Defuzz<T> {
+    fn validate(&self) -> Result<()> {
+        let extend = match *self {
+            Self::Grid { points, extend } => {
+                if !(2..=MAX_GRID_POINTS).contains(&points) {
+                    return Err(Error::InvalidParameter { field: "points", reason: "must be in 2..=100001" });
+                }
+                extend
+            }
+            Self::Exact { extend } => extend,
+        };
+        crate::error::check_finite("extend", extend)?;
+        if extend < T::zero() {
+            return Err(Error::InvalidParameter { field: "extend", reason: "must be >= 0" });
+        }
+        Ok(())
+    }
+
+    fn extend(&self) -> T {
+        match *self {
+            Self::Grid { extend, .. } | Self::Exact { extend } => extend,
+        }
+    }
+}
+
+/// A Mamdani engine: its inputs, outputs, rules and defuzzification, all checked when built.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mamdani<T> {
+    inputs: [Variable<T>; MAX_INPUTS],
+    n_inputs: usize,
+    outputs: [Variable<T>; MAX_OUTPUTS],
+    n_outputs: usize,
+    rules: [Rule; MAX_RULES],
+    n_rules: usize,
+    defuzz: Defuzz<T>,
+}
+
+/// Each output's sets clipped at the strongest firing of a rule that concludes them.
+type Levels<T> = [[T; MAX_SETS]; MAX_OUTPUTS];
+
+impl<T: Real> Mamdani<T> {
+    /// The engine of `rules` over `inputs` and `outputs`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for no or too many inputs, outputs or rules (`inputs`,
+    /// `outputs`, `rules`), a rule naming a set its variable lacks or an input/output beyond
+    /// the engine's, a rule with no antecedent or no consequent (`rules`), a bad `defuzz`.
+    pub fn new(
+        inputs: &[Variable<T>],
+        outputs: &[Variable<T>],
+        rules: &[Rule],
+        defuzz: Defuzz<T>,
+    ) -> Result<Self> {
+        let count = |field, n: usize, max: usize| {
+            if n == 0 || n > max {
+                Err(Error::InvalidParameter {
+                    field,
+                    reason: "count out of range (see MAX_INPUTS, MAX_OUTPUTS, MAX_RULES)",
+                })
+            } else {
+                Ok(())
+            }
+        };
+        count("inputs", inputs.len(), MAX_INPUTS)?;
+        count("outputs", outputs.len(), MAX_OUTPUTS)?;
+        count("rules", rules.len(), MAX_RULES)?;
+        defuzz.validate()?;
+        let bad = |reason| Err(Error::InvalidParameter { field: "rules", reason });
+        for rule in rules {
+            let refers = |sets: &[u8], vars: &[Variable<T>]| {
+                sets.iter()
+                    .enumerate()
+                    .all(|(i, &s)| s == ANY || vars.get(i).is_some_and(|v| usize::from(s) < v.len))
+            };
+            if !refers(&rule.when, inputs) || !refers(&rule.then, outputs) {
+                return bad("a rule names a set or a variable the engine lacks");
+            }
+            if rule.when.iter().all(|&s| s == ANY) || rule.then.iter().all(|&s| s == ANY) {
+                return bad("a rule needs an antecedent and a consequent");
+            }
+        }
+        let mut engine = Self {
+            inputs: [inputs[0]; MAX_INPUTS],
+            n_inputs: inputs.len(),
+            outputs: [outputs[0]; MAX_OUTPUTS],
+            n_outputs: outputs.len(),
+            rules: [rules[0]; MAX_RULES],
+            n_rules: rules.len(),
+            defuzz,
+        };
+        engine.inputs[..inputs.len()].copy_from_slice(inputs);
+        engine.outputs[..outputs.len()].copy_from_slice(outputs);
+        engine.rules[..rules.len()].copy_from_slice(rules);
+        Ok(engine)
+    }
+
+    /// An engine from checked parts (the tables' constants).
+    pub(super) fn from_parts(
+        inputs: [Variable<T>; MAX_INPUTS],
+        n_inputs: usize,
+        outputs: [Variable<T>; MAX_OUTPUTS],
+        n_outputs: usize,
+        rules: [Rule; MAX_RULES],
+        n_rules: usize,
+        defuzz: Defuzz<T>,
+    ) -> Self {
+        Self { inputs, n_inputs, outputs, n_outputs, rules, n_rules, defuzz }
+    }
+
+    /// The same engine with another defuzzification.
+    ///
+    /// # Errors
+    /// As [`Mamdani::new`] for `defuzz`.
+    pub fn with_defuzz(mut self, defuzz: Defuzz<T>) -> Result<Self> {
+        defuzz.validate()?;
+        self.defuzz = defuzz;
+        Ok(self)
+    }
+
+    /// The inputs.
+    pub fn inputs(&self) -> &[Variable<T>] {
+        &self.inputs[..self.n_inputs]
+    }
+
+    /// The outputs.
+    pub fn outputs(&self) -> &[Variable<T>] {
+        &self.outputs[..self.n_outputs]
+    }
+
+    /// The rules.
+    pub fn rules(&self) -> &[Rule] {
+        &self.rules[..self.n_rules]
+    }
+
+    /// The defuzzification.
+    pub fn defuzz(&self) -> Defuzz<T> {
+        self.defuzz
+    }
+
+    /// The crisp outputs for the crisp inputs `x` (one per input; the first
+    /// [`Mamdani::outputs`]`.len()` entries of the result are set, the rest 0).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] (`x`) for the wrong number of inputs, [`Error::NonFinite`]
+    /// for a NaN or infinite one.
+    pub fn infer(&self, x: &[T]) -> Result<[T; MAX_OUTPUTS]> {
+        if x.len() != self.n_inputs {
+            return Err(Error::InvalidParameter { field: "x", reason: "needs one value per input" });
+        }
+        if !x.iter().all(|v| v.is_finite()) {
+            return Err(Error::NonFinite { field: "x" });
+        }
+        let levels = self.fire(x);
+        let mut y = [T::zero(); MAX_OUTPUTS];
+        for (o, out) in self.outputs().iter().enumerate() {
+            y[o] = self.defuzzify(out, &levels[o]);
+        }
+        Ok(y)
+    }
+
+    /// Each output set's clip level: the max over the rules concluding it of the min of the
+    /// rule's antecedent memberships.
+    fn fire(&self, x: &[T]) -> Levels<T> {
+        let mut mu = [[T::zero(); MAX_SETS]; MAX_INPUTS];
+        for (i, var) in self.inputs().iter().enumerate() {
+            let v = if var.clamp { x[i].max(var.lo).min(var.hi) } else { x[i] };
+            for (s, set) in var.sets().iter().enumerate() {
+                mu[i][s] = set.membership(v);
+            }
+        }
+        let mut levels = [[T::zero(); MAX_SETS]; MAX_OUTPUTS];
+        for rule in self.rules() {
+            let mut w = T::one();
+            for (i, &s) in rule.when.iter().enumerate() {
+                if s != ANY {
+                    w = w.min(mu[i][usize::from(s)]);
+                }
+            }
+            if w <= T::zero() {
+                continue;
+            }
+            for (o, &s) in rule.then.iter().enumerate() {
+                if s != ANY {
+                    let level = &mut levels[o][usize::from(s)];
+                    *level = level.max(w);
+                }
+            }
+        }
+        levels
+    }
+
+    /// One output's crisp value from its clip levels.
+    fn defuzzify(&self, out: &Variable<T>, levels: &[T; MAX_SETS]) -> T {
+        let sets = out.sets();
+        if levels[..sets.len()].iter().all(|&h| h <= T::zero()) {
+            return T::zero();
+        }
+        let e = self.defuzz.extend();
+        let (lo, hi) = (out.lo - e, out.hi + e);
+        let y = match self.defuzz {
+            Defuzz::Grid { points, .. } => grid_centroid(sets, levels, lo, hi, points),
+            Defuzz::Exact { .. } => exact_centroid(sets, levels, lo, hi),
+        };
+        match y {
+            Some(y) => y.max(out.lo).min(out.hi),
+            None => T::zero(),
+        }
+    }
+}
+
+/// The aggregate `μ(y) = max_s min(h_s, μ_s(y))`.
+#[inline]
+fn aggregate<T: Real>(sets: &[FuzzySet<T>], levels: &[T; MAX_SETS], y: T) -> T {
+    let mut m = T::zero();
+    for (set, &h) in sets.iter().zip(levels) {
+        if h > T::zero() {
+            m = m.max(h.min(set.membership(y)));
+        }
+    }
+    m
+}
+
+/// `Σ y_j μ(y_j) / Σ μ(y_j)` on `points` uniform points of `[lo, hi]` (`None` if `Σ μ = 0`).
+fn grid_centroid<T: Real>(
+    sets: &[FuzzySet<T>],
+    levels: &[T; MAX_SETS],
+    lo: T,
+    hi: T,
+    points: usize,
+) -> Option<T> {
+    let step = (hi - lo) / T::c((points - 1) as f64);
+    let (mut num, mut den) = (T::zero(), T::zero());
+    for j in 0..points {
+        let y = if j + 1 == points { hi } else { lo + T::c(j as f64) * step };
+        let m = aggregate(sets, levels, y);
+        num += y * m;
+        den += m;
+    }
+    (den > T::zero()).then(|| num / den)
+}
+
+/// Most knots of an aggregate: each set's four clipped knots, the crossings of every pair of
+/// sets' pieces (3 × 3 per pair), and the two ends.
+const MAX_KNOTS: usize = 4 * MAX_SETS + 9 * MAX_SETS * (MAX_SETS - 1) / 2 + 2;
+
+/// `∫ y μ(y) dy / ∫ μ(y) dy` over `[lo, hi]`, exactly: `μ` is linear between consecutive
+/// points of {the clipped sets' knots, the crossings of two sets' linear pieces, the ends}, so
+/// each segment integrates in closed form from its end values.
+fn exact_centroid<T: Real>(sets: &[FuzzySet<T>], levels: &[T; MAX_SETS], lo: T, hi: T) -> Option<T> {
+    let mut knots = [T::zero(); MAX_KNOTS];
+    let mut n = 0;
+    let mut push = |v: T, knots: &mut [T; MAX_KNOTS]| {
+        if v > lo && v < hi && n < MAX_KNOTS {
+            knots[n] = v;
+            n += 1;
+        }
+    };
+    // The linear pieces of a clipped set: rising, plateau, falling, as (x0, y0, x1, y1).
+    let pieces = |s: usize| {
+        let h = levels[s];
+        let [a, r, f, d] = sets[s].clipped_knots(h);
+        [(a, T::zero(), r, h), (r, h, f, h), (f, h, d, T::zero())]
+    };
+    let active: [bool; MAX_SETS] = core::array::from_fn(|s| s < sets.len() && levels[s] > T::zero());
+    for s in (0..sets.len()).filter(|&s| active[s]) {
+        for k in sets[s].clipped_knots(levels[s]) {
+            push(k, &mut knots);
+        }
+        for t in (s + 1..sets.len()).filter(|&t| active[t]) {
+            for p in pieces(s) {
+                for q in pieces(t) {
+                    if let Some(x) = crossing(p, q) {
+                        push(x, &mut knots);
+                    }
+                }
+            }
+        }
+    }
+    let knots = &mut knots[..n];
+    knots.sort_unstable_by(|a, b| a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal));
+    let (mut num, mut den) = (T::zero(), T::zero());
+    let mut x0 = lo;
+    let mut y0 = aggregate(sets, levels, lo);
+    for &x1 in knots.iter().chain(core::iter::once(&hi)) {
+        let y1 = aggregate(sets, levels, x1);
+        let w = x1 - x0;
+        den += w * (y0 + y1) / T::c(2.0);
+        num += w * (x0 * (T::c(2.0) * y0 + y1) + x1 * (y0 + T::c(2.0) * y1)) / T::c(6.0);
+        (x0, y0) = (x1, y1);
+    }
+    (den > T::zero()).then(|| num / den)
+}
+
+/// Where two linear pieces `(x0, y0, x1, y1)` cross strictly inside their common interval.
+fn crossing<T: Real>(p: (T, T, T, T), q: (T, T, T, T)) -> Option<T> {
+    let (a, b) = (p.0.max(q.0), p.2.min(q.2));
+    if a >= b {
+        return None;
+    }
+    let at = |(x0, y0, x1, y1): (T, T, T, T), x: T| {
+        if x1 > x0 {
+            y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+        } else {
+            y0
+        }
+    };
+    let (fa, fb) = (at(p, a) - at(q, a), at(p, b) - at(q, b));
+    (fa * fb < T::zero()).then(|| a + fa * (b - a) / (fa - fb))
+}

@@ -1,0 +1,197 @@
+//! The engine's maths: the spec's reference values and properties (§18 item 5), the exact
+//! centroid against a fine grid, and the checks of bad input.
+
+use super::*;
+use crate::error::Error;
+use core::f64::consts::PI;
+
+const TOL: f64 = 0.02;
+
+fn ttc() -> Mamdani<f64> {
+    FormationTable::Tracking.engine()
+}
+fn oac() -> Mamdani<f64> {
+    FormationTable::ObstacleAvoiding.engine()
+}
+fn vac() -> Mamdani<f64> {
+    FormationTable::VehicleAvoiding.engine()
+}
+
+#[test]
+fn the_tables_pass_the_checked_constructor() {
+    for table in FormationTable::ALL {
+        let e = table.engine::<f64>();
+        let rebuilt = Mamdani::new(e.inputs(), e.outputs(), e.rules(), e.defuzz()).unwrap();
+        assert_eq!(rebuilt.infer(&[0.3; 3][..e.inputs().len()]), e.infer(&[0.3; 3][..e.inputs().len()]));
+        assert_eq!(
+            (e.inputs().len(), e.outputs().len(), e.rules().len()),
+            match table {
+                FormationTable::Tracking => (2, 2, 15),
+                FormationTable::ObstacleAvoiding => (2, 1, 8),
+                FormationTable::VehicleAvoiding => (3, 1, 24),
+            }
+        );
+    }
+}
+
+#[test]
+fn the_spec_reference_values() {
+    let cases: [([f64; 2], [f64; 2]); 7] = [
+        ([0.0, 0.0], [0.0, 0.0]),
+        ([0.10, 0.0], [1.0, 0.0]),
+        ([0.5, 0.3], [0.77, 0.465]),
+        ([0.5, -0.3], [0.77, -0.465]),
+        ([0.5, 1.0], [0.5, 1.0]),
+        ([0.5, 2.5], [0.0, 1.0]),
+        ([0.2, -2.0], [0.0, -1.0]),
+    ];
+    for (x, want) in cases {
+        let y = ttc().infer(&x).unwrap();
+        assert!(
+            (y[0] - want[0]).abs() <= TOL && (y[1] - want[1]).abs() <= TOL,
+            "TTC {x:?}: {y:?} vs {want:?}"
+        );
+    }
+    for (x, want) in [
+        ([0.05, -0.5], 1.0),
+        ([0.05, 0.5], -1.0),
+        ([0.25, -0.5], 0.70),
+        ([0.05, -1.6], 0.40),
+        ([0.6, -0.5], 0.40),
+        ([0.05, 0.0], 0.0),
+    ] {
+        let y = oac().infer(&x).unwrap()[0];
+        assert!((y - want).abs() <= TOL, "OAC {x:?}: {y} vs {want}");
+    }
+    for (x, want) in [
+        ([0.05, 0.6, -0.5], 1.0),
+        ([0.05, -0.5, -0.5], 0.40),
+        ([0.5, 0.6, -0.5], 0.40),
+        ([0.05, 0.6, 3.0], 0.0),
+        ([0.25, 0.35, -1.0], 0.70),
+    ] {
+        let y = vac().infer(&x).unwrap()[0];
+        assert!((y - want).abs() <= TOL, "VAC {x:?}: {y} vs {want}");
+    }
+}
+
+/// A grid of inputs over (and beyond) each table's universes.
+fn grid(lo: f64, hi: f64, n: usize) -> impl Iterator<Item = f64> {
+    (0..n).map(move |i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+}
+
+#[test]
+fn outputs_stay_in_their_universes_and_mirror() {
+    for d in grid(-0.1, 1.2, 27) {
+        for a in grid(-PI, PI, 61) {
+            let [v, w] = ttc().infer(&[d, a]).unwrap();
+            let [vm, wm] = ttc().infer(&[d, -a]).unwrap();
+            assert!((0.0..=1.0).contains(&v) && (-1.0..=1.0).contains(&w));
+            assert!((v - vm).abs() < 1e-12 && (w + wm).abs() < 1e-12, "TTC mirror at ({d}, {a})");
+            let o = oac().infer(&[d, a]).unwrap()[0];
+            assert!((-1.0..=1.0).contains(&o) && (o + oac().infer(&[d, -a]).unwrap()[0]).abs() < 1e-12);
+            for v_ap in grid(-1.6, 1.6, 9) {
+                let y = vac().infer(&[d, v_ap, a]).unwrap()[0];
+                assert!(
+                    (-1.0..=1.0).contains(&y) && (y + vac().infer(&[d, v_ap, -a]).unwrap()[0]).abs() < 1e-12
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn far_ahead_behind_and_obstacles_behind() {
+    for d in grid(0.3, 1.0, 8) {
+        let [v, w] = ttc().infer(&[d.max(0.35), 0.0]).unwrap();
+        assert!(v >= 0.95 && w.abs() <= 0.02, "far ahead {d}: {v} {w}");
+        for a in [2.2, 2.6, 3.0, PI] {
+            for s in [-1.0, 1.0] {
+                let [v, w] = ttc().infer(&[d, s * a]).unwrap();
+                assert!(v <= 0.05 && w.abs() >= 0.9, "behind ({d}, {}): {v} {w}", s * a);
+            }
+        }
+    }
+    for d in grid(0.0, 1.0, 11) {
+        for t in [2.01, 2.5, 3.0, -2.01, -3.1] {
+            assert_eq!(oac().infer(&[d, t]).unwrap()[0], 0.0, "obstacle behind ({d}, {t})");
+        }
+    }
+}
+
+#[test]
+fn the_exact_centroid_is_the_limit_of_fine_grids() {
+    let mut worst_spec_grid: f64 = 0.0;
+    for table in FormationTable::ALL {
+        let exact = table.engine_with::<f64>(Defuzz::Exact { extend: 0.4 }).unwrap();
+        let fine = table.engine_with::<f64>(Defuzz::Grid { points: 100_001, extend: 0.4 }).unwrap();
+        let spec = table.engine::<f64>();
+        let n = exact.inputs().len();
+        for d in grid(0.0, 1.0, 13) {
+            for a in grid(-2.2, 2.2, 23) {
+                let x = [d, 0.35, a];
+                let x = if n == 2 { [d, a, 0.0] } else { x };
+                let (e, f, s) = (
+                    exact.infer(&x[..n]).unwrap(),
+                    fine.infer(&x[..n]).unwrap(),
+                    spec.infer(&x[..n]).unwrap(),
+                );
+                for o in 0..exact.outputs().len() {
+                    assert!(
+                        (e[o] - f[o]).abs() < 2e-6,
+                        "{table:?} {x:?}: exact {} vs fine grid {}",
+                        e[o],
+                        f[o]
+                    );
+                    worst_spec_grid = worst_spec_grid.max((e[o] - s[o]).abs());
+                }
+            }
+        }
+    }
+    // The spec's 361-point grid (step 0.0078 on [-1.4, 1.4]) is within 1e-3 of the exact
+    // centroid over these inputs (the trapezoid rule's error at the aggregate's kinks; see
+    // docs/fuzzy.md).
+    assert!(worst_spec_grid > 0.0 && worst_spec_grid < 1e-3, "{worst_spec_grid}");
+}
+
+#[test]
+fn bad_input_is_a_typed_error() {
+    assert_eq!(
+        ttc().infer(&[0.1]),
+        Err(Error::InvalidParameter { field: "x", reason: "needs one value per input" })
+    );
+    assert_eq!(ttc().infer(&[f64::NAN, 0.0]), Err(Error::NonFinite { field: "x" }));
+    assert!(matches!(
+        ttc().with_defuzz(Defuzz::Grid { points: 1, extend: 0.4 }),
+        Err(Error::InvalidParameter { field: "points", .. })
+    ));
+    assert!(matches!(
+        ttc().with_defuzz(Defuzz::Grid { points: usize::MAX, extend: 0.4 }),
+        Err(Error::InvalidParameter { field: "points", .. })
+    ));
+    assert!(matches!(
+        ttc().with_defuzz(Defuzz::Exact { extend: -1.0 }),
+        Err(Error::InvalidParameter { field: "extend", .. })
+    ));
+    let v = Variable::<f64>::new("d", 0.0, 1.0, true, &[FuzzySet::tri(0.0, 0.5, 1.0)]).unwrap();
+    let bad_rule = Rule { when: [3, ANY, ANY], then: [0, ANY] };
+    assert!(matches!(
+        Mamdani::new(&[v], &[v], &[bad_rule], Defuzz::default()),
+        Err(Error::InvalidParameter { field: "rules", .. })
+    ));
+    let no_consequent = Rule { when: [0, ANY, ANY], then: [ANY, ANY] };
+    assert!(matches!(
+        Mamdani::new(&[v], &[v], &[no_consequent], Defuzz::default()),
+        Err(Error::InvalidParameter { field: "rules", .. })
+    ));
+    let second_input = Rule { when: [0, 0, ANY], then: [0, ANY] };
+    assert!(Mamdani::new(&[v], &[v], &[second_input], Defuzz::default()).is_err());
+    assert!(Variable::new("d", 1.0, 0.0, true, &[FuzzySet::tri(0.0, 0.5, 1.0)]).is_err());
+    assert!(Variable::<f64>::new("d", 0.0, 1.0, true, &[]).is_err());
+    assert!(Variable::new("d", 0.0, 1.0, true, &[FuzzySet::tri(0.0, 0.5, 1.0); 9]).is_err());
+    // One fired rule gives its output set's peak (the extended universe keeps it whole).
+    let one =
+        Mamdani::new(&[v], &[v], &[Rule { when: [0, ANY, ANY], then: [0, ANY] }], Defuzz::default()).unwrap();
+    assert!((one.infer(&[0.5]).unwrap()[0] - 0.5).abs() < 1e-12);
+    assert_eq!(one.infer(&[2.0]).unwrap()[0], 0.0, "clamped to 1.0: no membership, no rule fires");
+}
