@@ -300,6 +300,17 @@ def test_engine_metadata_and_errors() -> None:
     assert (e.table, e.n_inputs, e.n_outputs) == ("vehicle_avoiding", 3, 1)
     assert e.input_universes == [(0.0, 1.0), (-1.5, 1.5), (-PI, PI)] and e.output_universes == [(-1.0, 1.0)]
     assert "vehicle_avoiding" in repr(e)
+    # The tables as data: the engine's own sets and rules are the spec's, as written out here.
+    for table, (inputs, outputs, rules) in TABLES.items():
+        f = FuzzyEngine(table)
+        assert [[corners for _, corners in v] for v in f.input_sets] == [
+            [tuple(s) for s in v[3]] for v in inputs
+        ]
+        assert [[corners for _, corners in v] for v in f.output_sets] == [
+            [tuple(s) for s in v[2]] for v in outputs
+        ]
+        assert f.input_clamped == [v[2] for v in inputs]
+        assert [(tuple(w), tuple(t)) for w, t in f.rules] == [(tuple(w), tuple(t)) for w, t in rules]
     with pytest.raises(nonholo.ParameterError, match="table"):
         FuzzyEngine("steering")
     with pytest.raises(nonholo.ParameterError, match="defuzz"):

@@ -1271,6 +1271,18 @@ class FuzzyEngine:
     @property
     def output_universes(self) -> list[tuple[float, float]]:
         """The outputs' universes ``[(lo, hi), ...]``."""
+    @property
+    def input_sets(self) -> list[list[tuple[str, tuple[float, float, float, float]]]]:
+        """Per input ``[("tri" | "trap", (a, b, c, d)), ...]`` in rule-index order."""
+    @property
+    def output_sets(self) -> list[list[tuple[str, tuple[float, float, float, float]]]]:
+        """Per output, as :attr:`input_sets`."""
+    @property
+    def input_clamped(self) -> list[bool]:
+        """Whether each input is clamped into its universe."""
+    @property
+    def rules(self) -> list[tuple[list[int | None], list[int | None]]]:
+        """``[(antecedent, consequent), ...]`` as set indices (``None``: not part of the rule)."""
     def infer(self, x: _Rows) -> _F64:
         """``(n_inputs,)`` gives ``(n_outputs,)``, ``(N, n_inputs)`` gives ``(N, n_outputs)``."""
 

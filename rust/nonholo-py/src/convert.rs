@@ -285,8 +285,14 @@ const PARALLEL_MIN: usize = 2048;
 /// large inputs. The output order, and every value, is the serial one. Call it inside
 /// [`detached`] (a panic in a worker is re-raised there and becomes a `SolverError`).
 pub(crate) fn par_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    if threads < 2 || items.len() < PARALLEL_MIN {
+    // `available_parallelism` reads the cgroup quota files on Linux (tens of microseconds), so
+    // it is asked once, and only for batches large enough to split.
+    static THREADS: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    if items.len() < PARALLEL_MIN {
+        return items.iter().map(f).collect();
+    }
+    let threads = *THREADS.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if threads < 2 {
         return items.iter().map(f).collect();
     }
     let chunk = items.len().div_ceil(threads);

@@ -1,6 +1,6 @@
 //! `FuzzyEngine`: the formation method's three Mamdani controllers (`nonholo::fuzzy`), batched.
 
-use nonholo::fuzzy::{Defuzz, FormationTable, Mamdani};
+use nonholo::fuzzy::{Defuzz, FormationTable, FuzzySet, Mamdani, ANY};
 use pyo3::prelude::*;
 
 use crate::convert::{detached, par_map, rows, rows_out, F64Array};
@@ -83,6 +83,34 @@ impl PyFuzzyEngine {
         self.engine.outputs().iter().map(|v| v.universe()).collect()
     }
 
+    /// The inputs' sets, per input ``[("tri" | "trap", (a, b, c, d)), ...]`` (a triangle's
+    /// peak repeated: ``(a, b, b, c)``), in rule-index order.
+    #[getter]
+    fn input_sets(&self) -> Vec<Vec<(&'static str, Corners)>> {
+        self.engine.inputs().iter().map(|v| sets(v.sets())).collect()
+    }
+
+    /// The outputs' sets, as :attr:`input_sets`.
+    #[getter]
+    fn output_sets(&self) -> Vec<Vec<(&'static str, Corners)>> {
+        self.engine.outputs().iter().map(|v| sets(v.sets())).collect()
+    }
+
+    /// Whether each input is clamped into its universe.
+    #[getter]
+    fn input_clamped(&self) -> Vec<bool> {
+        self.engine.inputs().iter().map(|v| v.clamps()).collect()
+    }
+
+    /// The rules ``[(antecedent, consequent), ...]``: per input / output the set index, or
+    /// ``None`` where the input takes no part / the output is not set.
+    #[getter]
+    fn rules(&self) -> Vec<RuleIndices> {
+        let pick = |sets: &[u8], n: usize| sets[..n].iter().map(|&s| (s != ANY).then_some(s)).collect();
+        let (n_in, n_out) = (self.engine.inputs().len(), self.engine.outputs().len());
+        self.engine.rules().iter().map(|r| (pick(&r.when, n_in), pick(&r.then, n_out))).collect()
+    }
+
     /// The crisp outputs for ``x``: ``(n_inputs,)`` gives ``(n_outputs,)``, ``(N, n_inputs)``
     /// gives ``(N, n_outputs)`` (rows in parallel, the GIL released).
     fn infer<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<F64Array<'py>> {
@@ -112,6 +140,22 @@ impl PyFuzzyEngine {
     fn __repr__(&self) -> String {
         format!("FuzzyEngine({:?}, defuzz={:?})", self.table, self.engine.defuzz())
     }
+}
+
+/// A rule as set indices per input and per output (`None`: not part of the rule).
+type RuleIndices = (Vec<Option<u8>>, Vec<Option<u8>>);
+
+/// A set's corners `(a, b, c, d)` (a Python tuple).
+type Corners = (f64, f64, f64, f64);
+
+/// Sets as `(kind, corners)`.
+fn sets(sets: &[FuzzySet<f64>]) -> Vec<(&'static str, Corners)> {
+    sets.iter()
+        .map(|s| {
+            let [a, b, c, d] = s.corners();
+            (if matches!(s, FuzzySet::Triangle { .. }) { "tri" } else { "trap" }, (a, b, c, d))
+        })
+        .collect()
 }
 
 pub(crate) fn register_fuzzy(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -338,8 +338,73 @@ fn aggregate<T: Real>(sets: &[FuzzySet<T>], levels: &[T; MAX_SETS], y: T) -> T {
     m
 }
 
-/// `Σ y_j μ(y_j) / Σ μ(y_j)` on `points` uniform points of `[lo, hi]` (`None` if `Σ μ = 0`).
-fn grid_centroid<T: Real>(
+/// `Σ y_j μ(y_j) / Σ μ(y_j)` on `points` uniform points `y_j = lo + j h` of `[lo, hi]` (`None`
+/// if `Σ μ = 0`), in closed form: `μ` is linear between the knots of [`knots`], so each
+/// segment's grid points contribute arithmetic sums of `y_j` and `y_j²` (the sum over the points
+/// themselves, [`grid_centroid_by_points`], is the definition the tests compare with).
+pub(super) fn grid_centroid<T: Real>(
+    sets: &[FuzzySet<T>],
+    levels: &[T; MAX_SETS],
+    lo: T,
+    hi: T,
+    points: usize,
+) -> Option<T> {
+    let h = (hi - lo) / T::c((points - 1) as f64);
+    let last = points - 1;
+    // First grid index at or after `x` (each grid point falls in exactly one segment, since
+    // consecutive segments share the computed boundary).
+    let first_at = |x: T| -> usize {
+        let t = ((x - lo) / h).ceil();
+        if t <= T::zero() {
+            0
+        } else {
+            t.to_f64().min(points as f64) as usize
+        }
+    };
+    let (knots, n) = knots(sets, levels, lo, hi);
+    let (mut num, mut den) = (T::zero(), T::zero());
+    let (mut x0, mut y0, mut j0) = (lo, aggregate(sets, levels, lo), 0usize);
+    for (k, &x1) in knots[..n].iter().chain(core::iter::once(&hi)).enumerate() {
+        let y1 = aggregate(sets, levels, x1);
+        let j1 = if k == n { last + 1 } else { first_at(x1) };
+        if j1 > j0 && x1 > x0 && (y0 > T::zero() || y1 > T::zero()) {
+            // μ(y) = y0 + b (y − x0) on this segment, at the grid points j0..j1: with
+            // u_j = y_j − x0 = (lo − x0) + j h, Σ μ = n y0 + b Σ u and Σ y μ = Σ (x0 + u) μ.
+            let b = (y1 - y0) / (x1 - x0);
+            let count = T::c((j1 - j0) as f64);
+            let (s1, s2) = (index_sum(j0, j1), index_square_sum(j0, j1));
+            let c = lo - x0;
+            let sum_u = count * c + h * s1;
+            let sum_u2 = count * c * c + T::c(2.0) * c * h * s1 + h * h * s2;
+            let sum_mu = count * y0 + b * sum_u;
+            den += sum_mu;
+            num += x0 * sum_mu + y0 * sum_u + b * sum_u2;
+        }
+        (x0, y0, j0) = (x1, y1, j1.max(j0));
+    }
+    // A grid point on a set's foot adds rounding-level mass (~1e-17); no real aggregate on a
+    // grid carries as little as 1e-12 (a rule fired that weakly is taken as not fired).
+    (den > T::c(GRID_MASS_FLOOR)).then(|| num / den)
+}
+
+/// The grid mass `Σ μ(y_j)` below which [`grid_centroid`] counts no rule as fired.
+const GRID_MASS_FLOOR: f64 = 1e-12;
+
+/// `Σ j` for `j` in `j0..j1`.
+fn index_sum<T: Real>(j0: usize, j1: usize) -> T {
+    let s = |n: usize| (n as f64) * (n as f64 - 1.0) / 2.0;
+    T::c(s(j1) - s(j0))
+}
+
+/// `Σ j²` for `j` in `j0..j1`.
+fn index_square_sum<T: Real>(j0: usize, j1: usize) -> T {
+    let s = |n: usize| (n as f64 - 1.0) * (n as f64) * (2.0 * n as f64 - 1.0) / 6.0;
+    T::c(s(j1) - s(j0))
+}
+
+/// The grid centroid as the sum over the grid points (the definition; `O(points × sets)`).
+#[cfg(test)]
+pub(super) fn grid_centroid_by_points<T: Real>(
     sets: &[FuzzySet<T>],
     levels: &[T; MAX_SETS],
     lo: T,
@@ -357,17 +422,16 @@ fn grid_centroid<T: Real>(
     (den > T::zero()).then(|| num / den)
 }
 
-/// Most knots of an aggregate: each set's four clipped knots, the crossings of every pair of
-/// sets' pieces (3 × 3 per pair), and the two ends.
-const MAX_KNOTS: usize = 4 * MAX_SETS + 9 * MAX_SETS * (MAX_SETS - 1) / 2 + 2;
+/// Most knots of an aggregate: each set's four clipped knots and the crossings of every pair of
+/// sets' pieces (3 × 3 per pair).
+const MAX_KNOTS: usize = 4 * MAX_SETS + 9 * MAX_SETS * (MAX_SETS - 1) / 2;
 
-/// `∫ y μ(y) dy / ∫ μ(y) dy` over `[lo, hi]`, exactly: `μ` is linear between consecutive
-/// points of {the clipped sets' knots, the crossings of two sets' linear pieces, the ends}, so
-/// each segment integrates in closed form from its end values.
-fn exact_centroid<T: Real>(sets: &[FuzzySet<T>], levels: &[T; MAX_SETS], lo: T, hi: T) -> Option<T> {
+/// The points strictly inside `(lo, hi)`, sorted, between which the aggregate is linear: the
+/// clipped sets' knots and the crossings of two sets' linear pieces.
+fn knots<T: Real>(sets: &[FuzzySet<T>], levels: &[T; MAX_SETS], lo: T, hi: T) -> ([T; MAX_KNOTS], usize) {
     let mut knots = [T::zero(); MAX_KNOTS];
     let mut n = 0;
-    let mut push = |v: T, knots: &mut [T; MAX_KNOTS]| {
+    let mut push = |v: T| {
         if v > lo && v < hi && n < MAX_KNOTS {
             knots[n] = v;
             n += 1;
@@ -379,27 +443,33 @@ fn exact_centroid<T: Real>(sets: &[FuzzySet<T>], levels: &[T; MAX_SETS], lo: T, 
         let [a, r, f, d] = sets[s].clipped_knots(h);
         [(a, T::zero(), r, h), (r, h, f, h), (f, h, d, T::zero())]
     };
-    let active: [bool; MAX_SETS] = core::array::from_fn(|s| s < sets.len() && levels[s] > T::zero());
-    for s in (0..sets.len()).filter(|&s| active[s]) {
+    let active = |s: usize| levels[s] > T::zero();
+    for s in (0..sets.len()).filter(|&s| active(s)) {
         for k in sets[s].clipped_knots(levels[s]) {
-            push(k, &mut knots);
+            push(k);
         }
-        for t in (s + 1..sets.len()).filter(|&t| active[t]) {
+        for t in (s + 1..sets.len()).filter(|&t| active(t)) {
             for p in pieces(s) {
                 for q in pieces(t) {
                     if let Some(x) = crossing(p, q) {
-                        push(x, &mut knots);
+                        push(x);
                     }
                 }
             }
         }
     }
-    let knots = &mut knots[..n];
-    knots.sort_unstable_by(|a, b| a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal));
+    knots[..n].sort_unstable_by(|a, b| a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal));
+    (knots, n)
+}
+
+/// `∫ y μ(y) dy / ∫ μ(y) dy` over `[lo, hi]`, exactly: `μ` is linear between consecutive
+/// [`knots`], so each segment integrates in closed form from its end values.
+fn exact_centroid<T: Real>(sets: &[FuzzySet<T>], levels: &[T; MAX_SETS], lo: T, hi: T) -> Option<T> {
+    let (knots, n) = knots(sets, levels, lo, hi);
     let (mut num, mut den) = (T::zero(), T::zero());
     let mut x0 = lo;
     let mut y0 = aggregate(sets, levels, lo);
-    for &x1 in knots.iter().chain(core::iter::once(&hi)) {
+    for &x1 in knots[..n].iter().chain(core::iter::once(&hi)) {
         let y1 = aggregate(sets, levels, x1);
         let w = x1 - x0;
         den += w * (y0 + y1) / T::c(2.0);

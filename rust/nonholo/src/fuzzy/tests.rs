@@ -195,3 +195,38 @@ fn bad_input_is_a_typed_error() {
     assert!((one.infer(&[0.5]).unwrap()[0] - 0.5).abs() < 1e-12);
     assert_eq!(one.infer(&[2.0]).unwrap()[0], 0.0, "clamped to 1.0: no membership, no rule fires");
 }
+
+#[test]
+fn the_closed_form_grid_sum_equals_the_sum_over_the_points() {
+    use super::engine::{grid_centroid, grid_centroid_by_points};
+    let mut g = crate::math::SplitMix64::new(3);
+    let mut compared = 0;
+    for table in FormationTable::ALL {
+        let e = table.engine::<f64>();
+        for out in e.outputs() {
+            let (lo, hi) = out.universe();
+            for points in [2, 3, 7, 361, 1000, 4097] {
+                for _ in 0..300 {
+                    let levels: [f64; MAX_SETS] =
+                        core::array::from_fn(
+                            |_| if g.range(0.0, 1.0) < 0.4 { 0.0 } else { g.range(0.0, 1.0) },
+                        );
+                    let (a, b) = (lo - 0.4, hi + 0.4);
+                    let fast = grid_centroid(out.sets(), &levels, a, b, points);
+                    let slow = grid_centroid_by_points(out.sets(), &levels, a, b, points);
+                    match (fast, slow) {
+                        // Rounding only: 1e-13 on real grids; on coarse ones a few points
+                        // carrying little mass divide it by a small total.
+                        (Some(f), Some(s)) => {
+                            let tol = if points >= 361 { 1e-13 } else { 1e-9 };
+                            assert!((f - s).abs() <= tol, "{table:?} {points}: {f} vs {s}");
+                        }
+                        (f, s) => assert_eq!(f.is_some(), s.is_some(), "{table:?} {points} {levels:?}"),
+                    }
+                    compared += 1;
+                }
+            }
+        }
+    }
+    assert!(compared > 5000);
+}
