@@ -339,7 +339,7 @@ fn aggregate<T: Real>(sets: &[FuzzySet<T>], levels: &[T; MAX_SETS], y: T) -> T {
 }
 
 /// `Σ y_j μ(y_j) / Σ μ(y_j)` on `points` uniform points `y_j = lo + j h` of `[lo, hi]` (`None`
-/// if `Σ μ = 0`), in closed form: `μ` is linear between the knots of [`knots`], so each
+/// if `Σ μ = 0`), in closed form: `μ` is linear between the knots of [`knots_into`], so each
 /// segment's grid points contribute arithmetic sums of `y_j` and `y_j²` (the sum over the points
 /// themselves, [`grid_centroid_by_points`], is the definition the tests compare with).
 pub(super) fn grid_centroid<T: Real>(
@@ -361,7 +361,8 @@ pub(super) fn grid_centroid<T: Real>(
             t.to_f64().min(points as f64) as usize
         }
     };
-    let (knots, n) = knots(sets, levels, lo, hi);
+    let mut knots = [T::zero(); MAX_KNOTS];
+    let n = knots_into(&mut knots, sets, levels, lo, hi);
     let (mut num, mut den) = (T::zero(), T::zero());
     let (mut x0, mut y0, mut j0) = (lo, aggregate(sets, levels, lo), 0usize);
     for (k, &x1) in knots[..n].iter().chain(core::iter::once(&hi)).enumerate() {
@@ -426,10 +427,16 @@ pub(super) fn grid_centroid_by_points<T: Real>(
 /// sets' pieces (3 × 3 per pair).
 const MAX_KNOTS: usize = 4 * MAX_SETS + 9 * MAX_SETS * (MAX_SETS - 1) / 2;
 
-/// The points strictly inside `(lo, hi)`, sorted, between which the aggregate is linear: the
-/// clipped sets' knots and the crossings of two sets' linear pieces.
-fn knots<T: Real>(sets: &[FuzzySet<T>], levels: &[T; MAX_SETS], lo: T, hi: T) -> ([T; MAX_KNOTS], usize) {
-    let mut knots = [T::zero(); MAX_KNOTS];
+/// Writes into `knots` the points strictly inside `(lo, hi)`, sorted, between which the
+/// aggregate is linear (the clipped sets' knots and the crossings of two sets' linear pieces);
+/// returns how many.
+fn knots_into<T: Real>(
+    knots: &mut [T; MAX_KNOTS],
+    sets: &[FuzzySet<T>],
+    levels: &[T; MAX_SETS],
+    lo: T,
+    hi: T,
+) -> usize {
     let mut n = 0;
     let mut push = |v: T| {
         if v > lo && v < hi && n < MAX_KNOTS {
@@ -459,13 +466,14 @@ fn knots<T: Real>(sets: &[FuzzySet<T>], levels: &[T; MAX_SETS], lo: T, hi: T) ->
         }
     }
     knots[..n].sort_unstable_by(|a, b| a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal));
-    (knots, n)
+    n
 }
 
 /// `∫ y μ(y) dy / ∫ μ(y) dy` over `[lo, hi]`, exactly: `μ` is linear between consecutive
-/// [`knots`], so each segment integrates in closed form from its end values.
+/// [`knots_into`], so each segment integrates in closed form from its end values.
 fn exact_centroid<T: Real>(sets: &[FuzzySet<T>], levels: &[T; MAX_SETS], lo: T, hi: T) -> Option<T> {
-    let (knots, n) = knots(sets, levels, lo, hi);
+    let mut knots = [T::zero(); MAX_KNOTS];
+    let n = knots_into(&mut knots, sets, levels, lo, hi);
     let (mut num, mut den) = (T::zero(), T::zero());
     let mut x0 = lo;
     let mut y0 = aggregate(sets, levels, lo);
