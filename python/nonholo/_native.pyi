@@ -69,6 +69,7 @@ __all__ = [
     "ExplicitMpc",
     "FeedbackLinearization",
     "FlApf",
+    "FuzzyEngine",
     "Lemniscate",
     "LinearMpc",
     "Motion",
