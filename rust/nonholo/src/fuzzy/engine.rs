@@ -16,6 +16,9 @@ pub const MAX_OUTPUTS: usize = 2;
 pub const MAX_RULES: usize = 48;
 /// Most points of a centroid grid.
 pub const MAX_GRID_POINTS: usize = 100_001;
+/// Largest magnitude of a universe's ends, a set's corners and the centroid's extension (so the
+/// closed-form grid sums stay far from overflow and every output is finite).
+pub const MAX_MAGNITUDE: f64 = 1e6;
 /// In a [`Rule`]: this input does not take part / this output is not set.
 pub const ANY: u8 = u8::MAX;
 
@@ -43,6 +46,13 @@ impl<T: Real> Variable<T> {
         }
         if lo >= hi {
             return Err(Error::InvalidParameter { field, reason: "the universe needs lo < hi" });
+        }
+        let big = T::c(MAX_MAGNITUDE);
+        if lo < -big || hi > big || sets.iter().any(|s| s.corners().iter().any(|c| c.abs() > big)) {
+            return Err(Error::InvalidParameter {
+                field,
+                reason: "universe and corners must lie in [-1e6, 1e6]",
+            });
         }
         if sets.is_empty() || sets.len() > MAX_SETS {
             return Err(Error::InvalidParameter { field, reason: "needs 1 to 8 sets" });
@@ -128,8 +138,8 @@ impl<T: Real> Defuzz<T> {
             Self::Exact { extend } => extend,
         };
         crate::error::check_finite("extend", extend)?;
-        if extend < T::zero() {
-            return Err(Error::InvalidParameter { field: "extend", reason: "must be >= 0" });
+        if extend < T::zero() || extend > T::c(MAX_MAGNITUDE) {
+            return Err(Error::InvalidParameter { field: "extend", reason: "must be in [0, 1e6]" });
         }
         Ok(())
     }

@@ -24,7 +24,8 @@ mod set;
 mod tables;
 
 pub use engine::{
-    Defuzz, Mamdani, Rule, Variable, ANY, MAX_GRID_POINTS, MAX_INPUTS, MAX_OUTPUTS, MAX_RULES, MAX_SETS,
+    Defuzz, Mamdani, Rule, Variable, ANY, MAX_GRID_POINTS, MAX_INPUTS, MAX_MAGNITUDE, MAX_OUTPUTS, MAX_RULES,
+    MAX_SETS,
 };
 pub use set::FuzzySet;
 pub use tables::FormationTable;

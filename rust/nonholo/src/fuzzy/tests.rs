@@ -188,6 +188,10 @@ fn bad_input_is_a_typed_error() {
     assert!(Mamdani::new(&[v], &[v], &[second_input], Defuzz::default()).is_err());
     assert!(Variable::new("d", 1.0, 0.0, true, &[FuzzySet::tri(0.0, 0.5, 1.0)]).is_err());
     assert!(Variable::<f64>::new("d", 0.0, 1.0, true, &[]).is_err());
+    // Sizes that would overflow the closed-form sums are refused.
+    assert!(ttc().with_defuzz(Defuzz::Grid { points: 361, extend: 1e308 }).is_err());
+    assert!(Variable::new("d", -1e300, 1.0, true, &[FuzzySet::tri(0.0, 0.5, 1.0)]).is_err());
+    assert!(Variable::new("d", 0.0, 1.0, true, &[FuzzySet::tri(0.0, 0.5, 1e9)]).is_err());
     assert!(Variable::new("d", 0.0, 1.0, true, &[FuzzySet::tri(0.0, 0.5, 1.0); 9]).is_err());
     // One fired rule gives its output set's peak (the extended universe keeps it whole).
     let one =
