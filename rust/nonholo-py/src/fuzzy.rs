@@ -3,7 +3,7 @@
 use nonholo::fuzzy::{Defuzz, FormationTable, FuzzySet, Mamdani, ANY};
 use pyo3::prelude::*;
 
-use crate::convert::{detached, par_map, rows, rows_out, F64Array};
+use crate::convert::{detached, par_map, rows, rows_out, F64Array, Rows};
 use crate::errors::{core_err, ParameterError};
 
 /// The table names, as Python spells them.
@@ -114,32 +114,30 @@ impl PyFuzzyEngine {
     /// The crisp outputs for ``x``: ``(n_inputs,)`` gives ``(n_outputs,)``, ``(N, n_inputs)``
     /// gives ``(N, n_outputs)`` (rows in parallel, the GIL released).
     fn infer<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<F64Array<'py>> {
-        let n_out = self.engine.outputs().len();
-        let engine = &self.engine;
-        let run = |xs: Vec<Vec<f64>>, batched: bool| -> PyResult<F64Array<'py>> {
-            let n = xs.len();
-            let ys = detached(py, || par_map(&xs, |x| engine.infer(x)))?;
-            let mut out = Vec::with_capacity(n * n_out);
-            for y in ys {
-                out.extend_from_slice(&y.map_err(core_err)?[..n_out]);
-            }
-            rows_out(py, out, n, &[n_out], batched)
-        };
         match self.engine.inputs().len() {
-            2 => {
-                let r = rows::<2>(x, "x")?;
-                run(r.rows.iter().map(|v| v.as_slice().to_vec()).collect(), r.batched)
-            }
-            _ => {
-                let r = rows::<3>(x, "x")?;
-                run(r.rows.iter().map(|v| v.as_slice().to_vec()).collect(), r.batched)
-            }
+            2 => infer_rows(py, &self.engine, rows::<2>(x, "x")?),
+            _ => infer_rows(py, &self.engine, rows::<3>(x, "x")?),
         }
     }
 
     fn __repr__(&self) -> String {
         format!("FuzzyEngine({:?}, defuzz={:?})", self.table, self.engine.defuzz())
     }
+}
+
+/// `engine` on every row of `r` (in parallel, the GIL released), shaped like the input.
+fn infer_rows<'py, const N: usize>(
+    py: Python<'py>,
+    engine: &Mamdani<f64>,
+    r: Rows<N>,
+) -> PyResult<F64Array<'py>> {
+    let n_out = engine.outputs().len();
+    let ys = detached(py, || par_map(&r.rows, |x| engine.infer(x.as_slice())))?;
+    let mut out = Vec::with_capacity(r.rows.len() * n_out);
+    for y in ys {
+        out.extend_from_slice(&y.map_err(core_err)?[..n_out]);
+    }
+    rows_out(py, out, r.rows.len(), &[n_out], r.batched)
 }
 
 /// A rule as set indices per input and per output (`None`: not part of the rule).
