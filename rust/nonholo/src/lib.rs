@@ -50,6 +50,8 @@ extern crate std;
 pub mod control;
 pub mod error;
 pub mod explicit;
+#[cfg(feature = "alloc")]
+pub mod formation;
 pub mod fuzzy;
 pub mod integrate;
 pub mod math;

@@ -135,6 +135,11 @@ impl ObstacleField {
         !self.moving_ids.is_empty()
     }
 
+    /// The indices of the moving obstacles.
+    pub fn moving_indices(&self) -> &[usize] {
+        &self.moving_ids
+    }
+
     /// Pose of obstacle `i` at time `t`.
     pub fn pose_at(&self, i: usize, t: f64) -> Pose {
         self.obstacles[i].motion.pose_at(t)

@@ -1,0 +1,121 @@
+//! The formation method's geometry (formation §6, §10, §11, §12): the avoidance inputs, the
+//! combined controller's weights, the priority rule's collision point and the output filter.
+
+use crate::math::{wrap_angle, RealField};
+use nalgebra::ComplexField;
+
+use super::params::{Blend, PriorityParams};
+
+/// `atan2(y, x)` (one definition for the std and `no_std` builds).
+#[inline]
+pub(crate) fn atan2(y: f64, x: f64) -> f64 {
+    RealField::atan2(y, x)
+}
+
+/// `‖v‖`.
+#[inline]
+pub(crate) fn norm(v: [f64; 2]) -> f64 {
+    ComplexField::sqrt(v[0] * v[0] + v[1] * v[1])
+}
+
+/// `eˣ`.
+#[inline]
+pub(crate) fn exp(x: f64) -> f64 {
+    ComplexField::exp(x)
+}
+
+/// The bearing of `target` seen from `pose`, relative to the heading (§6 Eq. 12–13):
+/// `wrap(atan2(y_T − y, x_T − x) − θ)`.
+#[inline]
+pub fn bearing(pose: [f64; 3], target: [f64; 2]) -> f64 {
+    wrap_angle(atan2(target[1] - pose[1], target[0] - pose[0]) - pose[2])
+}
+
+/// The approach speed of two robots (§6): `v_ap = −ḋ = −(p_V − p)·(v_V − v)/‖p_V − p‖`,
+/// positive while they approach (0 when they coincide).
+#[inline]
+pub fn approach_speed(p: [f64; 2], v: [f64; 2], p_other: [f64; 2], v_other: [f64; 2]) -> f64 {
+    let d = [p_other[0] - p[0], p_other[1] - p[1]];
+    let n = norm(d);
+    if n <= 0.0 {
+        return 0.0;
+    }
+    -(d[0] * (v_other[0] - v[0]) + d[1] * (v_other[1] - v[1])) / n
+}
+
+/// The combined controller's weights `(K_1, K_2, K_3)` of formation §10 Eq. (14) for the
+/// clearances to the nearest obstacle `d_to` and robot `d_tv` (clamped to ≥ 0; `∞` when
+/// none). `leader`: `K_1` ignores `d_tv` and `K_3 = 0`.
+pub fn blend_weights(blend: &Blend, d_to: f64, d_tv: f64, leader: bool) -> [f64; 3] {
+    let (d_to, d_tv) = (d_to.max(0.0), d_tv.max(0.0));
+    let ramp = |d: f64, dk: f64| (1.0f64).min((1.0 - blend.k1_min) / dk * d + blend.k1_min);
+    let fade = |d: f64, dk: f64, kmax: f64| (0.0f64).max(kmax - kmax / dk * d);
+    let k1_o = if d_to.is_finite() { ramp(d_to, blend.d_ko) } else { 1.0 };
+    let k2 = if d_to.is_finite() { fade(d_to, blend.d_ko, blend.k2_max) } else { 0.0 };
+    if leader {
+        return [k1_o, k2, 0.0];
+    }
+    let k1_v = if d_tv.is_finite() { ramp(d_tv, blend.d_kv) } else { 1.0 };
+    let k3 = if d_tv.is_finite() { fade(d_tv, blend.d_kv, blend.k3_max) } else { 0.0 };
+    [k1_o.min(k1_v), k2, k3]
+}
+
+/// The collision point of two robots' heading lines (formation §11): `(s_i, s_j)` with
+/// `p_i + s_i h_i = p_j + s_j h_j`, `h = [cos θ, sin θ]`; `None` when the headings are
+/// parallel (`|det[h_i, −h_j]| < 10⁻³`).
+pub fn heading_crossing(hi: [f64; 2], pi: [f64; 2], hj: [f64; 2], pj: [f64; 2]) -> Option<(f64, f64)> {
+    // [h_i, −h_j] [s_i, s_j]ᵀ = p_j − p_i.
+    let det = hi[0] * -hj[1] - -hj[0] * hi[1];
+    if det.abs() < 1e-3 {
+        return None;
+    }
+    let r = [pj[0] - pi[0], pj[1] - pi[1]];
+    let si = (r[0] * -hj[1] - -hj[0] * r[1]) / det;
+    let sj = (hi[0] * r[1] - hi[1] * r[0]) / det;
+    Some((si, sj))
+}
+
+/// True when robot `i` must yield to robot `j` (formation §11): their clearance is at most
+/// `d_prio` (plus the hysteresis while `i` is already stopped), their heading lines cross
+/// ahead of both with `s_i < s_max`, and `i` is the farther from the crossing (ties: the
+/// higher index yields).
+#[allow(clippy::too_many_arguments)]
+pub fn yields_to(
+    rule: &PriorityParams,
+    radius: f64,
+    i: usize,
+    pose_i: [f64; 3],
+    j: usize,
+    pose_j: [f64; 3],
+    stopped: bool,
+) -> bool {
+    let clearance = norm([pose_j[0] - pose_i[0], pose_j[1] - pose_i[1]]) - 2.0 * radius;
+    let reach = rule.distance + if stopped { rule.hysteresis } else { 0.0 };
+    if clearance > reach {
+        return false;
+    }
+    let h = |th: f64| {
+        let (s, c) = crate::math::Real::sincos(th);
+        [c, s]
+    };
+    let Some((si, sj)) =
+        heading_crossing(h(pose_i[2]), [pose_i[0], pose_i[1]], h(pose_j[2]), [pose_j[0], pose_j[1]])
+    else {
+        return false;
+    };
+    if !(si > 0.0 && sj > 0.0 && si < rule.reach) {
+        return false;
+    }
+    si > sj || (si == sj && i > j)
+}
+
+/// The exact discretisation of the output filter `G(s) = 1/(τs + 1)` over `dt`:
+/// `ω_f += (1 − e^{−dt/τ})(ω_c − ω_f)` (formation §12); returns `1 − e^{−dt/τ}` (1 for
+/// `τ = 0`: no filter).
+pub fn filter_gain(dt: f64, tau: f64) -> f64 {
+    if tau <= 0.0 {
+        1.0
+    } else {
+        1.0 - exp(-dt / tau)
+    }
+}

@@ -1,0 +1,107 @@
+//! The real leader's driven path in curvilinear coordinates (formation §4): arc length,
+//! position and unwrapped heading per step, looked up by arc length, with the start-up
+//! extrapolation along the initial pose.
+
+use alloc::vec::Vec;
+
+use crate::math::{wrap_angle, Real};
+
+/// One recorded leader pose: arc length `s`, position and unwrapped heading.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Knot {
+    s: f64,
+    x: f64,
+    y: f64,
+    theta: f64,
+}
+
+/// The leader's driven path (formation §4 "history lookup"): `s₀ = 0`,
+/// `s_k = s_{k−1} + ‖p_k − p_{k−1}‖`, the heading unwrapped
+/// (`θᵘ_k = θᵘ_{k−1} + wrap(θ_k − θᵘ_{k−1})`).
+///
+/// Knots more than `keep` metres of arc behind the newest are dropped (amortised), so a long
+/// run holds only the part of the path a follower can still query; the initial pose is kept
+/// for the start-up extrapolation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathHistory {
+    knots: Vec<Knot>,
+    /// Index of the oldest knot still needed.
+    first: usize,
+    origin: [f64; 3],
+    keep: f64,
+}
+
+impl PathHistory {
+    /// A history starting at the leader's pose `origin`, keeping `keep` metres of arc (at
+    /// least the largest `p` that will be queried), with room for `capacity` knots.
+    pub fn new(origin: [f64; 3], keep: f64, capacity: usize) -> Self {
+        let mut knots = Vec::with_capacity(capacity.max(1));
+        knots.push(Knot { s: 0.0, x: origin[0], y: origin[1], theta: origin[2] });
+        Self { knots, first: 0, origin, keep }
+    }
+
+    /// The arc length driven so far `s_L` [m].
+    pub fn arc_length(&self) -> f64 {
+        self.knots[self.knots.len() - 1].s
+    }
+
+    /// Appends the leader's new pose.
+    pub fn push(&mut self, pose: [f64; 3]) {
+        let last = self.knots[self.knots.len() - 1];
+        let ds = (pose[0] - last.x).hypot(pose[1] - last.y);
+        let theta = last.theta + wrap_angle(pose[2] - last.theta);
+        self.knots.push(Knot { s: last.s + ds, x: pose[0], y: pose[1], theta });
+        self.forget();
+    }
+
+    /// Drops the knots no query can reach (all but one behind `s_L − keep`) once they are more
+    /// than half of the buffer.
+    fn forget(&mut self) {
+        let horizon = self.arc_length() - self.keep;
+        while self.first + 1 < self.knots.len() && self.knots[self.first + 1].s < horizon {
+            self.first += 1;
+        }
+        if self.first > 64 && 2 * self.first > self.knots.len() {
+            self.knots.drain(..self.first);
+            self.first = 0;
+        }
+    }
+
+    /// The pose on the driven path at arc length `s` (heading wrapped): before the start
+    /// (`s ≤ 0`) extrapolated backwards along the initial pose; otherwise interpolated
+    /// linearly in `s` between the knots `s_{k−1} < s ≤ s_k`; beyond the newest knot, the
+    /// newest pose.
+    pub fn pose_at(&self, s: f64) -> [f64; 3] {
+        if s <= 0.0 {
+            let [x0, y0, th0] = self.origin;
+            let (sn, cs) = th0.sincos();
+            return [x0 + s * cs, y0 + s * sn, th0];
+        }
+        let live = &self.knots[self.first..];
+        let k = live.partition_point(|knot| knot.s < s);
+        if k >= live.len() {
+            let last = live[live.len() - 1];
+            return [last.x, last.y, wrap_angle(last.theta)];
+        }
+        if k == 0 {
+            let a = live[0];
+            return [a.x, a.y, wrap_angle(a.theta)];
+        }
+        let (a, b) = (live[k - 1], live[k]);
+        let span = b.s - a.s;
+        if span <= 0.0 {
+            return [b.x, b.y, wrap_angle(b.theta)];
+        }
+        let f = (s - a.s) / span;
+        [a.x + f * (b.x - a.x), a.y + f * (b.y - a.y), wrap_angle(a.theta + f * (b.theta - a.theta))]
+    }
+
+    /// The virtual follower at curvilinear offsets `(p, q)` (formation §4 Eq. 1):
+    /// `x = x_L − q sin θ_L`, `y = y_L + q cos θ_L`, `θ = θ_L` at arc length `s_L − p + σ`
+    /// (`σ = 0`: now; `σ > 0`: a point of its already-known future).
+    pub fn virtual_pose(&self, p: f64, q: f64, sigma: f64) -> [f64; 3] {
+        let [x, y, th] = self.pose_at(self.arc_length() - p + sigma);
+        let (s, c) = th.sincos();
+        [x - q * s, y + q * c, th]
+    }
+}

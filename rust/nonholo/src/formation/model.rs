@@ -1,0 +1,508 @@
+//! [`FormationModel`] (the parameters, the fuzzy engines and the plan a batch shares) and
+//! [`FormationState`] (one formation's robots, leader history and supervisor): the per-step
+//! order of formation §3.
+
+use alloc::vec;
+use alloc::vec::Vec;
+
+use super::avoid::{break_tie, obstacle_turn, vehicle_turn};
+use super::geometry::{approach_speed, bearing, blend_weights, filter_gain, norm, yields_to};
+use super::history::PathHistory;
+use super::params::{NpiWeights, PriorityParams, RobotGains, Role, SupervisorParams, Ttc, TtcKind, MAX_GAIN};
+use super::plan::ArcPlan;
+use super::supervisor::{supervise, Slot};
+use super::ttc::{track, TrackInput, TrackState};
+use crate::error::{check_finite, check_positive, Error, Result};
+use crate::fuzzy::{FormationTable, Mamdani};
+use crate::math::{wrap_angle, Real, Vector2};
+use crate::obstacles::ObstacleField;
+use crate::reference::Reference;
+
+/// The most robots of one formation.
+pub const MAX_ROBOTS: usize = 64;
+
+/// A formation's parameters (formation §2, §5, §7–§13): one [`RobotGains`] per robot (leader
+/// first), the followers' nominal curvilinear offsets, the robot geometry, the period, the
+/// filter, the supervisor and the priority rule.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FormationParams {
+    /// Each robot's controller, leader first (`K ≥ 1`).
+    pub robots: Vec<RobotGains>,
+    /// Each follower's nominal `(p⁰, q⁰)` [m] (`K − 1` entries; `p⁰ ≥ 0`, `q⁰ > 0` = left).
+    pub offsets: Vec<[f64; 2]>,
+    /// Wheel radius `r_w` [m] (0.025, §2 \[R\]).
+    pub wheel_radius: f64,
+    /// Half-width `b` [m], also the collision radius (0.06, §2 \[S*\]).
+    pub half_width: f64,
+    /// Control and simulation period `T_s` [s] (0.01).
+    pub dt: f64,
+    /// Output filter time constant [s] (0.2, §12; 0 = no filter).
+    pub filter_tau: f64,
+    /// The convoy supervisor (§5).
+    pub supervisor: SupervisorParams,
+    /// The priority rule (§11).
+    pub priority: PriorityParams,
+    /// Run the followers' VAC (default on; off only for the §18 item 9 sanity check).
+    pub vac: bool,
+    /// Break the OAC's dead-ahead tie (§8 \[N\]): bearings within this width of 0 [rad] are
+    /// moved to the side the TTC turns to; 0 = off (the report). Default 0.1.
+    pub tie_break: f64,
+    /// Look-ahead for moving obstacles [s] (\[N\]): the OAC sees a moving obstacle's clearance
+    /// reduced by this times the speed at which the obstacle itself approaches (its known
+    /// velocity); 0 = the report's static view. Default 1.0.
+    pub moving_lookahead: f64,
+}
+
+impl FormationParams {
+    /// The spec's formation (§14: followers at `p = 0.8`, `q = ∓0.4`, follower 1 on the right)
+    /// with the §13 gains of `kind` for every robot, the consistent nPI weights and the
+    /// improved supervisor.
+    pub fn spec(kind: TtcKind) -> Self {
+        Self::spec_with(kind, NpiWeights::Consistent)
+    }
+
+    /// [`FormationParams::spec`] with the nPI weights `weights`.
+    pub fn spec_with(kind: TtcKind, weights: NpiWeights) -> Self {
+        let r_w = 0.025;
+        let leader = RobotGains::spec(kind, Role::Leader, weights, r_w);
+        let follower = RobotGains::spec(kind, Role::Follower, weights, r_w);
+        Self {
+            robots: vec![leader, follower, follower],
+            offsets: vec![[0.8, -0.4], [0.8, 0.4]],
+            wheel_radius: r_w,
+            half_width: 0.06,
+            dt: 0.01,
+            filter_tau: 0.2,
+            supervisor: SupervisorParams::default(),
+            priority: PriorityParams::default(),
+            vac: true,
+            tie_break: 0.1,
+            moving_lookahead: 1.0,
+        }
+    }
+
+    /// The report's behaviour (§19 "report mode"): the report-mode supervisor, the report's
+    /// nPI weights, no tie-break, no moving-obstacle look-ahead.
+    pub fn report(kind: TtcKind) -> Self {
+        let mut p = Self::spec_with(kind, NpiWeights::Report);
+        p.supervisor.mode = super::params::SupervisorMode::Report;
+        p.tie_break = 0.0;
+        p.moving_lookahead = 0.0;
+        p
+    }
+
+    /// The number of robots `K`.
+    pub fn len(&self) -> usize {
+        self.robots.len()
+    }
+
+    /// True without robots (never valid).
+    pub fn is_empty(&self) -> bool {
+        self.robots.is_empty()
+    }
+
+    /// Checks every parameter.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] / [`Error::NonFinite`] naming the field.
+    pub fn validate(&self) -> Result<()> {
+        if self.robots.is_empty() || self.robots.len() > MAX_ROBOTS {
+            return Err(Error::InvalidParameter { field: "robots", reason: "needs 1..=64 robots" });
+        }
+        if self.offsets.len() + 1 != self.robots.len() {
+            return Err(Error::InvalidParameter {
+                field: "offsets",
+                reason: "needs one (p, q) per follower",
+            });
+        }
+        for g in &self.robots {
+            g.validate()?;
+        }
+        for &[p, q] in &self.offsets {
+            check_finite("offsets", p)?;
+            check_finite("offsets", q)?;
+            if p < 0.0 || p > MAX_GAIN || q.abs() > MAX_GAIN {
+                return Err(Error::InvalidParameter {
+                    field: "offsets",
+                    reason: "needs 0 <= p <= 1e6, |q| <= 1e6",
+                });
+            }
+        }
+        check_positive("wheel_radius", self.wheel_radius)?;
+        check_positive("half_width", self.half_width)?;
+        check_positive("dt", self.dt)?;
+        check_finite("filter_tau", self.filter_tau)?;
+        check_finite("tie_break", self.tie_break)?;
+        check_finite("moving_lookahead", self.moving_lookahead)?;
+        for (field, v) in [
+            ("wheel_radius", self.wheel_radius),
+            ("half_width", self.half_width),
+            ("dt", self.dt),
+            ("filter_tau", self.filter_tau),
+            ("moving_lookahead", self.moving_lookahead),
+        ] {
+            if !(0.0..=1e3).contains(&v) {
+                return Err(Error::InvalidParameter { field, reason: "must be in [0, 1000]" });
+            }
+        }
+        if !(0.0..=1.0).contains(&self.tie_break) {
+            return Err(Error::InvalidParameter { field: "tie_break", reason: "must be in [0, 1] rad" });
+        }
+        self.supervisor.validate()?;
+        self.priority.validate()
+    }
+}
+
+/// What a batch of formations shares: the parameters, the plan the leader tracks and the three
+/// fuzzy engines (§7.2, §8, §9 on the spec's grid centroid).
+#[derive(Debug, Clone)]
+pub struct FormationModel<R = ArcPlan> {
+    params: FormationParams,
+    plan: R,
+    flc: Mamdani<f64>,
+    oac: Mamdani<f64>,
+    vac: Mamdani<f64>,
+    /// Arc length the leader history keeps (the largest `p` any query can reach, plus slack).
+    keep: f64,
+    filter: f64,
+}
+
+/// One robot's memory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotState {
+    /// Pose `(x, y, θ)`.
+    pub pose: [f64; 3],
+    /// Filtered wheel speeds `[ω_R, ω_L]` [rad/s] (what drives the robot).
+    pub wheels: [f64; 2],
+    /// The tracking controller's memory.
+    pub track: TrackState,
+    /// The virtual robot's position at the previous step (its backward-difference velocity).
+    prev_target: Option<[f64; 2]>,
+}
+
+/// One formation's state: robots, the leader's driven path, the followers' slots and the step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FormationState {
+    /// The step index `k` (time `k·T_s`).
+    pub step: u64,
+    /// The robots, leader first.
+    pub robots: Vec<RobotState>,
+    /// The followers' formation slots (`p`, `q`, convoy flag).
+    pub slots: Vec<Slot>,
+    history: PathHistory,
+    order: Vec<usize>,
+    scratch: Vec<Decision>,
+}
+
+/// A robot's decision at one step, before the plants advance (synchronous update).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Decision {
+    command: [f64; 2],
+    wheels: [f64; 2],
+    saturated: bool,
+    stopped: bool,
+}
+
+/// What one robot did at one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RobotStep {
+    /// Its virtual robot's pose `(x*, y*, θ*)` at the step.
+    pub target: [f64; 3],
+    /// The wheel command after the priority rule and saturation `[ω_R, ω_L]` [rad/s].
+    pub command: [f64; 2],
+    /// The filtered wheel speeds that drove the robot over the step `[ω_R, ω_L]` [rad/s].
+    pub wheels: [f64; 2],
+    /// The combined controller's weights `(K_1, K_2, K_3)`.
+    pub weights: [f64; 3],
+    /// Clearance to the nearest obstacle `d_TO` [m] (`∞`: none sensed).
+    pub d_to: f64,
+    /// Clearance to the nearest robot `d_TV` [m] (`∞`: alone).
+    pub d_tv: f64,
+    /// The priority rule stopped it.
+    pub stopped: bool,
+    /// A wheel command reached the limit.
+    pub saturated: bool,
+}
+
+/// The sensing range [m]: nothing farther changes any output (the fuzzy distance universes end
+/// at 1 m, the weights saturate at `d_kO`, `d_kV`, the nPI gain at `d_c2`).
+fn sensing_range(params: &FormationParams) -> f64 {
+    params.robots.iter().fold(1.0f64, |r, g| {
+        let kp = match g.ttc {
+            Ttc::Npi { variable_kp: Some([_, d2]), .. } => d2,
+            _ => 0.0,
+        };
+        r.max(g.blend.d_ko).max(g.blend.d_kv).max(kp)
+    })
+}
+
+impl FormationModel<ArcPlan> {
+    /// The spec's §14 course as the plan.
+    ///
+    /// # Errors
+    /// As [`FormationModel::new`].
+    pub fn corridor(params: FormationParams) -> Result<Self> {
+        Self::new(params, ArcPlan::corridor_course())
+    }
+}
+
+impl<R: Reference<f64>> FormationModel<R> {
+    /// A model from validated `params` and the leader's plan.
+    ///
+    /// # Errors
+    /// [`FormationParams::validate`]'s.
+    pub fn new(params: FormationParams, plan: R) -> Result<Self> {
+        params.validate()?;
+        let n_followers = params.offsets.len() as f64;
+        let p_max = params.offsets.iter().fold(0.0f64, |m, o| m.max(o[0]));
+        let keep = p_max + n_followers * params.supervisor.spacing + 1.0;
+        let filter = filter_gain(params.dt, params.filter_tau);
+        Ok(Self {
+            plan,
+            flc: FormationTable::Tracking.engine(),
+            oac: FormationTable::ObstacleAvoiding.engine(),
+            vac: FormationTable::VehicleAvoiding.engine(),
+            keep,
+            filter,
+            params,
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &FormationParams {
+        &self.params
+    }
+
+    /// The leader's plan.
+    pub fn plan(&self) -> &R {
+        &self.plan
+    }
+
+    /// The time of step `k` [s].
+    pub fn time(&self, k: u64) -> f64 {
+        k as f64 * self.params.dt
+    }
+
+    /// A formation at the start poses `starts` (leader first), wheels at rest, slots nominal,
+    /// with room for `steps` steps of leader history.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for the wrong number of poses, [`Error::NonFinite`] for a
+    /// non-finite one.
+    pub fn start(&self, starts: &[[f64; 3]], steps: usize) -> Result<FormationState> {
+        if starts.len() != self.params.len() {
+            return Err(Error::InvalidParameter { field: "starts", reason: "needs one pose per robot" });
+        }
+        for pose in starts {
+            for &v in pose {
+                check_finite("starts", v)?;
+                if v.abs() > 1e9 {
+                    return Err(Error::InvalidParameter {
+                        field: "starts",
+                        reason: "coordinates at most 1e9",
+                    });
+                }
+            }
+        }
+        let robots = starts
+            .iter()
+            .map(|&[x, y, th]| RobotState {
+                pose: [x, y, wrap_angle(th)],
+                wheels: [0.0; 2],
+                track: TrackState::default(),
+                prev_target: None,
+            })
+            .collect();
+        let capacity = steps.min(1 << 16) + 1;
+        Ok(FormationState {
+            step: 0,
+            robots,
+            slots: self.params.offsets.iter().map(|&[p, q]| Slot::new(p, q)).collect(),
+            history: PathHistory::new(robots_pose(starts[0]), self.keep, capacity),
+            order: Vec::with_capacity(self.params.offsets.len()),
+            scratch: vec![Decision::default(); starts.len()],
+        })
+    }
+
+    /// Advances one formation by one step (formation §3) among `obstacles` (queried at the
+    /// step's time) and writes each robot's [`RobotStep`] into `out` (`K` entries).
+    ///
+    /// Order: the supervisor updates `p`, `q`; every robot's virtual robot; every robot senses
+    /// the same snapshot (nearest obstacle; followers: nearest robot and approach speed); TTC,
+    /// OAC, VAC, combined controller; priority stop; saturation; filter; then every robot
+    /// moves (Euler on the filtered wheels) and the leader's new pose joins its history.
+    ///
+    /// # Panics
+    /// When `out` or `state` do not hold this model's `K` robots.
+    pub fn step(&self, state: &mut FormationState, obstacles: Option<&ObstacleField>, out: &mut [RobotStep]) {
+        let prm = &self.params;
+        let (t, dt, b) = (self.time(state.step), prm.dt, prm.half_width);
+        let field = obstacles.filter(|f| !f.is_empty());
+        supervise(&prm.supervisor, &mut state.slots, &state.history, field, b, t, dt, &mut state.order);
+        let plan = self.plan.sample(t);
+        let speeds: [f64; MAX_ROBOTS] = {
+            let mut s = [0.0; MAX_ROBOTS];
+            for (i, r) in state.robots.iter().enumerate() {
+                s[i] = self.body_speed(r.wheels).0;
+            }
+            s
+        };
+        let range = sensing_range(prm);
+        for i in 0..state.robots.len() {
+            let leader = i == 0;
+            let (target, target_vel) = if leader {
+                let [x, y] = [plan.pos[0], plan.pos[1]];
+                ([x, y, plan.heading()], [plan.vel[0], plan.vel[1]])
+            } else {
+                let slot = state.slots[i - 1];
+                let target = state.history.virtual_pose(slot.p, slot.q, 0.0);
+                let vel = match state.robots[i].prev_target {
+                    Some(prev) => [(target[0] - prev[0]) / dt, (target[1] - prev[1]) / dt],
+                    None => [0.0; 2],
+                };
+                (target, vel)
+            };
+            let robot = state.robots[i];
+            let pose = robot.pose;
+            let (d_to, theta_to) = self.nearest_obstacle(field, pose, speeds[i], t, range);
+            let (d_tv, theta_tv, v_ap) =
+                if leader { (f64::INFINITY, 0.0, 0.0) } else { nearest_robot(&state.robots, &speeds, i, b) };
+            let gains = &prm.robots[i];
+            let input =
+                TrackInput { pose, target, target_vel, speed: speeds[i], d_min: d_to.min(d_tv).max(0.0), dt };
+            let mut track_state = robot.track;
+            let [w_rt, w_lt] = track(&gains.ttc, &self.flc, &input, &mut track_state);
+            let theta_to =
+                if prm.tie_break > 0.0 { break_tie(theta_to, w_rt - w_lt, prm.tie_break) } else { theta_to };
+            let w_oac = gains.blend.k_oac * obstacle_turn(&self.oac, d_to, theta_to, gains.blend.d_ko);
+            let w_vac = if leader || !prm.vac {
+                0.0
+            } else {
+                gains.blend.k_vac * vehicle_turn(&self.vac, d_tv, v_ap, theta_tv)
+            };
+            let weights =
+                blend_weights(&gains.blend, d_to, if prm.vac { d_tv } else { f64::INFINITY }, leader);
+            let turn = weights[1] * w_oac + weights[2] * w_vac;
+            let mut command = [weights[0] * w_rt + turn, weights[0] * w_lt - turn];
+            let stopped = !leader && prm.priority.enabled && self.must_yield(state, i);
+            if stopped {
+                command = [0.0; 2];
+            }
+            let limit = gains.wheel_max;
+            let saturated = command.iter().any(|w| !(w.abs() < limit));
+            // A non-finite command (never expected: every input is bounded) stops the robot.
+            let command = command.map(|w| if w.is_finite() { w.clamp(-limit, limit) } else { 0.0 });
+            let wheels = [0, 1].map(|j| robot.wheels[j] + self.filter * (command[j] - robot.wheels[j]));
+            track_state.saturated = saturated;
+            track_state.stopped = stopped;
+            state.robots[i].track = track_state;
+            state.robots[i].prev_target = Some([target[0], target[1]]);
+            state.scratch[i] = Decision { command, wheels, saturated, stopped };
+            out[i] = RobotStep { target, command, wheels, weights, d_to, d_tv, stopped, saturated };
+        }
+        for (robot, d) in state.robots.iter_mut().zip(&state.scratch) {
+            robot.wheels = d.wheels;
+            let (v, w) = self.body_speed(d.wheels);
+            let [x, y, th] = robot.pose;
+            let (s, c) = th.sincos();
+            robot.pose = [x + dt * v * c, y + dt * v * s, wrap_angle(th + dt * w)];
+        }
+        state.history.push(state.robots[0].pose);
+        state.step += 1;
+    }
+
+    /// `(v, ω)` of filtered wheel speeds `[ω_R, ω_L]` (§2).
+    #[inline]
+    pub fn body_speed(&self, wheels: [f64; 2]) -> (f64, f64) {
+        let r = self.params.wheel_radius;
+        (r * (wheels[0] + wheels[1]) * 0.5, r * (wheels[0] - wheels[1]) / (2.0 * self.params.half_width))
+    }
+
+    /// The nearest obstacle's clearance `d_TO` and bearing `θ_TO` (§6 Eq. 12; the clearance is
+    /// the signed distance of the robot's disc, `‖p − p_O‖ − r_O − b` for a disc, and the
+    /// bearing points to the nearest boundary point). A moving obstacle's clearance is reduced
+    /// by `moving_lookahead ×` its own approach speed. `(∞, 0)` when nothing is in range.
+    fn nearest_obstacle(
+        &self,
+        field: Option<&ObstacleField>,
+        pose: [f64; 3],
+        _speed: f64,
+        t: f64,
+        range: f64,
+    ) -> (f64, f64) {
+        let Some(field) = field else { return (f64::INFINITY, 0.0) };
+        let p = Vector2::new(pose[0], pose[1]);
+        let b = self.params.half_width;
+        let tau = self.params.moving_lookahead;
+        let mut best = (f64::INFINITY, 0.0);
+        let mut consider = |i: usize, c: &crate::obstacles::Contact| {
+            let mut d = c.distance;
+            if tau > 0.0 && !field.obstacles()[i].motion.is_static() {
+                let v = field.velocity_at(i, t);
+                // The obstacle's own speed towards the robot (along the normal at the contact).
+                let towards = v[0] * c.normal[0] + v[1] * c.normal[1];
+                d -= tau * towards.max(0.0);
+            }
+            if d < best.0 {
+                let theta = bearing(pose, [pose[0] - c.normal[0], pose[1] - c.normal[1]]);
+                best = (d, theta);
+            }
+        };
+        field.for_each_within(&p, b, t, range, &mut consider);
+        if tau > 0.0 {
+            for &i in field.moving_indices() {
+                let c = field.contact(i, &p, b, t);
+                if c.distance > range {
+                    consider(i, &c);
+                }
+            }
+        }
+        if best.0 < range {
+            best
+        } else {
+            (f64::INFINITY, 0.0)
+        }
+    }
+
+    /// True when follower `i` yields to some other robot (§11; the leader never does).
+    fn must_yield(&self, state: &FormationState, i: usize) -> bool {
+        let b = self.params.half_width;
+        let stopped = state.robots[i].track.stopped;
+        let pose_i = state.robots[i].pose;
+        state
+            .robots
+            .iter()
+            .enumerate()
+            .any(|(j, r)| j != i && yields_to(&self.params.priority, b, i, pose_i, j, r.pose, stopped))
+    }
+}
+
+/// The leader's start pose with its heading wrapped.
+fn robots_pose([x, y, th]: [f64; 3]) -> [f64; 3] {
+    [x, y, wrap_angle(th)]
+}
+
+/// Follower `i`'s nearest other robot (§6 Eq. 13): clearance `d_TV = ‖p − p_V‖ − 2b`,
+/// bearing `θ_TV` and approach speed `v_ap` (from both robots' filtered-wheel velocities).
+fn nearest_robot(robots: &[RobotState], speeds: &[f64], i: usize, b: f64) -> (f64, f64, f64) {
+    let me = robots[i].pose;
+    let mut best: Option<(usize, f64)> = None;
+    for (j, r) in robots.iter().enumerate() {
+        if j == i {
+            continue;
+        }
+        let d = norm([r.pose[0] - me[0], r.pose[1] - me[1]]);
+        if best.is_none_or(|(_, bd)| d < bd) {
+            best = Some((j, d));
+        }
+    }
+    let Some((j, d)) = best else { return (f64::INFINITY, 0.0, 0.0) };
+    let other = robots[j].pose;
+    let vel = |pose: [f64; 3], v: f64| {
+        let (s, c) = pose[2].sincos();
+        [v * c, v * s]
+    };
+    let v_ap =
+        approach_speed([me[0], me[1]], vel(me, speeds[i]), [other[0], other[1]], vel(other, speeds[j]));
+    (d - 2.0 * b, bearing(me, [other[0], other[1]]), v_ap)
+}
