@@ -1,9 +1,9 @@
 """Independent vectorised NumPy (and optional Numba) leader–follower formation controller.
 
-Spec: shared/spec/formation.md (§2–§4, §6, §7.1, §7.5, §8–§14). Written independently of the Rust
-implementation, as a benchmark peer and a cross-check. ``simulate`` is vectorised over N
-formations (one Python loop over time steps); ``simulate_numba`` (if Numba is importable) runs the
-same contract with one scalar loop per formation under ``prange``.
+The method: docs/formation.md (reconstructed spec §2–§4, §6, §7.1, §7.5, §8–§14). Written
+independently of the Rust implementation, as a benchmark peer and a cross-check. ``simulate``
+is vectorised over N formations (one Python loop over time steps); ``simulate_numba`` (if Numba
+is importable) runs the same contract with one scalar loop per formation under ``prange``.
 
 The contract (followed literally):
 
@@ -33,13 +33,19 @@ The contract (followed literally):
     clipping); filter ω_f += (1−exp(−dt/0.2))(ω_sat − ω_f); kinematics; append leader history.
 
 Wheel pairs are ordered [ω_R, ω_L] (right first) everywhere.
+
+Resolved details (not fixed by the contract): ties in "nearest" (obstacle or robot) go to the lower
+index; v_ap uses ‖p_V − p‖ = 1 if two robots coincide; the obstacle-free θ_TO is 0 (unused); the
+start headings are used as given (not wrapped); row ``steps`` of "virtual" is computed from the
+final history. The NumPy Mamdani evaluates the grid sums in closed form (exact up to summation
+order, checked against ``mamdani_dense``); the Numba kernel sums the grid directly.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -147,9 +153,10 @@ OAC_SETS = (
         _tri(1.2, 1.6, 2.0),
     ),
 )
-OAC_TABLE = ((MALO_LEVO, LEVO, DESNO, MALO_DESNO), (NULA, MALO_LEVO, MALO_DESNO, NULA))
-OAC_RULES = np.array([(d, t) for d in range(2) for t in range(4)], dtype=np.int64)
-OAC_CONS = np.array([OAC_TABLE[d][t] for d, t in OAC_RULES], dtype=np.int64)
+# Table 2 as a full grid [d, θ] -> output set.
+OAC_CONS = np.array(
+    [(MALO_LEVO, LEVO, DESNO, MALO_DESNO), (NULA, MALO_LEVO, MALO_DESNO, NULA)], dtype=np.int64
+)
 
 VAC_SETS = (
     ((0.0, 0.0, 0.1, 0.4), (0.1, 0.4, 1.0, 1.0)),  # d_TV: Blizu, Daleko
@@ -170,69 +177,133 @@ VAC_TABLE = {
     (1, 1): (NULA, MALO_LEVO, MALO_DESNO, NULA),
     (1, 0): (NULA, NULA, NULA, NULA),
 }
-VAC_RULES = np.array([(d, v, t) for (d, v) in VAC_TABLE for t in range(4)], dtype=np.int64)
-VAC_CONS = np.array([VAC_TABLE[(d, v)][t] for d, v, t in VAC_RULES], dtype=np.int64)
+VAC_CONS = np.array([[VAC_TABLE[(d, v)] for v in range(3)] for d in range(2)], dtype=np.int64)  # [d, v, θ]
 
 
 def membership(x: np.ndarray, abcd: tuple[float, float, float, float]) -> np.ndarray:
-    """Trapezoid / triangle membership (0 outside [a, d]; shoulders a == b or c == d allowed)."""
+    """Trapezoid / triangle membership (0 outside [a, d]; shoulders a == b or c == d allowed):
+    (x−a)/(b−a) on [a, b), 1 on [b, c], (d−x)/(d−c) on (c, d] — written as a clipped minimum,
+    which gives exactly these values."""
     a, b, c, d = abcd
-    rise = (x - a) / (b - a if b > a else 1.0)
-    fall = (d - x) / (d - c if d > c else 1.0)
-    m = np.where((x >= a) & (x < b), rise, 0.0)
-    m = np.where((x >= b) & (x <= c), 1.0, m)
-    return np.where((x > c) & (x <= d), fall, m)
+    x = np.asarray(x, dtype=float)
+    m = np.minimum(1.0, (x - a) / (b - a)) if b > a else np.where(x >= a, 1.0, 0.0)
+    m = np.minimum(m, (d - x) / (d - c)) if d > c else np.where(x <= d, m, 0.0)
+    return np.maximum(m, 0.0)
 
 
 OUT_Y = np.linspace(OUT_LO - EXTEND, OUT_HI + EXTEND, POINTS)
 OUT_MU = np.stack([membership(OUT_Y, s) for s in AVOID_OUT])  # (5, 361)
 
 
-def _two_sets_per_point() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """At every output grid point at most two output sets are nonzero: their indices and degrees."""
+def _clip_sum_table(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """For Σ_i min(h, u_i) and Σ_i y_i·min(h, u_i) over the grid: the positive u sorted ascending and
+    prefix sums of u, u·y and y in that order."""
+    keep = u > 0.0
+    order = np.argsort(u[keep], kind="stable")
+    us, ys = u[keep][order], OUT_Y[keep][order]
+    zero = np.zeros(1)
+    return (
+        us,
+        np.concatenate([zero, np.cumsum(us)]),
+        np.concatenate([zero, np.cumsum(us * ys)]),
+        (np.concatenate([zero, np.cumsum(ys)])),
+    )
+
+
+def _clip_tables() -> tuple[list[tuple[np.ndarray, ...]], list[tuple[int, int, tuple[np.ndarray, ...]]]]:
+    """Tables per output set and per overlapping pair (min of the two sets' degrees)."""
     nonzero = OUT_MU > 0.0
-    assert nonzero.sum(axis=0).max() <= 2
-    order = np.argsort(-OUT_MU, axis=0, kind="stable")
-    first, second = order[0], order[1]
-    cols = np.arange(POINTS)
-    return first, OUT_MU[first, cols], second, OUT_MU[second, cols]
+    assert nonzero.sum(axis=0).max() <= 2, "closed form assumes at most two sets overlap"
+    singles = [_clip_sum_table(OUT_MU[s]) for s in range(len(AVOID_OUT))]
+    pairs = [
+        (a, b, _clip_sum_table(np.minimum(OUT_MU[a], OUT_MU[b])))
+        for a in range(len(AVOID_OUT))
+        for b in range(a + 1, len(AVOID_OUT))
+        if (nonzero[a] & nonzero[b]).any()
+    ]
+    return singles, pairs
 
 
-OUT_A, OUT_MU_A, OUT_B, OUT_MU_B = _two_sets_per_point()
-OUT_MOMENTS = np.stack([OUT_Y, np.ones(POINTS)], axis=1)  # (361, 2): Σ y·agg and Σ agg
+CLIP_SINGLES, CLIP_PAIRS = _clip_tables()
+
+
+def _clip_sums(table: tuple[np.ndarray, ...], h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(Σ_i min(h, u_i), Σ_i y_i·min(h, u_i)) for a vector of clip levels h."""
+    us, p_u, p_uy, p_y = table
+    m = np.searchsorted(us, h, side="left")  # points with u_i < h contribute u_i, the rest h
+    rest = len(us) - m
+    return p_u[m] + h * rest, p_uy[m] + h * (p_y[-1] - p_y[m])
+
+
+def _levels(
+    inputs: Sequence[np.ndarray], sets: Sequence[Sequence[tuple[float, ...]]], cons: np.ndarray
+) -> np.ndarray:
+    """Clip level of each output set, (5, rows): min AND over a full rule grid (``cons`` maps each
+    cell of the grid of input sets to an output set), max over the rules of each output set."""
+    rows = inputs[0].shape[0]
+    strength = np.ones((1,) * len(inputs) + (rows,))
+    for axis, (x, vs) in enumerate(zip(inputs, sets)):
+        shape = [1] * len(inputs) + [rows]
+        shape[axis] = len(vs)
+        strength = np.minimum(strength, np.stack([membership(x, s) for s in vs]).reshape(shape))
+    flat = strength.reshape(-1, rows)
+    levels = np.zeros((len(AVOID_OUT), rows))
+    for s in range(len(AVOID_OUT)):
+        idx = np.flatnonzero(cons.ravel() == s)
+        if idx.size:
+            levels[s] = flat[idx].max(axis=0)
+    return levels
+
+
+def _centroid(mass: np.ndarray, moment: np.ndarray) -> np.ndarray:
+    ok = mass >= 1e-12
+    return np.where(ok, np.clip(moment / np.where(ok, mass, 1.0), OUT_LO, OUT_HI), 0.0)
 
 
 def mamdani(
-    inputs: Sequence[np.ndarray], sets: Sequence[Sequence[tuple[float, ...]]], rules: np.ndarray, cons: np.ndarray
+    inputs: Sequence[np.ndarray], sets: Sequence[Sequence[tuple[float, ...]]], cons: np.ndarray
 ) -> np.ndarray:
     """Normalised output for rows of (already clamped) inputs: min AND / min implication / max
-    aggregation, centroid on the 361-point extended grid, clipped, 0 when nothing fires."""
-    mus = [np.stack([membership(x, s) for s in vs], axis=-1) for x, vs in zip(inputs, sets)]
-    strength = mus[0][:, rules[:, 0]]
-    for i in range(1, len(mus)):
-        strength = np.minimum(strength, mus[i][:, rules[:, i]])
-    levels = np.zeros((strength.shape[0], len(AVOID_OUT)))
-    for s in range(len(AVOID_OUT)):
-        sel = cons == s
-        if sel.any():
-            levels[:, s] = strength[:, sel].max(axis=1)
-    agg = np.maximum(np.minimum(levels[:, OUT_A], OUT_MU_A), np.minimum(levels[:, OUT_B], OUT_MU_B))
-    moments = agg @ OUT_MOMENTS
-    total = moments[:, 1]
-    ok = total >= 1e-12
-    centroid = moments[:, 0] / np.where(ok, total, 1.0)
-    return np.where(ok, np.clip(centroid, OUT_LO, OUT_HI), 0.0)
+    aggregation, centroid on the 361-point extended grid, clipped, 0 when nothing fires.
+
+    Exact closed form of the grid sums: at most two output sets overlap at any grid point, so
+    max(f_a, f_b) = f_a + f_b − min(f_a, f_b) with f_s = min(h_s, μ_s) and
+    min(f_a, f_b) = min(min(h_a, h_b), min(μ_a, μ_b)); each Σ_i min(h, u_i) is a sorted lookup.
+    Equal to ``mamdani_dense`` up to summation order (≈1e-15)."""
+    levels = _levels(inputs, sets, cons)
+    mass = np.zeros(levels.shape[1])
+    moment = np.zeros(levels.shape[1])
+    for s, table in enumerate(CLIP_SINGLES):
+        m0, m1 = _clip_sums(table, levels[s])
+        mass += m0
+        moment += m1
+    for a, b, table in CLIP_PAIRS:
+        m0, m1 = _clip_sums(table, np.minimum(levels[a], levels[b]))
+        mass -= m0
+        moment -= m1
+    return _centroid(mass, moment)
 
 
-def oac(d_to: np.ndarray, th_to: np.ndarray) -> np.ndarray:
+def mamdani_dense(
+    inputs: Sequence[np.ndarray], sets: Sequence[Sequence[tuple[float, ...]]], cons: np.ndarray
+) -> np.ndarray:
+    """Reference: the aggregate evaluated on every grid point (rows × 361)."""
+    levels = _levels(inputs, sets, cons)
+    agg = np.max(np.minimum(levels.T[:, :, None], OUT_MU[None]), axis=1)
+    return _centroid(agg.sum(axis=1), agg @ OUT_Y)
+
+
+def oac(d_to: np.ndarray, th_to: np.ndarray, engine: Callable[..., np.ndarray] = mamdani) -> np.ndarray:
     """ω'_OAC for clearances (clamped to [0, 1]) and bearings (NOT clamped)."""
-    return mamdani((np.clip(d_to, 0.0, 1.0), th_to), OAC_SETS, OAC_RULES, OAC_CONS)
+    return engine((np.clip(d_to, 0.0, 1.0), th_to), OAC_SETS, OAC_CONS)
 
 
-def vac(d_tv: np.ndarray, v_ap: np.ndarray, th_tv: np.ndarray) -> np.ndarray:
+def vac(
+    d_tv: np.ndarray, v_ap: np.ndarray, th_tv: np.ndarray, engine: Callable[..., np.ndarray] = mamdani
+) -> np.ndarray:
     """ω'_VAC for clamped clearance, approach speed and bearing."""
     x = (np.clip(d_tv, 0.0, 1.0), np.clip(v_ap, -1.5, 1.5), np.clip(th_tv, -PI, PI))
-    return mamdani(x, VAC_SETS, VAC_RULES, VAC_CONS)
+    return engine(x, VAC_SETS, VAC_CONS)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -312,7 +383,8 @@ def _virtual_followers(
     k: int, hs: np.ndarray, hx: np.ndarray, hy: np.ndarray, hth: np.ndarray, p: np.ndarray, q: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """Virtual follower positions (N, F, 2) and headings (N, F)."""
-    bx, by, bth = _lookup(k, hs, hx, hy, hth, p)
+    p_unique, inv = np.unique(p, return_inverse=True)  # followers sharing p share the lookup
+    bx, by, bth = (a[:, inv] for a in _lookup(k, hs, hx, hy, hth, p_unique))
     th = wrap(bth)
     pos = np.stack([bx - q * np.sin(th), by + q * np.cos(th)], axis=-1)
     return pos, th
@@ -324,7 +396,13 @@ def _virtual_followers(
 
 
 def _cc_weights(
-    d_to: np.ndarray, d_tv: np.ndarray | None, k1min: float, k2max: float, dko: float, k3max: float, dkv: float
+    d_to: np.ndarray,
+    d_tv: np.ndarray | None,
+    k1min: float,
+    k2max: float,
+    dko: float,
+    k3max: float,
+    dkv: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Eq. (14). ``d_tv is None`` for the leader (K1 from d_TO only, K3 = 0)."""
     k1 = np.minimum(1.0, (1.0 - k1min) / dko * d_to + k1min)
@@ -530,6 +608,402 @@ def simulate(
 
 
 # ----------------------------------------------------------------------------------------------
+# Simulation (Numba): one scalar loop per formation, prange over formations
+# ----------------------------------------------------------------------------------------------
+
+try:
+    import numba
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - optional peer
+    HAVE_NUMBA = False
+
+
+def _support() -> np.ndarray:
+    """[first, last) grid indices where each output set is positive."""
+    rows = []
+    for mu in OUT_MU:
+        idx = np.flatnonzero(mu > 0.0)
+        rows.append((idx[0], idx[-1] + 1))
+    return np.array(rows, dtype=np.int64)
+
+
+OUT_SUPPORT = _support()
+
+
+def _set_array(sets: Sequence[tuple[float, ...]]) -> np.ndarray:
+    return np.array(sets, dtype=float)
+
+
+def _gain_vector(ttc: str) -> np.ndarray:
+    """Per-robot gains (rows) for the kernel: av, aw, k_pn, n_pn, k1min, k2max, dko, koac, then
+    (followers only, leader row unused) k3max, dkv, kvac; plus kp_L, ti, kdz, d0 in row 0 cols 11+."""
+    g = GAINS[ttc]
+    out = np.zeros((3, 15))
+    for r, who in enumerate(("L", "F", "F")):
+        if ttc == "npi":
+            out[r, 0:4] = (g["av"], g["aw"], 0.0, 0.0)
+        else:
+            out[r, 0:4] = (g["av_" + who], g["aw_" + who], g["k_" + who], g["n_" + who])
+        out[r, 4:8] = (g["k1min_" + who], g["k2max_" + who], g["dko_" + who], g["koac_" + who])
+        if who == "F":
+            out[r, 8:11] = (g["k3max_F"], g["dkv_F"], g["kvac_F"])
+    if ttc == "npi":
+        out[0, 11:15] = (g["kp_L"], g["ti"], g["kdz"], g["d0"])
+    return out
+
+
+if HAVE_NUMBA:
+    _njit = numba.njit(cache=False, fastmath=False, error_model="numpy")
+
+    @_njit
+    def _wrap_s(a: float) -> float:
+        return a - TWO_PI * math.ceil((a - PI) / TWO_PI)
+
+    @_njit
+    def _mf_s(x: float, s: np.ndarray) -> float:
+        a, b, c, d = s[0], s[1], s[2], s[3]
+        if b > a:
+            m = min(1.0, (x - a) / (b - a))
+        else:
+            m = 1.0 if x >= a else 0.0
+        if d > c:
+            m = min(m, (d - x) / (d - c))
+        elif x > d:
+            m = 0.0
+        return max(m, 0.0)
+
+    @_njit
+    def _defuzz_dense(levels, out_y, out_mu, support, agg):  # type: ignore[no-untyped-def]
+        """Centroid of max_s min(level_s, μ_s) on the 361-point grid, summed in grid order. Only
+        the supports of the fired sets are visited: the other points add exact zeros."""
+        first = out_y.shape[0]
+        last = 0
+        for s in range(levels.shape[0]):
+            if levels[s] > 0.0:
+                first = min(first, support[s, 0])
+                last = max(last, support[s, 1])
+        for i in range(first, last):
+            agg[i] = 0.0
+        for s in range(levels.shape[0]):
+            h = levels[s]
+            if h > 0.0:
+                for i in range(support[s, 0], support[s, 1]):
+                    v = min(h, out_mu[s, i])
+                    if v > agg[i]:
+                        agg[i] = v
+        mass = 0.0
+        moment = 0.0
+        for i in range(first, last):
+            mass += agg[i]
+            moment += agg[i] * out_y[i]
+        if mass < 1e-12:
+            return 0.0
+        return min(max(moment / mass, OUT_LO), OUT_HI)
+
+    @_njit
+    def _mf_all(x, sets, out):  # type: ignore[no-untyped-def]
+        for i in range(sets.shape[0]):
+            out[i] = _mf_s(x, sets[i])
+
+    @_njit
+    def _oac_s(d, th, fz, buf):  # type: ignore[no-untyped-def]
+        s1, s2, cons, out_y, out_mu, support = fz[0], fz[1], fz[2], fz[7], fz[8], fz[9]
+        m1, m2, levels, agg = buf[0], buf[1], buf[3], buf[4]
+        _mf_all(min(max(d, 0.0), 1.0), s1, m1)
+        _mf_all(th, s2, m2)
+        levels[:] = 0.0
+        for i in range(s1.shape[0]):
+            for j in range(s2.shape[0]):
+                w = min(m1[i], m2[j])
+                c = cons[i, j]
+                if w > levels[c]:
+                    levels[c] = w
+        return _defuzz_dense(levels, out_y, out_mu, support, agg)
+
+    @_njit
+    def _vac_s(d, v, th, fz, buf):  # type: ignore[no-untyped-def]
+        s1, s2, s3, cons, out_y, out_mu, support = fz[3], fz[4], fz[5], fz[6], fz[7], fz[8], fz[9]
+        m1, m2, m3, levels, agg = buf[0], buf[1], buf[2], buf[3], buf[4]
+        _mf_all(min(max(d, 0.0), 1.0), s1, m1)
+        _mf_all(min(max(v, -1.5), 1.5), s2, m2)
+        _mf_all(min(max(th, -PI), PI), s3, m3)
+        levels[:] = 0.0
+        for i in range(s1.shape[0]):
+            for j in range(s2.shape[0]):
+                w12 = min(m1[i], m2[j])
+                for k in range(s3.shape[0]):
+                    w = min(w12, m3[k])
+                    c = cons[i, j, k]
+                    if w > levels[c]:
+                        levels[c] = w
+        return _defuzz_dense(levels, out_y, out_mu, support, agg)
+
+    @numba.njit(parallel=True, cache=False, error_model="numpy")
+    def _numba_kernel(  # type: ignore[no-untyped-def]
+        starts, steps, is_pn, dt, obs, plan_pose, gv, q_f, p_nom, wmax, fz, xs, virt, wheels, filt
+    ):
+        n = starts.shape[0]
+        alpha = 1.0 - math.exp(-dt / TAU_F)
+        for f in numba.prange(n):
+            hs = np.zeros(steps + 1)
+            hx = np.zeros(steps + 1)
+            hy = np.zeros(steps + 1)
+            hth = np.zeros(steps + 1)
+            pose = starts[f].copy()
+            wf = np.zeros((3, 2))
+            ezi = np.zeros((3, 2))
+            frozen = np.zeros(3, dtype=np.bool_)
+            prev_vf = np.zeros((2, 2))
+            vpos = np.zeros((3, 2))
+            vth = np.zeros(3)
+            vvel = np.zeros((3, 2))
+            vstar = np.zeros(3)
+            cs = np.zeros(3)
+            sn = np.zeros(3)
+            vel = np.zeros((3, 2))
+            d_to = np.zeros(3)
+            th_to = np.zeros(3)
+            d_tv = np.zeros(3)
+            th_tv = np.zeros(3)
+            v_ap = np.zeros(3)
+            cmd = np.zeros((3, 2))
+            stop = np.zeros(3, dtype=np.bool_)
+            buf = (np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(5), np.zeros(fz[7].shape[0]))
+            for r in range(3):
+                for c in range(3):
+                    xs[0, f, r, c] = pose[r, c]
+                filt[0, f, r, 0] = 0.0
+                filt[0, f, r, 1] = 0.0
+            hx[0] = pose[0, 0]
+            hy[0] = pose[0, 1]
+            hth[0] = pose[0, 2]
+            for k in range(steps + 1):
+                # virtual poses
+                vpos[0, 0] = plan_pose[k, 0]
+                vpos[0, 1] = plan_pose[k, 1]
+                vth[0] = plan_pose[k, 2]
+                for fi in range(2):
+                    sq = hs[k] - p_nom
+                    if sq <= 0.0:
+                        bx = hx[0] + sq * math.cos(hth[0])
+                        by = hy[0] + sq * math.sin(hth[0])
+                        bt = hth[0]
+                    else:
+                        lo = 1
+                        hi = max(k, 1)
+                        while lo < hi:
+                            mid = (lo + hi) // 2
+                            if hs[mid] >= sq:
+                                hi = mid
+                            else:
+                                lo = mid + 1
+                        j = hi
+                        ds = hs[j] - hs[j - 1]
+                        w = (sq - hs[j - 1]) / ds if ds > 0.0 else 1.0
+                        bx = hx[j - 1] + w * (hx[j] - hx[j - 1])
+                        by = hy[j - 1] + w * (hy[j] - hy[j - 1])
+                        bt = hth[j - 1] + w * (hth[j] - hth[j - 1])
+                    bt = _wrap_s(bt)
+                    vpos[fi + 1, 0] = bx - q_f[fi] * math.sin(bt)
+                    vpos[fi + 1, 1] = by + q_f[fi] * math.cos(bt)
+                    vth[fi + 1] = bt
+                for r in range(3):
+                    virt[k, f, r, 0] = vpos[r, 0]
+                    virt[k, f, r, 1] = vpos[r, 1]
+                if k == steps:
+                    break
+                vvel[0, 0] = V_PLAN * math.cos(plan_pose[k, 2])
+                vvel[0, 1] = V_PLAN * math.sin(plan_pose[k, 2])
+                vstar[0] = V_PLAN
+                for fi in range(2):
+                    for c in range(2):
+                        vvel[fi + 1, c] = (vpos[fi + 1, c] - prev_vf[fi, c]) / dt if k > 0 else 0.0
+                        prev_vf[fi, c] = vpos[fi + 1, c]
+                    vstar[fi + 1] = math.hypot(vvel[fi + 1, 0], vvel[fi + 1, 1])
+                # geometry
+                for r in range(3):
+                    cs[r] = math.cos(pose[r, 2])
+                    sn[r] = math.sin(pose[r, 2])
+                    vb = RW * (wf[r, 0] + wf[r, 1]) / 2.0
+                    vel[r, 0] = vb * cs[r]
+                    vel[r, 1] = vb * sn[r]
+                for r in range(3):
+                    best = math.inf
+                    bdx = 0.0
+                    bdy = 0.0
+                    for o in range(obs.shape[0]):
+                        dx = obs[o, 0] - pose[r, 0]
+                        dy = obs[o, 1] - pose[r, 1]
+                        cl = math.hypot(dx, dy) - obs[o, 2] - B
+                        if cl < best:
+                            best = cl
+                            bdx = dx
+                            bdy = dy
+                    d_to[r] = max(best, 0.0)
+                    th_to[r] = _wrap_s(math.atan2(bdy, bdx) - pose[r, 2]) if obs.shape[0] > 0 else 0.0
+                    if r > 0:
+                        bestd = math.inf
+                        jn = 0
+                        for j in range(3):
+                            if j != r:
+                                dd = math.hypot(pose[j, 0] - pose[r, 0], pose[j, 1] - pose[r, 1])
+                                if dd < bestd:
+                                    bestd = dd
+                                    jn = j
+                        dx = pose[jn, 0] - pose[r, 0]
+                        dy = pose[jn, 1] - pose[r, 1]
+                        d_tv[r] = max(bestd - 2.0 * B, 0.0)
+                        th_tv[r] = _wrap_s(math.atan2(dy, dx) - pose[r, 2])
+                        den = bestd if bestd > 0.0 else 1.0
+                        v_ap[r] = -(dx * (vel[jn, 0] - vel[r, 0]) + dy * (vel[jn, 1] - vel[r, 1])) / den
+                # per robot: TTC, OAC, VAC, CC
+                for r in range(3):
+                    ex = vpos[r, 0] - pose[r, 0]
+                    ey = vpos[r, 1] - pose[r, 1]
+                    th = pose[r, 2]
+                    if not is_pn:
+                        if not frozen[r]:
+                            ezi[r, 0] += ex * dt
+                            ezi[r, 1] += ey * dt
+                        kp_l, ti, kdz, d0 = gv[0, 11], gv[0, 12], gv[0, 13], gv[0, 14]
+                        dz = d0 - min(d0, vstar[r] / kdz)
+                        if r == 0:
+                            kp = kp_l
+                        else:
+                            kp = (D_C2 - D_C1) / min(max(min(d_to[r], d_tv[r]), D_C1), D_C2)
+                        if math.hypot(ex, ey) > dz:
+                            ux = ex + ezi[r, 0] / ti
+                            uy = ey + ezi[r, 1] / ti
+                            vz = vstar[r] + kp * (ux * cs[r] + uy * sn[r])
+                            wz = _wrap_s(math.atan2(ey, ex) - th) / dt
+                        else:
+                            vz = vstar[r]
+                            wz = _wrap_s(vth[r] - th) / dt
+                    else:
+                        vcx = vvel[r, 0] - vel[r, 0]
+                        vcy = vvel[r, 1] - vel[r, 1]
+                        r2 = max(ex * ex + ey * ey, 1e-6)
+                        lam_dot = (vcy * ex - vcx * ey) / r2
+                        eps = _wrap_s(math.atan2(ey, ex) - th)
+                        wz = gv[r, 3] * lam_dot + K_EPS * eps
+                        vz = gv[r, 2] * math.hypot(ex, ey) * max(math.cos(eps), 0.0)
+                    w_rt = gv[r, 0] * vz + gv[r, 1] * wz
+                    w_lt = gv[r, 0] * vz - gv[r, 1] * wz
+                    k1min, k2max, dko, koac = gv[r, 4], gv[r, 5], gv[r, 6], gv[r, 7]
+                    w_oac = 0.0
+                    if d_to[r] < dko and abs(th_to[r]) <= 2.0:
+                        w_oac = koac * _oac_s(d_to[r], th_to[r], fz, buf)
+                    k1 = min(1.0, (1.0 - k1min) / dko * d_to[r] + k1min)
+                    k2 = max(0.0, -k2max / dko * d_to[r] + k2max)
+                    turn = k2 * w_oac
+                    if r > 0:
+                        k3max, dkv, kvac = gv[r, 8], gv[r, 9], gv[r, 10]
+                        w_vac = 0.0
+                        if d_tv[r] < 1.0:
+                            w_vac = kvac * _vac_s(d_tv[r], v_ap[r], th_tv[r], fz, buf)
+                        k1 = min(k1, min(1.0, (1.0 - k1min) / dkv * d_tv[r] + k1min))
+                        k3 = max(0.0, -k3max / dkv * d_tv[r] + k3max)
+                        turn += k3 * w_vac
+                    cmd[r, 0] = k1 * w_rt + turn
+                    cmd[r, 1] = k1 * w_lt - turn
+                # priority
+                stop[:] = False
+                for i in range(1, 3):
+                    for j in range(3):
+                        if j == i:
+                            continue
+                        dx = pose[j, 0] - pose[i, 0]
+                        dy = pose[j, 1] - pose[i, 1]
+                        if math.hypot(dx, dy) - 2.0 * B > D_PRIO:
+                            continue
+                        det = cs[j] * sn[i] - cs[i] * sn[j]
+                        if abs(det) < DET_MIN:
+                            continue
+                        si = (cs[j] * dy - sn[j] * dx) / det
+                        sj = (cs[i] * dy - sn[i] * dx) / det
+                        if si > 0.0 and sj > 0.0 and si < S_MAX and (si > sj or (si == sj and i > j)):
+                            stop[i] = True
+                # saturation, filter, kinematics
+                for r in range(3):
+                    sat = False
+                    for c in range(2):
+                        u = 0.0 if stop[r] else cmd[r, c]
+                        if abs(u) >= wmax[r]:
+                            sat = True
+                        u = min(max(u, -wmax[r]), wmax[r])
+                        wheels[k, f, r, c] = u
+                        wf[r, c] = wf[r, c] + alpha * (u - wf[r, c])
+                        filt[k + 1, f, r, c] = wf[r, c]
+                    frozen[r] = sat or stop[r]
+                    v = RW * (wf[r, 0] + wf[r, 1]) / 2.0
+                    om = RW * (wf[r, 0] - wf[r, 1]) / (2.0 * B)
+                    pose[r, 0] = pose[r, 0] + dt * v * cs[r]
+                    pose[r, 1] = pose[r, 1] + dt * v * sn[r]
+                    pose[r, 2] = _wrap_s(pose[r, 2] + dt * om)
+                    for c in range(3):
+                        xs[k + 1, f, r, c] = pose[r, c]
+                hs[k + 1] = hs[k] + math.hypot(pose[0, 0] - hx[k], pose[0, 1] - hy[k])
+                hx[k + 1] = pose[0, 0]
+                hy[k + 1] = pose[0, 1]
+                hth[k + 1] = hth[k] + _wrap_s(pose[0, 2] - hth[k])
+
+
+def simulate_numba(
+    starts: np.ndarray,
+    steps: int,
+    ttc: str = "npi",
+    dt: float = 0.01,
+    obstacles: Sequence[tuple[float, float, float]] = (),
+) -> dict[str, np.ndarray]:
+    """``simulate`` with the same contract and outputs, as a Numba kernel (prange over
+    formations; dense 361-point Mamdani, so it also checks the closed form used by ``simulate``)."""
+    if not HAVE_NUMBA:
+        raise RuntimeError("numba is not importable")
+    if ttc not in GAINS:
+        raise ValueError(f"ttc must be one of {sorted(GAINS)}, got {ttc!r}")
+    starts = np.ascontiguousarray(starts, dtype=float)
+    if starts.ndim != 3 or starts.shape[1:] != (3, 3):
+        raise ValueError(f"starts must be (N, 3, 3), got {starts.shape}")
+    n = starts.shape[0]
+    obs = np.asarray(obstacles, dtype=float).reshape(-1, 3)
+    xs = np.empty((steps + 1, n, 3, 3))
+    virt = np.full((steps + 1, n, 3, 2), np.nan)
+    wheels = np.empty((steps, n, 3, 2))
+    filt = np.empty((steps + 1, n, 3, 2))
+    fz = (
+        _set_array(OAC_SETS[0]),
+        _set_array(OAC_SETS[1]),
+        OAC_CONS,
+        _set_array(VAC_SETS[0]),
+        _set_array(VAC_SETS[1]),
+        _set_array(VAC_SETS[2]),
+        VAC_CONS,
+        OUT_Y,
+        OUT_MU,
+        OUT_SUPPORT,
+    )
+    _numba_kernel(
+        starts,
+        steps,
+        ttc == "pn",
+        dt,
+        obs,
+        plan(np.arange(steps + 1) * dt),
+        _gain_vector(ttc),
+        np.array(Q_NOM),
+        P_NOM,
+        OMEGA_MAX,
+        fz,
+        xs,
+        virt,
+        wheels,
+        filt,
+    )
+    return {"x": xs, "virtual": virt, "wheels": wheels, "filtered": filt}
+
+
+# ----------------------------------------------------------------------------------------------
 # Reporting
 # ----------------------------------------------------------------------------------------------
 
@@ -563,21 +1037,37 @@ def _print_metrics(label: str, m: dict[str, np.ndarray | float]) -> None:
     )
 
 
+def _bench(fn: Callable[..., dict[str, np.ndarray]], label: str, starts: np.ndarray, steps: int) -> None:
+    for ttc in ("npi", "pn"):
+        t0 = time.perf_counter()
+        fn(starts, steps, ttc=ttc)
+        el = time.perf_counter() - t0
+        rate = 3 * starts.shape[0] * steps / el
+        n = starts.shape[0]
+        print(f"{label} {ttc}: {n} formations x {steps} steps in {el:.2f} s = {rate:,.0f} robot-steps/s")
+
+
 def main() -> None:
+    runs = {}
     for obstacles, tag in (((), "no obstacles"), (SPEC_OBSTACLES, "obstacles, p/q nominal")):
         for ttc in ("npi", "pn"):
             out = simulate(SPEC_STARTS[None], 4000, ttc=ttc, obstacles=obstacles)
+            runs[ttc, tag] = (out, obstacles)
             _print_metrics(f"{ttc} {tag}", metrics(out))
+
+    if HAVE_NUMBA:
+        for (ttc, tag), (out, obstacles) in runs.items():
+            other = simulate_numba(SPEC_STARTS[None], 4000, ttc=ttc, obstacles=obstacles)
+            gap = max(float(np.nanmax(np.abs(out[key] - other[key]))) for key in ("x", "virtual", "filtered"))
+            print(f"numpy vs numba, {ttc} {tag}: max |difference| in x/virtual/filtered {gap:.1e}")
 
     n_form, steps = 10_000, 200
     rng = np.random.default_rng(0)
     starts = np.broadcast_to(SPEC_STARTS, (n_form, 3, 3)) + rng.uniform(-0.05, 0.05, (n_form, 3, 3))
-    simulate(starts[:10], 5)
-    for ttc in ("npi", "pn"):
-        t0 = time.perf_counter()
-        simulate(starts, steps, ttc=ttc)
-        el = time.perf_counter() - t0
-        print(f"numpy {ttc}: {n_form} formations x {steps} steps in {el:.2f} s = {3 * n_form * steps / el:,.0f} robot-steps/s")
+    _bench(simulate, "numpy", starts, steps)
+    if HAVE_NUMBA:
+        simulate_numba(starts[:4], 3)  # compile
+        _bench(simulate_numba, f"numba ({numba.get_num_threads()} threads)", starts, steps)
 
 
 if __name__ == "__main__":

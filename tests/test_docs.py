@@ -87,7 +87,9 @@ def test_toml_blocks_load(page: Path) -> None:
         if code.lstrip().startswith("# fragment"):
             continue
         assert "name" in data, f"{where}: a whole scenario needs `name` (else mark it `# fragment`)"
-        scenario = nonholo.Scenario.from_toml(code)
+        # A `[formation]` table makes it a formation scenario (docs/scenarios.md).
+        loader = nonholo.FormationScenario if "formation" in data else nonholo.Scenario
+        scenario = loader.from_toml(code)
         assert scenario.name == data["name"], where
 
 

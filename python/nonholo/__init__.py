@@ -5,7 +5,8 @@ Models (:class:`Unicycle`, :class:`DiffDrive`, :class:`SphericalRobot`), referen
 controllers (:class:`FeedbackLinearization`, :class:`PidHeading`, online MPC :class:`LinearMpc`;
 for the spherical robot :class:`TaylorPredictive`, :class:`SphericalFl` and :class:`TorqueCascade`),
 explicit MPC (:class:`ExplicitMpc`), batch simulation (:func:`simulate`, :class:`BatchSim`,
-:class:`Trajectory`), scenarios (:func:`list_scenarios`, :func:`run_scenario`) and obstacles
+:class:`Trajectory`), scenarios (:func:`list_scenarios`, :func:`run_scenario`), leader–follower formations
+(:class:`Formation`, :func:`simulate_formation`, :func:`run_formation_scenario`) and obstacles
 (:class:`Obstacle`, :class:`Motion`, :class:`ObstacleField`).
 
 Array conventions: float64, C order, batch first. One state is ``(3,)`` (1-D in, 1-D out), a
@@ -25,6 +26,7 @@ True
 from __future__ import annotations
 
 from . import errors
+from ._formation import FormationResult, run_formation_scenario, simulate_formation
 from ._native import (
     STATUS_NAMES,
     BatchSim,
@@ -34,6 +36,8 @@ from ._native import (
     ExplicitMpc,
     FeedbackLinearization,
     FlApf,
+    Formation,
+    FormationScenario,
     FuzzyEngine,
     Lemniscate,
     LinearMpc,
@@ -55,7 +59,9 @@ from ._native import (
     Waypoints,
     __version__,
     builtin_source,
+    list_formation_scenarios,
     list_scenarios,
+    load_formation_scenario,
     load_scenario,
     registry,
     run_scenario,
@@ -74,6 +80,9 @@ __all__ = [
     "ExplicitMpc",
     "FeedbackLinearization",
     "FlApf",
+    "Formation",
+    "FormationResult",
+    "FormationScenario",
     "FuzzyEngine",
     "Lemniscate",
     "LinearMpc",
@@ -104,10 +113,14 @@ __all__ = [
     "__version__",
     "builtin_source",
     "errors",
+    "list_formation_scenarios",
     "list_scenarios",
+    "load_formation_scenario",
     "load_scenario",
     "registry",
+    "run_formation_scenario",
     "run_scenario",
     "simulate",
+    "simulate_formation",
     "trajectory_metrics",
 ]

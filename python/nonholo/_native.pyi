@@ -69,6 +69,8 @@ __all__ = [
     "ExplicitMpc",
     "FeedbackLinearization",
     "FlApf",
+    "Formation",
+    "FormationScenario",
     "FuzzyEngine",
     "Lemniscate",
     "LinearMpc",
@@ -90,11 +92,14 @@ __all__ = [
     "Waypoints",
     "__version__",
     "builtin_source",
+    "list_formation_scenarios",
     "list_scenarios",
+    "load_formation_scenario",
     "load_scenario",
     "registry",
     "run_scenario",
     "simulate",
+    "simulate_formation",
     "trajectory_metrics",
 ]
 
@@ -1483,6 +1488,110 @@ def trajectory_metrics(trajectory: Trajectory, settle_threshold: float = 0.05) -
 
 def registry() -> dict[str, list[dict[str, Any]]]:
     """The plants and controllers: ``{"controllers": [...], "plants": [...]}`` with their defaults."""
+
+# ---- formations ----
+
+_Ttc: TypeAlias = Literal["npi", "flc", "pp", "dp", "pn"]
+
+@final
+class Formation:
+    """A leader–follower formation of differential-drive robots (spec formation; docs/formation.md):
+    the tracking controller ``ttc`` with its §13 gains, the ``preset`` the rest starts from, and any
+    ``[formation]`` field as a keyword."""
+
+    def __new__(cls, ttc: _Ttc = "flc", **kwargs: Any) -> Self:
+        """The formation; unknown keys and bad values are ``ParameterError``\\ s naming the field."""
+    ttc: Final[str]
+    """The tracking controller of every robot."""
+    preset: Final[str]
+    """``"spec"`` or ``"report"``."""
+    mode: Final[str | None]
+    """The supervisor mode override (``"improved"`` | ``"report"``)."""
+    pn_fix: Final[bool | None]
+    """PN with the spec's fix (``None``: the default, on)."""
+    robots: Final[tuple[dict[str, Any], ...]]
+    """Per-robot gains replacing the §13 ones (empty: none)."""
+    followers: Final[tuple[tuple[float, float], ...]]
+    """The followers' nominal ``(p, q)`` [m]."""
+    starts: Final[tuple[tuple[float, float, float], ...]]
+    """The start poses, leader first."""
+    plan: Final[dict[str, Any]]
+    """The leader's plan (``start``, ``speed``, ``segments``)."""
+    obstacles: Final[tuple[dict[str, Any], ...]]
+    """The obstacles."""
+    @property
+    def n_robots(self) -> int:
+        """Robots per formation ``K``."""
+    def to_dict(self) -> _Spec:
+        """The spec as a dict (what ``from_dict`` and scenario files read)."""
+    @classmethod
+    def from_dict(cls, d: _Spec) -> Self:
+        """The object of a spec dict."""
+    def __reduce__(self) -> tuple[Callable[[_Spec], Self], tuple[_Spec]]:
+        """Pickles as ``(Formation.from_dict, (spec,))``."""
+    def __getattribute__(self, name: str, /) -> Any:
+        """Any other name: the spec field (``AttributeError`` for an unknown one)."""
+    def __eq__(self, other: object, /) -> bool:
+        """Equal specs."""
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+
+@final
+class FormationScenario:
+    """A formation scenario: a base formation and the variants compared on it."""
+
+    @staticmethod
+    def from_toml(source: str) -> FormationScenario:
+        """Parses and validates a formation scenario written in TOML."""
+    def to_toml(self) -> str:
+        """The scenario as TOML text."""
+    def variants(self) -> list[tuple[str, Formation]]:
+        """The compared variants as ``(label, Formation)`` pairs."""
+    def run(self) -> list[tuple[str, dict[str, Any]]]:
+        """Runs every variant; ``[(label, result dict), ...]``."""
+    name: Final[str]
+    """Short identifier."""
+    description: Final[str]
+    """One-line description."""
+    duration: Final[float]
+    """Simulated time [s]."""
+    formation: Final[dict[str, Any]]
+    """The base formation's table."""
+    metrics: Final[dict[str, Any]]
+    """Metric settings (``settle_time``, ``noise_time``)."""
+    @property
+    def starts(self) -> list[list[tuple[float, float, float]]]:
+        """The start rows (empty: each variant's ``starts``)."""
+    @property
+    def steps(self) -> int:
+        """Steps of each run."""
+    def to_dict(self) -> _Spec:
+        """The scenario as a dict."""
+    @classmethod
+    def from_dict(cls, d: _Spec) -> Self:
+        """The scenario of a dict, validated."""
+    def __reduce__(self) -> tuple[Callable[[_Spec], Self], tuple[_Spec]]:
+        """Pickles as ``(FormationScenario.from_dict, (spec,))``."""
+    def __getattribute__(self, name: str, /) -> Any:
+        """Any other name: the spec field (``AttributeError`` for an unknown one)."""
+    def __eq__(self, other: object, /) -> bool:
+        """Equal specs."""
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+
+def simulate_formation(
+    formation: Formation,
+    steps: int = 4000,
+    starts: _F64 | Sequence[Sequence[float]] | Sequence[Sequence[Sequence[float]]] | None = None,
+    record: Literal["full", "final"] = "full",
+    parallel: bool = True,
+) -> dict[str, Any]:
+    """Runs ``N`` formations for ``steps`` steps; the arrays as a dict (``nonholo.simulate_formation``
+    wraps it in a ``FormationResult``)."""
+
+def list_formation_scenarios() -> list[tuple[str, str]]:
+    """The built-in formation scenarios as ``(name, description)`` pairs."""
+
+def load_formation_scenario(name_or_path: _PathLike) -> FormationScenario:
+    """A built-in formation scenario by name, or a TOML file."""
 
 # ---- scenarios ----
 

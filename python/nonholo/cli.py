@@ -36,7 +36,26 @@ def _api() -> Any:
 
 
 def _known(api: Any) -> list[tuple[str, str]]:
-    return [(str(n), str(d)) for n, d in api.list_scenarios()]
+    return [(str(n), str(d)) for n, d in [*api.list_scenarios(), *api.list_formation_scenarios()]]
+
+
+def _formation_names(api: Any) -> set[str]:
+    return {str(n) for n, _ in api.list_formation_scenarios()}
+
+
+def _is_formation(api: Any, target: str) -> bool:
+    """A built-in formation scenario, or a TOML file with a ``[formation]`` table."""
+    if target in _formation_names(api):
+        return True
+    path = Path(target)
+    if not path.is_file():
+        return False
+    import tomllib
+
+    try:
+        return "formation" in tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError):
+        return False
 
 
 def _resolve(api: Any, target: str) -> str:
@@ -56,6 +75,8 @@ def _resolve(api: Any, target: str) -> str:
 def _run_one(api: Any, target: str) -> Any:
     resolved = _resolve(api, target)
     try:
+        if _is_formation(api, resolved):
+            return api.run_formation_scenario(resolved)
         return api.run_scenario(resolved)
     except NonholoError as exc:
         if resolved == target and Path(target).is_file() and target not in str(exc):
@@ -88,9 +109,12 @@ def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
     from . import report
 
     api = _api()
+    ran = _run_one(api, args.scenario)
+    if isinstance(ran, list):
+        return _report_formation_run(api, args, ran, out)
     # several agents per environment: one row and one line per robot env·K + agent (the JSON
     # keeps the scenario layer's record)
-    result = folded(_run_one(api, args.scenario))
+    result = folded(ran)
     header = f"{result.name}: {result.description}" if result.description else str(result.name)
     out.write(header + "\n\n" + report.render_text(report.run_table(result)))
     if args.json is not None:
@@ -107,6 +131,36 @@ def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
     return 0
 
 
+def _report_formation_run(api: Any, args: argparse.Namespace, runs: list[Any], out: TextIO) -> int:
+    """``nonholo run`` of a formation scenario: a table per variant, JSON metrics, figures."""
+    import json
+
+    from .report.formation import run_table
+    from .report.table import render_text
+
+    name = args.scenario
+    descriptions = dict(_known(api))
+    header = f"{name}: {descriptions[name]}" if name in descriptions else name
+    out.write(header + "\n\n" + render_text(run_table(runs)))
+    if args.json is not None:
+        path = Path(args.json)
+        if path.parent != Path():
+            path.parent.mkdir(parents=True, exist_ok=True)
+        doc = {r.label: {k: v.tolist() for k, v in r.metrics.items()} | {"windows": r.windows} for r in runs}
+        path.write_text(json.dumps({"name": name, "runs": doc}, indent=1), encoding="utf-8")
+        out.write(f"\nJSON written to {path}\n")
+    if args.plot is not None:
+        from . import formation_plots as fp
+        from .plotting import slug
+
+        folder = Path(args.plot)
+        written = [
+            fp.plot_formation_paths(r, folder / f"{slug(name)}_{slug(r.label)}_paths.png") for r in runs
+        ]
+        out.write(f"\nplots written to {folder}: {', '.join(p.name for p in written)}\n")
+    return 0
+
+
 def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
     from . import report
 
@@ -120,8 +174,12 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
             raise CliError(f"unknown scenario {unknown[0]!r}; known scenarios: {listing}")
         names = [n for n in known if n in args.only]
     results = []
+    formations: list[tuple[str, list[Any]]] = []
     for name in names:
-        results.append(folded(api.run_scenario(name)))
+        if name in _formation_names(api):
+            formations.append((name, api.run_formation_scenario(name)))
+        else:
+            results.append(folded(api.run_scenario(name)))
         if not args.quiet:
             print(f"ran {name}", file=sys.stderr)
     from . import studies
@@ -135,9 +193,15 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
     extra = []
     if "mpc-apf-circle" in names:
         extra.append(studies.explicit_partition_markdown(args.out, plots=not args.no_plots))
+    if formations:
+        from .report.formation import formation_markdown
+
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        extra.append(formation_markdown(formations, args.out, plots=not args.no_plots))
     path = report.write_report(results, args.out, plots=not args.no_plots, extra_sections=extra)
     out.write(
-        f"report written to {path} ({len(results)} scenario(s); results in {path.parent / 'results.json'})\n"
+        f"report written to {path} ({len(results) + len(formations)} scenario(s); "
+        f"results in {path.parent / 'results.json'})\n"
     )
     return 0
 

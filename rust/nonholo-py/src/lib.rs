@@ -14,6 +14,7 @@ mod convert;
 mod errors;
 mod evaluate;
 mod explicit_mpc;
+mod formation;
 mod fuzzy;
 mod linear_mpc;
 mod models;
@@ -39,6 +40,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     controllers::register_controllers(m)?;
     spherical_laws::register_spherical_laws(m)?;
     fuzzy::register_fuzzy(m)?;
+    formation::register_formation(m)?;
     linear_mpc::register_linear_mpc(m)?;
     explicit_mpc::register_explicit_mpc(m)?;
     trajectory::register_trajectory(m)?;

@@ -12,6 +12,7 @@
 #![warn(missing_docs)]
 
 pub mod engine;
+pub mod formation;
 pub mod metrics;
 pub mod scenario;
 pub mod system;

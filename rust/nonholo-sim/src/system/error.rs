@@ -93,7 +93,9 @@ impl SpecError {
 
 /// `prefix.field`, or `field` at the top level.
 pub(crate) fn join(prefix: &str, field: &str) -> String {
-    if prefix.is_empty() {
+    if field.is_empty() {
+        prefix.to_owned()
+    } else if prefix.is_empty() {
         field.to_owned()
     } else {
         format!("{prefix}.{field}")

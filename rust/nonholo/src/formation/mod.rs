@@ -32,6 +32,7 @@
 //! ```
 
 mod avoid;
+mod crossing;
 mod geometry;
 mod history;
 mod model;
@@ -44,6 +45,7 @@ mod ttc;
 mod tests;
 
 pub use avoid::{break_tie, obstacle_turn, vehicle_turn};
+pub use crossing::{crossing, Crossing, CrossingParams};
 pub use geometry::{approach_speed, bearing, blend_weights, filter_gain, heading_crossing, yields_to};
 pub use history::PathHistory;
 pub use model::{FormationModel, FormationParams, FormationState, RobotState, RobotStep, MAX_ROBOTS};

@@ -6,6 +6,7 @@ use alloc::vec;
 use alloc::vec::Vec;
 
 use super::avoid::{break_tie, obstacle_turn, vehicle_turn};
+use super::crossing::{crossing, Crossing, CrossingParams};
 use super::geometry::{approach_speed, bearing, blend_weights, filter_gain, norm, yields_to};
 use super::history::PathHistory;
 use super::params::{NpiWeights, PriorityParams, RobotGains, Role, SupervisorParams, Ttc, TtcKind, MAX_GAIN};
@@ -29,7 +30,7 @@ pub struct FormationParams {
     /// Each robot's controller, leader first (`K ≥ 1`).
     pub robots: Vec<RobotGains>,
     /// Each follower's nominal `(p⁰, q⁰)` [m] (`K − 1` entries; `p⁰ ≥ 0`, `q⁰ > 0` = left).
-    pub offsets: Vec<[f64; 2]>,
+    pub followers: Vec<[f64; 2]>,
     /// Wheel radius `r_w` [m] (0.025, §2 \[R\]).
     pub wheel_radius: f64,
     /// Half-width `b` [m], also the collision radius (0.06, §2 \[S*\]).
@@ -47,10 +48,9 @@ pub struct FormationParams {
     /// Break the OAC's dead-ahead tie (§8 \[N\]): bearings within this width of 0 [rad] are
     /// moved to the side the TTC turns to; 0 = off (the report). Default 0.1.
     pub tie_break: f64,
-    /// Look-ahead for moving obstacles [s] (\[N\]): the OAC sees a moving obstacle's clearance
-    /// reduced by this times the speed at which the obstacle itself approaches (its known
-    /// velocity); 0 = the report's static view. Default 1.0.
-    pub moving_lookahead: f64,
+    /// The crossing-traffic rule for moving obstacles (\[N\], [`CrossingParams`]; the report
+    /// preset turns it off).
+    pub crossing: CrossingParams,
 }
 
 impl FormationParams {
@@ -68,7 +68,7 @@ impl FormationParams {
         let follower = RobotGains::spec(kind, Role::Follower, weights, r_w);
         Self {
             robots: vec![leader, follower, follower],
-            offsets: vec![[0.8, -0.4], [0.8, 0.4]],
+            followers: vec![[0.8, -0.4], [0.8, 0.4]],
             wheel_radius: r_w,
             half_width: 0.06,
             dt: 0.01,
@@ -77,17 +77,17 @@ impl FormationParams {
             priority: PriorityParams::default(),
             vac: true,
             tie_break: 0.1,
-            moving_lookahead: 1.0,
+            crossing: CrossingParams::default(),
         }
     }
 
     /// The report's behaviour (§19 "report mode"): the report-mode supervisor, the report's
-    /// nPI weights, no tie-break, no moving-obstacle look-ahead.
+    /// nPI weights, no tie-break, no crossing rule.
     pub fn report(kind: TtcKind) -> Self {
         let mut p = Self::spec_with(kind, NpiWeights::Report);
         p.supervisor.mode = super::params::SupervisorMode::Report;
         p.tie_break = 0.0;
-        p.moving_lookahead = 0.0;
+        p.crossing.enabled = false;
         p
     }
 
@@ -109,21 +109,21 @@ impl FormationParams {
         if self.robots.is_empty() || self.robots.len() > MAX_ROBOTS {
             return Err(Error::InvalidParameter { field: "robots", reason: "needs 1..=64 robots" });
         }
-        if self.offsets.len() + 1 != self.robots.len() {
+        if self.followers.len() + 1 != self.robots.len() {
             return Err(Error::InvalidParameter {
-                field: "offsets",
+                field: "followers",
                 reason: "needs one (p, q) per follower",
             });
         }
         for g in &self.robots {
             g.validate()?;
         }
-        for &[p, q] in &self.offsets {
-            check_finite("offsets", p)?;
-            check_finite("offsets", q)?;
+        for &[p, q] in &self.followers {
+            check_finite("followers", p)?;
+            check_finite("followers", q)?;
             if p < 0.0 || p > MAX_GAIN || q.abs() > MAX_GAIN {
                 return Err(Error::InvalidParameter {
-                    field: "offsets",
+                    field: "followers",
                     reason: "needs 0 <= p <= 1e6, |q| <= 1e6",
                 });
             }
@@ -133,13 +133,11 @@ impl FormationParams {
         check_positive("dt", self.dt)?;
         check_finite("filter_tau", self.filter_tau)?;
         check_finite("tie_break", self.tie_break)?;
-        check_finite("moving_lookahead", self.moving_lookahead)?;
         for (field, v) in [
             ("wheel_radius", self.wheel_radius),
             ("half_width", self.half_width),
             ("dt", self.dt),
             ("filter_tau", self.filter_tau),
-            ("moving_lookahead", self.moving_lookahead),
         ] {
             if !(0.0..=1e3).contains(&v) {
                 return Err(Error::InvalidParameter { field, reason: "must be in [0, 1000]" });
@@ -149,6 +147,7 @@ impl FormationParams {
             return Err(Error::InvalidParameter { field: "tie_break", reason: "must be in [0, 1] rad" });
         }
         self.supervisor.validate()?;
+        self.crossing.validate()?;
         self.priority.validate()
     }
 }
@@ -222,6 +221,8 @@ pub struct RobotStep {
     pub stopped: bool,
     /// A wheel command reached the limit.
     pub saturated: bool,
+    /// The crossing rule acted (a yield also sets `stopped`).
+    pub crossing: bool,
 }
 
 /// The sensing range [m]: nothing farther changes any output (the fuzzy distance universes end
@@ -253,8 +254,8 @@ impl<R: Reference<f64>> FormationModel<R> {
     /// [`FormationParams::validate`]'s.
     pub fn new(params: FormationParams, plan: R) -> Result<Self> {
         params.validate()?;
-        let n_followers = params.offsets.len() as f64;
-        let p_max = params.offsets.iter().fold(0.0f64, |m, o| m.max(o[0]));
+        let n_followers = params.followers.len() as f64;
+        let p_max = params.followers.iter().fold(0.0f64, |m, o| m.max(o[0]));
         let keep = p_max + n_followers * params.supervisor.spacing + 1.0;
         let filter = filter_gain(params.dt, params.filter_tau);
         Ok(Self {
@@ -317,9 +318,9 @@ impl<R: Reference<f64>> FormationModel<R> {
         Ok(FormationState {
             step: 0,
             robots,
-            slots: self.params.offsets.iter().map(|&[p, q]| Slot::new(p, q)).collect(),
+            slots: self.params.followers.iter().map(|&[p, q]| Slot::new(p, q)).collect(),
             history: PathHistory::new(robots_pose(starts[0]), self.keep, capacity),
-            order: Vec::with_capacity(self.params.offsets.len()),
+            order: Vec::with_capacity(self.params.followers.len()),
             scratch: vec![Decision::default(); starts.len()],
         })
     }
@@ -364,7 +365,7 @@ impl<R: Reference<f64>> FormationModel<R> {
             };
             let robot = state.robots[i];
             let pose = robot.pose;
-            let (d_to, theta_to) = self.nearest_obstacle(field, pose, speeds[i], t, range);
+            let (d_to, theta_to) = self.nearest_obstacle(field, pose, t, range);
             let (d_tv, theta_tv, v_ap) =
                 if leader { (f64::INFINITY, 0.0, 0.0) } else { nearest_robot(&state.robots, &speeds, i, b) };
             let gains = &prm.robots[i];
@@ -384,11 +385,20 @@ impl<R: Reference<f64>> FormationModel<R> {
                 blend_weights(&gains.blend, d_to, if prm.vac { d_tv } else { f64::INFINITY }, leader);
             let turn = weights[1] * w_oac + weights[2] * w_vac;
             let mut command = [weights[0] * w_rt + turn, weights[0] * w_lt - turn];
-            let stopped = !leader && prm.priority.enabled && self.must_yield(state, i);
+            let mut stopped = !leader && prm.priority.enabled && self.must_yield(state, i);
             if stopped {
                 command = [0.0; 2];
             }
             let limit = gains.wheel_max;
+            let traffic = self.crossing_traffic(field, pose, t);
+            match traffic {
+                Crossing::Clear => {}
+                Crossing::Yield => {
+                    command = [0.0; 2];
+                    stopped = true;
+                }
+                Crossing::Escape(dir) => command = [dir * prm.crossing.escape * limit; 2],
+            }
             let saturated = command.iter().any(|w| !(w.abs() < limit));
             // A non-finite command (never expected: every input is bounded) stops the robot.
             let command = command.map(|w| if w.is_finite() { w.clamp(-limit, limit) } else { 0.0 });
@@ -398,7 +408,8 @@ impl<R: Reference<f64>> FormationModel<R> {
             state.robots[i].track = track_state;
             state.robots[i].prev_target = Some([target[0], target[1]]);
             state.scratch[i] = Decision { command, wheels, saturated, stopped };
-            out[i] = RobotStep { target, command, wheels, weights, d_to, d_tv, stopped, saturated };
+            let crossing = traffic != Crossing::Clear;
+            out[i] = RobotStep { target, command, wheels, weights, d_to, d_tv, stopped, saturated, crossing };
         }
         for (robot, d) in state.robots.iter_mut().zip(&state.scratch) {
             robot.wheels = d.wheels;
@@ -420,48 +431,50 @@ impl<R: Reference<f64>> FormationModel<R> {
 
     /// The nearest obstacle's clearance `d_TO` and bearing `θ_TO` (§6 Eq. 12; the clearance is
     /// the signed distance of the robot's disc, `‖p − p_O‖ − r_O − b` for a disc, and the
-    /// bearing points to the nearest boundary point). A moving obstacle's clearance is reduced
-    /// by `moving_lookahead ×` its own approach speed. `(∞, 0)` when nothing is in range.
+    /// bearing points to the nearest boundary point). `(∞, 0)` when nothing is within `range`.
     fn nearest_obstacle(
         &self,
         field: Option<&ObstacleField>,
         pose: [f64; 3],
-        _speed: f64,
         t: f64,
         range: f64,
     ) -> (f64, f64) {
         let Some(field) = field else { return (f64::INFINITY, 0.0) };
         let p = Vector2::new(pose[0], pose[1]);
-        let b = self.params.half_width;
-        let tau = self.params.moving_lookahead;
         let mut best = (f64::INFINITY, 0.0);
-        let mut consider = |i: usize, c: &crate::obstacles::Contact| {
-            let mut d = c.distance;
-            if tau > 0.0 && !field.obstacles()[i].motion.is_static() {
-                let v = field.velocity_at(i, t);
-                // The obstacle's own speed towards the robot (along the normal at the contact).
-                let towards = v[0] * c.normal[0] + v[1] * c.normal[1];
-                d -= tau * towards.max(0.0);
+        field.for_each_within(&p, self.params.half_width, t, range, |_, c| {
+            if c.distance < best.0 {
+                best = (c.distance, bearing(pose, [pose[0] - c.normal[0], pose[1] - c.normal[1]]));
             }
-            if d < best.0 {
-                let theta = bearing(pose, [pose[0] - c.normal[0], pose[1] - c.normal[1]]);
-                best = (d, theta);
-            }
-        };
-        field.for_each_within(&p, b, t, range, &mut consider);
-        if tau > 0.0 {
-            for &i in field.moving_indices() {
-                let c = field.contact(i, &p, b, t);
-                if c.distance > range {
-                    consider(i, &c);
+        });
+        best
+    }
+
+    /// The crossing rule over every moving obstacle (an escape wins over a yield).
+    fn crossing_traffic(&self, field: Option<&ObstacleField>, pose: [f64; 3], t: f64) -> Crossing {
+        let rule = &self.params.crossing;
+        let Some(field) = field.filter(|f| rule.enabled && f.has_moving()) else { return Crossing::Clear };
+        let b = self.params.half_width;
+        let p = Vector2::new(pose[0], pose[1]);
+        let mut verdict = Crossing::Clear;
+        for &i in field.moving_indices() {
+            let at = field.pose_at(i, t);
+            let centre = [at.position[0], at.position[1]];
+            let c = field.contact(i, &p, b, t);
+            // The obstacle's bounding disc seen from the robot (its radius for a disc).
+            let radius = (norm([pose[0] - centre[0], pose[1] - centre[1]]) - c.distance - b).max(0.0);
+            let v = field.velocity_at(i, t);
+            match crossing(rule, pose, b, centre, [v[0], v[1]], radius) {
+                Crossing::Clear => {}
+                Crossing::Yield => {
+                    if verdict == Crossing::Clear {
+                        verdict = Crossing::Yield;
+                    }
                 }
+                escape @ Crossing::Escape(_) => verdict = escape,
             }
         }
-        if best.0 < range {
-            best
-        } else {
-            (f64::INFINITY, 0.0)
-        }
+        verdict
     }
 
     /// True when follower `i` yields to some other robot (§11; the leader never does).

@@ -160,6 +160,8 @@ pub enum Role {
 
 /// Which set of nPI turn/speed weights (formation §7.1 "consistency note").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum NpiWeights {
     /// `a_v = 1/r_w`, `a_ω = 0.14/r_w` (\[N\], the default: the feedforward is not mis-scaled).
     #[default]

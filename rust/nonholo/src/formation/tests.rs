@@ -213,7 +213,7 @@ fn plan_is_the_spec_course() {
 fn params_are_validated() {
     let mut p = FormationParams::spec(TtcKind::Npi);
     assert!(p.validate().is_ok());
-    p.offsets.pop();
+    p.followers.pop();
     assert!(FormationModel::corridor(p).is_err());
     let mut p = FormationParams::spec(TtcKind::Pn);
     p.dt = f64::NAN;

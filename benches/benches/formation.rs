@@ -1,0 +1,70 @@
+//! One formation step of three robots (formation §3: supervisor, virtual followers, sensing,
+//! TTC, OAC, VAC, CC, priority, saturation, filter, kinematics) for each tracking controller, in
+//! the corridor with its three obstacles, from a state mid-run (the followers near each other
+//! and the corridor, so the fuzzy VAC and OAC are evaluated), and the fuzzy engines alone.
+//!
+//!     cargo bench -p nonholo-benches --bench formation
+
+use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
+use nonholo::formation::{FormationModel, FormationParams, RobotStep, TtcKind};
+use nonholo::fuzzy::FormationTable;
+use nonholo::obstacles::{Obstacle, ObstacleField, Shape};
+
+const STARTS: [[f64; 3]; 3] = [[0.0, 0.0, 0.0], [-1.4, 0.5, -0.3], [-1.3, -0.7, 0.4]];
+
+fn corridor() -> ObstacleField {
+    ObstacleField::new(vec![
+        Obstacle::fixed(Shape::Circle { radius: 0.25 }, [1.75, -1.0]),
+        Obstacle::fixed(Shape::Circle { radius: 0.3 }, [5.4, -2.1]),
+        Obstacle::fixed(Shape::Circle { radius: 0.3 }, [5.4, -0.85]),
+    ])
+    .expect("valid obstacles")
+}
+
+fn bench_step(c: &mut Criterion) {
+    let field = corridor();
+    let mut group = c.benchmark_group("formation_step_3_robots");
+    for kind in TtcKind::ALL {
+        let model = FormationModel::corridor(FormationParams::spec(kind)).expect("valid params");
+        let mut state = model.start(&STARTS, 40_000).expect("valid starts");
+        let mut out = [RobotStep::default(); 3];
+        // 25 s in: the followers converge on the corridor (the OAC, VAC and supervisor work).
+        for _ in 0..2500 {
+            model.step(&mut state, Some(&field), &mut out);
+        }
+        group.bench_with_input(BenchmarkId::from_parameter(kind.name()), &kind, |b, _| {
+            // Each iteration advances the formation (the history grows, as in a run); a fresh
+            // copy every 1000 steps keeps it inside the corridor part of the course.
+            let start = state.clone();
+            let mut s = start.clone();
+            let mut n = 0;
+            b.iter(|| {
+                if n == 1000 {
+                    s = start.clone();
+                    n = 0;
+                }
+                n += 1;
+                model.step(black_box(&mut s), Some(&field), &mut out);
+                black_box(&out);
+            })
+        });
+    }
+    group.finish();
+}
+
+fn bench_fuzzy(c: &mut Criterion) {
+    let mut group = c.benchmark_group("fuzzy_inference");
+    let inputs: [(FormationTable, &[f64]); 3] = [
+        (FormationTable::Tracking, &[0.5, 0.3]),
+        (FormationTable::ObstacleAvoiding, &[0.25, -0.5]),
+        (FormationTable::VehicleAvoiding, &[0.25, 0.35, -1.0]),
+    ];
+    for (table, x) in inputs {
+        let engine = table.engine::<f64>();
+        group.bench_function(format!("{table:?}"), |b| b.iter(|| engine.infer(black_box(x))));
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_step, bench_fuzzy);
+criterion_main!(benches);

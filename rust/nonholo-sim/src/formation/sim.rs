@@ -1,0 +1,282 @@
+//! [`FormationSim`]: `N` formations of `K` robots (formation §3 per step), spread over threads;
+//! formations never interact, so a batch equals `N` single runs bit for bit.
+
+use nonholo::formation::{FormationModel, FormationState, RobotStep};
+use nonholo::math::Vector2;
+use nonholo::obstacles::ObstacleField;
+use rayon::prelude::*;
+
+use super::record::{ConvoyWindow, FormationMetricSettings, FormationTrajectory, MetricSums, Record};
+use super::spec::FormationSpec;
+use crate::system::SpecError;
+
+/// The most values a [`Record::Full`] batch may hold (`T·N·K·` the per-robot values, ~2 GB).
+pub const MAX_RECORDED: usize = 1 << 28;
+
+/// The most steps of a run.
+pub const MAX_STEPS: usize = 10_000_000;
+
+/// The most formations of a batch.
+pub const MAX_FORMATIONS: usize = 10_000_000;
+
+/// `N` formations sharing one model and one obstacle field, each from its own start poses.
+///
+/// ```
+/// use nonholo_sim::formation::{FormationSim, FormationSpec, Record};
+/// let spec = FormationSpec::default();
+/// let sim = FormationSim::new(&spec, None).unwrap();
+/// let run = sim.rollout(4000, Record::Full, true).unwrap();
+/// // FLC, no obstacles: every robot within 0.15 m of its virtual robot after 10 s.
+/// assert!(run.metrics.iter().all(|m| m.max_error_settled < 0.15));
+/// ```
+pub struct FormationSim {
+    model: FormationModel,
+    field: ObstacleField,
+    starts: Vec<Vec<[f64; 3]>>,
+    metrics: FormationMetricSettings,
+}
+
+/// One formation's run, before the batch is assembled.
+struct OneRun {
+    pose: Vec<f64>,
+    target: Vec<f64>,
+    command: Vec<f64>,
+    wheels: Vec<f64>,
+    weights: Vec<f64>,
+    flags: Vec<u8>,
+    robot_clearance: Vec<f64>,
+    obstacle_clearance: Vec<f64>,
+    p: Vec<f64>,
+    q: Vec<f64>,
+    convoy: Vec<u8>,
+    sums: Vec<MetricSums>,
+    windows: Vec<ConvoyWindow>,
+}
+
+impl FormationSim {
+    /// The formations of `spec`, one per row of `starts` (`None`: one formation at
+    /// `spec.starts`).
+    ///
+    /// # Errors
+    /// [`SpecError`] naming the field (`starts[e]` for a bad start row).
+    pub fn new(spec: &FormationSpec, starts: Option<Vec<Vec<[f64; 3]>>>) -> Result<Self, SpecError> {
+        let model = spec.model()?;
+        let field = spec.field()?;
+        let starts = match starts {
+            Some(rows) => {
+                if rows.is_empty() || rows.len() > MAX_FORMATIONS {
+                    return Err(SpecError::invalid(
+                        "starts",
+                        format!("needs 1..={MAX_FORMATIONS} formations"),
+                    ));
+                }
+                for (e, row) in rows.iter().enumerate() {
+                    spec.check_starts(row, &format!("starts[{e}]"))?;
+                }
+                rows
+            }
+            None => {
+                spec.check_starts(&spec.starts, "starts")?;
+                vec![spec.starts.clone()]
+            }
+        };
+        Ok(Self { model, field, starts, metrics: FormationMetricSettings::default() })
+    }
+
+    /// The same batch with metric settings `metrics`.
+    pub fn with_metrics(mut self, metrics: FormationMetricSettings) -> Self {
+        self.metrics = metrics;
+        self
+    }
+
+    /// The model.
+    pub fn model(&self) -> &FormationModel {
+        &self.model
+    }
+
+    /// The obstacles.
+    pub fn field(&self) -> &ObstacleField {
+        &self.field
+    }
+
+    /// Formations `N`.
+    pub fn len(&self) -> usize {
+        self.starts.len()
+    }
+
+    /// True without formations (never: [`FormationSim::new`] needs one).
+    pub fn is_empty(&self) -> bool {
+        self.starts.is_empty()
+    }
+
+    /// Runs every formation for `steps` steps.
+    ///
+    /// # Errors
+    /// [`SpecError::Invalid`] at `steps` for 0 or more than [`MAX_STEPS`] steps, or when a full
+    /// record would exceed [`MAX_RECORDED`] values.
+    pub fn rollout(
+        &self,
+        steps: usize,
+        record: Record,
+        parallel: bool,
+    ) -> Result<FormationTrajectory, SpecError> {
+        if steps == 0 || steps > MAX_STEPS {
+            return Err(SpecError::invalid("steps", format!("must be in 1..={MAX_STEPS}")));
+        }
+        let (n, k) = (self.starts.len(), self.model.params().len());
+        if record == Record::Full {
+            let values = steps.saturating_mul(n).saturating_mul(k).saturating_mul(24);
+            if values > MAX_RECORDED {
+                return Err(SpecError::invalid(
+                    "steps",
+                    format!("a full record of {n} formations x {steps} steps is too large; use record = \"final\""),
+                ));
+            }
+        }
+        let run = |starts: &Vec<[f64; 3]>| self.run_one(starts, steps, record);
+        let runs: Vec<OneRun> = if parallel {
+            self.starts.par_iter().map(run).collect()
+        } else {
+            self.starts.iter().map(run).collect()
+        };
+        Ok(self.assemble(runs, steps, record))
+    }
+
+    /// One formation.
+    fn run_one(&self, starts: &[[f64; 3]], steps: usize, record: Record) -> OneRun {
+        let k = starts.len();
+        let dt = self.model.params().dt;
+        let b = self.model.params().half_width;
+        let full = record == Record::Full;
+        let rows = if full { steps } else { 0 };
+        let mut run = OneRun {
+            pose: Vec::with_capacity(if full { (steps + 1) * k * 3 } else { k * 3 }),
+            target: Vec::with_capacity(rows * k * 3),
+            command: Vec::with_capacity(rows * k * 2),
+            wheels: Vec::with_capacity(rows * k * 2),
+            weights: Vec::with_capacity(rows * k * 3),
+            flags: Vec::with_capacity(rows * k),
+            robot_clearance: Vec::with_capacity((rows + 1) * k),
+            obstacle_clearance: Vec::with_capacity((rows + 1) * k),
+            p: Vec::with_capacity(rows * (k - 1)),
+            q: Vec::with_capacity(rows * (k - 1)),
+            convoy: Vec::with_capacity(rows * (k - 1)),
+            sums: vec![MetricSums::default(); k],
+            windows: vec![ConvoyWindow::default(); k - 1],
+        };
+        // Start poses are validated by `new`: `start` cannot fail.
+        let mut state = match self.model.start(starts, steps) {
+            Ok(s) => s,
+            Err(_) => unreachable!("start poses are checked by FormationSim::new"),
+        };
+        let mut out = vec![RobotStep::default(); k];
+        let mut clear = vec![(0.0, 0.0); k];
+        for step in 0..steps {
+            let t = self.model.time(step as u64);
+            self.clearances(&state, t, b, &mut clear);
+            let before: Vec<([f64; 3], [f64; 2])> = state.robots.iter().map(|r| (r.pose, r.wheels)).collect();
+            self.model.step(&mut state, Some(&self.field), &mut out);
+            for i in 0..k {
+                let (pose, wheels) = before[i];
+                run.sums[i].add(&self.metrics, t, dt, pose, &out[i], wheels, clear[i].0, clear[i].1);
+            }
+            for (w, slot) in run.windows.iter_mut().zip(&state.slots) {
+                w.add(t, slot);
+            }
+            if full {
+                for i in 0..k {
+                    run.pose.extend_from_slice(&before[i].0);
+                    run.target.extend_from_slice(&out[i].target);
+                    run.command.extend_from_slice(&out[i].command);
+                    run.wheels.extend_from_slice(&out[i].wheels);
+                    run.weights.extend_from_slice(&out[i].weights);
+                    run.flags.push(
+                        u8::from(out[i].stopped)
+                            | (u8::from(out[i].saturated) << 1)
+                            | (u8::from(out[i].crossing) << 2),
+                    );
+                    run.robot_clearance.push(clear[i].0);
+                    run.obstacle_clearance.push(clear[i].1);
+                }
+                for slot in &state.slots {
+                    run.p.push(slot.p);
+                    run.q.push(slot.q);
+                    run.convoy.push(u8::from(slot.convoy));
+                }
+            }
+        }
+        let t = self.model.time(steps as u64);
+        self.clearances(&state, t, b, &mut clear);
+        for (i, r) in state.robots.iter().enumerate() {
+            run.pose.extend_from_slice(&r.pose);
+            run.sums[i].clearances(clear[i].0, clear[i].1);
+            if full {
+                run.robot_clearance.push(clear[i].0);
+                run.obstacle_clearance.push(clear[i].1);
+            }
+        }
+        run
+    }
+
+    /// Each robot's clearance to the nearest other robot and to the nearest enlarged obstacle.
+    fn clearances(&self, state: &FormationState, t: f64, b: f64, out: &mut [(f64, f64)]) {
+        for (i, r) in state.robots.iter().enumerate() {
+            let robot = state
+                .robots
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != i)
+                .map(|(_, o)| (o.pose[0] - r.pose[0]).hypot(o.pose[1] - r.pose[1]) - 2.0 * b)
+                .fold(f64::INFINITY, f64::min);
+            let obstacle = self.field.signed_distance(&Vector2::new(r.pose[0], r.pose[1]), b, t);
+            out[i] = (robot, obstacle);
+        }
+    }
+
+    /// The batch arrays `(T, N, K, ·)` from the formations' `(T, K, ·)` ones.
+    fn assemble(&self, runs: Vec<OneRun>, steps: usize, record: Record) -> FormationTrajectory {
+        let (n, k) = (runs.len(), self.model.params().len());
+        let dt = self.model.params().dt;
+        let rows = if record == Record::Full { steps } else { 0 };
+        let interleave = |rows: usize, per: usize, get: &dyn Fn(&OneRun) -> &[f64]| {
+            let mut all = vec![0.0; rows * n * per];
+            for (e, r) in runs.iter().enumerate() {
+                for (t, chunk) in get(r).chunks_exact(per).enumerate() {
+                    all[(t * n + e) * per..][..per].copy_from_slice(chunk);
+                }
+            }
+            all
+        };
+        let interleave_u8 = |rows: usize, per: usize, get: &dyn Fn(&OneRun) -> &[u8]| {
+            let mut all = vec![0u8; rows * n * per];
+            for (e, r) in runs.iter().enumerate() {
+                for (t, chunk) in get(r).chunks_exact(per).enumerate() {
+                    all[(t * n + e) * per..][..per].copy_from_slice(chunk);
+                }
+            }
+            all
+        };
+        let f = k - 1;
+        let pose_rows = if record == Record::Full { steps + 1 } else { 1 };
+        let clear_rows = if record == Record::Full { steps + 1 } else { 0 };
+        FormationTrajectory {
+            steps,
+            n,
+            k,
+            dt,
+            pose: interleave(pose_rows, k * 3, &|r| &r.pose),
+            target: interleave(rows, k * 3, &|r| &r.target),
+            command: interleave(rows, k * 2, &|r| &r.command),
+            wheels: interleave(rows, k * 2, &|r| &r.wheels),
+            weights: interleave(rows, k * 3, &|r| &r.weights),
+            flags: interleave_u8(rows, k, &|r| &r.flags),
+            robot_clearance: interleave(clear_rows, k, &|r| &r.robot_clearance),
+            obstacle_clearance: interleave(clear_rows, k, &|r| &r.obstacle_clearance),
+            p: if f > 0 { interleave(rows, f, &|r| &r.p) } else { Vec::new() },
+            q: if f > 0 { interleave(rows, f, &|r| &r.q) } else { Vec::new() },
+            convoy: if f > 0 { interleave_u8(rows, f, &|r| &r.convoy) } else { Vec::new() },
+            metrics: runs.iter().flat_map(|r| r.sums.iter().map(|s| s.finish(dt))).collect(),
+            windows: runs.iter().flat_map(|r| r.windows.iter().copied()).collect(),
+        }
+    }
+}

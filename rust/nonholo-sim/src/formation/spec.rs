@@ -1,0 +1,301 @@
+//! [`FormationSpec`]: one formation run as serde data (TOML `[formation]` tables, Python dicts,
+//! pickles): the tracking controller, the preset the other parameters start from, overrides,
+//! the followers' offsets, the start poses, the leader's plan and the obstacles.
+
+use nonholo::formation::{
+    ArcPlan, CrossingParams, FormationModel, FormationParams, PriorityParams, RobotGains, SupervisorMode,
+    SupervisorParams, Ttc, TtcKind, MAX_ROBOTS, MAX_SEGMENTS,
+};
+use nonholo::obstacles::{Obstacle, ObstacleField};
+use serde::{Deserialize, Serialize};
+
+use crate::system::SpecError;
+
+/// Which parameter set a [`FormationSpec`] starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Preset {
+    /// The library's defaults ([`FormationParams::spec`]): the improved supervisor, the
+    /// consistent nPI weights, the OAC tie-break, the crossing rule for moving obstacles.
+    #[default]
+    Spec,
+    /// The report's behaviour ([`FormationParams::report`]): report-mode supervisor, the
+    /// report's nPI weights, neither addition.
+    Report,
+}
+
+/// The leader's planned path: `start`, `speed` and `(duration, ω)` segments (closed-form
+/// arcs). Default: the spec's §14 course.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanSpec {
+    /// Start pose `(x, y, θ)`.
+    pub start: [f64; 3],
+    /// Speed [m/s].
+    pub speed: f64,
+    /// `[duration, ω]` per segment.
+    pub segments: Vec<[f64; 2]>,
+}
+
+impl Default for PlanSpec {
+    fn default() -> Self {
+        let course = ArcPlan::corridor_course();
+        Self {
+            start: course.start(),
+            speed: course.speed(),
+            segments: course.segments().map(|(d, w)| [d, w]).collect(),
+        }
+    }
+}
+
+impl PlanSpec {
+    /// The plan.
+    ///
+    /// # Errors
+    /// [`SpecError`] at `plan` for a bad segment or speed.
+    pub fn build(&self) -> Result<ArcPlan, SpecError> {
+        if self.segments.len() > MAX_SEGMENTS {
+            return Err(SpecError::invalid("plan.segments", format!("at most {MAX_SEGMENTS} segments")));
+        }
+        let segments: Vec<(f64, f64)> = self.segments.iter().map(|&[d, w]| (d, w)).collect();
+        ArcPlan::new(self.start, self.speed, &segments).map_err(SpecError::core("plan"))
+    }
+}
+
+fn default_ttc() -> TtcKind {
+    TtcKind::Flc
+}
+
+fn default_followers() -> Vec<[f64; 2]> {
+    vec![[0.8, -0.4], [0.8, 0.4]]
+}
+
+/// The spec's §14 start poses: leader `(0, 0, 0)`, follower 1 `(−1.4, 0.5, −0.3)`, follower 2
+/// `(−1.3, −0.7, 0.4)` (their paths cross while the formation is established).
+pub const SPEC_STARTS: [[f64; 3]; 3] = [[0.0, 0.0, 0.0], [-1.4, 0.5, -0.3], [-1.3, -0.7, 0.4]];
+
+fn default_starts() -> Vec<[f64; 3]> {
+    SPEC_STARTS.to_vec()
+}
+
+/// One formation: every field but `ttc` is optional (the preset's value).
+///
+/// ```
+/// use nonholo_sim::formation::FormationSpec;
+/// let spec: FormationSpec = toml::from_str(r#"
+///     ttc = "pn"
+///     mode = "report"
+///     obstacles = [{ shape = { kind = "circle", radius = 0.3 }, motion = { kind = "static", position = [5.4, -2.1] } }]
+/// "#).unwrap();
+/// let model = spec.model().unwrap();
+/// assert_eq!(model.params().robots.len(), 3);
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FormationSpec {
+    /// The tracking controller of every robot (`"npi" | "flc" | "pp" | "dp" | "pn"`, default
+    /// `"flc"`), with its §13 gains for the leader and the followers.
+    #[serde(default = "default_ttc")]
+    pub ttc: TtcKind,
+    /// The parameter set the rest starts from (`"spec"`, default, or `"report"`).
+    #[serde(default)]
+    pub preset: Preset,
+    /// The supervisor mode (`"improved" | "report"`; default: the preset's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mode: Option<SupervisorMode>,
+    /// Plain PN (`false`) or the spec's fix (`true`, default) for PN robots.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pn_fix: Option<bool>,
+    /// Every robot's gains (leader first), replacing the `ttc`'s §13 gains; `K` entries.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub robots: Vec<RobotGains>,
+    /// The followers' nominal `(p, q)` [m]. Default `[[0.8, -0.4], [0.8, 0.4]]`.
+    #[serde(default = "default_followers")]
+    pub followers: Vec<[f64; 2]>,
+    /// The start poses, leader first (`K` rows). Default the spec's §14 starts.
+    #[serde(default = "default_starts")]
+    pub starts: Vec<[f64; 3]>,
+    /// Wheel radius [m] (default 0.025).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wheel_radius: Option<f64>,
+    /// Half-width and collision radius [m] (default 0.06).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub half_width: Option<f64>,
+    /// Period [s] (default 0.01).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dt: Option<f64>,
+    /// Output filter time constant [s] (default 0.2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub filter_tau: Option<f64>,
+    /// The OAC tie-break width [rad] (spec preset 0.1, report 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tie_break: Option<f64>,
+    /// The crossing-traffic rule for moving obstacles (default on; the report preset: off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crossing: Option<CrossingParams>,
+    /// Run the followers' VAC (default true).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vac: Option<bool>,
+    /// The supervisor's parameters (default §5's; `mode` overrides its mode).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub supervisor: Option<SupervisorParams>,
+    /// The priority rule's parameters (default §11's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub priority: Option<PriorityParams>,
+    /// The leader's plan (default the §14 course).
+    #[serde(default)]
+    pub plan: PlanSpec,
+    /// Obstacles (shape + motion each).
+    #[serde(default)]
+    pub obstacles: Vec<Obstacle>,
+}
+
+impl Default for FormationSpec {
+    fn default() -> Self {
+        Self::of(TtcKind::Flc)
+    }
+}
+
+impl FormationSpec {
+    /// The spec's formation with controller `ttc` and every default.
+    pub fn of(ttc: TtcKind) -> Self {
+        Self {
+            ttc,
+            preset: Preset::Spec,
+            mode: None,
+            pn_fix: None,
+            robots: Vec::new(),
+            followers: default_followers(),
+            starts: default_starts(),
+            wheel_radius: None,
+            half_width: None,
+            dt: None,
+            filter_tau: None,
+            tie_break: None,
+            crossing: None,
+            vac: None,
+            supervisor: None,
+            priority: None,
+            plan: PlanSpec::default(),
+            obstacles: Vec::new(),
+        }
+    }
+
+    /// The number of robots `K` (the followers plus the leader).
+    pub fn n_robots(&self) -> usize {
+        self.followers.len() + 1
+    }
+
+    /// The core parameters: the preset, then every override.
+    ///
+    /// # Errors
+    /// [`SpecError`] naming the field.
+    pub fn params(&self) -> Result<FormationParams, SpecError> {
+        let k = self.n_robots();
+        if k > MAX_ROBOTS {
+            return Err(SpecError::invalid("followers", format!("at most {} followers", MAX_ROBOTS - 1)));
+        }
+        let mut p = match self.preset {
+            Preset::Spec => FormationParams::spec(self.ttc),
+            Preset::Report => FormationParams::report(self.ttc),
+        };
+        let wheel_radius = self.wheel_radius.unwrap_or(p.wheel_radius);
+        if self.wheel_radius.is_some() && self.robots.is_empty() && self.preset == Preset::Spec {
+            // The consistent nPI weights follow the wheel radius.
+            let weights = nonholo::formation::NpiWeights::Consistent;
+            let gains = |role| RobotGains::spec(self.ttc, role, weights, wheel_radius);
+            p.robots =
+                vec![gains(nonholo::formation::Role::Leader), gains(nonholo::formation::Role::Follower)];
+        }
+        let follower = p.robots[1];
+        p.robots.truncate(1);
+        p.robots.resize(k, follower);
+        if !self.robots.is_empty() {
+            if self.robots.len() != k {
+                return Err(SpecError::invalid(
+                    "robots",
+                    format!(
+                        "needs {k} entries (the leader and {} followers), got {}",
+                        k - 1,
+                        self.robots.len()
+                    ),
+                ));
+            }
+            p.robots.clone_from(&self.robots);
+        }
+        if let Some(fix) = self.pn_fix {
+            for g in &mut p.robots {
+                if let Ttc::Pn { fix: f, .. } = &mut g.ttc {
+                    *f = fix;
+                }
+            }
+        }
+        p.followers.clone_from(&self.followers);
+        p.wheel_radius = wheel_radius;
+        p.half_width = self.half_width.unwrap_or(p.half_width);
+        p.dt = self.dt.unwrap_or(p.dt);
+        p.filter_tau = self.filter_tau.unwrap_or(p.filter_tau);
+        p.tie_break = self.tie_break.unwrap_or(p.tie_break);
+        if let Some(c) = self.crossing {
+            p.crossing = c;
+        }
+        p.vac = self.vac.unwrap_or(p.vac);
+        if let Some(s) = self.supervisor {
+            p.supervisor = s;
+        }
+        if let Some(mode) = self.mode {
+            p.supervisor.mode = mode;
+        }
+        if let Some(r) = self.priority {
+            p.priority = r;
+        }
+        for (i, g) in p.robots.iter().enumerate() {
+            g.validate().map_err(SpecError::core(&format!("robots[{i}]")))?;
+        }
+        p.validate().map_err(SpecError::core(""))?;
+        Ok(p)
+    }
+
+    /// The model (parameters, plan, fuzzy engines).
+    ///
+    /// # Errors
+    /// [`SpecError`] naming the field.
+    pub fn model(&self) -> Result<FormationModel, SpecError> {
+        let plan = self.plan.build()?;
+        FormationModel::new(self.params()?, plan).map_err(SpecError::core(""))
+    }
+
+    /// The obstacle field.
+    ///
+    /// # Errors
+    /// [`SpecError`] at `obstacles` for an invalid obstacle.
+    pub fn field(&self) -> Result<ObstacleField, SpecError> {
+        ObstacleField::new(self.obstacles.clone()).map_err(SpecError::core("obstacles"))
+    }
+
+    /// Checks the start poses (`K` finite rows).
+    ///
+    /// # Errors
+    /// [`SpecError`] at `starts`.
+    pub fn check_starts(&self, starts: &[[f64; 3]], path: &str) -> Result<(), SpecError> {
+        if starts.len() != self.n_robots() {
+            return Err(SpecError::invalid(
+                path,
+                format!(
+                    "needs {} poses (the leader and each follower), got {}",
+                    self.n_robots(),
+                    starts.len()
+                ),
+            ));
+        }
+        for (i, pose) in starts.iter().enumerate() {
+            if let Some(j) = pose.iter().position(|v| !v.is_finite() || v.abs() > 1e9) {
+                return Err(SpecError::invalid(
+                    format!("{path}[{i}][{j}]"),
+                    "must be finite and at most 1e9",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
