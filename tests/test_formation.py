@@ -122,3 +122,38 @@ def test_mse_metric_is_the_mean_squared_error() -> None:
     e = run.error
     np.testing.assert_allclose(run.metrics["mse"][0], (e**2).sum(axis=-1).mean(axis=0)[0], rtol=1e-12)
     np.testing.assert_allclose(run.metrics["mse_x"][0], (e[..., 0] ** 2).mean(axis=0)[0], rtol=1e-12)
+
+
+def _numpy_peer():  # type: ignore[no-untyped-def]
+    """The independent NumPy implementation of the formation step (``benches/formation_numpy.py``)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "benches" / "formation_numpy.py"
+    spec = importlib.util.spec_from_file_location("formation_numpy", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize(("ttc", "steps", "tol"), [("pn", 1500, 1e-9), ("npi", 400, 1e-8)])
+def test_agrees_with_an_independent_numpy_implementation(ttc: str, steps: int, tol: float) -> None:
+    # Same maths written independently from the spec (obstacle-free, and obstacle 1 alone: the OAC
+    # engages, no convoy switch; the NumPy peer has no tie-break). nPI's heading term divides by
+    # T_s (gain 560), which amplifies rounding near its dead-zone edge: a shorter horizon.
+    ref = _numpy_peer()
+    rng = np.random.default_rng(3)
+    starts = STARTS[None] + rng.uniform(-0.05, 0.05, (6, 3, 3))
+    for obstacles in ((), ((1.75, -1.0, 0.25),)):
+        f = nonholo.Formation(
+            ttc,
+            tie_break=0.0,
+            obstacles=[nonholo.Obstacle.circle(r, (x, y)) for x, y, r in obstacles],
+        )
+        ours = nonholo.simulate_formation(f, steps=steps, starts=starts)
+        theirs = ref.simulate(starts, steps, ttc=ttc, obstacles=obstacles)
+        np.testing.assert_allclose(ours.pose, theirs["x"], atol=tol, rtol=0)
+        assert ours.wheels is not None
+        np.testing.assert_allclose(ours.wheels, theirs["filtered"][1:], atol=1e3 * tol, rtol=0)
+        np.testing.assert_allclose(ours.target[..., :2], theirs["virtual"][:-1], atol=tol, rtol=0)  # type: ignore[index]

@@ -114,8 +114,8 @@ impl MetricSums {
             self.max_wheel = self.max_wheel.max(step.wheels[j].abs());
         }
         if t >= settings.noise_time - 1e-9 {
-            for j in 0..2 {
-                let rate = (step.wheels[j] - prev_wheels[j]) / dt;
+            for (w, prev) in step.wheels.iter().zip(prev_wheels) {
+                let rate = (w - prev) / dt;
                 self.noise2 += rate * rate;
             }
             self.n_noise += 2;

@@ -7,7 +7,7 @@ use crate::fuzzy::Mamdani;
 /// `d_to` and bearing `theta_to`: 0 beyond `d_ko` or behind the robot (`|θ_TO| > 2`),
 /// otherwise the Table 2 engine's output (distance clamped to its universe, the bearing not).
 pub fn obstacle_turn(oac: &Mamdani<f64>, d_to: f64, theta_to: f64, d_ko: f64) -> f64 {
-    if !(d_to < d_ko) || theta_to.abs() > 2.0 {
+    if d_to >= d_ko || theta_to.abs() > 2.0 {
         return 0.0;
     }
     oac.infer(&[d_to.max(0.0), theta_to]).map_or(0.0, |y| y[0])
@@ -17,7 +17,7 @@ pub fn obstacle_turn(oac: &Mamdani<f64>, d_to: f64, theta_to: f64, d_ko: f64) ->
 /// `d_tv`, approach speed `v_ap` and bearing `theta_tv`: evaluated only below 1 m (0
 /// otherwise), inputs clamped to their universes.
 pub fn vehicle_turn(vac: &Mamdani<f64>, d_tv: f64, v_ap: f64, theta_tv: f64) -> f64 {
-    if !(d_tv < 1.0) {
+    if d_tv >= 1.0 {
         return 0.0;
     }
     vac.infer(&[d_tv.max(0.0), v_ap, theta_tv]).map_or(0.0, |y| y[0])

@@ -121,7 +121,7 @@ impl FormationParams {
         for &[p, q] in &self.followers {
             check_finite("followers", p)?;
             check_finite("followers", q)?;
-            if p < 0.0 || p > MAX_GAIN || q.abs() > MAX_GAIN {
+            if !(0.0..=MAX_GAIN).contains(&p) || q.abs() > MAX_GAIN {
                 return Err(Error::InvalidParameter {
                     field: "followers",
                     reason: "needs 0 <= p <= 1e6, |q| <= 1e6",
@@ -399,7 +399,7 @@ impl<R: Reference<f64>> FormationModel<R> {
                 }
                 Crossing::Escape(dir) => command = [dir * prm.crossing.escape * limit; 2],
             }
-            let saturated = command.iter().any(|w| !(w.abs() < limit));
+            let saturated = command.iter().any(|w| w.is_nan() || w.abs() >= limit);
             // A non-finite command (never expected: every input is bounded) stops the robot.
             let command = command.map(|w| if w.is_finite() { w.clamp(-limit, limit) } else { 0.0 });
             let wheels = [0, 1].map(|j| robot.wheels[j] + self.filter * (command[j] - robot.wheels[j]));

@@ -240,7 +240,7 @@ impl RobotGains {
         match self.ttc {
             Ttc::Npi { .. } => TtcKind::Npi,
             Ttc::Flc { .. } => TtcKind::Flc,
-            Ttc::Pursuit { delta, .. } if delta == 0.0 => TtcKind::Pp,
+            Ttc::Pursuit { delta: 0.0, .. } => TtcKind::Pp,
             Ttc::Pursuit { .. } => TtcKind::Dp,
             Ttc::Pn { .. } => TtcKind::Pn,
         }

@@ -29,24 +29,25 @@ impl Slot {
     }
 }
 
-/// True when the virtual robot at offsets `(p, q)`, sampled at `samples` points of arc
-/// `σ ∈ [0, span]` ahead of it, comes within `margin` of an obstacle (robot disc `radius`,
-/// obstacles at time `t`).
-fn blocked(
-    history: &PathHistory,
-    obstacles: &ObstacleField,
-    (p, q): (f64, f64),
-    span: f64,
-    samples: usize,
+/// Where the supervisor tests virtual robots: the leader's history, the obstacles at time `t`
+/// and the robot disc radius.
+struct Probe<'a> {
+    history: &'a PathHistory,
+    field: &'a ObstacleField,
     radius: f64,
-    margin: f64,
     t: f64,
-) -> bool {
-    (0..samples).any(|j| {
-        let sigma = if samples > 1 { span * j as f64 / (samples - 1) as f64 } else { 0.0 };
-        let [x, y, _] = history.virtual_pose(p, q, sigma);
-        obstacles.signed_distance(&crate::math::Vector2::new(x, y), radius, t) < margin
-    })
+}
+
+impl Probe<'_> {
+    /// True when the virtual robot at offsets `(p, q)`, sampled at `samples` points of arc
+    /// `σ ∈ [0, span]` ahead of it, comes within `margin` of an obstacle.
+    fn blocked(&self, (p, q): (f64, f64), span: f64, samples: usize, margin: f64) -> bool {
+        (0..samples).any(|j| {
+            let sigma = if samples > 1 { span * j as f64 / (samples - 1) as f64 } else { 0.0 };
+            let [x, y, _] = self.history.virtual_pose(p, q, sigma);
+            self.field.signed_distance(&crate::math::Vector2::new(x, y), self.radius, self.t) < margin
+        })
+    }
 }
 
 /// One supervisor step (formation §5) over the followers' `slots` at time `t`, after
@@ -73,17 +74,17 @@ pub fn supervise(
 ) {
     let improved = params.mode == SupervisorMode::Improved;
     if let Some(field) = obstacles.filter(|f| !f.is_empty()) {
+        let probe = Probe { history, field, radius, t };
         for slot in slots.iter_mut() {
             if !slot.convoy {
                 let span = if improved { params.lookahead.min(slot.p) } else { 0.0 };
                 let n = if improved { params.entry_samples } else { 1 };
-                slot.convoy =
-                    blocked(history, field, (slot.p, slot.q0), span, n, radius, params.margin_in, t);
+                slot.convoy = probe.blocked((slot.p, slot.q0), span, n, params.margin_in);
             } else {
                 let n = if improved { params.exit_samples } else { 1 };
                 let free = |p: f64| {
                     let span = if improved { p } else { 0.0 };
-                    !blocked(history, field, (p, slot.q0), span, n, radius, params.margin_out, t)
+                    !probe.blocked((p, slot.q0), span, n, params.margin_out)
                 };
                 if free(slot.p) && free(slot.p0) {
                     slot.convoy = false;
