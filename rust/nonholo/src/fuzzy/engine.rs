@@ -280,8 +280,10 @@ impl<T: Real> Mamdani<T> {
         }
         let levels = self.fire(x);
         let mut y = [T::zero(); MAX_OUTPUTS];
+        // One knot buffer for every output (zeroing it is a measurable part of a call).
+        let mut knots = [T::zero(); MAX_KNOTS];
         for (o, out) in self.outputs().iter().enumerate() {
-            y[o] = self.defuzzify(out, &levels[o]);
+            y[o] = self.defuzzify(out, &levels[o], &mut knots);
         }
         Ok(y)
     }
@@ -318,7 +320,7 @@ impl<T: Real> Mamdani<T> {
     }
 
     /// One output's crisp value from its clip levels.
-    fn defuzzify(&self, out: &Variable<T>, levels: &[T; MAX_SETS]) -> T {
+    fn defuzzify(&self, out: &Variable<T>, levels: &[T; MAX_SETS], knots: &mut [T; MAX_KNOTS]) -> T {
         let sets = out.sets();
         if levels[..sets.len()].iter().all(|&h| h <= T::zero()) {
             return T::zero();
@@ -326,8 +328,8 @@ impl<T: Real> Mamdani<T> {
         let e = self.defuzz.extend();
         let (lo, hi) = (out.lo - e, out.hi + e);
         let y = match self.defuzz {
-            Defuzz::Grid { points, .. } => grid_centroid(sets, levels, lo, hi, points),
-            Defuzz::Exact { .. } => exact_centroid(sets, levels, lo, hi),
+            Defuzz::Grid { points, .. } => grid_centroid(sets, levels, lo, hi, points, knots),
+            Defuzz::Exact { .. } => exact_centroid(sets, levels, lo, hi, knots),
         };
         match y {
             Some(y) => y.max(out.lo).min(out.hi),
@@ -358,21 +360,28 @@ pub(super) fn grid_centroid<T: Real>(
     lo: T,
     hi: T,
     points: usize,
+    knots: &mut [T; MAX_KNOTS],
 ) -> Option<T> {
     let h = (hi - lo) / T::c((points - 1) as f64);
     let last = points - 1;
     // First grid index at or after `x` (each grid point falls in exactly one segment, since
     // consecutive segments share the computed boundary).
     let first_at = |x: T| -> usize {
-        let t = ((x - lo) / h).ceil();
-        if t <= T::zero() {
+        let t = ((x - lo) / h).to_f64();
+        if t <= 0.0 {
             0
         } else {
-            t.to_f64().min(points as f64) as usize
+            // ceil(t) for t in (0, points] without a libm call.
+            let t = t.min(points as f64);
+            let i = t as usize;
+            if (i as f64) < t {
+                i + 1
+            } else {
+                i
+            }
         }
     };
-    let mut knots = [T::zero(); MAX_KNOTS];
-    let n = knots_into(&mut knots, sets, levels, lo, hi);
+    let n = knots_into(knots, sets, levels, lo, hi);
     let (mut num, mut den) = (T::zero(), T::zero());
     let (mut x0, mut y0, mut j0) = (lo, aggregate(sets, levels, lo), 0usize);
     for (k, &x1) in knots[..n].iter().chain(core::iter::once(&hi)).enumerate() {
@@ -401,16 +410,19 @@ pub(super) fn grid_centroid<T: Real>(
 /// The grid mass `Σ μ(y_j)` below which [`grid_centroid`] counts no rule as fired.
 const GRID_MASS_FLOOR: f64 = 1e-12;
 
-/// `Σ j` for `j` in `j0..j1`.
+/// `Σ j` for `j` in `j0..j1`, in exact integer arithmetic (`n ≤` [`MAX_GRID_POINTS`]).
+#[inline]
 fn index_sum<T: Real>(j0: usize, j1: usize) -> T {
-    let s = |n: usize| (n as f64) * (n as f64 - 1.0) / 2.0;
-    T::c(s(j1) - s(j0))
+    let s = |n: u64| n * n.saturating_sub(1) / 2;
+    T::c((s(j1 as u64) - s(j0 as u64)) as f64)
 }
 
-/// `Σ j²` for `j` in `j0..j1`.
+/// `Σ j²` for `j` in `j0..j1`, in exact integer arithmetic (`n³ < 2⁵³` for `n ≤`
+/// [`MAX_GRID_POINTS`]).
+#[inline]
 fn index_square_sum<T: Real>(j0: usize, j1: usize) -> T {
-    let s = |n: usize| (n as f64 - 1.0) * (n as f64) * (2.0 * n as f64 - 1.0) / 6.0;
-    T::c(s(j1) - s(j0))
+    let s = |n: u64| n.saturating_sub(1) * n * (2 * n).saturating_sub(1) / 6;
+    T::c((s(j1 as u64) - s(j0 as u64)) as f64)
 }
 
 /// The grid centroid as the sum over the grid points (the definition; `O(points × sets)`).
@@ -435,7 +447,7 @@ pub(super) fn grid_centroid_by_points<T: Real>(
 
 /// Most knots of an aggregate: each set's four clipped knots and the crossings of every pair of
 /// sets' pieces (3 × 3 per pair).
-const MAX_KNOTS: usize = 4 * MAX_SETS + 9 * MAX_SETS * (MAX_SETS - 1) / 2;
+pub(super) const MAX_KNOTS: usize = 4 * MAX_SETS + 9 * MAX_SETS * (MAX_SETS - 1) / 2;
 
 /// Writes into `knots` the points strictly inside `(lo, hi)`, sorted, between which the
 /// aggregate is linear (the clipped sets' knots and the crossings of two sets' linear pieces);
@@ -465,7 +477,13 @@ fn knots_into<T: Real>(
         for k in sets[s].clipped_knots(levels[s]) {
             push(k);
         }
+        let [a_s, _, _, d_s] = sets[s].corners();
         for t in (s + 1..sets.len()).filter(|&t| active(t)) {
+            // Sets whose supports do not overlap cannot cross (most pairs of a partition).
+            let [a_t, _, _, d_t] = sets[t].corners();
+            if d_s <= a_t || d_t <= a_s {
+                continue;
+            }
             for p in pieces(s) {
                 for q in pieces(t) {
                     if let Some(x) = crossing(p, q) {
@@ -481,9 +499,14 @@ fn knots_into<T: Real>(
 
 /// `∫ y μ(y) dy / ∫ μ(y) dy` over `[lo, hi]`, exactly: `μ` is linear between consecutive
 /// [`knots_into`], so each segment integrates in closed form from its end values.
-fn exact_centroid<T: Real>(sets: &[FuzzySet<T>], levels: &[T; MAX_SETS], lo: T, hi: T) -> Option<T> {
-    let mut knots = [T::zero(); MAX_KNOTS];
-    let n = knots_into(&mut knots, sets, levels, lo, hi);
+fn exact_centroid<T: Real>(
+    sets: &[FuzzySet<T>],
+    levels: &[T; MAX_SETS],
+    lo: T,
+    hi: T,
+    knots: &mut [T; MAX_KNOTS],
+) -> Option<T> {
+    let n = knots_into(knots, sets, levels, lo, hi);
     let (mut num, mut den) = (T::zero(), T::zero());
     let mut x0 = lo;
     let mut y0 = aggregate(sets, levels, lo);

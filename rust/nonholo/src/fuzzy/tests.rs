@@ -216,7 +216,14 @@ fn the_closed_form_grid_sum_equals_the_sum_over_the_points() {
                             |_| if g.range(0.0, 1.0) < 0.4 { 0.0 } else { g.range(0.0, 1.0) },
                         );
                     let (a, b) = (lo - 0.4, hi + 0.4);
-                    let fast = grid_centroid(out.sets(), &levels, a, b, points);
+                    let fast = grid_centroid(
+                        out.sets(),
+                        &levels,
+                        a,
+                        b,
+                        points,
+                        &mut [0.0; super::engine::MAX_KNOTS],
+                    );
                     let slow = grid_centroid_by_points(out.sets(), &levels, a, b, points);
                     match (fast, slow) {
                         // Rounding only: 1e-13 on real grids; on coarse ones a few points
