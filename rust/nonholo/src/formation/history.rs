@@ -48,7 +48,7 @@ impl PathHistory {
     /// Appends the leader's new pose.
     pub fn push(&mut self, pose: [f64; 3]) {
         let last = self.knots[self.knots.len() - 1];
-        let ds = (pose[0] - last.x).hypot(pose[1] - last.y);
+        let ds = super::geometry::norm([pose[0] - last.x, pose[1] - last.y]);
         let theta = last.theta + wrap_angle(pose[2] - last.theta);
         self.knots.push(Knot { s: last.s + ds, x: pose[0], y: pose[1], theta });
         self.forget();

@@ -2,7 +2,7 @@
 //! implication, max for the aggregation, the centroid on a grid or exactly (spec `formation.md`
 //! §7.2, "Inference").
 
-use super::FuzzySet;
+use super::{FuzzySet, Side};
 use crate::error::{Error, Result};
 use crate::math::Real;
 
@@ -280,10 +280,8 @@ impl<T: Real> Mamdani<T> {
         }
         let levels = self.fire(x);
         let mut y = [T::zero(); MAX_OUTPUTS];
-        // One knot buffer for every output (zeroing it is a measurable part of a call).
-        let mut knots = [T::zero(); MAX_KNOTS];
         for (o, out) in self.outputs().iter().enumerate() {
-            y[o] = self.defuzzify(out, &levels[o], &mut knots);
+            y[o] = self.defuzzify(out, &levels[o]);
         }
         Ok(y)
     }
@@ -320,7 +318,7 @@ impl<T: Real> Mamdani<T> {
     }
 
     /// One output's crisp value from its clip levels.
-    fn defuzzify(&self, out: &Variable<T>, levels: &[T; MAX_SETS], knots: &mut [T; MAX_KNOTS]) -> T {
+    fn defuzzify(&self, out: &Variable<T>, levels: &[T; MAX_SETS]) -> T {
         let sets = out.sets();
         if levels[..sets.len()].iter().all(|&h| h <= T::zero()) {
             return T::zero();
@@ -328,14 +326,26 @@ impl<T: Real> Mamdani<T> {
         let e = self.defuzz.extend();
         let (lo, hi) = (out.lo - e, out.hi + e);
         let y = match self.defuzz {
-            Defuzz::Grid { points, .. } => grid_centroid(sets, levels, lo, hi, points, knots),
-            Defuzz::Exact { .. } => exact_centroid(sets, levels, lo, hi, knots),
+            Defuzz::Grid { points, .. } => grid_centroid(sets, levels, lo, hi, points),
+            Defuzz::Exact { .. } => exact_centroid(sets, levels, lo, hi),
         };
         match y {
             Some(y) => y.max(out.lo).min(out.hi),
             None => T::zero(),
         }
     }
+}
+
+/// The aggregate at `y`, or a one-sided limit of it (see [`FuzzySet::clipped_at`]).
+#[inline]
+fn aggregate_at<T: Real>(sets: &[FuzzySet<T>], levels: &[T; MAX_SETS], y: T, side: Side) -> T {
+    let mut m = T::zero();
+    for (set, &h) in sets.iter().zip(levels) {
+        if h > T::zero() {
+            m = m.max(set.clipped_at(h, y, side));
+        }
+    }
+    m
 }
 
 /// The aggregate `μ(y) = max_s min(h_s, μ_s(y))`.
@@ -350,61 +360,278 @@ fn aggregate<T: Real>(sets: &[FuzzySet<T>], levels: &[T; MAX_SETS], y: T) -> T {
     m
 }
 
+/// The uniform grid `y_j = lo + j h`, `j = 0..points` (the last point is `hi` itself), of a
+/// grid centroid.
+#[derive(Clone, Copy)]
+struct Grid<T> {
+    lo: T,
+    hi: T,
+    h: T,
+    /// `1/h` (the first guess of [`Grid::first_at`] only: the answer is checked on the points).
+    inv_h: T,
+    points: usize,
+}
+
+impl<T: Real> Grid<T> {
+    /// Grid point `j`, computed as the definition computes it ([`grid_centroid_by_points`]).
+    #[inline]
+    fn y(&self, j: usize) -> T {
+        if j + 1 == self.points {
+            self.hi
+        } else {
+            self.lo + T::c(j as f64) * self.h
+        }
+    }
+
+    /// The first grid index whose point is at or after `x` (`points` when none): the guess
+    /// `⌈(x − lo)/h⌉` corrected against the points themselves, so each point falls in the
+    /// segment the definition puts it in.
+    #[inline]
+    fn first_at(&self, x: T) -> usize {
+        let t = ((x - self.lo) * self.inv_h).to_f64();
+        // The floor as a guess, then the points decide.
+        let mut j = if t <= 0.0 {
+            0
+        } else if t >= self.points as f64 {
+            self.points
+        } else {
+            t as usize
+        };
+        while j < self.points && self.y(j) < x {
+            j += 1;
+        }
+        while j > 0 && self.y(j - 1) >= x {
+            j -= 1;
+        }
+        j
+    }
+
+    /// `(Σ μ, Σ y μ)` over the grid points `j0..j1` of a segment on which `μ` is linear from
+    /// `(x0, y0)` to `(x1, y1)`: with `u_j = y_j − x0 = (lo − x0) + j h`,
+    /// `Σ μ = n y0 + b Σ u` and `Σ y μ = Σ (x0 + u) μ`.
+    #[inline]
+    fn segment(&self, (x0, y0): (T, T), (x1, y1): (T, T), j0: usize, j1: usize) -> (T, T) {
+        if j1 <= j0 || x1 <= x0 || (y0 <= T::zero() && y1 <= T::zero()) {
+            return (T::zero(), T::zero());
+        }
+        let b = (y1 - y0) / (x1 - x0);
+        let count = T::c((j1 - j0) as f64);
+        let (s1, s2) = (index_sum(j0, j1), index_square_sum(j0, j1));
+        let (c, h) = (self.lo - x0, self.h);
+        let sum_u = count * c + h * s1;
+        let sum_u2 = count * c * c + T::c(2.0) * c * h * s1 + h * h * s2;
+        let sum_mu = count * y0 + b * sum_u;
+        (sum_mu, x0 * sum_mu + y0 * sum_u + b * sum_u2)
+    }
+
+    /// `(Σ μ, Σ y μ)` of a function linear between consecutive `knots` (sorted, inside
+    /// `[lo, hi]`, zero outside them), read by `f(x, side)`: each segment runs from the right
+    /// limit at its start to the left limit at its end, and a grid point exactly on a knot
+    /// takes the value there (vertical edges are exact).
+    #[inline]
+    fn polyline(&self, knots: &[T], f: impl Fn(T, Side) -> T) -> (T, T) {
+        let (mut mass, mut moment) = (T::zero(), T::zero());
+        let Some(&first) = knots.first() else { return (mass, moment) };
+        let last = knots.len() - 1;
+        let (mut x0, mut j0) = (first, self.first_at(first));
+        for (k, &x1) in knots.iter().enumerate().skip(1) {
+            let j1 = self.first_at(x1);
+            let (m, n) = self.segment((x0, f(x0, Side::Right)), (x1, f(x1, Side::Left)), j0, j1);
+            mass += m;
+            moment += n;
+            // A point exactly on a knot: the segment after it counted its right limit (the last
+            // knot has no segment after it).
+            if j1 < self.points && self.y(j1) == x1 && (k == last || knots[k + 1] > x1) {
+                let counted = if k == last { T::zero() } else { f(x1, Side::Right) };
+                let extra = f(x1, Side::At) - counted;
+                mass += extra;
+                moment += extra * x1;
+            }
+            (x0, j0) = (x1, j1.max(j0));
+        }
+        // The first knot, once (a repeated first knot is handled in the loop).
+        let j_first = self.first_at(first);
+        if j_first < self.points && self.y(j_first) == first && (last == 0 || knots[1] > first) {
+            let counted = if last == 0 { T::zero() } else { f(first, Side::Right) };
+            let extra = f(first, Side::At) - counted;
+            mass += extra;
+            moment += extra * first;
+        }
+        (mass, moment)
+    }
+}
+
 /// `Σ y_j μ(y_j) / Σ μ(y_j)` on `points` uniform points `y_j = lo + j h` of `[lo, hi]` (`None`
 /// if `Σ μ = 0`), in closed form: `μ` is linear between the knots of [`knots_into`], so each
 /// segment's grid points contribute arithmetic sums of `y_j` and `y_j²` (the sum over the points
-/// themselves, [`grid_centroid_by_points`], is the definition the tests compare with).
+/// themselves, [`grid_centroid_by_points`], is the definition the tests compare with). When no
+/// point lies inside three fired sets (a partition, as every formation table), the sums are
+/// taken set by set, `Σ max(A, B) = Σ A + Σ B − Σ min(A, B)`, without the general knot list.
 pub(super) fn grid_centroid<T: Real>(
     sets: &[FuzzySet<T>],
     levels: &[T; MAX_SETS],
     lo: T,
     hi: T,
     points: usize,
-    knots: &mut [T; MAX_KNOTS],
 ) -> Option<T> {
     let h = (hi - lo) / T::c((points - 1) as f64);
-    let last = points - 1;
-    // First grid index at or after `x` (each grid point falls in exactly one segment, since
-    // consecutive segments share the computed boundary).
-    let first_at = |x: T| -> usize {
-        let t = ((x - lo) / h).to_f64();
-        if t <= 0.0 {
-            0
-        } else {
-            // ceil(t) for t in (0, points] without a libm call.
-            let t = t.min(points as f64);
-            let i = t as usize;
-            if (i as f64) < t {
-                i + 1
-            } else {
-                i
-            }
+    let grid = Grid { lo, hi, h, inv_h: T::one() / h, points };
+    let (num, den) = match partition_sums(&grid, sets, levels, lo, hi) {
+        Some(sums) => sums,
+        None => {
+            let mut knots = [T::zero(); MAX_KNOTS];
+            let n = knots_into(&mut knots, sets, levels, lo, hi);
+            // The aggregate's knots with the interval's ends.
+            let mut all = [T::zero(); MAX_KNOTS + 2];
+            all[0] = lo;
+            all[1..=n].copy_from_slice(&knots[..n]);
+            all[n + 1] = hi;
+            let (mass, moment) = grid.polyline(&all[..n + 2], |x, side| aggregate_at(sets, levels, x, side));
+            (moment, mass)
         }
     };
-    let n = knots_into(knots, sets, levels, lo, hi);
-    let (mut num, mut den) = (T::zero(), T::zero());
-    let (mut x0, mut y0, mut j0) = (lo, aggregate(sets, levels, lo), 0usize);
-    for (k, &x1) in knots[..n].iter().chain(core::iter::once(&hi)).enumerate() {
-        let y1 = aggregate(sets, levels, x1);
-        let j1 = if k == n { last + 1 } else { first_at(x1) };
-        if j1 > j0 && x1 > x0 && (y0 > T::zero() || y1 > T::zero()) {
-            // μ(y) = y0 + b (y − x0) on this segment, at the grid points j0..j1: with
-            // u_j = y_j − x0 = (lo − x0) + j h, Σ μ = n y0 + b Σ u and Σ y μ = Σ (x0 + u) μ.
-            let b = (y1 - y0) / (x1 - x0);
-            let count = T::c((j1 - j0) as f64);
-            let (s1, s2) = (index_sum(j0, j1), index_square_sum(j0, j1));
-            let c = lo - x0;
-            let sum_u = count * c + h * s1;
-            let sum_u2 = count * c * c + T::c(2.0) * c * h * s1 + h * h * s2;
-            let sum_mu = count * y0 + b * sum_u;
-            den += sum_mu;
-            num += x0 * sum_mu + y0 * sum_u + b * sum_u2;
-        }
-        (x0, y0, j0) = (x1, y1, j1.max(j0));
-    }
     // A grid point on a set's foot adds rounding-level mass (~1e-17); no real aggregate on a
     // grid carries as little as 1e-12 (a rule fired that weakly is taken as not fired).
     (den > T::c(GRID_MASS_FLOOR)).then(|| num / den)
+}
+
+/// A set clipped at `h` as the polyline `(a, 0), (r, h), (f, h), (d, 0)`, with its edges'
+/// slopes (the partition path reads it many times per call: products, not divisions).
+#[derive(Clone, Copy)]
+struct Clipped<'s, T> {
+    set: &'s FuzzySet<T>,
+    h: T,
+    a: T,
+    r: T,
+    f: T,
+    d: T,
+    up: T,
+    down: T,
+}
+
+impl<'s, T: Real> Clipped<'s, T> {
+    fn new(set: &'s FuzzySet<T>, h: T) -> Self {
+        let [a, b, c, d] = set.corners();
+        let [_, r, f, _] = set.clipped_knots(h);
+        let up = if b > a { T::one() / (b - a) } else { T::zero() };
+        let down = if d > c { T::one() / (d - c) } else { T::zero() };
+        Self { set, h, a, r, f, d, up, down }
+    }
+
+    /// The value (the set's own definition) or a one-sided limit at `x`.
+    #[inline]
+    fn at(&self, x: T, side: Side) -> T {
+        let inside = match side {
+            Side::At => return self.h.min(self.set.membership(x)),
+            Side::Right => x >= self.a && x < self.d,
+            Side::Left => x > self.a && x <= self.d,
+        };
+        if !inside {
+            return T::zero();
+        }
+        let rising = if side == Side::Right { x < self.r } else { x <= self.r };
+        let plateau = if side == Side::Right { x < self.f } else { x <= self.f };
+        if rising {
+            ((x - self.a) * self.up).min(self.h)
+        } else if plateau {
+            self.h
+        } else {
+            ((self.d - x) * self.down).min(self.h)
+        }
+    }
+}
+
+/// The partition fast path of [`grid_centroid`]: `Some((Σ y μ, Σ μ))` when, with the fired sets
+/// ordered by their left foot, only neighbours overlap (then no point is in three supports);
+/// `None` otherwise.
+fn partition_sums<T: Real>(
+    grid: &Grid<T>,
+    sets: &[FuzzySet<T>],
+    levels: &[T; MAX_SETS],
+    lo: T,
+    hi: T,
+) -> Option<(T, T)> {
+    let mut order = [0usize; MAX_SETS];
+    let mut n = 0;
+    for (s, &h) in levels[..sets.len()].iter().enumerate() {
+        if h > T::zero() {
+            // Insertion by left foot.
+            let a = sets[s].corners()[0];
+            let mut k = n;
+            while k > 0 && sets[order[k - 1]].corners()[0] > a {
+                order[k] = order[k - 1];
+                k -= 1;
+            }
+            order[k] = s;
+            n += 1;
+        }
+    }
+    let order = &order[..n];
+    for (i, &s) in order.iter().enumerate() {
+        let d = sets[s].corners()[3];
+        if order[(i + 2).min(n)..].iter().any(|&t| sets[t].corners()[0] < d) {
+            return None;
+        }
+    }
+    let mut clipped = [Clipped::new(&sets[0], T::zero()); MAX_SETS];
+    for &s in order {
+        clipped[s] = Clipped::new(&sets[s], levels[s]);
+    }
+    let clip = |s: usize, x: T, side: Side| clipped[s].at(x, side);
+    let inside = |x: T| x.max(lo).min(hi);
+    let (mut mass, mut moment) = (T::zero(), T::zero());
+    for &s in order {
+        let c = &clipped[s];
+        let knots = [c.a, c.r, c.f, c.d].map(inside);
+        let (m, y) = grid.polyline(&knots, |x, side| clip(s, x, side));
+        mass += m;
+        moment += y;
+    }
+    for w in order.windows(2) {
+        let (s, t) = (w[0], w[1]);
+        let (a, b) =
+            (sets[s].corners()[0].max(sets[t].corners()[0]), sets[s].corners()[3].min(sets[t].corners()[3]));
+        if a >= b {
+            continue;
+        }
+        // The knots of both clipped sets inside the overlap, then the crossings of the two
+        // between consecutive knots: min(A, B) is linear in between.
+        let mut knots = [T::zero(); 12];
+        let mut k = 0;
+        knots[k] = a;
+        k += 1;
+        let (cs, ct) = (&clipped[s], &clipped[t]);
+        for x in [cs.a, cs.r, cs.f, cs.d, ct.a, ct.r, ct.f, ct.d] {
+            if x > a && x < b {
+                knots[k] = x;
+                k += 1;
+            }
+        }
+        knots[k] = b;
+        k += 1;
+        knots[..k].sort_unstable_by(|p, q| p.partial_cmp(q).unwrap_or(core::cmp::Ordering::Equal));
+        let mut with_crossings = [T::zero(); 12];
+        let mut m = 0;
+        for i in 0..k {
+            if i > 0 {
+                let (x0, x1) = (knots[i - 1], knots[i]);
+                let (g0, g1) = (
+                    clip(s, x0, Side::Right) - clip(t, x0, Side::Right),
+                    clip(s, x1, Side::Left) - clip(t, x1, Side::Left),
+                );
+                if g0 * g1 < T::zero() {
+                    with_crossings[m] = x0 + g0 * (x1 - x0) / (g0 - g1);
+                    m += 1;
+                }
+            }
+            with_crossings[m] = knots[i];
+            m += 1;
+        }
+        let (pm, py) = grid.polyline(&with_crossings[..m], |x, side| clip(s, x, side).min(clip(t, x, side)));
+        mass -= pm;
+        moment -= py;
+    }
+    Some((moment, mass))
 }
 
 /// The grid mass `Σ μ(y_j)` below which [`grid_centroid`] counts no rule as fired.
@@ -447,7 +674,7 @@ pub(super) fn grid_centroid_by_points<T: Real>(
 
 /// Most knots of an aggregate: each set's four clipped knots and the crossings of every pair of
 /// sets' pieces (3 × 3 per pair).
-pub(super) const MAX_KNOTS: usize = 4 * MAX_SETS + 9 * MAX_SETS * (MAX_SETS - 1) / 2;
+const MAX_KNOTS: usize = 4 * MAX_SETS + 9 * MAX_SETS * (MAX_SETS - 1) / 2;
 
 /// Writes into `knots` the points strictly inside `(lo, hi)`, sorted, between which the
 /// aggregate is linear (the clipped sets' knots and the crossings of two sets' linear pieces);
@@ -499,14 +726,9 @@ fn knots_into<T: Real>(
 
 /// `∫ y μ(y) dy / ∫ μ(y) dy` over `[lo, hi]`, exactly: `μ` is linear between consecutive
 /// [`knots_into`], so each segment integrates in closed form from its end values.
-fn exact_centroid<T: Real>(
-    sets: &[FuzzySet<T>],
-    levels: &[T; MAX_SETS],
-    lo: T,
-    hi: T,
-    knots: &mut [T; MAX_KNOTS],
-) -> Option<T> {
-    let n = knots_into(knots, sets, levels, lo, hi);
+fn exact_centroid<T: Real>(sets: &[FuzzySet<T>], levels: &[T; MAX_SETS], lo: T, hi: T) -> Option<T> {
+    let mut knots = [T::zero(); MAX_KNOTS];
+    let n = knots_into(&mut knots, sets, levels, lo, hi);
     let (mut num, mut den) = (T::zero(), T::zero());
     let mut x0 = lo;
     let mut y0 = aggregate(sets, levels, lo);

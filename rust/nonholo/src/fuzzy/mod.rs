@@ -27,7 +27,7 @@ pub use engine::{
     Defuzz, Mamdani, Rule, Variable, ANY, MAX_GRID_POINTS, MAX_INPUTS, MAX_MAGNITUDE, MAX_OUTPUTS, MAX_RULES,
     MAX_SETS,
 };
-pub use set::FuzzySet;
+pub use set::{FuzzySet, Side};
 pub use tables::FormationTable;
 
 #[cfg(test)]

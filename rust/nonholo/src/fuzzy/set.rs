@@ -4,6 +4,17 @@
 use crate::error::{Error, Result};
 use crate::math::Real;
 
+/// Where a piecewise-linear function is read at a point: its value, or a one-sided limit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// The limit from below.
+    Left,
+    /// The value.
+    At,
+    /// The limit from above.
+    Right,
+}
+
 /// A fuzzy set on the real line, piecewise linear with compact support `[a, d]`.
 ///
 /// `Trapezoid { a, b, c, d }` rises linearly on `[a, b]`, is 1 on `[b, c]` and falls on
@@ -86,6 +97,42 @@ impl<T: Real> FuzzySet<T> {
             T::one()
         } else {
             (d - x) / (d - c)
+        }
+    }
+
+    /// The set clipped at `h` at `x`, `min(h, μ(x))` (`Side::At`), or its limit from the left or
+    /// the right: it is linear between its [knots](FuzzySet::clipped_knots), and at a vertical
+    /// edge (`a = b` or `c = d`) the limits differ from each other. The closed-form grid sums
+    /// integrate each segment between its end limits.
+    #[inline]
+    pub fn clipped_at(&self, h: T, x: T, side: Side) -> T {
+        let right = match side {
+            Side::At => return h.min(self.membership(x)),
+            Side::Left => false,
+            Side::Right => true,
+        };
+        let [a, b, c, d] = self.corners();
+        let [_, r, f, _] = self.clipped_knots(h);
+        let rising = |x: T| h.min((x - a) / (b - a));
+        let falling = |x: T| h.min((d - x) / (d - c));
+        if right {
+            if x < a || x >= d {
+                T::zero()
+            } else if x < r {
+                rising(x)
+            } else if x < f {
+                h
+            } else {
+                falling(x)
+            }
+        } else if x <= a || x > d {
+            T::zero()
+        } else if x <= r {
+            rising(x)
+        } else if x <= f {
+            h
+        } else {
+            falling(x)
         }
     }
 

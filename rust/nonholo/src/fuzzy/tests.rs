@@ -205,9 +205,24 @@ fn the_closed_form_grid_sum_equals_the_sum_over_the_points() {
     use super::engine::{grid_centroid, grid_centroid_by_points};
     let mut g = crate::math::SplitMix64::new(3);
     let mut compared = 0;
+    // Beyond the output partitions: the inputs' sets (shoulders with vertical edges) and a
+    // family where three sets overlap (the general knot path, not the partition one).
+    let tangled = Variable::new(
+        "tangled",
+        -1.0,
+        1.0,
+        false,
+        &[
+            FuzzySet::tri(-1.0, 0.0, 1.0),
+            FuzzySet::tri(-0.5, 0.2, 0.9),
+            FuzzySet::trap(-0.2, 0.1, 0.4, 1.2),
+            FuzzySet::tri(0.5, 0.9, 1.3),
+        ],
+    )
+    .unwrap();
     for table in FormationTable::ALL {
         let e = table.engine::<f64>();
-        for out in e.outputs() {
+        for out in e.outputs().iter().chain(e.inputs()).chain(core::iter::once(&tangled)) {
             let (lo, hi) = out.universe();
             for points in [2, 3, 7, 361, 1000, 4097] {
                 for _ in 0..300 {
@@ -216,21 +231,19 @@ fn the_closed_form_grid_sum_equals_the_sum_over_the_points() {
                             |_| if g.range(0.0, 1.0) < 0.4 { 0.0 } else { g.range(0.0, 1.0) },
                         );
                     let (a, b) = (lo - 0.4, hi + 0.4);
-                    let fast = grid_centroid(
-                        out.sets(),
-                        &levels,
-                        a,
-                        b,
-                        points,
-                        &mut [0.0; super::engine::MAX_KNOTS],
-                    );
+                    let fast = grid_centroid(out.sets(), &levels, a, b, points);
                     let slow = grid_centroid_by_points(out.sets(), &levels, a, b, points);
                     match (fast, slow) {
-                        // Rounding only: 1e-13 on real grids; on coarse ones a few points
-                        // carrying little mass divide it by a small total.
+                        // Rounding only: 1e-12 on real grids (the partition sums subtract
+                        // overlaps of sums over thousands of points); on coarse ones a few
+                        // points carrying little mass divide it by a small total.
                         (Some(f), Some(s)) => {
-                            let tol = if points >= 361 { 1e-13 } else { 1e-9 };
-                            assert!((f - s).abs() <= tol, "{table:?} {points}: {f} vs {s}");
+                            let tol = if points >= 361 { 1e-12 } else { 1e-9 };
+                            assert!(
+                                (f - s).abs() <= tol,
+                                "{table:?} {} {points}: {f} vs {s} {levels:?}",
+                                out.universe().0
+                            );
                         }
                         (f, s) => assert_eq!(f.is_some(), s.is_some(), "{table:?} {points} {levels:?}"),
                     }
