@@ -221,6 +221,17 @@ fn item14_determinism_and_batch_equals_single() {
 }
 
 #[test]
+fn builtins_are_named_as_their_files_and_round_trip() {
+    for (name, _) in nonholo_sim::formation::builtin_formation_scenarios() {
+        let sc = FormationScenario::builtin(name).unwrap();
+        assert_eq!(sc.name, name);
+        let again = FormationScenario::from_toml_str(&sc.to_toml_string().unwrap()).unwrap();
+        assert_eq!(again, sc);
+        assert!(FormationScenario::builtin_source(name).unwrap().contains(name));
+    }
+}
+
+#[test]
 fn specs_are_checked_with_paths() {
     let bad = |src: &str| FormationScenario::from_toml_str(src).unwrap_err().to_string();
     let base = "name = \"x\"\ndescription = \"y\"\nduration = 1.0\n[formation]\n";

@@ -106,7 +106,8 @@ impl MetricSums {
         if t >= settings.settle_time - 1e-9 {
             self.n_settled += 1;
             self.e2_settled += ex * ex + ey * ey;
-            self.max_settled = self.max_settled.max(ex.hypot(ey));
+            // Coordinates are bounded (starts ≤ 1e9): no overflow, so no `hypot`.
+            self.max_settled = self.max_settled.max((ex * ex + ey * ey).sqrt());
         }
         self.clearances(robot_clearance, obstacle_clearance);
         for j in 0..2 {

@@ -232,16 +232,7 @@ const SOURCES: &[(&str, &str)] = &[
 
 fn parsed() -> &'static [(&'static str, FormationScenario)] {
     static PARSED: OnceLock<Vec<(&'static str, FormationScenario)>> = OnceLock::new();
-    PARSED.get_or_init(|| {
-        SOURCES
-            .iter()
-            .map(|&(name, src)| match FormationScenario::from_toml_str(src) {
-                Ok(s) => (name, s),
-                // Unreachable in a tested build: the tests parse every built-in.
-                Err(e) => panic!("built-in formation scenario `{name}` is invalid: {e}"),
-            })
-            .collect()
-    })
+    PARSED.get_or_init(|| crate::scenario::parse_all(SOURCES, FormationScenario::from_toml_str))
 }
 
 /// `(name, description)` of every built-in formation scenario.

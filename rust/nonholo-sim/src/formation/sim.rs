@@ -171,10 +171,13 @@ impl FormationSim {
         };
         let mut out = vec![RobotStep::default(); k];
         let mut clear = vec![(0.0, 0.0); k];
+        let mut before = vec![([0.0; 3], [0.0; 2]); k];
         for step in 0..steps {
             let t = self.model.time(step as u64);
             self.clearances(&state, t, b, &mut clear);
-            let before: Vec<([f64; 3], [f64; 2])> = state.robots.iter().map(|r| (r.pose, r.wheels)).collect();
+            for (slot, r) in before.iter_mut().zip(&state.robots) {
+                *slot = (r.pose, r.wheels);
+            }
             self.model.step(&mut state, Some(&self.field), &mut out);
             for i in 0..k {
                 let (pose, wheels) = before[i];
@@ -226,7 +229,10 @@ impl FormationSim {
                 .iter()
                 .enumerate()
                 .filter(|&(j, _)| j != i)
-                .map(|(_, o)| (o.pose[0] - r.pose[0]).hypot(o.pose[1] - r.pose[1]) - 2.0 * b)
+                .map(|(_, o)| {
+                    let (dx, dy) = (o.pose[0] - r.pose[0], o.pose[1] - r.pose[1]);
+                    (dx * dx + dy * dy).sqrt() - 2.0 * b
+                })
                 .fold(f64::INFINITY, f64::min);
             let obstacle = self.field.signed_distance(&Vector2::new(r.pose[0], r.pose[1]), b, t);
             out[i] = (robot, obstacle);

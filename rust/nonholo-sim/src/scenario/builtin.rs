@@ -25,19 +25,28 @@ const SOURCES: &[(&str, &str)] = &[
     ("spherical-lean-spiral-moving", include_str!("../../scenarios/spherical-lean-spiral-moving.toml")),
 ];
 
+/// Every `(name, TOML)` of `sources` parsed by `parse` (built-ins of one kind).
+///
+/// # Panics
+/// When a built-in does not parse: unreachable in a tested build (the tests parse every
+/// built-in).
+pub(crate) fn parse_all<T>(
+    sources: &[(&'static str, &'static str)],
+    parse: fn(&str) -> Result<T, crate::system::SpecError>,
+) -> Vec<(&'static str, T)> {
+    sources
+        .iter()
+        .map(|&(name, src)| match parse(src) {
+            Ok(s) => (name, s),
+            Err(e) => panic!("built-in scenario `{name}` is invalid: {e}"),
+        })
+        .collect()
+}
+
 /// The parsed built-ins, parsed once on first use.
 fn parsed() -> &'static [(&'static str, Scenario)] {
     static PARSED: OnceLock<Vec<(&'static str, Scenario)>> = OnceLock::new();
-    PARSED.get_or_init(|| {
-        SOURCES
-            .iter()
-            .map(|&(name, src)| match Scenario::from_toml_str(src) {
-                Ok(s) => (name, s),
-                // Unreachable in a tested build: tests/scenarios.rs parses every built-in.
-                Err(e) => panic!("built-in scenario `{name}` is invalid: {e}"),
-            })
-            .collect()
-    })
+    PARSED.get_or_init(|| parse_all(SOURCES, Scenario::from_toml_str))
 }
 
 /// `(name, description)` of every built-in scenario, in listing order (what `nonholo list`

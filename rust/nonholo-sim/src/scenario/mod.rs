@@ -53,6 +53,7 @@ use nonholo::reference::AnyReference;
 use serde::{Deserialize, Serialize};
 
 pub use builtin::builtin_scenarios;
+pub(crate) use builtin::parse_all;
 pub use campaign::RandomStarts;
 pub use run::{RunResult, ScenarioResult};
 
