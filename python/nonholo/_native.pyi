@@ -1500,7 +1500,7 @@ class Formation:
     ``[formation]`` field as a keyword."""
 
     def __new__(cls, ttc: _Ttc = "flc", **kwargs: Any) -> Self:
-        """The formation; unknown keys and bad values are ``ParameterError``\\ s naming the field."""
+        """The formation; an unknown key or a bad value is a ``ParameterError`` naming the field."""
     ttc: Final[str]
     """The tracking controller of every robot."""
     preset: Final[str]

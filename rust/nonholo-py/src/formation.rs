@@ -25,7 +25,7 @@ use crate::spec::{spec_class, spec_err, PySpec};
 /// report's behaviour), and any field of a ``[formation]`` table as a keyword (``mode``,
 /// ``pn_fix``, ``robots``, ``followers``, ``starts``, ``wheel_radius``, ``half_width``, ``dt``,
 /// ``filter_tau``, ``tie_break``, ``crossing``, ``vac``, ``supervisor``, ``priority``, ``plan``,
-/// ``obstacles``). Unknown keys and bad values are ``ParameterError``\ s naming the field.
+/// ``obstacles``). An unknown key or a bad value is a ``ParameterError`` naming the field.
 #[pyclass(module = "nonholo._native", name = "Formation", frozen, skip_from_py_object)]
 #[derive(Debug, Clone)]
 pub struct PyFormation {
