@@ -375,14 +375,19 @@ impl<R: Reference<f64>> FormationModel<R> {
             let [w_rt, w_lt] = track(&gains.ttc, &self.flc, &input, &mut track_state);
             let theta_to =
                 if prm.tie_break > 0.0 { break_tie(theta_to, w_rt - w_lt, prm.tie_break) } else { theta_to };
-            let w_oac = gains.blend.k_oac * obstacle_turn(&self.oac, d_to, theta_to, gains.blend.d_ko);
-            let w_vac = if leader || !prm.vac {
+            let weights =
+                blend_weights(&gains.blend, d_to, if prm.vac { d_tv } else { f64::INFINITY }, leader);
+            // An avoidance output with weight 0 changes nothing (`0·w` adds ±0): not evaluated.
+            let w_oac = if weights[1] > 0.0 {
+                gains.blend.k_oac * obstacle_turn(&self.oac, d_to, theta_to, gains.blend.d_ko)
+            } else {
+                0.0
+            };
+            let w_vac = if leader || !prm.vac || weights[2] <= 0.0 {
                 0.0
             } else {
                 gains.blend.k_vac * vehicle_turn(&self.vac, d_tv, v_ap, theta_tv)
             };
-            let weights =
-                blend_weights(&gains.blend, d_to, if prm.vac { d_tv } else { f64::INFINITY }, leader);
             let turn = weights[1] * w_oac + weights[2] * w_vac;
             let mut command = [weights[0] * w_rt + turn, weights[0] * w_lt - turn];
             let mut stopped = !leader && prm.priority.enabled && self.must_yield(state, i);
