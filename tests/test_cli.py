@@ -6,6 +6,7 @@ import json
 import os
 import subprocess
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 import pytest
@@ -56,6 +57,7 @@ def fake_api(monkeypatch: pytest.MonkeyPatch) -> dict[str, object]:
 
     monkeypatch.setattr(nonholo, "list_scenarios", list_scenarios, raising=False)
     monkeypatch.setattr(nonholo, "run_scenario", run_scenario, raising=False)
+    monkeypatch.setattr(nonholo, "list_formation_scenarios", lambda: [], raising=False)
     return {"results": results, "calls": calls}
 
 
@@ -125,7 +127,7 @@ def test_help_for_every_subcommand(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_list_every_line_starts_with_a_known_name(capsys: pytest.CaptureFixture[str]) -> None:
-    known = nonholo.list_scenarios()
+    known = nonholo.list_scenarios() + nonholo.list_formation_scenarios()
     assert known, "no built-in scenarios"
     names = {n for n, _ in known}
     code, out, err = run_cli(capsys, "list")
@@ -184,8 +186,16 @@ def test_run_invalid_toml_exits_2(capsys: pytest.CaptureFixture[str], tmp_path: 
     assert err.startswith("nonholo: error:") and err.count("\n") == 1
 
 
-def _check_demo(out_dir: Path, names: list[str]) -> None:
+def _check_demo(out_dir: Path, names: list[str], formations: Sequence[str] = ()) -> None:
     text = (out_dir / "report.md").read_text()
+    formation_pngs = sorted(p for p in out_dir.glob("formation-*.png"))
+    if formations:
+        assert "## Leader–follower formations" in text and "prototype" in text
+        assert formation_pngs, "the formation section draws its figures"
+        for png in formation_pngs:
+            assert png.stat().st_size > 1000 and f"]({png.name})" in text
+    else:
+        assert not formation_pngs
     for name in names:
         assert f"| [{name}](#" in text, f"no overview row for {name}"
         assert f"## {name}" in text
@@ -201,7 +211,7 @@ def _check_demo(out_dir: Path, names: list[str]) -> None:
     assert [s["scenario"] for s in doc["scenarios"]] == names + study
     if study:
         assert "## Model L under the paper's laws" in text
-    pngs = list(out_dir.glob("*.png"))
+    pngs = [p for p in out_dir.glob("*.png") if p not in formation_pngs]
     # paths, errors, inputs per scenario; a mode timeline where a controller switches modes
     for name in names:
         for kind in ("paths", "errors", "inputs"):
@@ -232,7 +242,24 @@ def test_full_demo(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     # benches/bench_demo.py.)
     code, _, err = run_cli(capsys, "demo", "--out", str(tmp_path), "-q")
     assert code == 0, err
-    _check_demo(tmp_path, [n for n, _ in nonholo.list_scenarios()])
+    formations = [n for n, _ in nonholo.list_formation_scenarios()]
+    _check_demo(tmp_path, [n for n, _ in nonholo.list_scenarios()], formations)
+
+
+def test_run_formation_scenario_prints_a_table_and_writes_json(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    out_json = tmp_path / "f.json"
+    code, out, err = run_cli(
+        capsys, "run", "formation-open", "--json", str(out_json), "--plot", str(tmp_path)
+    )
+    assert code == 0, err
+    assert out.startswith("formation-open: ") and "MSE L / F1 / F2" in out
+    for label in ("nPI", "FLC", "PP", "DP", "PN", "plain PN"):
+        assert f"\n{label} " in out
+    doc = json.loads(out_json.read_text())
+    assert doc["name"] == "formation-open" and {"mse", "min_robot_clearance"} <= set(doc["runs"]["FLC"])
+    assert len(list(tmp_path.glob("formation-open_*_paths.png"))) == 7
 
 
 def test_python_dash_m_list() -> None:

@@ -50,11 +50,17 @@ def _is_formation(api: Any, target: str) -> bool:
     path = Path(target)
     if not path.is_file():
         return False
-    import tomllib
-
     try:
-        return "formation" in tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError):
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return False
+    try:
+        import tomllib
+    except ImportError:  # Python < 3.11: a `[formation]` table header is enough
+        return re.search(r"^\s*\[formation\]", text, re.MULTILINE) is not None
+    try:
+        return "formation" in tomllib.loads(text)
+    except tomllib.TOMLDecodeError:
         return False
 
 
