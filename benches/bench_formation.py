@@ -88,7 +88,8 @@ def main() -> None:
             print(f"  {name:8s} median {med[name]:14,.0f}   p99 {float(np.percentile(v, 1)):14,.0f}")
         for name in peers:
             if name != "nonholo":
-                print(f"  nonholo / {name}: {med['nonholo'] / med[name]:.1f}x (target >= 10x numpy)")
+                target = " (target >= 10x)" if name == "numpy" else ""
+                print(f"  nonholo / {name}: {med['nonholo'] / med[name]:.1f}x{target}")
         short = min(steps, 500)
         a = run_nonholo(ttc, x0[:200], short)
         b = run_numpy(ttc, x0[:200], short)
