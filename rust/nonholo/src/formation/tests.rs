@@ -256,3 +256,28 @@ fn every_ttc_settles_without_obstacles() {
         assert!(worst.iter().all(|&e| e <= bound), "{kind:?}: {worst:?}");
     }
 }
+
+#[test]
+fn crossing_rule_geometry() {
+    let rule = CrossingParams::default();
+    let b = 0.06;
+    // An obstacle (r = 0.2) at (0, −0.8) moving +y at 0.2 m/s (its front reaches y = 0 in
+    // 2.45 s, within the 3 s horizon): its band is |x| < 0.31.
+    let (centre, v, r) = ([0.0, -0.8], [0.0, 0.2], 0.2);
+    // A robot at (−0.5, 0) heading +x enters the band 0.19 m ahead: it yields.
+    assert_eq!(crossing(&rule, [-0.5, 0.0, 0.0], b, centre, v, r), Crossing::Yield);
+    // Far from the band (entry 0.69 m > reach 0.3): clear.
+    assert_eq!(crossing(&rule, [-1.0, 0.0, 0.0], b, centre, v, r), Crossing::Clear);
+    // Heading away from the band: clear.
+    assert_eq!(crossing(&rule, [-0.5, 0.0, core::f64::consts::PI], b, centre, v, r), Crossing::Clear);
+    // Inside the band, nearer its +x edge: drive forwards (heading +x) or backwards (−x).
+    assert_eq!(crossing(&rule, [0.1, 0.0, 0.0], b, centre, v, r), Crossing::Escape(1.0));
+    assert_eq!(crossing(&rule, [0.1, 0.0, core::f64::consts::PI], b, centre, v, r), Crossing::Escape(-1.0));
+    // Inside but moving along the obstacle's line (cannot leave by driving): clear.
+    assert_eq!(crossing(&rule, [0.1, 0.0, core::f64::consts::FRAC_PI_2], b, centre, v, r), Crossing::Clear);
+    // The obstacle already past the robot, or static, or too far in time: clear.
+    assert_eq!(crossing(&rule, [0.1, -2.0, 0.0], b, centre, v, r), Crossing::Clear);
+    assert_eq!(crossing(&rule, [0.1, 0.0, 0.0], b, centre, [0.0, 0.0], r), Crossing::Clear);
+    assert_eq!(crossing(&rule, [0.1, 0.0, 0.0], b, [0.0, -3.0], v, r), Crossing::Clear);
+    assert!(CrossingParams { escape: 2.0, ..rule }.validate().is_err());
+}
