@@ -244,24 +244,6 @@ impl FormationSim {
         let (n, k) = (runs.len(), self.model.params().len());
         let dt = self.model.params().dt;
         let rows = if record == Record::Full { steps } else { 0 };
-        let interleave = |rows: usize, per: usize, get: &dyn Fn(&OneRun) -> &[f64]| {
-            let mut all = vec![0.0; rows * n * per];
-            for (e, r) in runs.iter().enumerate() {
-                for (t, chunk) in get(r).chunks_exact(per).enumerate() {
-                    all[(t * n + e) * per..][..per].copy_from_slice(chunk);
-                }
-            }
-            all
-        };
-        let interleave_u8 = |rows: usize, per: usize, get: &dyn Fn(&OneRun) -> &[u8]| {
-            let mut all = vec![0u8; rows * n * per];
-            for (e, r) in runs.iter().enumerate() {
-                for (t, chunk) in get(r).chunks_exact(per).enumerate() {
-                    all[(t * n + e) * per..][..per].copy_from_slice(chunk);
-                }
-            }
-            all
-        };
         let f = k - 1;
         let pose_rows = if record == Record::Full { steps + 1 } else { 1 };
         let clear_rows = if record == Record::Full { steps + 1 } else { 0 };
@@ -270,19 +252,36 @@ impl FormationSim {
             n,
             k,
             dt,
-            pose: interleave(pose_rows, k * 3, &|r| &r.pose),
-            target: interleave(rows, k * 3, &|r| &r.target),
-            command: interleave(rows, k * 2, &|r| &r.command),
-            wheels: interleave(rows, k * 2, &|r| &r.wheels),
-            weights: interleave(rows, k * 3, &|r| &r.weights),
-            flags: interleave_u8(rows, k, &|r| &r.flags),
-            robot_clearance: interleave(clear_rows, k, &|r| &r.robot_clearance),
-            obstacle_clearance: interleave(clear_rows, k, &|r| &r.obstacle_clearance),
-            p: if f > 0 { interleave(rows, f, &|r| &r.p) } else { Vec::new() },
-            q: if f > 0 { interleave(rows, f, &|r| &r.q) } else { Vec::new() },
-            convoy: if f > 0 { interleave_u8(rows, f, &|r| &r.convoy) } else { Vec::new() },
+            pose: to_batch(&runs, pose_rows, k * 3, &|r| &r.pose),
+            target: to_batch(&runs, rows, k * 3, &|r| &r.target),
+            command: to_batch(&runs, rows, k * 2, &|r| &r.command),
+            wheels: to_batch(&runs, rows, k * 2, &|r| &r.wheels),
+            weights: to_batch(&runs, rows, k * 3, &|r| &r.weights),
+            flags: to_batch(&runs, rows, k, &|r| &r.flags),
+            robot_clearance: to_batch(&runs, clear_rows, k, &|r| &r.robot_clearance),
+            obstacle_clearance: to_batch(&runs, clear_rows, k, &|r| &r.obstacle_clearance),
+            p: if f > 0 { to_batch(&runs, rows, f, &|r| &r.p) } else { Vec::new() },
+            q: if f > 0 { to_batch(&runs, rows, f, &|r| &r.q) } else { Vec::new() },
+            convoy: if f > 0 { to_batch(&runs, rows, f, &|r| &r.convoy) } else { Vec::new() },
             metrics: runs.iter().flat_map(|r| r.sums.iter().map(|s| s.finish(dt))).collect(),
             windows: runs.iter().flat_map(|r| r.windows.iter().copied()).collect(),
         }
     }
+}
+
+/// The batch layout `(rows, N, per)` of the formations' `(rows, per)` buffers `get(run)`.
+fn to_batch<T: Copy + Default>(
+    runs: &[OneRun],
+    rows: usize,
+    per: usize,
+    get: &dyn Fn(&OneRun) -> &[T],
+) -> Vec<T> {
+    let n = runs.len();
+    let mut all = vec![T::default(); rows * n * per];
+    for (e, r) in runs.iter().enumerate() {
+        for (t, chunk) in get(r).chunks_exact(per).enumerate() {
+            all[(t * n + e) * per..][..per].copy_from_slice(chunk);
+        }
+    }
+    all
 }

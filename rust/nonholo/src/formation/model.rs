@@ -164,6 +164,8 @@ pub struct FormationModel<R = ArcPlan> {
     /// Arc length the leader history keeps (the largest `p` any query can reach, plus slack).
     keep: f64,
     filter: f64,
+    /// [`sensing_range`] of the parameters.
+    range: f64,
 }
 
 /// One robot's memory.
@@ -190,16 +192,8 @@ pub struct FormationState {
     pub slots: Vec<Slot>,
     history: PathHistory,
     order: Vec<usize>,
-    scratch: Vec<Decision>,
-}
-
-/// A robot's decision at one step, before the plants advance (synchronous update).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-struct Decision {
-    command: [f64; 2],
-    wheels: [f64; 2],
-    saturated: bool,
-    stopped: bool,
+    /// Each robot's new filtered wheels, applied once every robot has decided.
+    scratch: Vec<[f64; 2]>,
 }
 
 /// What one robot did at one step.
@@ -265,6 +259,7 @@ impl<R: Reference<f64>> FormationModel<R> {
             vac: FormationTable::VehicleAvoiding.engine(),
             keep,
             filter,
+            range: sensing_range(&params),
             params,
         })
     }
@@ -321,7 +316,7 @@ impl<R: Reference<f64>> FormationModel<R> {
             slots: self.params.followers.iter().map(|&[p, q]| Slot::new(p, q)).collect(),
             history: PathHistory::new(robots_pose(starts[0]), self.keep, capacity),
             order: Vec::with_capacity(self.params.followers.len()),
-            scratch: vec![Decision::default(); starts.len()],
+            scratch: vec![[0.0; 2]; starts.len()],
         })
     }
 
@@ -348,7 +343,7 @@ impl<R: Reference<f64>> FormationModel<R> {
             }
             s
         };
-        let range = sensing_range(prm);
+        let range = self.range;
         for i in 0..state.robots.len() {
             let leader = i == 0;
             let (target, target_vel) = if leader {
@@ -412,13 +407,13 @@ impl<R: Reference<f64>> FormationModel<R> {
             track_state.stopped = stopped;
             state.robots[i].track = track_state;
             state.robots[i].prev_target = Some([target[0], target[1]]);
-            state.scratch[i] = Decision { command, wheels, saturated, stopped };
+            state.scratch[i] = wheels;
             let crossing = traffic != Crossing::Clear;
             out[i] = RobotStep { target, command, wheels, weights, d_to, d_tv, stopped, saturated, crossing };
         }
-        for (robot, d) in state.robots.iter_mut().zip(&state.scratch) {
-            robot.wheels = d.wheels;
-            let (v, w) = self.body_speed(d.wheels);
+        for (robot, &wheels) in state.robots.iter_mut().zip(&state.scratch) {
+            robot.wheels = wheels;
+            let (v, w) = self.body_speed(wheels);
             let [x, y, th] = robot.pose;
             let (s, c) = th.sincos();
             robot.pose = [x + dt * v * c, y + dt * v * s, wrap_angle(th + dt * w)];

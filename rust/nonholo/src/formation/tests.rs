@@ -101,19 +101,16 @@ fn item3_start_up_extrapolation_and_jump_bound() {
     let model = FormationModel::corridor(FormationParams::spec(TtcKind::Flc)).unwrap();
     let mut state = model.start(&STARTS, 2000).unwrap();
     let mut out = [RobotStep::default(); 3];
-    let mut prev: Option<([f64; 3], [f64; 3])> = None;
+    let mut prev: Option<[f64; 3]> = None;
     for _ in 0..2000 {
-        let leader_before = state.robots[0].pose;
         model.step(&mut state, None, &mut out);
-        let _ = leader_before;
         let (v_max, _) = model.body_speed([15.0, 15.0]);
-        if let Some((prev_target, prev_leader)) = prev {
+        if let Some(prev_target) = prev {
             let jump = (out[1].target[0] - prev_target[0]).hypot(out[1].target[1] - prev_target[1]);
             let dth = crate::math::wrap_angle(out[1].target[2] - prev_target[2]).abs();
             assert!(jump <= v_max * 0.01 + 0.4 * dth + 1e-9, "jump {jump}");
-            let _ = prev_leader;
         }
-        prev = Some((out[1].target, state.robots[0].pose));
+        prev = Some(out[1].target);
     }
 }
 
