@@ -1,5 +1,5 @@
 //! Leader–follower formations of differential-drive robots (spec `formation.md`; the method
-//! is written out in `docs/formation.md`).
+//! is written out in `docs/formation.md`) and of spherical robots (beyond the sources).
 //!
 //! - [`ArcPlan`]: the leader's planned path (§14), closed form;
 //! - [`PathHistory`]: the real leader's driven path by arc length, the virtual followers of
@@ -11,7 +11,11 @@
 //!   the engines of [`crate::fuzzy::FormationTable`];
 //! - [`blend_weights`], [`yields_to`], [`filter_gain`]: the combined controller (§10), the
 //!   priority rule (§11) and the output filter (§12);
-//! - [`FormationModel`] / [`FormationState`]: the whole per-step order of §3 for `K` robots.
+//! - [`FormationModel`] / [`FormationState`]: the whole per-step order of §3 for `K` robots;
+//! - [`SphericalFormationModel`]: the same virtual followers, supervisor and priority rule for
+//!   pendulum-driven spherical robots under the Taylor torque cascade (\[N\]);
+//! - [`FormationDynamics`]: what a batch runner needs of either ([`AmongObstacles`] pairs a
+//!   differential-drive model with its obstacles).
 //!
 //! Everything is `f64` and needs `alloc` (the leader history grows with the run).
 //!
@@ -33,19 +37,24 @@
 
 mod avoid;
 mod crossing;
+mod dynamics;
 mod geometry;
 mod history;
 mod model;
 mod params;
 mod plan;
+mod spherical;
 mod supervisor;
 mod ttc;
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_spherical;
 
 pub use avoid::{break_tie, obstacle_turn, vehicle_turn};
 pub use crossing::{crossing, Crossing, CrossingParams};
+pub use dynamics::{AmongObstacles, FormationDynamics};
 pub use geometry::{approach_speed, bearing, blend_weights, filter_gain, heading_crossing, yields_to};
 pub use history::PathHistory;
 pub use model::{FormationModel, FormationParams, FormationState, RobotState, RobotStep, MAX_ROBOTS};
@@ -54,5 +63,8 @@ pub use params::{
     Ttc, TtcKind, DP_DELTA, MAX_GAIN,
 };
 pub use plan::{ArcPlan, MAX_SEGMENTS};
+pub use spherical::{
+    SphericalFormationModel, SphericalFormationParams, SphericalFormationState, SphericalRobotState,
+};
 pub use supervisor::{supervise, Slot};
 pub use ttc::{track, TrackInput, TrackState};

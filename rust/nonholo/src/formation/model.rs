@@ -118,16 +118,7 @@ impl FormationParams {
         for g in &self.robots {
             g.validate()?;
         }
-        for &[p, q] in &self.followers {
-            check_finite("followers", p)?;
-            check_finite("followers", q)?;
-            if !(0.0..=MAX_GAIN).contains(&p) || q.abs() > MAX_GAIN {
-                return Err(Error::InvalidParameter {
-                    field: "followers",
-                    reason: "needs 0 <= p <= 1e6, |q| <= 1e6",
-                });
-            }
-        }
+        check_followers(&self.followers)?;
         check_positive("wheel_radius", self.wheel_radius)?;
         check_positive("half_width", self.half_width)?;
         check_positive("dt", self.dt)?;
@@ -196,7 +187,10 @@ pub struct FormationState {
     scratch: Vec<[f64; 2]>,
 }
 
-/// What one robot did at one step.
+/// What one robot did at one step. For a [`SphericalFormationModel`](super::SphericalFormationModel)
+/// `command` is the torque `[τ_β, τ_φ]` [N·m], `wheels` the rolling rates `[β̇, φ̇]` [rad/s]
+/// after the step, `weights` `(1, |F_O|/η_O, |F_V|/η_V)` (the obstacle and vehicle repulsions,
+/// relative to their largest value), `stopped` the priority rule's hold and `crossing` false.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RobotStep {
     /// Its virtual robot's pose `(x*, y*, θ*)` at the step.
@@ -286,20 +280,7 @@ impl<R: Reference<f64>> FormationModel<R> {
     /// [`Error::InvalidParameter`] for the wrong number of poses, [`Error::NonFinite`] for a
     /// non-finite one.
     pub fn start(&self, starts: &[[f64; 3]], steps: usize) -> Result<FormationState> {
-        if starts.len() != self.params.len() {
-            return Err(Error::InvalidParameter { field: "starts", reason: "needs one pose per robot" });
-        }
-        for pose in starts {
-            for &v in pose {
-                check_finite("starts", v)?;
-                if v.abs() > 1e9 {
-                    return Err(Error::InvalidParameter {
-                        field: "starts",
-                        reason: "coordinates at most 1e9",
-                    });
-                }
-            }
-        }
+        check_starts(starts, self.params.len())?;
         let robots = starts
             .iter()
             .map(|&[x, y, th]| RobotState {
@@ -488,6 +469,37 @@ impl<R: Reference<f64>> FormationModel<R> {
             .enumerate()
             .any(|(j, r)| j != i && yields_to(&self.params.priority, b, i, pose_i, j, r.pose, stopped))
     }
+}
+
+/// Checks the followers' nominal offsets: finite, `0 ≤ p ≤ 10⁶`, `|q| ≤ 10⁶`.
+pub(crate) fn check_followers(followers: &[[f64; 2]]) -> Result<()> {
+    for &[p, q] in followers {
+        check_finite("followers", p)?;
+        check_finite("followers", q)?;
+        if !(0.0..=MAX_GAIN).contains(&p) || q.abs() > MAX_GAIN {
+            return Err(Error::InvalidParameter {
+                field: "followers",
+                reason: "needs 0 <= p <= 1e6, |q| <= 1e6",
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Checks `k` start poses, finite, coordinates at most 10⁹.
+pub(crate) fn check_starts(starts: &[[f64; 3]], k: usize) -> Result<()> {
+    if starts.len() != k {
+        return Err(Error::InvalidParameter { field: "starts", reason: "needs one pose per robot" });
+    }
+    for pose in starts {
+        for &v in pose {
+            check_finite("starts", v)?;
+            if v.abs() > 1e9 {
+                return Err(Error::InvalidParameter { field: "starts", reason: "coordinates at most 1e9" });
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The leader's start pose with its heading wrapped.

@@ -1,0 +1,101 @@
+//! [`FormationDynamics`]: what a simulator needs of a kind of formation (the differential-drive
+//! formation of the spec, the spherical-robot formation), so one batch runner, one record and
+//! one set of metrics serve both.
+
+use super::model::{FormationModel, FormationState, RobotStep};
+use super::supervisor::Slot;
+use crate::error::Result;
+use crate::obstacles::ObstacleField;
+use crate::reference::Reference;
+
+/// A formation of `K` robots advanced one period at a time among the obstacles it was built
+/// with. Robots are seen as poses `(x, y, θ)` (θ: the heading, or the direction of travel for
+/// robots without one) with two actuator values each.
+pub trait FormationDynamics {
+    /// One formation's state.
+    type State;
+
+    /// Robots per formation `K`.
+    fn robots(&self) -> usize;
+
+    /// The period `T_s` [s].
+    fn dt(&self) -> f64;
+
+    /// The robots' collision radius [m].
+    fn radius(&self) -> f64;
+
+    /// The time of step `k` [s].
+    #[inline]
+    fn time(&self, k: u64) -> f64 {
+        k as f64 * self.dt()
+    }
+
+    /// A formation at the start poses `starts` (leader first) with room for `steps` steps.
+    ///
+    /// # Errors
+    /// [`crate::Error::InvalidParameter`] for the wrong number of poses,
+    /// [`crate::Error::NonFinite`] for a non-finite one.
+    fn start(&self, starts: &[[f64; 3]], steps: usize) -> Result<Self::State>;
+
+    /// Advances `state` one period and writes each robot's [`RobotStep`] into `out`.
+    fn step(&self, state: &mut Self::State, out: &mut [RobotStep]);
+
+    /// Robot `i`'s pose `(x, y, θ)`.
+    fn pose(&self, state: &Self::State, i: usize) -> [f64; 3];
+
+    /// Robot `i`'s two actuator values (the filtered wheel speeds `[ω_R, ω_L]` of a
+    /// differential drive; the rolling rates `[β̇, φ̇]` of a spherical robot).
+    fn actuators(&self, state: &Self::State, i: usize) -> [f64; 2];
+
+    /// The followers' formation slots.
+    fn slots<'s>(&self, state: &'s Self::State) -> &'s [Slot];
+}
+
+/// A differential-drive [`FormationModel`] among an obstacle field: its
+/// [`FormationDynamics`].
+#[derive(Debug, Clone, Copy)]
+pub struct AmongObstacles<'a, R = super::plan::ArcPlan> {
+    /// The model.
+    pub model: &'a FormationModel<R>,
+    /// The obstacles (queried at each step's time).
+    pub field: &'a ObstacleField,
+}
+
+impl<R: Reference<f64>> FormationDynamics for AmongObstacles<'_, R> {
+    type State = FormationState;
+
+    fn robots(&self) -> usize {
+        self.model.params().len()
+    }
+
+    fn dt(&self) -> f64 {
+        self.model.params().dt
+    }
+
+    fn radius(&self) -> f64 {
+        self.model.params().half_width
+    }
+
+    fn start(&self, starts: &[[f64; 3]], steps: usize) -> Result<FormationState> {
+        self.model.start(starts, steps)
+    }
+
+    #[inline]
+    fn step(&self, state: &mut FormationState, out: &mut [RobotStep]) {
+        self.model.step(state, Some(self.field), out);
+    }
+
+    #[inline]
+    fn pose(&self, state: &FormationState, i: usize) -> [f64; 3] {
+        state.robots[i].pose
+    }
+
+    #[inline]
+    fn actuators(&self, state: &FormationState, i: usize) -> [f64; 2] {
+        state.robots[i].wheels
+    }
+
+    fn slots<'s>(&self, state: &'s FormationState) -> &'s [Slot] {
+        &state.slots
+    }
+}
