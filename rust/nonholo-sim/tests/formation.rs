@@ -191,7 +191,7 @@ fn item13_moving_obstacle_sharp_turn_and_plain_pn() {
 #[test]
 fn item14_determinism_and_batch_equals_single() {
     let spec = FormationScenario::builtin("formation-corridor").unwrap().variants().unwrap()[8].1.clone();
-    assert_eq!(spec.ttc, TtcKind::Pn);
+    assert_eq!(spec.ttc(), TtcKind::Pn);
     let starts = vec![
         spec.starts.clone(),
         vec![[0.1, 0.0, 0.05], [-1.2, 0.6, -0.2], [-1.4, -0.6, 0.3]],
@@ -254,6 +254,74 @@ fn specs_are_checked_with_paths() {
     assert_eq!(p.supervisor.mode, nonholo::formation::SupervisorMode::Report);
     assert!(FormationSim::new(&spec, None).unwrap().rollout(0, Record::Full, false).is_err());
     assert!(FormationSim::new(&spec, Some(vec![])).is_err());
+}
+
+/// The spherical formation (beyond both sources): no robot or obstacle contact under either
+/// supervisor, settled errors, the convoy in the corridor restored by 35 s, torques and rates
+/// recorded; batch == single.
+#[test]
+fn spherical_formation_built_in() {
+    let runs = run("formation-spherical");
+    for label in ["Spherical", "Spherical (report)"] {
+        let tr = find(&runs, label);
+        assert!(tr.spherical);
+        no_robot_contact(label, tr);
+        let min_obstacle = tr.obstacle_clearance.iter().copied().fold(f64::INFINITY, f64::min);
+        // The report's supervisor switches on the current pose only: a follower grazes a
+        // corridor wall (its weakness 1, as with the differential drives); the improved one
+        // keeps clear.
+        if label == "Spherical" {
+            assert!(min_obstacle > 0.05, "{label}: obstacle clearance {min_obstacle}");
+        } else {
+            assert!(min_obstacle < 0.0, "{label}: the report mode's weakness is gone? {min_obstacle}");
+        }
+        for (i, m) in tr.metrics.iter().enumerate() {
+            // The report's instant p/q changes move the virtual robot by up to 0.6 m at once.
+            let bound = if label == "Spherical" { 0.12 } else { 1.2 };
+            assert!(m.max_error_settled < bound, "{label} robot {i}: {}", m.max_error_settled);
+            assert!(m.max_wheel > 0.5 && m.max_command > 0.0, "{label} robot {i}: rates / torques recorded");
+        }
+        for w in &tr.windows {
+            let (_, end) = w.closed.expect("the corridor closes both followers into the convoy");
+            assert!(end < 35.0, "{label}: convoy until {end}");
+        }
+    }
+    let tr = find(&runs, "Spherical");
+    assert!(tr.metrics.iter().all(|m| m.mse_settled < 2e-3), "{:?}", tr.metrics);
+    let spec = FormationScenario::builtin("formation-spherical").unwrap().variants().unwrap()[0].1.clone();
+    let starts = vec![spec.starts.clone(), vec![[0.1, 0.0, 0.05], [-1.2, 0.7, -0.2], [-1.4, -0.8, 0.3]]];
+    let batch =
+        FormationSim::new(&spec, Some(starts.clone())).unwrap().rollout(2000, Record::Final, true).unwrap();
+    for (e, row) in starts.into_iter().enumerate() {
+        let single =
+            FormationSim::new(&spec, Some(vec![row])).unwrap().rollout(2000, Record::Final, false).unwrap();
+        assert_eq!(&single.metrics[..], &batch.metrics[e * 3..][..3]);
+        assert_eq!(&single.pose[..], &batch.pose[e * 9..][..9]);
+    }
+}
+
+#[test]
+fn spherical_specs_are_checked_with_paths() {
+    let bad = |src: &str| FormationScenario::from_toml_str(src).unwrap_err().to_string();
+    let base = "name = \"x\"\ndescription = \"y\"\nduration = 1.0\n[formation]\n";
+    for (src, path) in [
+        ("ttc = \"pn\"\nspherical = {}", "formation.ttc"),
+        ("wheel_radius = 0.03\nspherical = {}", "formation.wheel_radius"),
+        ("spherical = { horizon = 0.0 }", "formation.spherical.horizon"),
+        ("spherical = { max_error = -1.0 }", "formation.spherical.max_error"),
+        (
+            "spherical = { vehicle_repulsion = { eta = 1.0, sigma = 0.0 } }",
+            "formation.spherical.vehicle_repulsion.sigma",
+        ),
+        ("spherical = { robot = { radius = -0.1 } }", "formation.spherical.robot.radius"),
+        ("spherical = { horizn = 0.5 }", "formation.spherical"),
+    ] {
+        let e = bad(&format!("{base}{src}"));
+        assert!(e.starts_with(path), "{src}: {e}");
+    }
+    let spec = FormationSpec::spherical();
+    assert!(spec.model().is_err() && spec.validate().is_ok());
+    assert_eq!(spec.label(), "SPHERICAL");
 }
 
 #[test]

@@ -202,6 +202,10 @@ pub struct FormationTrajectory {
     pub k: usize,
     /// The period [s].
     pub dt: f64,
+    /// Spherical robots: then `command` holds the torques `[τ_β, τ_φ]`, `wheels` the rolling
+    /// rates `[β̇, φ̇]`, `weights` `(1, |F_O|/η_O, |F_V|/η_V)` and the poses' θ is the
+    /// direction of travel ([`nonholo::formation::RobotStep`]).
+    pub spherical: bool,
     /// Poses `(T + 1, N, K, 3)`.
     pub pose: Vec<f64>,
     /// Virtual robots `(T, N, K, 3)`.

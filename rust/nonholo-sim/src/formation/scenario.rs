@@ -120,7 +120,7 @@ impl FormationScenario {
     pub fn variants(&self) -> Result<Vec<(String, FormationSpec)>, SpecError> {
         let base = self.base()?;
         if self.variants.is_empty() {
-            return Ok(vec![(base.ttc.name().to_uppercase(), base)]);
+            return Ok(vec![(base.label(), base)]);
         }
         let mut out: Vec<(String, FormationSpec)> = Vec::with_capacity(self.variants.len());
         for (i, v) in self.variants.iter().enumerate() {
@@ -138,7 +138,7 @@ impl FormationScenario {
                 }
             }
             let spec: FormationSpec = from_value(toml::Value::Table(table), &path, "")?;
-            let label = label.unwrap_or_else(|| spec.ttc.name().to_uppercase());
+            let label = label.unwrap_or_else(|| spec.label());
             if label.trim().is_empty() || label.contains(['\n', '\r']) {
                 return Err(SpecError::invalid(format!("{path}.name"), "must be one non-empty line"));
             }
@@ -177,7 +177,7 @@ impl FormationScenario {
         for (i, (_, spec)) in self.variants()?.iter().enumerate() {
             let path =
                 if self.variants.is_empty() { "formation".to_owned() } else { format!("variants[{i}]") };
-            spec.model().map_err(|e| e.under(&path))?;
+            spec.validate().map_err(|e| e.under(&path))?;
             spec.field().map_err(|e| e.under(&path))?;
             let steps = self.steps_for(spec);
             if steps == 0 || steps > MAX_STEPS {
@@ -228,6 +228,7 @@ const SOURCES: &[(&str, &str)] = &[
     ("formation-corridor", include_str!("../../scenarios/formation-corridor.toml")),
     ("formation-moving", include_str!("../../scenarios/formation-moving.toml")),
     ("formation-sharp-turn", include_str!("../../scenarios/formation-sharp-turn.toml")),
+    ("formation-spherical", include_str!("../../scenarios/formation-spherical.toml")),
 ];
 
 fn parsed() -> &'static [(&'static str, FormationScenario)] {

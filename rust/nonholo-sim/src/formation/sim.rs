@@ -1,7 +1,11 @@
 //! [`FormationSim`]: `N` formations of `K` robots (formation §3 per step), spread over threads;
 //! formations never interact, so a batch equals `N` single runs bit for bit.
 
-use nonholo::formation::{FormationModel, FormationState, RobotStep};
+use std::sync::Arc;
+
+use nonholo::formation::{
+    AmongObstacles, FormationDynamics, FormationModel, RobotStep, SphericalFormationModel,
+};
 use nonholo::math::Vector2;
 use nonholo::obstacles::ObstacleField;
 use rayon::prelude::*;
@@ -19,7 +23,8 @@ pub const MAX_STEPS: usize = 10_000_000;
 /// The most formations of a batch.
 pub const MAX_FORMATIONS: usize = 10_000_000;
 
-/// `N` formations sharing one model and one obstacle field, each from its own start poses.
+/// `N` formations sharing one model and one obstacle field, each from its own start poses:
+/// differential-drive robots, or spherical ones (`spec.spherical`).
 ///
 /// ```
 /// use nonholo_sim::formation::{FormationSim, FormationSpec, Record};
@@ -30,10 +35,16 @@ pub const MAX_FORMATIONS: usize = 10_000_000;
 /// assert!(run.metrics.iter().all(|m| m.max_error_settled < 0.15));
 /// ```
 pub struct FormationSim {
-    model: FormationModel,
-    field: ObstacleField,
+    kind: Kind,
+    field: Arc<ObstacleField>,
     starts: Vec<Vec<[f64; 3]>>,
     metrics: FormationMetricSettings,
+}
+
+/// The formation's robots.
+enum Kind {
+    DiffDrive(Box<FormationModel>),
+    Spherical(Box<SphericalFormationModel>),
 }
 
 /// One formation's run, before the batch is assembled.
@@ -60,8 +71,12 @@ impl FormationSim {
     /// # Errors
     /// [`SpecError`] naming the field (`starts[e]` for a bad start row).
     pub fn new(spec: &FormationSpec, starts: Option<Vec<Vec<[f64; 3]>>>) -> Result<Self, SpecError> {
-        let model = spec.model()?;
-        let field = spec.field()?;
+        let field = Arc::new(spec.field()?);
+        let kind = if spec.spherical.is_some() {
+            Kind::Spherical(Box::new(spec.spherical_model(field.clone())?))
+        } else {
+            Kind::DiffDrive(Box::new(spec.model()?))
+        };
         let starts = match starts {
             Some(rows) => {
                 if rows.is_empty() || rows.len() > MAX_FORMATIONS {
@@ -80,7 +95,7 @@ impl FormationSim {
                 vec![spec.starts.clone()]
             }
         };
-        Ok(Self { model, field, starts, metrics: FormationMetricSettings::default() })
+        Ok(Self { kind, field, starts, metrics: FormationMetricSettings::default() })
     }
 
     /// The same batch with metric settings `metrics`.
@@ -89,9 +104,25 @@ impl FormationSim {
         self
     }
 
-    /// The model.
-    pub fn model(&self) -> &FormationModel {
-        &self.model
+    /// The differential-drive model (`None` for spherical robots).
+    pub fn model(&self) -> Option<&FormationModel> {
+        match &self.kind {
+            Kind::DiffDrive(m) => Some(m),
+            Kind::Spherical(_) => None,
+        }
+    }
+
+    /// The spherical-robot model (`None` for differential drives).
+    pub fn spherical(&self) -> Option<&SphericalFormationModel> {
+        match &self.kind {
+            Kind::Spherical(m) => Some(m),
+            Kind::DiffDrive(_) => None,
+        }
+    }
+
+    /// Robots per formation `K`.
+    pub fn robots(&self) -> usize {
+        self.starts[0].len()
     }
 
     /// The obstacles.
@@ -123,7 +154,7 @@ impl FormationSim {
         if steps == 0 || steps > MAX_STEPS {
             return Err(SpecError::invalid("steps", format!("must be in 1..={MAX_STEPS}")));
         }
-        let (n, k) = (self.starts.len(), self.model.params().len());
+        let (n, k) = (self.starts.len(), self.robots());
         if record == Record::Full {
             let values = steps.saturating_mul(n).saturating_mul(k).saturating_mul(24);
             if values > MAX_RECORDED {
@@ -133,20 +164,41 @@ impl FormationSim {
                 ));
             }
         }
-        let run = |starts: &Vec<[f64; 3]>| self.run_one(starts, steps, record);
+        Ok(match &self.kind {
+            Kind::DiffDrive(model) => {
+                self.batch(&AmongObstacles { model: &**model, field: &self.field }, steps, record, parallel)
+            }
+            Kind::Spherical(model) => self.batch(&**model, steps, record, parallel),
+        })
+    }
+
+    /// Every formation of `model`.
+    fn batch<M: FormationDynamics + Sync>(
+        &self,
+        model: &M,
+        steps: usize,
+        record: Record,
+        parallel: bool,
+    ) -> FormationTrajectory {
+        let run = |starts: &Vec<[f64; 3]>| self.run_one(model, starts, steps, record);
         let runs: Vec<OneRun> = if parallel {
             self.starts.par_iter().map(run).collect()
         } else {
             self.starts.iter().map(run).collect()
         };
-        Ok(self.assemble(runs, steps, record))
+        self.assemble(runs, steps, record, model.dt())
     }
 
     /// One formation.
-    fn run_one(&self, starts: &[[f64; 3]], steps: usize, record: Record) -> OneRun {
+    fn run_one<M: FormationDynamics>(
+        &self,
+        model: &M,
+        starts: &[[f64; 3]],
+        steps: usize,
+        record: Record,
+    ) -> OneRun {
         let k = starts.len();
-        let dt = self.model.params().dt;
-        let b = self.model.params().half_width;
+        let dt = model.dt();
         let full = record == Record::Full;
         let rows = if full { steps } else { 0 };
         let mut run = OneRun {
@@ -165,7 +217,7 @@ impl FormationSim {
             windows: vec![ConvoyWindow::default(); k - 1],
         };
         // Start poses are validated by `new`: `start` cannot fail.
-        let mut state = match self.model.start(starts, steps) {
+        let mut state = match model.start(starts, steps) {
             Ok(s) => s,
             Err(_) => unreachable!("start poses are checked by FormationSim::new"),
         };
@@ -173,17 +225,17 @@ impl FormationSim {
         let mut clear = vec![(0.0, 0.0); k];
         let mut before = vec![([0.0; 3], [0.0; 2]); k];
         for step in 0..steps {
-            let t = self.model.time(step as u64);
-            self.clearances(&state, t, b, &mut clear);
-            for (slot, r) in before.iter_mut().zip(&state.robots) {
-                *slot = (r.pose, r.wheels);
+            let t = model.time(step as u64);
+            self.clearances(model, &state, t, &mut clear);
+            for (i, slot) in before.iter_mut().enumerate() {
+                *slot = (model.pose(&state, i), model.actuators(&state, i));
             }
-            self.model.step(&mut state, Some(&self.field), &mut out);
+            model.step(&mut state, &mut out);
             for i in 0..k {
                 let (pose, wheels) = before[i];
                 run.sums[i].add(&self.metrics, t, dt, pose, &out[i], wheels, clear[i].0, clear[i].1);
             }
-            for (w, slot) in run.windows.iter_mut().zip(&state.slots) {
+            for (w, slot) in run.windows.iter_mut().zip(model.slots(&state)) {
                 w.add(t, slot);
             }
             if full {
@@ -201,48 +253,47 @@ impl FormationSim {
                     run.robot_clearance.push(clear[i].0);
                     run.obstacle_clearance.push(clear[i].1);
                 }
-                for slot in &state.slots {
+                for slot in model.slots(&state) {
                     run.p.push(slot.p);
                     run.q.push(slot.q);
                     run.convoy.push(u8::from(slot.convoy));
                 }
             }
         }
-        let t = self.model.time(steps as u64);
-        self.clearances(&state, t, b, &mut clear);
-        for (i, r) in state.robots.iter().enumerate() {
-            run.pose.extend_from_slice(&r.pose);
-            run.sums[i].clearances(clear[i].0, clear[i].1);
+        let t = model.time(steps as u64);
+        self.clearances(model, &state, t, &mut clear);
+        for (i, &(robot, obstacle)) in clear.iter().enumerate() {
+            run.pose.extend_from_slice(&model.pose(&state, i));
+            run.sums[i].clearances(robot, obstacle);
             if full {
-                run.robot_clearance.push(clear[i].0);
-                run.obstacle_clearance.push(clear[i].1);
+                run.robot_clearance.push(robot);
+                run.obstacle_clearance.push(obstacle);
             }
         }
         run
     }
 
     /// Each robot's clearance to the nearest other robot and to the nearest enlarged obstacle.
-    fn clearances(&self, state: &FormationState, t: f64, b: f64, out: &mut [(f64, f64)]) {
-        for (i, r) in state.robots.iter().enumerate() {
-            let robot = state
-                .robots
-                .iter()
-                .enumerate()
-                .filter(|&(j, _)| j != i)
-                .map(|(_, o)| {
-                    let (dx, dy) = (o.pose[0] - r.pose[0], o.pose[1] - r.pose[1]);
+    fn clearances<M: FormationDynamics>(&self, model: &M, state: &M::State, t: f64, out: &mut [(f64, f64)]) {
+        let b = model.radius();
+        for (i, slot) in out.iter_mut().enumerate() {
+            let r = model.pose(state, i);
+            let robot = (0..model.robots())
+                .filter(|&j| j != i)
+                .map(|j| {
+                    let o = model.pose(state, j);
+                    let (dx, dy) = (o[0] - r[0], o[1] - r[1]);
                     (dx * dx + dy * dy).sqrt() - 2.0 * b
                 })
                 .fold(f64::INFINITY, f64::min);
-            let obstacle = self.field.signed_distance(&Vector2::new(r.pose[0], r.pose[1]), b, t);
-            out[i] = (robot, obstacle);
+            let obstacle = self.field.signed_distance(&Vector2::new(r[0], r[1]), b, t);
+            *slot = (robot, obstacle);
         }
     }
 
     /// The batch arrays `(T, N, K, ·)` from the formations' `(T, K, ·)` ones.
-    fn assemble(&self, runs: Vec<OneRun>, steps: usize, record: Record) -> FormationTrajectory {
-        let (n, k) = (runs.len(), self.model.params().len());
-        let dt = self.model.params().dt;
+    fn assemble(&self, runs: Vec<OneRun>, steps: usize, record: Record, dt: f64) -> FormationTrajectory {
+        let (n, k) = (runs.len(), self.robots());
         let rows = if record == Record::Full { steps } else { 0 };
         let f = k - 1;
         let pose_rows = if record == Record::Full { steps + 1 } else { 1 };
@@ -252,6 +303,7 @@ impl FormationSim {
             n,
             k,
             dt,
+            spherical: matches!(self.kind, Kind::Spherical(_)),
             pose: to_batch(&runs, pose_rows, k * 3, &|r| &r.pose),
             target: to_batch(&runs, rows, k * 3, &|r| &r.target),
             command: to_batch(&runs, rows, k * 2, &|r| &r.command),

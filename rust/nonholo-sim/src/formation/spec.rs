@@ -2,11 +2,17 @@
 //! pickles): the tracking controller, the preset the other parameters start from, overrides,
 //! the followers' offsets, the start poses, the leader's plan and the obstacles.
 
+use std::sync::Arc;
+
+use nonholo::control::{TaylorSettings, TorqueSettings};
 use nonholo::formation::{
-    ArcPlan, CrossingParams, FormationModel, FormationParams, PriorityParams, RobotGains, SupervisorMode,
-    SupervisorParams, Ttc, TtcKind, MAX_ROBOTS, MAX_SEGMENTS,
+    ArcPlan, CrossingParams, FormationModel, FormationParams, PriorityParams, RobotGains,
+    SphericalFormationModel, SphericalFormationParams, SupervisorMode, SupervisorParams, Ttc, TtcKind,
+    MAX_ROBOTS, MAX_SEGMENTS,
 };
+use nonholo::models::{SphericalModel, SphericalParams, SphericalRobot};
 use nonholo::obstacles::{Obstacle, ObstacleField};
+use nonholo::potential::TanhRepulsion;
 use serde::{Deserialize, Serialize};
 
 use crate::system::SpecError;
@@ -62,9 +68,52 @@ impl PlanSpec {
     }
 }
 
-fn default_ttc() -> TtcKind {
-    TtcKind::Flc
+/// `spherical = { … }`: the formation's robots are pendulum-driven spherical robots (Model O)
+/// under the Taylor predictive law and its torque cascade (beyond both sources, \[N\];
+/// [`SphericalFormationParams`] documents every default). Every field is optional.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SphericalFormationSpec {
+    /// The robot's parameters (spec `spherical.md` §9; `radius` is the collision radius).
+    pub robot: SphericalParams<f64>,
+    /// Taylor horizon `h` [s] (0.5).
+    pub horizon: f64,
+    /// Taylor input weight `w_u` (0).
+    pub control_weight: f64,
+    /// Torque-layer gains `[k_β, k_φ]` [1/s] (`[10, 10]`).
+    pub gains: [f64; 2],
+    /// Central-difference step of `v̇_d` (1e-6).
+    pub fd_step: f64,
+    /// Torque clamp [N·m] (`inf`: off).
+    pub tau_max: f64,
+    /// The obstacles' repulsion (`η = 0.8 m`, `σ = 8 1/m`).
+    pub obstacle_repulsion: TanhRepulsion<f64>,
+    /// The other robots' repulsion on a follower (`η = 0.6 m`, `σ = 8 1/m`).
+    pub vehicle_repulsion: TanhRepulsion<f64>,
+    /// The reference governor [m] (0.25).
+    pub max_error: f64,
 }
+
+impl Default for SphericalFormationSpec {
+    fn default() -> Self {
+        let p = SphericalFormationParams::default();
+        Self {
+            robot: *p.robot.params(),
+            horizon: p.law.horizon,
+            control_weight: p.law.control_weight,
+            gains: p.torque.gains,
+            fd_step: p.torque.fd_step,
+            tau_max: p.torque.tau_max,
+            obstacle_repulsion: p.obstacle_repulsion,
+            vehicle_repulsion: p.vehicle_repulsion,
+            max_error: p.max_error,
+        }
+    }
+}
+
+/// The fields of a [`FormationSpec`] only differential-drive formations use.
+const DIFF_DRIVE_ONLY: &str =
+    "ttc, preset = \"report\", pn_fix, robots, wheel_radius, half_width, filter_tau, tie_break, crossing";
 
 fn default_followers() -> Vec<[f64; 2]> {
     vec![[0.8, -0.4], [0.8, 0.4]]
@@ -95,8 +144,13 @@ fn default_starts() -> Vec<[f64; 3]> {
 pub struct FormationSpec {
     /// The tracking controller of every robot (`"npi" | "flc" | "pp" | "dp" | "pn"`, default
     /// `"flc"`), with its §13 gains for the leader and the followers.
-    #[serde(default = "default_ttc")]
-    pub ttc: TtcKind,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ttc: Option<TtcKind>,
+    /// Spherical robots instead of differential drives (`spherical = {}` for the defaults; then
+    /// only `mode`, `followers`, `starts`, `dt`, `vac`, `supervisor`, `priority`, `plan` and
+    /// `obstacles` apply).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spherical: Option<SphericalFormationSpec>,
     /// The parameter set the rest starts from (`"spec"`, default, or `"report"`).
     #[serde(default)]
     pub preset: Preset,
@@ -160,7 +214,8 @@ impl FormationSpec {
     /// The spec's formation with controller `ttc` and every default.
     pub fn of(ttc: TtcKind) -> Self {
         Self {
-            ttc,
+            ttc: Some(ttc),
+            spherical: None,
             preset: Preset::Spec,
             mode: None,
             pn_fix: None,
@@ -181,9 +236,28 @@ impl FormationSpec {
         }
     }
 
+    /// A formation of spherical robots with every default.
+    pub fn spherical() -> Self {
+        Self { ttc: None, spherical: Some(SphericalFormationSpec::default()), ..Self::of(TtcKind::Flc) }
+    }
+
     /// The number of robots `K` (the followers plus the leader).
     pub fn n_robots(&self) -> usize {
         self.followers.len() + 1
+    }
+
+    /// The tracking controller (`"flc"` unless set).
+    pub fn ttc(&self) -> TtcKind {
+        self.ttc.unwrap_or(TtcKind::Flc)
+    }
+
+    /// The default label of a run: the controller's name (`"FLC"`), or `"SPHERICAL"`.
+    pub fn label(&self) -> String {
+        if self.spherical.is_some() {
+            "SPHERICAL".to_owned()
+        } else {
+            self.ttc().name().to_uppercase()
+        }
     }
 
     /// The core parameters: the preset, then every override.
@@ -195,15 +269,16 @@ impl FormationSpec {
         if k > MAX_ROBOTS {
             return Err(SpecError::invalid("followers", format!("at most {} followers", MAX_ROBOTS - 1)));
         }
+        let ttc = self.ttc();
         let mut p = match self.preset {
-            Preset::Spec => FormationParams::spec(self.ttc),
-            Preset::Report => FormationParams::report(self.ttc),
+            Preset::Spec => FormationParams::spec(ttc),
+            Preset::Report => FormationParams::report(ttc),
         };
         let wheel_radius = self.wheel_radius.unwrap_or(p.wheel_radius);
         if self.wheel_radius.is_some() && self.robots.is_empty() && self.preset == Preset::Spec {
             // The consistent nPI weights follow the wheel radius.
             let weights = nonholo::formation::NpiWeights::Consistent;
-            let gains = |role| RobotGains::spec(self.ttc, role, weights, wheel_radius);
+            let gains = |role| RobotGains::spec(ttc, role, weights, wheel_radius);
             p.robots =
                 vec![gains(nonholo::formation::Role::Leader), gains(nonholo::formation::Role::Follower)];
         }
@@ -256,13 +331,107 @@ impl FormationSpec {
         Ok(p)
     }
 
-    /// The model (parameters, plan, fuzzy engines).
+    /// The model (parameters, plan, fuzzy engines) of a differential-drive formation.
+    ///
+    /// # Errors
+    /// [`SpecError`] naming the field; at `spherical` for a spherical formation.
+    pub fn model(&self) -> Result<FormationModel, SpecError> {
+        if self.spherical.is_some() {
+            return Err(SpecError::invalid(
+                "spherical",
+                "a spherical formation has no differential-drive model",
+            ));
+        }
+        let plan = self.plan.build()?;
+        FormationModel::new(self.params()?, plan).map_err(SpecError::core(""))
+    }
+
+    /// The core parameters of a spherical formation: [`SphericalFormationParams`]'s defaults,
+    /// then every field set.
+    ///
+    /// # Errors
+    /// [`SpecError`] naming the field; at `spherical` when the formation is not spherical or
+    /// sets a field only differential drives use.
+    pub fn spherical_params(&self) -> Result<SphericalFormationParams, SpecError> {
+        let Some(sp) = &self.spherical else {
+            return Err(SpecError::invalid("spherical", "not a spherical formation"));
+        };
+        let diff_drive_only = [
+            ("ttc", self.ttc.is_some()),
+            ("preset", self.preset != Preset::Spec),
+            ("pn_fix", self.pn_fix.is_some()),
+            ("robots", !self.robots.is_empty()),
+            ("wheel_radius", self.wheel_radius.is_some()),
+            ("half_width", self.half_width.is_some()),
+            ("filter_tau", self.filter_tau.is_some()),
+            ("tie_break", self.tie_break.is_some()),
+            ("crossing", self.crossing.is_some()),
+        ];
+        if let Some((field, _)) = diff_drive_only.iter().find(|(_, set)| *set) {
+            return Err(SpecError::invalid(
+                *field,
+                format!(
+                    "only differential-drive formations use it ({DIFF_DRIVE_ONLY}); remove it or `spherical`"
+                ),
+            ));
+        }
+        let mut p = SphericalFormationParams {
+            robot: SphericalRobot::new(SphericalModel::Level, sp.robot)
+                .map_err(SpecError::core("spherical.robot"))?,
+            law: TaylorSettings { horizon: sp.horizon, control_weight: sp.control_weight },
+            torque: TorqueSettings { gains: sp.gains, fd_step: sp.fd_step, tau_max: sp.tau_max },
+            followers: self.followers.clone(),
+            obstacle_repulsion: sp.obstacle_repulsion,
+            vehicle_repulsion: sp.vehicle_repulsion,
+            max_error: sp.max_error,
+            ..SphericalFormationParams::default()
+        };
+        p.dt = self.dt.unwrap_or(p.dt);
+        p.vac = self.vac.unwrap_or(p.vac);
+        if let Some(s) = self.supervisor {
+            p.supervisor = s;
+        }
+        if let Some(mode) = self.mode {
+            p.supervisor.mode = mode;
+        }
+        if let Some(r) = self.priority {
+            p.priority = r;
+        }
+        if self.n_robots() > MAX_ROBOTS {
+            return Err(SpecError::invalid("followers", format!("at most {} followers", MAX_ROBOTS - 1)));
+        }
+        let at = SpecError::core;
+        p.law.validate().map_err(at("spherical"))?;
+        p.torque.validate().map_err(at("spherical"))?;
+        p.obstacle_repulsion.validate().map_err(at("spherical.obstacle_repulsion"))?;
+        p.vehicle_repulsion.validate().map_err(at("spherical.vehicle_repulsion"))?;
+        let governor =
+            SphericalFormationParams { max_error: p.max_error, ..SphericalFormationParams::default() };
+        governor.validate().map_err(at("spherical"))?;
+        p.validate().map_err(at(""))?;
+        Ok(p)
+    }
+
+    /// The model of a spherical formation among `field` (shared with the simulator).
+    ///
+    /// # Errors
+    /// As [`FormationSpec::spherical_params`].
+    pub fn spherical_model(&self, field: Arc<ObstacleField>) -> Result<SphericalFormationModel, SpecError> {
+        let plan = self.plan.build()?;
+        SphericalFormationModel::new(self.spherical_params()?, plan, field).map_err(SpecError::core(""))
+    }
+
+    /// Checks the whole formation (either kind): its model builds.
     ///
     /// # Errors
     /// [`SpecError`] naming the field.
-    pub fn model(&self) -> Result<FormationModel, SpecError> {
-        let plan = self.plan.build()?;
-        FormationModel::new(self.params()?, plan).map_err(SpecError::core(""))
+    pub fn validate(&self) -> Result<(), SpecError> {
+        if self.spherical.is_some() {
+            self.plan.build()?;
+            self.spherical_params().map(|_| ())
+        } else {
+            self.model().map(|_| ())
+        }
     }
 
     /// The obstacle field.
