@@ -93,13 +93,93 @@ def test_bad_starts_and_steps() -> None:
 
 def test_builtin_scenarios_load_and_run() -> None:
     names = [n for n, _ in nonholo.list_formation_scenarios()]
-    assert names == ["formation-open", "formation-corridor", "formation-moving", "formation-sharp-turn"]
+    assert names == [
+        "formation-open",
+        "formation-corridor",
+        "formation-moving",
+        "formation-sharp-turn",
+        "formation-spherical",
+    ]
     sc = nonholo.load_formation_scenario("formation-corridor")
     labels = [label for label, _ in sc.variants()]
     assert labels[:2] == ["nPI", "nPI (report)"] and len(labels) == 10
     assert nonholo.FormationScenario.from_toml(sc.to_toml()) == sc
     with pytest.raises(nonholo.ParameterError, match="formation-nope"):
         nonholo.load_formation_scenario("formation-nope")
+
+
+def test_spherical_formation_spec() -> None:
+    f = nonholo.Formation(spherical={"horizon": 0.4}, followers=[[0.8, -0.6], [0.8, 0.6]])
+    assert f.is_spherical and f.ttc is None and f.label == "SPHERICAL" and f.n_robots == 3
+    assert f.spherical is not None and f.spherical["horizon"] == 0.4
+    assert f.spherical["robot"]["radius"] == 0.15  # the unset fields: the defaults
+    assert nonholo.Formation.from_dict(f.to_dict()) == f
+    assert pickle.loads(pickle.dumps(f)) == f
+    wheeled = nonholo.Formation()
+    assert not wheeled.is_spherical and wheeled.ttc == "flc" and wheeled.spherical is None
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"ttc": "flc", "spherical": {}}, "ttc"),
+        ({"spherical": {}, "preset": "report"}, "preset"),
+        ({"spherical": {}, "half_width": 0.1}, "half_width"),
+        ({"spherical": {"horizon": -1.0}}, "spherical.horizon"),
+        ({"spherical": {"horizon": float("nan")}}, "spherical.horizon"),
+        ({"spherical": {"max_error": 0.0}}, "spherical.max_error"),
+        ({"spherical": {"vehicle_repulsion": {"eta": -1.0, "sigma": 8.0}}}, "spherical.vehicle_repulsion"),
+        ({"spherical": {"horizn": 0.5}}, "horizn"),
+        ({"spherical": {"robot": {"radius": 0.0}}}, "spherical.robot"),
+    ],
+)
+def test_bad_spherical_formations_name_the_field(kwargs: dict[str, object], field: str) -> None:
+    with pytest.raises(nonholo.ParameterError, match=field):
+        nonholo.Formation(**kwargs)  # type: ignore[arg-type]
+
+
+def test_spherical_formation_through_the_corridor() -> None:
+    runs = {r.label: r for r in nonholo.run_formation_scenario("formation-spherical")}
+    improved, report = runs["Spherical"], runs["Spherical (report)"]
+    assert improved.spherical and report.spherical
+    assert improved.command is not None and improved.command.shape == (4000, 1, 3, 2)
+    assert np.isfinite(improved.command).all() and np.isfinite(improved.pose).all()
+    # No contact between the spheres or with the obstacles; both followers go through the convoy
+    # and back; settled tracking within 0.12 m.
+    assert improved.robot_clearance is not None and (improved.robot_clearance > 0).all()
+    assert improved.obstacle_clearance is not None and (improved.obstacle_clearance > 0.05).all()
+    assert all(w["closed"] is not None for w in improved.windows[0])
+    assert improved.metrics["max_error_settled"].max() < 0.12
+    # The report's convoy switching: the settled error grows several-fold (weakness 4) and a
+    # sphere grazes an obstacle (weakness 2).
+    assert report.metrics["max_error_settled"].max() > 5 * improved.metrics["max_error_settled"].max()
+    assert report.metrics["min_obstacle_clearance"].min() < 0
+
+
+def test_spherical_heading_is_the_direction_of_travel() -> None:
+    f = nonholo.Formation(spherical={}, followers=[[0.8, -0.6], [0.8, 0.6]])
+    run = nonholo.simulate_formation(f, steps=1500)
+    step = np.diff(run.pose[:, 0, :, :2], axis=0)  # (T, K, 2)
+    moving = np.linalg.norm(step, axis=-1) > 1e-3 * run.dt
+    chord = np.arctan2(step[..., 1], step[..., 0])
+    gap = np.angle(np.exp(1j * (run.pose[1:, 0, :, 2] - chord)))
+    # θ is the velocity's direction at the step's end, the chord's over the step: they differ by
+    # about half a step's turn.
+    assert moving[200:].all() and np.abs(gap[200:][moving[200:]]).max() < 0.05
+
+
+def test_spherical_batch_equals_single_runs_bit_for_bit() -> None:
+    rng = np.random.default_rng(3)
+    f = nonholo.Formation(spherical={}, followers=[[0.8, -0.6], [0.8, 0.6]])
+    starts = np.repeat(STARTS[None], 3, axis=0) + rng.normal(0.0, 0.05, (3, 3, 3))
+    batch = nonholo.simulate_formation(f, steps=300, starts=starts)
+    serial = nonholo.simulate_formation(f, steps=300, starts=starts, parallel=False)
+    np.testing.assert_array_equal(batch.pose, serial.pose)
+    for e in range(3):
+        one = nonholo.simulate_formation(f, steps=300, starts=starts[e])
+        np.testing.assert_array_equal(one.pose[:, 0], batch.pose[:, e])
+        assert one.command is not None and batch.command is not None
+        np.testing.assert_array_equal(one.command[:, 0], batch.command[:, e])
 
 
 def test_corridor_improved_vs_report() -> None:

@@ -9,6 +9,11 @@ first), ``target`` and ``weights (T, N, K, 3)``, ``command`` and ``wheels (T, N,
 ``record="final"`` only ``pose`` (the final poses, ``(1, N, K, 3)``), ``metrics`` and ``windows``
 are filled.
 
+A formation of spherical robots (``Formation(spherical={})``, ``spherical`` true) fills the same
+arrays with the sphere's meaning: ``command`` the torques ``[τ_β, τ_φ]`` N·m, ``wheels`` the
+rolling rates ``[β̇, φ̇]`` rad/s, ``weights`` ``(1, |F_O|/η_O, |F_V|/η_V)`` and θ of ``pose`` the
+direction of travel (docs/formation.md, "Spherical formations").
+
 >>> import nonholo
 >>> run = nonholo.simulate_formation(nonholo.Formation("flc"), steps=4000)
 >>> bool((run.metrics["max_error_settled"] < 0.15).all())
@@ -50,6 +55,7 @@ class FormationResult:
 
     label: str
     dt: float
+    spherical: bool
     t: _F64
     pose: _F64
     metrics: dict[str, _F64]
@@ -77,6 +83,7 @@ class FormationResult:
         return cls(
             label=label,
             dt=float(d["dt"]),
+            spherical=bool(d.get("spherical", False)),
             t=d["t"],
             pose=d["pose"],
             metrics=dict(d["metrics"]),
@@ -117,7 +124,7 @@ def simulate_formation(
     """Runs ``N`` formations of ``formation`` for ``steps`` steps (``starts``: ``None``, ``(K, 3)``
     or ``(N, K, 3)`` poses, leader first). A batch equals ``N`` single runs bit for bit."""
     d = _native.simulate_formation(formation, steps, starts, record, parallel)  # type: ignore[arg-type]
-    return FormationResult.from_dict(d, label=str(formation.ttc).upper(), formation=formation)
+    return FormationResult.from_dict(d, label=formation.label, formation=formation)
 
 
 def run_formation_scenario(name_or_path: str) -> list[FormationResult]:

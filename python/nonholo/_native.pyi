@@ -1495,14 +1495,18 @@ _Ttc: TypeAlias = Literal["npi", "flc", "pp", "dp", "pn"]
 
 @final
 class Formation:
-    """A leader–follower formation of differential-drive robots (spec formation; docs/formation.md):
-    the tracking controller ``ttc`` with its §13 gains, the ``preset`` the rest starts from, and any
-    ``[formation]`` field as a keyword."""
+    """A leader–follower formation (spec formation; docs/formation.md): differential-drive robots
+    with the tracking controller ``ttc`` and its §13 gains, the ``preset`` the rest starts from, and
+    any ``[formation]`` field as a keyword; or spherical robots with ``spherical={...}`` (the
+    ``[formation.spherical]`` table) and no ``ttc``."""
 
-    def __new__(cls, ttc: _Ttc = "flc", **kwargs: Any) -> Self:
-        """The formation; an unknown key or a bad value is a ``ParameterError`` naming the field."""
-    ttc: Final[str]
-    """The tracking controller of every robot."""
+    def __new__(cls, ttc: _Ttc | None = None, **kwargs: Any) -> Self:
+        """The formation (``ttc`` ``"flc"`` unless given or ``spherical``); an unknown key or a bad
+        value is a ``ParameterError`` naming the field."""
+    ttc: Final[str | None]
+    """The tracking controller of every robot (``None`` for spherical robots)."""
+    spherical: Final[dict[str, Any] | None]
+    """The spherical robots' settings (``None``: differential-drive robots)."""
     preset: Final[str]
     """``"spec"`` or ``"report"``."""
     mode: Final[str | None]
@@ -1522,6 +1526,12 @@ class Formation:
     @property
     def n_robots(self) -> int:
         """Robots per formation ``K``."""
+    @property
+    def is_spherical(self) -> bool:
+        """``True`` for a formation of spherical robots."""
+    @property
+    def label(self) -> str:
+        """The default label of a run: ``"FLC"`` or ``"SPHERICAL"``."""
     def to_dict(self) -> _Spec:
         """The spec as a dict (what ``from_dict`` and scenario files read)."""
     @classmethod

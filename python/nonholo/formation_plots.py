@@ -30,6 +30,17 @@ def _name(i: int) -> str:
     return "leader" if i == 0 else f"follower {i}"
 
 
+def _radius(run: FormationResult) -> float:
+    """The robots' collision radius: the half-width ``b`` of a differential-drive robot, the
+    sphere's radius ``R`` of a spherical one."""
+    f = run.formation
+    if f is None:
+        return 0.06
+    if f.spherical is not None:
+        return float(f.spherical["robot"]["radius"])
+    return 0.06 if f.half_width is None else float(f.half_width)
+
+
 def _obstacles(run: FormationResult) -> list[dict[str, Any]]:
     return [] if run.formation is None else list(run.formation.obstacles)
 
@@ -59,11 +70,13 @@ def plot_formation_paths(
     dpi: int = 120,
 ) -> Path:
     """The robots' paths (solid) and their virtual robots' (dotted), the robots drawn to scale
-    (discs of radius ``b`` with a heading tick) at ``instants``, the obstacles where they are then."""
+    (discs of their collision radius with a heading tick: the half-width ``b``, or a sphere's
+    ``R``) at ``instants``, the obstacles where they are then, each with the dotted edge enlarged
+    by that radius."""
     from matplotlib.patches import Circle
 
     fig, (ax,) = _new_figure(figsize=(9.0, 4.8))
-    b = 0.06 if run.formation is None or run.formation.half_width is None else float(run.formation.half_width)
+    b = _radius(run)
     t_end = float(run.t[-1])
     for i in range(run.n_robots):
         xy = run.pose[::STRIDE, formation, i, :2]
@@ -122,17 +135,22 @@ def plot_formation_errors(
 def plot_formation_wheels(
     run: FormationResult, path: str | Path, *, formation: int = 0, dpi: int = 120
 ) -> Path:
-    """The filtered wheel speeds per robot (right solid, left dashed)."""
+    """The filtered wheel speeds per robot (right solid, left dashed); for spherical robots the
+    rolling rates ``β̇`` (solid) and ``φ̇`` (dashed)."""
     assert run.wheels is not None
+    if run.spherical:
+        names, title = ("β̇", "φ̇"), "rolling rates"
+    else:
+        names, title = ("ω_R", "ω_L"), "filtered wheel speeds"
     fig, axes = _new_figure(run.n_robots, 1, figsize=(8.0, 1.8 * run.n_robots + 0.6), sharex=True)
     t = run.t[:-1:STRIDE]
     for i, ax in enumerate(axes):
-        ax.plot(t, run.wheels[::STRIDE, formation, i, 0], color=_color(i), lw=1.0, label="ω_R")
-        ax.plot(t, run.wheels[::STRIDE, formation, i, 1], color=_color(i), lw=1.0, ls="--", label="ω_L")
+        ax.plot(t, run.wheels[::STRIDE, formation, i, 0], color=_color(i), lw=1.0, label=names[0])
+        ax.plot(t, run.wheels[::STRIDE, formation, i, 1], color=_color(i), lw=1.0, ls="--", label=names[1])
         ax.set_ylabel(f"{_name(i)}\n[rad/s]")
         ax.legend(fontsize=7, loc="upper right")
     axes[-1].set_xlabel("t [s]")
-    axes[0].set_title(f"{run.label}: filtered wheel speeds")
+    axes[0].set_title(f"{run.label}: {title}")
     return _save(fig, path, dpi)
 
 

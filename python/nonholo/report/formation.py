@@ -16,7 +16,7 @@ import numpy as np
 
 from .table import Table, render_markdown
 
-__all__ = ["PROTOTYPE", "formation_markdown", "mse_table", "run_table", "weakness_table"]
+__all__ = ["PROTOTYPE", "formation_markdown", "mse_table", "run_table", "spherical_table", "weakness_table"]
 
 #: ``(ttc, case) -> (MSE L/F1/F2, max ‖e‖ for t ≥ 10 s L/F1/F2, robot clearance, obstacle clearance)``;
 #: case ``"open"`` (no obstacles), ``"report"`` (corridor, report supervisor) or ``"improved"``.
@@ -252,6 +252,75 @@ def weakness_table(runs: Mapping[str, Mapping[str, Any]]) -> Table:
     return t
 
 
+#: ``(table label, scenario, run label)`` of the spherical comparison: the spheres beside the
+#: differential-drive FLC formation on the same corridor, both supervisor modes.
+SPHERICAL_ROWS = (
+    ("spheres, improved", "formation-spherical", "Spherical"),
+    ("spheres, report mode", "formation-spherical", "Spherical (report)"),
+    ("diff-drive FLC, improved", "formation-corridor", "FLC"),
+    ("diff-drive FLC, report mode", "formation-corridor", "FLC (report)"),
+)
+
+
+def spherical_table(runs: Mapping[str, Mapping[str, Any]]) -> Table:
+    """The spherical formation (beyond both sources) beside the differential-drive FLC formation
+    on the corridor: MSE, settled error, clearances and the convoy windows, both supervisors."""
+    t = Table(
+        [
+            "formation",
+            "MSE L / F1 / F2 [m²]",
+            "settled MSE L / F1 / F2",
+            "max ‖e‖ t ≥ 10 s",
+            "robot clr [m]",
+            "obstacle clr [m]",
+            "convoy F1 / F2",
+        ],
+        caption="Spherical robots (Model O, Taylor law + torque cascade) vs differential-drive FLC, corridor",
+    )
+    for name, scenario, label in SPHERICAL_ROWS:
+        run = _get(runs, scenario, label)
+        if run is None:
+            continue
+        m = run.metrics
+        t.rows.append(
+            [
+                name,
+                _triple(m["mse"][0]),
+                _triple(m["mse_settled"][0]),
+                _triple2(m["max_error_settled"][0]),
+                _min(run, "min_robot_clearance"),
+                _min(run, "min_obstacle_clearance"),
+                " / ".join(_window(w) for w in run.windows[0]),
+            ]
+        )
+    return t
+
+
+def _spherical_findings(runs: Mapping[str, Mapping[str, Any]]) -> list[str]:
+    """What the spherical runs show, in sentences computed from them."""
+    improved = _get(runs, "formation-spherical", "Spherical")
+    report = _get(runs, "formation-spherical", "Spherical (report)")
+    if improved is None or report is None:
+        return []
+    imp_f = float(np.max(improved.metrics["max_error_settled"][0, 1:]))
+    rep_f = float(np.max(report.metrics["max_error_settled"][0, 1:]))
+    rep_o = _min(report, "min_obstacle_clearance")
+    imp_o = _min(improved, "min_obstacle_clearance")
+    imp_r = _min(improved, "min_robot_clearance")
+    return [
+        f"With the improved supervisor the spheres pass the corridor without contact (robot "
+        f"clearance {imp_r:.3f} m, obstacle clearance {imp_o:.3f} m) and the followers settle "
+        f"within {imp_f:.2f} m of their slots. Under the report's convoy switching the same "
+        f"spheres reach {rep_f:.2f} m after settling and "
+        + (
+            f"graze an obstacle (clearance {rep_o:.3f} m): the switching weakness of the report "
+            "carries over to robots that cannot turn on the spot."
+            if rep_o < 0
+            else f"keep {rep_o:.3f} m from the obstacles."
+        )
+    ]
+
+
 def formation_markdown(
     results: Sequence[tuple[str, Sequence[Any]]], out_dir: str | Path | None = None, *, plots: bool = True
 ) -> str:
@@ -270,6 +339,21 @@ def formation_markdown(
         "",
         render_markdown(weakness_table(runs)),
     ]
+    if "formation-spherical" in runs:
+        lines += [
+            "",
+            "### Spherical robots in formation (beyond both sources)",
+            "",
+            "Three pendulum-driven spheres (Model O, R = 0.15 m, slots 0.8 m behind and 0.6 m to "
+            "either side), each under the Taylor predictive law and its torque cascade towards its "
+            "virtual follower, with the same supervisor and priority rule; the obstacles and the "
+            "other robots repel through tanh fields, and a reference governor holds the reference "
+            'within reach (`docs/formation.md`, "Spherical formations").',
+            "",
+            render_markdown(spherical_table(runs)),
+            "",
+            *_spherical_findings(runs),
+        ]
     if plots and out_dir is not None:
         from .. import formation_plots as fp
         from . import formation as _self  # noqa: F401  (keeps the import graph explicit)
@@ -280,13 +364,14 @@ def formation_markdown(
             ("formation-corridor", "FLC (report)"),
             ("formation-moving", "FLC"),
             ("formation-sharp-turn", "FLC"),
+            ("formation-spherical", "Spherical"),
         ):
             run = runs.get(scenario, {}).get(label)
             if run is None:
                 continue
             stem = f"{scenario}_{label}".lower().replace(" ", "_").replace("(", "").replace(")", "")
             files = [fp.plot_formation_paths(run, out / f"{stem}_paths.png")]
-            if scenario == "formation-corridor":
+            if scenario in ("formation-corridor", "formation-spherical"):
                 files += [
                     fp.plot_formation_errors(run, out / f"{stem}_errors.png"),
                     fp.plot_formation_wheels(run, out / f"{stem}_wheels.png"),

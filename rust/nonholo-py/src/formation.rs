@@ -18,14 +18,22 @@ use crate::convert::{array, detached, f64_array, fmt_shape};
 use crate::errors::{ParameterError, ShapeError};
 use crate::spec::{spec_class, spec_err, PySpec};
 
-/// A leader–follower formation of differential-drive robots (spec formation; see
-/// docs/formation.md): the tracking controller ``ttc`` (``"npi"``, ``"flc"``, ``"pp"``,
-/// ``"dp"``, ``"pn"``) with its §13 gains, the ``preset`` the rest starts from (``"spec"``:
-/// improved supervisor, consistent nPI weights, tie-break, crossing rule; ``"report"``: the
-/// report's behaviour), and any field of a ``[formation]`` table as a keyword (``mode``,
-/// ``pn_fix``, ``robots``, ``followers``, ``starts``, ``wheel_radius``, ``half_width``, ``dt``,
-/// ``filter_tau``, ``tie_break``, ``crossing``, ``vac``, ``supervisor``, ``priority``, ``plan``,
-/// ``obstacles``). An unknown key or a bad value is a ``ParameterError`` naming the field.
+/// A leader–follower formation (spec formation; see docs/formation.md).
+///
+/// Differential-drive robots (the default): the tracking controller ``ttc`` (``"npi"``,
+/// ``"flc"`` (default), ``"pp"``, ``"dp"``, ``"pn"``) with its §13 gains, the ``preset`` the
+/// rest starts from (``"spec"``: improved supervisor, consistent nPI weights, tie-break,
+/// crossing rule; ``"report"``: the report's behaviour), and any field of a ``[formation]``
+/// table as a keyword (``mode``, ``pn_fix``, ``robots``, ``followers``, ``starts``,
+/// ``wheel_radius``, ``half_width``, ``dt``, ``filter_tau``, ``tie_break``, ``crossing``,
+/// ``vac``, ``supervisor``, ``priority``, ``plan``, ``obstacles``).
+///
+/// Spherical robots: ``spherical={...}`` (the ``[formation.spherical]`` table: ``robot``,
+/// ``horizon``, ``control_weight``, ``gains``, ``fd_step``, ``tau_max``,
+/// ``obstacle_repulsion``, ``vehicle_repulsion``, ``max_error``; ``{}`` for every default) and
+/// no ``ttc``; then ``mode``, ``followers``, ``starts``, ``dt``, ``vac``, ``supervisor``,
+/// ``priority``, ``plan`` and ``obstacles`` apply. An unknown key or a bad value is a
+/// ``ParameterError`` naming the field.
 #[pyclass(module = "nonholo._native", name = "Formation", frozen, skip_from_py_object)]
 #[derive(Debug, Clone)]
 pub struct PyFormation {
@@ -48,12 +56,14 @@ impl PySpec for PyFormation {
         "vac",
         "supervisor",
         "priority",
+        "ttc",
+        "spherical",
     ];
     fn spec(&self) -> &FormationSpec {
         &self.inner
     }
     fn from_spec(_py: Python<'_>, spec: FormationSpec) -> PyResult<Self> {
-        spec.model().map_err(|e| spec_err(e, "Formation"))?;
+        spec.validate().map_err(|e| spec_err(e, "Formation"))?;
         spec.field().map_err(|e| spec_err(e, "Formation"))?;
         spec.check_starts(&spec.starts, "starts").map_err(|e| spec_err(e, "Formation"))?;
         Ok(Self { inner: spec })
@@ -62,13 +72,19 @@ impl PySpec for PyFormation {
 
 spec_class!(PyFormation, {
     #[new]
-    #[pyo3(signature = (ttc = "flc", **kwargs))]
-    fn new(py: Python<'_>, ttc: &str, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+    #[pyo3(signature = (ttc = None, **kwargs))]
+    fn new(py: Python<'_>, ttc: Option<&str>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
         let table = PyDict::new(py);
         if let Some(k) = kwargs {
             table.update(k.as_mapping())?;
         }
-        table.set_item("ttc", ttc)?;
+        // A differential-drive formation names its controller (FLC unless given); a
+        // spherical one has none.
+        match ttc {
+            Some(ttc) => table.set_item("ttc", ttc)?,
+            None if !table.contains("spherical")? => table.set_item("ttc", "flc")?,
+            None => {}
+        }
         let spec: FormationSpec = crate::spec::from_kwargs(Some(&table), None, "Formation")?;
         Self::from_spec(py, spec)
     }
@@ -77,6 +93,18 @@ spec_class!(PyFormation, {
     #[getter]
     fn n_robots(&self) -> usize {
         self.inner.n_robots()
+    }
+
+    /// ``True`` for a formation of spherical robots.
+    #[getter]
+    fn is_spherical(&self) -> bool {
+        self.inner.spherical.is_some()
+    }
+
+    /// The default label of a run: the controller's name (``"FLC"``) or ``"SPHERICAL"``.
+    #[getter]
+    fn label(&self) -> String {
+        self.inner.label()
     }
 });
 
@@ -183,9 +211,12 @@ fn start_rows(obj: Option<&Bound<'_, PyAny>>, k: usize) -> PyResult<Option<Vec<V
 ///
 /// ``starts``: ``None`` (one formation at ``formation.starts``), ``(K, 3)`` or ``(N, K, 3)``
 /// poses, leader first. ``record``: ``"full"`` (every array) or ``"final"`` (final poses and
-/// metrics only: large batches). Returns a dict: ``t (T+1,)``, ``pose (T+1, N, K, 3)``,
-/// ``target``/``weights (T, N, K, 3)``, ``command``/``wheels (T, N, K, 2)`` (``[ω_R, ω_L]``
-/// rad/s), ``stopped``/``saturated``/``crossing (T, N, K)`` bool, ``robot_clearance``/
+/// metrics only: large batches). Returns a dict: ``t (T+1,)``, ``dt``, ``spherical`` (bool),
+/// ``pose (T+1, N, K, 3)``, ``target``/``weights (T, N, K, 3)``, ``command``/``wheels
+/// (T, N, K, 2)`` (``[ω_R, ω_L]`` rad/s; for spherical robots the torques ``[τ_β, τ_φ]`` N·m
+/// and the rolling rates ``[β̇, φ̇]`` rad/s, the weights ``(1, |F_O|/η_O, |F_V|/η_V)`` and
+/// θ the direction of travel), ``stopped``/``saturated``/``crossing (T, N, K)`` bool,
+/// ``robot_clearance``/
 /// ``obstacle_clearance (T+1, N, K)``, ``p``/``q (T, N, K−1)``, ``convoy (T, N, K−1)`` bool,
 /// ``metrics`` (name → ``(N, K)`` array) and ``windows`` (per formation, per follower: a dict
 /// of the convoy window).
@@ -235,6 +266,7 @@ fn trajectory_dict(py: Python<'_>, tr: FormationTrajectory) -> PyResult<Bound<'_
         array(py, if full { tr.times() } else { vec![t as f64 * tr.dt] }, &[if full { t + 1 } else { 1 }])?,
     )?;
     d.set_item("dt", tr.dt)?;
+    d.set_item("spherical", tr.spherical)?;
     let pose_rows = tr.pose.len() / (n * k * 3).max(1);
     d.set_item("pose", array(py, tr.pose, &[pose_rows, n, k, 3])?)?;
     if full {
