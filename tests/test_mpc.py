@@ -500,8 +500,14 @@ def test_progress_callback_and_cancellation(capsys: pytest.CaptureFixture[str]) 
     def interrupt(p: dict[str, int]) -> None:
         signal.raise_signal(signal.SIGINT)  # as Ctrl-C: Python raises KeyboardInterrupt here
 
-    with pytest.raises(KeyboardInterrupt):
-        ExplicitMpc.build(progress=interrupt)
+    # A process started in the background by a non-interactive shell inherits an ignored SIGINT
+    # (Python then installs no handler): install Python's own for the test, restore it after.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            ExplicitMpc.build(progress=interrupt)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     # The module is still usable afterwards; True prints, False is silent; other objects are refused.
     assert ExplicitMpc.build(progress=True).n_regions == 66
     assert "explicit MPC build: done, 66 regions" in capsys.readouterr().err
