@@ -1,13 +1,21 @@
 //! One formation step of three robots (formation §3: supervisor, virtual followers, sensing,
 //! TTC, OAC, VAC, CC, priority, saturation, filter, kinematics) for each tracking controller, in
 //! the corridor with its three obstacles, from a state mid-run (the followers near each other
-//! and the corridor, so the fuzzy VAC and OAC are evaluated), and the fuzzy engines alone.
+//! and the corridor, so the fuzzy VAC and OAC are evaluated); the same step of a formation of
+//! three spherical robots (`spherical`: per robot the Taylor law with its torque cascade, the
+//! obstacles' and the other robots' repulsion, RK4 of Model O); and the fuzzy engines alone,
+//! with the closed-form grid centroid and with its sums tabulated (what the formations use).
 //!
 //!     cargo bench -p nonholo-benches --bench formation
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
-use nonholo::formation::{FormationModel, FormationParams, RobotStep, TtcKind};
-use nonholo::fuzzy::FormationTable;
+use std::sync::Arc;
+
+use nonholo::formation::{
+    ArcPlan, FormationDynamics, FormationModel, FormationParams, RobotStep, SphericalFormationModel,
+    SphericalFormationParams, TtcKind,
+};
+use nonholo::fuzzy::{FormationTable, TabulatedMamdani};
 use nonholo::obstacles::{Obstacle, ObstacleField, Shape};
 
 const STARTS: [[f64; 3]; 3] = [[0.0, 0.0, 0.0], [-1.4, 0.5, -0.3], [-1.3, -0.7, 0.4]];
@@ -49,6 +57,28 @@ fn bench_step(c: &mut Criterion) {
             })
         });
     }
+    let params = SphericalFormationParams { followers: vec![[0.8, -0.6], [0.8, 0.6]], ..Default::default() };
+    let spheres = SphericalFormationModel::new(params, ArcPlan::corridor_course(), Arc::new(corridor()))
+        .expect("valid params");
+    let mut state = spheres.start(&STARTS, 40_000).expect("valid starts");
+    let mut out = [RobotStep::default(); 3];
+    for _ in 0..2500 {
+        spheres.step(&mut state, &mut out);
+    }
+    group.bench_function("spherical", |b| {
+        let start = state.clone();
+        let mut s = start.clone();
+        let mut n = 0;
+        b.iter(|| {
+            if n == 1000 {
+                s = start.clone();
+                n = 0;
+            }
+            n += 1;
+            spheres.step(black_box(&mut s), &mut out);
+            black_box(&out);
+        })
+    });
     group.finish();
 }
 
@@ -62,6 +92,8 @@ fn bench_fuzzy(c: &mut Criterion) {
     for (table, x) in inputs {
         let engine = table.engine::<f64>();
         group.bench_function(format!("{table:?}"), |b| b.iter(|| engine.infer(black_box(x))));
+        let tabulated = TabulatedMamdani::new(engine);
+        group.bench_function(format!("{table:?}/tabulated"), |b| b.iter(|| tabulated.infer(black_box(x))));
     }
     group.finish();
 }

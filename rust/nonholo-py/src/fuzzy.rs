@@ -1,6 +1,6 @@
 //! `FuzzyEngine`: the formation method's three Mamdani controllers (`nonholo::fuzzy`), batched.
 
-use nonholo::fuzzy::{Defuzz, FormationTable, FuzzySet, Mamdani, ANY};
+use nonholo::fuzzy::{Defuzz, FormationTable, FuzzySet, TabulatedMamdani, ANY};
 use pyo3::prelude::*;
 
 use crate::convert::{detached, par_map, rows, rows_out, F64Array, Rows};
@@ -19,11 +19,13 @@ const TABLES: [(&str, FormationTable); 3] = [
 /// ``(d_TV, v_ap, theta_TV) -> omega'``. AND and implication are min, aggregation max; the
 /// centroid is taken on ``points`` uniform points of the output universe extended by
 /// ``extend`` on each side (``defuzz="grid"``, the spec's 361 and 0.4) or exactly
-/// (``defuzz="exact"``), then clipped to the universe; 0 when no rule fires.
+/// (``defuzz="exact"``), then clipped to the universe; 0 when no rule fires. On grids of up to
+/// 4097 points the grid sums are tabulated once per set (the same centroid to rounding,
+/// docs/fuzzy.md "Tabulated grid sums").
 #[pyclass(module = "nonholo._native", name = "FuzzyEngine", frozen, skip_from_py_object)]
 pub(crate) struct PyFuzzyEngine {
     table: &'static str,
-    engine: Mamdani<f64>,
+    engine: TabulatedMamdani<f64>,
 }
 
 #[pymethods]
@@ -50,7 +52,7 @@ impl PyFuzzyEngine {
                 )))
             }
         };
-        Ok(Self { table: name, engine: which.engine_with(defuzz).map_err(core_err)? })
+        Ok(Self { table: name, engine: TabulatedMamdani::new(which.engine_with(defuzz).map_err(core_err)?) })
     }
 
     /// The table's name.
@@ -62,44 +64,44 @@ impl PyFuzzyEngine {
     /// Number of inputs.
     #[getter]
     fn n_inputs(&self) -> usize {
-        self.engine.inputs().len()
+        self.engine.engine().inputs().len()
     }
 
     /// Number of outputs.
     #[getter]
     fn n_outputs(&self) -> usize {
-        self.engine.outputs().len()
+        self.engine.engine().outputs().len()
     }
 
     /// The inputs' universes ``[(lo, hi), ...]``.
     #[getter]
     fn input_universes(&self) -> Vec<(f64, f64)> {
-        self.engine.inputs().iter().map(|v| v.universe()).collect()
+        self.engine.engine().inputs().iter().map(|v| v.universe()).collect()
     }
 
     /// The outputs' universes ``[(lo, hi), ...]``.
     #[getter]
     fn output_universes(&self) -> Vec<(f64, f64)> {
-        self.engine.outputs().iter().map(|v| v.universe()).collect()
+        self.engine.engine().outputs().iter().map(|v| v.universe()).collect()
     }
 
     /// The inputs' sets, per input ``[("tri" | "trap", (a, b, c, d)), ...]`` (a triangle's
     /// peak repeated: ``(a, b, b, c)``), in rule-index order.
     #[getter]
     fn input_sets(&self) -> Vec<Vec<(&'static str, Corners)>> {
-        self.engine.inputs().iter().map(|v| sets(v.sets())).collect()
+        self.engine.engine().inputs().iter().map(|v| sets(v.sets())).collect()
     }
 
     /// The outputs' sets, as :attr:`input_sets`.
     #[getter]
     fn output_sets(&self) -> Vec<Vec<(&'static str, Corners)>> {
-        self.engine.outputs().iter().map(|v| sets(v.sets())).collect()
+        self.engine.engine().outputs().iter().map(|v| sets(v.sets())).collect()
     }
 
     /// Whether each input is clamped into its universe.
     #[getter]
     fn input_clamped(&self) -> Vec<bool> {
-        self.engine.inputs().iter().map(|v| v.clamps()).collect()
+        self.engine.engine().inputs().iter().map(|v| v.clamps()).collect()
     }
 
     /// The rules ``[(antecedent, consequent), ...]``: per input / output the set index, or
@@ -107,31 +109,31 @@ impl PyFuzzyEngine {
     #[getter]
     fn rules(&self) -> Vec<RuleIndices> {
         let pick = |sets: &[u8], n: usize| sets[..n].iter().map(|&s| (s != ANY).then_some(s)).collect();
-        let (n_in, n_out) = (self.engine.inputs().len(), self.engine.outputs().len());
-        self.engine.rules().iter().map(|r| (pick(&r.when, n_in), pick(&r.then, n_out))).collect()
+        let (n_in, n_out) = (self.engine.engine().inputs().len(), self.engine.engine().outputs().len());
+        self.engine.engine().rules().iter().map(|r| (pick(&r.when, n_in), pick(&r.then, n_out))).collect()
     }
 
     /// The crisp outputs for ``x``: ``(n_inputs,)`` gives ``(n_outputs,)``, ``(N, n_inputs)``
     /// gives ``(N, n_outputs)`` (rows in parallel, the GIL released).
     fn infer<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<F64Array<'py>> {
-        match self.engine.inputs().len() {
+        match self.engine.engine().inputs().len() {
             2 => infer_rows(py, &self.engine, rows::<2>(x, "x")?),
             _ => infer_rows(py, &self.engine, rows::<3>(x, "x")?),
         }
     }
 
     fn __repr__(&self) -> String {
-        format!("FuzzyEngine({:?}, defuzz={:?})", self.table, self.engine.defuzz())
+        format!("FuzzyEngine({:?}, defuzz={:?})", self.table, self.engine.engine().defuzz())
     }
 }
 
 /// `engine` on every row of `r` (in parallel, the GIL released), shaped like the input.
 fn infer_rows<'py, const N: usize>(
     py: Python<'py>,
-    engine: &Mamdani<f64>,
+    engine: &TabulatedMamdani<f64>,
     r: Rows<N>,
 ) -> PyResult<F64Array<'py>> {
-    let n_out = engine.outputs().len();
+    let n_out = engine.engine().outputs().len();
     let ys = detached(py, || par_map(&r.rows, |x| engine.infer(x.as_slice())))?;
     let mut out = Vec::with_capacity(r.rows.len() * n_out);
     for y in ys {

@@ -1,12 +1,12 @@
 //! The fuzzy avoidance controllers' evaluation rules (formation §8–§9): when each runs, and
 //! its normalised output.
 
-use crate::fuzzy::Mamdani;
+use crate::fuzzy::TabulatedMamdani;
 
 /// The OAC's normalised turn `ω'_OAC` (formation §8) for the nearest obstacle at clearance
 /// `d_to` and bearing `theta_to`: 0 beyond `d_ko` or behind the robot (`|θ_TO| > 2`),
 /// otherwise the Table 2 engine's output (distance clamped to its universe, the bearing not).
-pub fn obstacle_turn(oac: &Mamdani<f64>, d_to: f64, theta_to: f64, d_ko: f64) -> f64 {
+pub fn obstacle_turn(oac: &TabulatedMamdani<f64>, d_to: f64, theta_to: f64, d_ko: f64) -> f64 {
     if d_to >= d_ko || theta_to.abs() > 2.0 {
         return 0.0;
     }
@@ -16,7 +16,7 @@ pub fn obstacle_turn(oac: &Mamdani<f64>, d_to: f64, theta_to: f64, d_ko: f64) ->
 /// The VAC's normalised turn `ω'_VAC` (formation §9) for the nearest robot at clearance
 /// `d_tv`, approach speed `v_ap` and bearing `theta_tv`: evaluated only below 1 m (0
 /// otherwise), inputs clamped to their universes.
-pub fn vehicle_turn(vac: &Mamdani<f64>, d_tv: f64, v_ap: f64, theta_tv: f64) -> f64 {
+pub fn vehicle_turn(vac: &TabulatedMamdani<f64>, d_tv: f64, v_ap: f64, theta_tv: f64) -> f64 {
     if d_tv >= 1.0 {
         return 0.0;
     }

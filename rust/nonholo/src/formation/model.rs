@@ -14,7 +14,7 @@ use super::plan::ArcPlan;
 use super::supervisor::{supervise, Slot};
 use super::ttc::{track, TrackInput, TrackState};
 use crate::error::{check_finite, check_positive, Error, Result};
-use crate::fuzzy::{FormationTable, Mamdani};
+use crate::fuzzy::{FormationTable, TabulatedMamdani};
 use crate::math::{wrap_angle, Real, Vector2};
 use crate::obstacles::ObstacleField;
 use crate::reference::Reference;
@@ -144,14 +144,14 @@ impl FormationParams {
 }
 
 /// What a batch of formations shares: the parameters, the plan the leader tracks and the three
-/// fuzzy engines (§7.2, §8, §9 on the spec's grid centroid).
+/// fuzzy engines (§7.2, §8, §9 on the spec's grid centroid, its sums tabulated).
 #[derive(Debug, Clone)]
 pub struct FormationModel<R = ArcPlan> {
     params: FormationParams,
     plan: R,
-    flc: Mamdani<f64>,
-    oac: Mamdani<f64>,
-    vac: Mamdani<f64>,
+    flc: TabulatedMamdani<f64>,
+    oac: TabulatedMamdani<f64>,
+    vac: TabulatedMamdani<f64>,
     /// Arc length the leader history keeps (the largest `p` any query can reach, plus slack).
     keep: f64,
     filter: f64,
@@ -248,9 +248,9 @@ impl<R: Reference<f64>> FormationModel<R> {
         let filter = filter_gain(params.dt, params.filter_tau);
         Ok(Self {
             plan,
-            flc: FormationTable::Tracking.engine(),
-            oac: FormationTable::ObstacleAvoiding.engine(),
-            vac: FormationTable::VehicleAvoiding.engine(),
+            flc: TabulatedMamdani::new(FormationTable::Tracking.engine()),
+            oac: TabulatedMamdani::new(FormationTable::ObstacleAvoiding.engine()),
+            vac: TabulatedMamdani::new(FormationTable::VehicleAvoiding.engine()),
             keep,
             filter,
             range: sensing_range(&params),

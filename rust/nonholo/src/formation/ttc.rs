@@ -3,7 +3,7 @@
 
 use super::geometry::{atan2, norm};
 use super::params::{Scalarisation, Ttc};
-use crate::fuzzy::Mamdani;
+use crate::fuzzy::TabulatedMamdani;
 use crate::math::{wrap_angle, Real};
 
 /// What a tracking controller sees at one step.
@@ -36,7 +36,7 @@ pub struct TrackState {
 
 /// The wheel speeds `[ω_R, ω_L]` of `ttc` for `input` (formation §7; `flc` is the §7.2
 /// engine). Updates the nPI's integral in `state`.
-pub fn track(ttc: &Ttc, flc: &Mamdani<f64>, input: &TrackInput, state: &mut TrackState) -> [f64; 2] {
+pub fn track(ttc: &Ttc, flc: &TabulatedMamdani<f64>, input: &TrackInput, state: &mut TrackState) -> [f64; 2] {
     let [x, y, th] = input.pose;
     let [xs, ys, ths] = input.target;
     let e = [xs - x, ys - y];

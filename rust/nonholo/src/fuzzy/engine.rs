@@ -272,6 +272,17 @@ impl<T: Real> Mamdani<T> {
     /// [`Error::InvalidParameter`] (`x`) for the wrong number of inputs, [`Error::NonFinite`]
     /// for a NaN or infinite one.
     pub fn infer(&self, x: &[T]) -> Result<[T; MAX_OUTPUTS]> {
+        self.infer_with(x, |_, _| None)
+    }
+
+    /// [`Mamdani::infer`] with the centroid of output `o` taken from `centroid(o, levels)`
+    /// where it answers (`Some`: a tabulated form of the same sums), from [`Defuzz`] otherwise;
+    /// the checks, the firing and the clipping to the universe are the engine's.
+    pub(super) fn infer_with(
+        &self,
+        x: &[T],
+        centroid: impl Fn(usize, &[T; MAX_SETS]) -> Option<Option<T>>,
+    ) -> Result<[T; MAX_OUTPUTS]> {
         if x.len() != self.n_inputs {
             return Err(Error::InvalidParameter { field: "x", reason: "needs one value per input" });
         }
@@ -281,7 +292,13 @@ impl<T: Real> Mamdani<T> {
         let levels = self.fire(x);
         let mut y = [T::zero(); MAX_OUTPUTS];
         for (o, out) in self.outputs().iter().enumerate() {
-            y[o] = self.defuzzify(out, &levels[o]);
+            let sets = out.sets();
+            y[o] = if levels[o][..sets.len()].iter().all(|&h| h <= T::zero()) {
+                T::zero()
+            } else {
+                let c = centroid(o, &levels[o]).unwrap_or_else(|| self.centroid(out, &levels[o]));
+                c.map_or(T::zero(), |c| c.max(out.lo).min(out.hi))
+            };
         }
         Ok(y)
     }
@@ -318,21 +335,19 @@ impl<T: Real> Mamdani<T> {
     }
 
     /// One output's crisp value from its clip levels.
-    fn defuzzify(&self, out: &Variable<T>, levels: &[T; MAX_SETS]) -> T {
-        let sets = out.sets();
-        if levels[..sets.len()].iter().all(|&h| h <= T::zero()) {
-            return T::zero();
+    fn centroid(&self, out: &Variable<T>, levels: &[T; MAX_SETS]) -> Option<T> {
+        let (lo, hi) = self.centroid_interval(out);
+        match self.defuzz {
+            Defuzz::Grid { points, .. } => grid_centroid(out.sets(), levels, lo, hi, points),
+            Defuzz::Exact { .. } => exact_centroid(out.sets(), levels, lo, hi),
         }
+    }
+
+    /// The interval the centroid of `out` is taken over: its universe extended by
+    /// [`Defuzz`]'s `extend` on both sides.
+    pub(super) fn centroid_interval(&self, out: &Variable<T>) -> (T, T) {
         let e = self.defuzz.extend();
-        let (lo, hi) = (out.lo - e, out.hi + e);
-        let y = match self.defuzz {
-            Defuzz::Grid { points, .. } => grid_centroid(sets, levels, lo, hi, points),
-            Defuzz::Exact { .. } => exact_centroid(sets, levels, lo, hi),
-        };
-        match y {
-            Some(y) => y.max(out.lo).min(out.hi),
-            None => T::zero(),
-        }
+        (out.lo - e, out.hi + e)
     }
 }
 
@@ -635,7 +650,7 @@ fn partition_sums<T: Real>(
 }
 
 /// The grid mass `Σ μ(y_j)` below which [`grid_centroid`] counts no rule as fired.
-const GRID_MASS_FLOOR: f64 = 1e-12;
+pub(super) const GRID_MASS_FLOOR: f64 = 1e-12;
 
 /// `Σ j` for `j` in `j0..j1`, in exact integer arithmetic (`n ≤` [`MAX_GRID_POINTS`]).
 #[inline]

@@ -10,6 +10,8 @@
 //!   sides, so a single fired rule gives its set's peak) or exactly; the result clipped to the
 //!   universe, 0 when no rule fires.
 //! - [`FormationTable`]: the three controllers' tables as engines.
+//! - [`TabulatedMamdani`] (`alloc`): an engine whose grid centroid is read from sums
+//!   tabulated once per set (`O(log points)` per fired set; the same answer to rounding).
 //!
 //! ```
 //! use nonholo::fuzzy::FormationTable;
@@ -22,6 +24,8 @@
 mod engine;
 mod set;
 mod tables;
+#[cfg(feature = "alloc")]
+mod tabulated;
 
 pub use engine::{
     Defuzz, Mamdani, Rule, Variable, ANY, MAX_GRID_POINTS, MAX_INPUTS, MAX_MAGNITUDE, MAX_OUTPUTS, MAX_RULES,
@@ -29,6 +33,8 @@ pub use engine::{
 };
 pub use set::{FuzzySet, Side};
 pub use tables::FormationTable;
+#[cfg(feature = "alloc")]
+pub use tabulated::{TabulatedMamdani, MAX_TABULATED_POINTS};
 
 #[cfg(test)]
 mod tests;

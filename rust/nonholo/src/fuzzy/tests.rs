@@ -254,3 +254,64 @@ fn the_closed_form_grid_sum_equals_the_sum_over_the_points() {
     }
     assert!(compared > 5000);
 }
+
+#[cfg(feature = "alloc")]
+#[test]
+fn the_tabulated_engine_answers_what_the_engine_answers() {
+    let mut g = crate::math::SplitMix64::new(11);
+    for table in FormationTable::ALL {
+        let engine = table.engine::<f64>();
+        let fast = TabulatedMamdani::new(engine);
+        // Every formation output is a partition: all of them tabulated.
+        assert_eq!(fast.tabulated_outputs(), engine.outputs().len(), "{table:?}");
+        for k in 0..20_000 {
+            // Inside and beyond the universes (clamped or not), and a few exact set corners.
+            let x: alloc::vec::Vec<f64> = engine
+                .inputs()
+                .iter()
+                .map(|v| {
+                    let (lo, hi) = v.universe();
+                    if k % 10 == 0 {
+                        let s = v.sets()[k / 10 % v.sets().len()];
+                        s.corners()[k / 40 % 4]
+                    } else {
+                        g.range(lo - 0.3 * (hi - lo), hi + 0.3 * (hi - lo))
+                    }
+                })
+                .collect();
+            let (a, b) = (engine.infer(&x).unwrap(), fast.infer(&x).unwrap());
+            for o in 0..MAX_OUTPUTS {
+                assert!((a[o] - b[o]).abs() <= 1e-12, "{table:?} {x:?}: {a:?} vs {b:?}");
+            }
+        }
+        assert_eq!(
+            fast.infer(&[f64::NAN; 3][..engine.inputs().len()]),
+            engine.infer(&[f64::NAN; 3][..engine.inputs().len()])
+        );
+    }
+    // Three sets meeting at a point, an exact centroid or a huge grid: the closed form stays.
+    let tangled = Variable::new(
+        "tangled",
+        -1.0,
+        1.0,
+        false,
+        &[FuzzySet::tri(-1.0, 0.0, 1.0), FuzzySet::tri(-0.5, 0.2, 0.9), FuzzySet::tri(0.5, 0.9, 1.3)],
+    )
+    .unwrap();
+    let input = Variable::new("x", -1.0, 1.0, true, &[FuzzySet::tri(-1.0, 0.0, 1.0)]).unwrap();
+    let rules = [Rule { when: [0, ANY, ANY], then: [1, ANY] }];
+    let e = Mamdani::new(&[input], &[tangled], &rules, Defuzz::default()).unwrap();
+    assert_eq!(TabulatedMamdani::new(e).tabulated_outputs(), 0);
+    assert_eq!(TabulatedMamdani::new(e).infer(&[0.3]), e.infer(&[0.3]));
+    let exact = ttc().with_defuzz(Defuzz::Exact { extend: 0.4 }).unwrap();
+    assert_eq!(TabulatedMamdani::new(exact).tabulated_outputs(), 0);
+    let fine = ttc().with_defuzz(Defuzz::Grid { points: MAX_TABULATED_POINTS + 1, extend: 0.4 }).unwrap();
+    assert_eq!(TabulatedMamdani::new(fine).tabulated_outputs(), 0);
+    let coarse = ttc().with_defuzz(Defuzz::Grid { points: 7, extend: 0.4 }).unwrap();
+    let t = TabulatedMamdani::new(coarse);
+    assert_eq!(t.tabulated_outputs(), 2);
+    for x in [[0.5, 0.3], [0.05, -2.5], [0.2, 1.0]] {
+        let (a, b) = (coarse.infer(&x).unwrap(), t.infer(&x).unwrap());
+        assert!((a[0] - b[0]).abs() <= 1e-9 && (a[1] - b[1]).abs() <= 1e-9, "{x:?}: {a:?} vs {b:?}");
+    }
+}
