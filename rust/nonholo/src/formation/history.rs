@@ -78,7 +78,7 @@ impl PathHistory {
             return [x0 + s * cs, y0 + s * sn, th0];
         }
         let live = &self.knots[self.first..];
-        let k = live.partition_point(|knot| knot.s < s);
+        let k = first_at_or_after(live, s);
         if k >= live.len() {
             let last = live[live.len() - 1];
             return [last.x, last.y, wrap_angle(last.theta)];
@@ -103,5 +103,86 @@ impl PathHistory {
         let [x, y, th] = self.pose_at(self.arc_length() - p + sigma);
         let (s, c) = th.sincos();
         [x - q * s, y + q * c, th]
+    }
+}
+
+/// The first knot with `s_k ≥ s` (`live.len()` when none), as `partition_point` finds it, but
+/// from a guess: the knots are nearly uniform in arc length (one per step), so the guess by
+/// interpolation is within a few knots, and a gallop from it brackets the answer in
+/// `O(log distance)` probes (a stop, where knots repeat, only widens the gallop).
+fn first_at_or_after(live: &[Knot], s: f64) -> usize {
+    let n = live.len();
+    let (s0, s1) = (live[0].s, live[n - 1].s);
+    let guess = if n > 1 && s1 > s0 {
+        (((s - s0) / (s1 - s0)) * (n - 1) as f64).clamp(0.0, (n - 1) as f64) as usize
+    } else {
+        0
+    };
+    // Every knot before `lo` is below `s`, every knot from `hi` on is at or above it.
+    let (mut lo, mut hi);
+    let mut step = 1;
+    if live[guess].s < s {
+        lo = guess + 1;
+        loop {
+            let probe = lo + step - 1;
+            if probe >= n {
+                hi = n;
+                break;
+            }
+            if live[probe].s >= s {
+                hi = probe;
+                break;
+            }
+            lo = probe + 1;
+            step *= 2;
+        }
+    } else {
+        hi = guess;
+        loop {
+            if hi == 0 {
+                lo = 0;
+                break;
+            }
+            let probe = hi.saturating_sub(step);
+            if live[probe].s < s {
+                lo = probe + 1;
+                break;
+            }
+            hi = probe;
+            step *= 2;
+        }
+    }
+    lo + live[lo..hi].partition_point(|knot| knot.s < s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_guided_search_finds_what_partition_point_finds() {
+        let mut g = crate::math::SplitMix64::new(5);
+        for case in 0..200 {
+            // Uneven steps, stops (repeated arc lengths) and a single knot.
+            let n = if case == 0 { 1 } else { 1 + (g.range(0.0, 400.0) as usize) };
+            let mut s = g.range(0.0, 1.0);
+            let live: Vec<Knot> = (0..n)
+                .map(|_| {
+                    if g.range(0.0, 1.0) < 0.7 {
+                        s += g.range(0.0, 0.01);
+                    }
+                    Knot { s, x: 0.0, y: 0.0, theta: 0.0 }
+                })
+                .collect();
+            let (lo, hi) = (live[0].s, live[n - 1].s);
+            for _ in 0..200 {
+                let q = g.range(lo - 0.1, hi + 0.1);
+                assert_eq!(first_at_or_after(&live, q), live.partition_point(|k| k.s < q));
+            }
+            for k in &live {
+                assert_eq!(first_at_or_after(&live, k.s), live.partition_point(|j| j.s < k.s));
+            }
+            assert_eq!(first_at_or_after(&live, f64::NAN), live.partition_point(|k| k.s < f64::NAN));
+        }
     }
 }
