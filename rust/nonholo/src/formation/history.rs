@@ -182,7 +182,7 @@ mod tests {
             for k in &live {
                 assert_eq!(first_at_or_after(&live, k.s), live.partition_point(|j| j.s < k.s));
             }
-            assert_eq!(first_at_or_after(&live, f64::NAN), live.partition_point(|k| k.s < f64::NAN));
+            assert_eq!(first_at_or_after(&live, f64::NAN), 0, "no knot is below NaN");
         }
     }
 }
