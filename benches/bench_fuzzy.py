@@ -13,7 +13,10 @@ by 0.4), read from ``FuzzyEngine("tracking")``'s own tables (``input_sets``, ``o
   (``interp_membership`` on precomputed membership arrays, ``np.fmin`` / ``np.fmax``,
   ``defuzz(..., "centroid")``): its fastest configuration.
 
-Inputs: seeded uniform d ∈ [0, 1.2], α ∈ [−π, π]. Each implementation evaluates the same inputs,
+Inputs: seeded uniform d ∈ [0, 1.2], α ∈ [−π, π], drawn afresh for every repeat (a controller
+never sees the same input twice; with repeated inputs the control API's result cache, on by
+default, answers from memory: ~0.2 ms per "evaluation" instead of the ~20 ms of an inference, and
+the ratio would measure a dictionary lookup). Each implementation evaluates the same inputs,
 interleaved per repeat; the script prints the median and p99 time per evaluation, the ratios
 (target: ≥ 1000x the faster scikit-fuzzy variant, per evaluation), and the agreement (max |Δ|
 against nonholo's exact centroid: the discretisations differ by ~1e-4; never asserts on time).
@@ -123,8 +126,11 @@ def main() -> None:
     evals = args.evals or (60 if args.quick else 300)
     repeats = args.repeats or (3 if args.quick else 7)
     rng = np.random.default_rng(0)
-    xs = np.column_stack([rng.uniform(0.0, 1.2, evals), rng.uniform(-np.pi, np.pi, evals)])
-    big = np.column_stack([rng.uniform(0.0, 1.2, args.batch), rng.uniform(-np.pi, np.pi, args.batch)])
+
+    def draw(n: int) -> np.ndarray:
+        return np.column_stack([rng.uniform(0.0, 1.2, n), rng.uniform(-np.pi, np.pi, n)])
+
+    xs = draw(evals)
 
     engine = nonholo.FuzzyEngine("tracking")
     exact = nonholo.FuzzyEngine("tracking", defuzz="exact")
@@ -137,9 +143,12 @@ def main() -> None:
     times["nonholo infer (batch, per row)"] = []
     results: dict[str, np.ndarray] = {}
     for fn in peers.values():  # untimed warm-up
-        fn(xs[0])
-    engine.infer(big[:1000])
+        fn(draw(1)[0])
+    engine.infer(draw(1000))
     for _ in range(repeats):
+        # Fresh inputs per repeat, the same for every implementation; the last repeat's are kept
+        # for the agreement check.
+        xs, big = draw(evals), draw(args.batch)
         for name, fn in peers.items():
             t, results[name] = per_eval(fn, xs)
             times[name].append(t)
