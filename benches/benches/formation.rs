@@ -8,7 +8,7 @@
 //!
 //!     cargo bench -p nonholo-benches --bench formation
 
-use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
+use criterion::{black_box, criterion_group, criterion_main, Bencher, BenchmarkId, Criterion};
 use std::sync::Arc;
 
 use nonholo::formation::{
@@ -29,6 +29,22 @@ fn corridor() -> ObstacleField {
     .expect("valid obstacles")
 }
 
+/// Times `step` on a formation that advances with every iteration (the history grows, as in a
+/// run); a fresh copy of `start` every 1000 steps keeps it inside the corridor part of the
+/// course.
+fn advancing<S: Clone>(b: &mut Bencher<'_>, start: &S, mut step: impl FnMut(&mut S)) {
+    let mut s = start.clone();
+    let mut n = 0;
+    b.iter(|| {
+        if n == 1000 {
+            s = start.clone();
+            n = 0;
+        }
+        n += 1;
+        step(black_box(&mut s));
+    })
+}
+
 fn bench_step(c: &mut Criterion) {
     let field = corridor();
     let mut group = c.benchmark_group("formation_step_3_robots");
@@ -41,18 +57,8 @@ fn bench_step(c: &mut Criterion) {
             model.step(&mut state, Some(&field), &mut out);
         }
         group.bench_with_input(BenchmarkId::from_parameter(kind.name()), &kind, |b, _| {
-            // Each iteration advances the formation (the history grows, as in a run); a fresh
-            // copy every 1000 steps keeps it inside the corridor part of the course.
-            let start = state.clone();
-            let mut s = start.clone();
-            let mut n = 0;
-            b.iter(|| {
-                if n == 1000 {
-                    s = start.clone();
-                    n = 0;
-                }
-                n += 1;
-                model.step(black_box(&mut s), Some(&field), &mut out);
+            advancing(b, &state, |s| {
+                model.step(s, Some(&field), &mut out);
                 black_box(&out);
             })
         });
@@ -66,16 +72,8 @@ fn bench_step(c: &mut Criterion) {
         spheres.step(&mut state, &mut out);
     }
     group.bench_function("spherical", |b| {
-        let start = state.clone();
-        let mut s = start.clone();
-        let mut n = 0;
-        b.iter(|| {
-            if n == 1000 {
-                s = start.clone();
-                n = 0;
-            }
-            n += 1;
-            spheres.step(black_box(&mut s), &mut out);
+        advancing(b, &state, |s| {
+            spheres.step(s, &mut out);
             black_box(&out);
         })
     });

@@ -308,27 +308,39 @@ impl FormationSpec {
         p.followers.clone_from(&self.followers);
         p.wheel_radius = wheel_radius;
         p.half_width = self.half_width.unwrap_or(p.half_width);
-        p.dt = self.dt.unwrap_or(p.dt);
         p.filter_tau = self.filter_tau.unwrap_or(p.filter_tau);
         p.tie_break = self.tie_break.unwrap_or(p.tie_break);
         if let Some(c) = self.crossing {
             p.crossing = c;
         }
-        p.vac = self.vac.unwrap_or(p.vac);
-        if let Some(s) = self.supervisor {
-            p.supervisor = s;
-        }
-        if let Some(mode) = self.mode {
-            p.supervisor.mode = mode;
-        }
-        if let Some(r) = self.priority {
-            p.priority = r;
-        }
+        self.override_shared(&mut p.dt, &mut p.vac, &mut p.supervisor, &mut p.priority);
         for (i, g) in p.robots.iter().enumerate() {
             g.validate().map_err(SpecError::core(&format!("robots[{i}]")))?;
         }
         p.validate().map_err(SpecError::core(""))?;
         Ok(p)
+    }
+
+    /// Applies the overrides both kinds of formation share: `dt`, `vac`, `supervisor` (then
+    /// `mode` over its mode) and `priority`.
+    fn override_shared(
+        &self,
+        dt: &mut f64,
+        vac: &mut bool,
+        supervisor: &mut SupervisorParams,
+        priority: &mut PriorityParams,
+    ) {
+        *dt = self.dt.unwrap_or(*dt);
+        *vac = self.vac.unwrap_or(*vac);
+        if let Some(s) = self.supervisor {
+            *supervisor = s;
+        }
+        if let Some(mode) = self.mode {
+            supervisor.mode = mode;
+        }
+        if let Some(r) = self.priority {
+            *priority = r;
+        }
     }
 
     /// The model (parameters, plan, fuzzy engines) of a differential-drive formation.
@@ -386,17 +398,7 @@ impl FormationSpec {
             max_error: sp.max_error,
             ..SphericalFormationParams::default()
         };
-        p.dt = self.dt.unwrap_or(p.dt);
-        p.vac = self.vac.unwrap_or(p.vac);
-        if let Some(s) = self.supervisor {
-            p.supervisor = s;
-        }
-        if let Some(mode) = self.mode {
-            p.supervisor.mode = mode;
-        }
-        if let Some(r) = self.priority {
-            p.priority = r;
-        }
+        self.override_shared(&mut p.dt, &mut p.vac, &mut p.supervisor, &mut p.priority);
         if self.n_robots() > MAX_ROBOTS {
             return Err(SpecError::invalid("followers", format!("at most {} followers", MAX_ROBOTS - 1)));
         }
