@@ -4,7 +4,10 @@
 //! and the corridor, so the fuzzy VAC and OAC are evaluated); the same step of a formation of
 //! three spherical robots (`spherical`: per robot the Taylor law with its torque cascade, the
 //! obstacles' and the other robots' repulsion, RK4 of Model O); and the fuzzy engines alone,
-//! with the closed-form grid centroid and with its sums tabulated (what the formations use).
+//! with the closed-form grid centroid and with its sums tabulated (what the formations use);
+//! and `formation_batch`: 100 formations through `FormationSim` (serial, `Record::Final`, the
+//! obstacle-free course, starts perturbed by ±0.05 as `benches/bench_formation.py`), 200 steps,
+//! throughput in robot-steps: the kernel behind the Python batch bench, without Python.
 //!
 //!     cargo bench -p nonholo-benches --bench formation
 
@@ -16,7 +19,9 @@ use nonholo::formation::{
     SphericalFormationParams, TtcKind,
 };
 use nonholo::fuzzy::{FormationTable, TabulatedMamdani};
+use nonholo::math::SplitMix64;
 use nonholo::obstacles::{Obstacle, ObstacleField, Shape};
+use nonholo_sim::formation::{FormationSim, FormationSpec, Record};
 
 const STARTS: [[f64; 3]; 3] = [[0.0, 0.0, 0.0], [-1.4, 0.5, -0.3], [-1.3, -0.7, 0.4]];
 
@@ -96,5 +101,22 @@ fn bench_fuzzy(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_step, bench_fuzzy);
+fn bench_batch(c: &mut Criterion) {
+    let (n, steps) = (100, 200);
+    let mut g = SplitMix64::new(1);
+    let starts: Vec<Vec<[f64; 3]>> =
+        (0..n).map(|_| STARTS.iter().map(|p| p.map(|v| v + g.range(-0.05, 0.05))).collect()).collect();
+    let mut group = c.benchmark_group("formation_batch");
+    group.throughput(criterion::Throughput::Elements((n * 3 * steps) as u64));
+    for kind in [TtcKind::Pn, TtcKind::Npi, TtcKind::Flc] {
+        let spec = FormationSpec::of(kind);
+        let sim = FormationSim::new(&spec, Some(starts.clone())).expect("valid spec");
+        group.bench_function(format!("obstacle_free_100x200/{}", kind.name()), |b| {
+            b.iter(|| black_box(sim.rollout(steps, Record::Final, false).expect("valid steps")))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_step, bench_fuzzy, bench_batch);
 criterion_main!(benches);

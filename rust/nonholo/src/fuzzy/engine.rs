@@ -164,7 +164,7 @@ pub struct Mamdani<T> {
 }
 
 /// Each output's sets clipped at the strongest firing of a rule that concludes them.
-type Levels<T> = [[T; MAX_SETS]; MAX_OUTPUTS];
+pub(super) type Levels<T> = [[T; MAX_SETS]; MAX_OUTPUTS];
 
 impl<T: Real> Mamdani<T> {
     /// The engine of `rules` over `inputs` and `outputs`.
@@ -272,24 +272,30 @@ impl<T: Real> Mamdani<T> {
     /// [`Error::InvalidParameter`] (`x`) for the wrong number of inputs, [`Error::NonFinite`]
     /// for a NaN or infinite one.
     pub fn infer(&self, x: &[T]) -> Result<[T; MAX_OUTPUTS]> {
-        self.infer_with(x, |_, _| None)
+        self.check_inputs(x)?;
+        Ok(self.outputs_from(&self.fire(x), |_, _| None))
     }
 
-    /// [`Mamdani::infer`] with the centroid of output `o` taken from `centroid(o, levels)`
-    /// where it answers (`Some`: a tabulated form of the same sums), from [`Defuzz`] otherwise;
-    /// the checks, the firing and the clipping to the universe are the engine's.
-    pub(super) fn infer_with(
-        &self,
-        x: &[T],
-        centroid: impl Fn(usize, &[T; MAX_SETS]) -> Option<Option<T>>,
-    ) -> Result<[T; MAX_OUTPUTS]> {
+    /// [`Error::InvalidParameter`] (`x`) for the wrong number of inputs, [`Error::NonFinite`]
+    /// for a NaN or infinite one.
+    pub(super) fn check_inputs(&self, x: &[T]) -> Result<()> {
         if x.len() != self.n_inputs {
             return Err(Error::InvalidParameter { field: "x", reason: "needs one value per input" });
         }
         if !x.iter().all(|v| v.is_finite()) {
             return Err(Error::NonFinite { field: "x" });
         }
-        let levels = self.fire(x);
+        Ok(())
+    }
+
+    /// The crisp outputs from the sets' clip `levels`: 0 for an output no rule fired, else
+    /// the centroid (`centroid(o, levels)` where it answers, [`Defuzz`] otherwise) clipped to
+    /// the universe.
+    pub(super) fn outputs_from(
+        &self,
+        levels: &Levels<T>,
+        centroid: impl Fn(usize, &[T; MAX_SETS]) -> Option<Option<T>>,
+    ) -> [T; MAX_OUTPUTS] {
         let mut y = [T::zero(); MAX_OUTPUTS];
         for (o, out) in self.outputs().iter().enumerate() {
             let sets = out.sets();
@@ -300,12 +306,13 @@ impl<T: Real> Mamdani<T> {
                 c.map_or(T::zero(), |c| c.max(out.lo).min(out.hi))
             };
         }
-        Ok(y)
+        y
     }
 
-    /// Each output set's clip level: the max over the rules concluding it of the min of the
-    /// rule's antecedent memberships.
-    fn fire(&self, x: &[T]) -> Levels<T> {
+    /// Each input set's membership of `x` (clamped into the universe where the variable
+    /// clamps; sets past a variable's count are 0).
+    #[inline]
+    pub(super) fn memberships(&self, x: &[T]) -> [[T; MAX_SETS]; MAX_INPUTS] {
         let mut mu = [[T::zero(); MAX_SETS]; MAX_INPUTS];
         for (i, var) in self.inputs().iter().enumerate() {
             let v = if var.clamp { x[i].max(var.lo).min(var.hi) } else { x[i] };
@@ -313,6 +320,13 @@ impl<T: Real> Mamdani<T> {
                 mu[i][s] = set.membership(v);
             }
         }
+        mu
+    }
+
+    /// Each output set's clip level: the max over the rules concluding it of the min of the
+    /// rule's antecedent memberships.
+    pub(super) fn fire(&self, x: &[T]) -> Levels<T> {
+        let mu = self.memberships(x);
         let mut levels = [[T::zero(); MAX_SETS]; MAX_OUTPUTS];
         for rule in self.rules() {
             let mut w = T::one();
