@@ -4,7 +4,7 @@
 use std::sync::Arc;
 
 use nonholo::formation::{
-    AmongObstacles, FormationDynamics, FormationModel, RobotStep, SphericalFormationModel,
+    AmongObstacles, FormationDynamics, FormationModel, PlanPoint, RobotStep, SphericalFormationModel,
 };
 use nonholo::math::Vector2;
 use nonholo::obstacles::ObstacleField;
@@ -22,6 +22,10 @@ pub const MAX_STEPS: usize = 10_000_000;
 
 /// The most formations of a batch.
 pub const MAX_FORMATIONS: usize = 10_000_000;
+
+/// The most steps whose plan points a batch tabulates before its formations run (~3.7 MB);
+/// later steps compute theirs in each formation.
+const MAX_PLAN_TABLE: usize = 1 << 16;
 
 /// `N` formations sharing one model and one obstacle field, each from its own start poses:
 /// differential-drive robots, or spherical ones (`spec.spherical`).
@@ -172,7 +176,8 @@ impl FormationSim {
         })
     }
 
-    /// Every formation of `model`.
+    /// Every formation of `model`. The leader's plan is the same in every formation: its
+    /// points are computed once for the batch (up to [`MAX_PLAN_TABLE`] steps).
     fn batch<M: FormationDynamics + Sync>(
         &self,
         model: &M,
@@ -180,7 +185,9 @@ impl FormationSim {
         record: Record,
         parallel: bool,
     ) -> FormationTrajectory {
-        let run = |starts: &Vec<[f64; 3]>| self.run_one(model, starts, steps, record);
+        let plan: Vec<PlanPoint> =
+            (0..steps.min(MAX_PLAN_TABLE)).map(|k| model.plan_point(k as u64)).collect();
+        let run = |starts: &Vec<[f64; 3]>| self.run_one(model, starts, steps, record, &plan);
         let runs: Vec<OneRun> = if parallel {
             self.starts.par_iter().map(run).collect()
         } else {
@@ -189,13 +196,14 @@ impl FormationSim {
         self.assemble(runs, steps, record, model.dt())
     }
 
-    /// One formation.
+    /// One formation (`plan`: the plan points of the first steps).
     fn run_one<M: FormationDynamics>(
         &self,
         model: &M,
         starts: &[[f64; 3]],
         steps: usize,
         record: Record,
+        plan: &[PlanPoint],
     ) -> OneRun {
         let k = starts.len();
         let dt = model.dt();
@@ -230,7 +238,8 @@ impl FormationSim {
             for (i, slot) in before.iter_mut().enumerate() {
                 *slot = (model.pose(&state, i), model.actuators(&state, i));
             }
-            model.step(&mut state, &mut out);
+            let point = plan.get(step).copied().unwrap_or_else(|| model.plan_point(step as u64));
+            model.step_planned(&mut state, &point, &mut out);
             for i in 0..k {
                 let (pose, wheels) = before[i];
                 run.sums[i].add(&self.metrics, t, dt, pose, &out[i], wheels, clear[i].0, clear[i].1);

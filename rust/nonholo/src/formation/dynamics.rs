@@ -3,6 +3,7 @@
 //! one set of metrics serve both.
 
 use super::model::{FormationModel, FormationState, RobotStep};
+use super::plan::PlanPoint;
 use super::supervisor::Slot;
 use crate::error::Result;
 use crate::obstacles::ObstacleField;
@@ -37,8 +38,23 @@ pub trait FormationDynamics {
     /// [`crate::Error::NonFinite`] for a non-finite one.
     fn start(&self, starts: &[[f64; 3]], steps: usize) -> Result<Self::State>;
 
+    /// The step index `k` of `state` (the steps it has taken).
+    fn step_index(&self, state: &Self::State) -> u64;
+
+    /// The leader's plan at step `k` (the same for every formation of a batch).
+    fn plan_point(&self, k: u64) -> PlanPoint;
+
+    /// Advances `state` one period, the leader tracking `plan` (this model's
+    /// [`FormationDynamics::plan_point`] at the state's step), and writes each robot's
+    /// [`RobotStep`] into `out`.
+    fn step_planned(&self, state: &mut Self::State, plan: &PlanPoint, out: &mut [RobotStep]);
+
     /// Advances `state` one period and writes each robot's [`RobotStep`] into `out`.
-    fn step(&self, state: &mut Self::State, out: &mut [RobotStep]);
+    #[inline]
+    fn step(&self, state: &mut Self::State, out: &mut [RobotStep]) {
+        let plan = self.plan_point(self.step_index(state));
+        self.step_planned(state, &plan, out);
+    }
 
     /// Robot `i`'s pose `(x, y, θ)`.
     fn pose(&self, state: &Self::State, i: usize) -> [f64; 3];
@@ -80,9 +96,17 @@ impl<R: Reference<f64>> FormationDynamics for AmongObstacles<'_, R> {
         self.model.start(starts, steps)
     }
 
+    fn step_index(&self, state: &FormationState) -> u64 {
+        state.step
+    }
+
+    fn plan_point(&self, k: u64) -> PlanPoint {
+        PlanPoint::of(self.model.plan(), self.model.time(k))
+    }
+
     #[inline]
-    fn step(&self, state: &mut FormationState, out: &mut [RobotStep]) {
-        self.model.step(state, Some(self.field), out);
+    fn step_planned(&self, state: &mut FormationState, plan: &PlanPoint, out: &mut [RobotStep]) {
+        self.model.step_planned(state, Some(self.field), plan, out);
     }
 
     #[inline]

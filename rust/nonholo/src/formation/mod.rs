@@ -62,7 +62,7 @@ pub use params::{
     Blend, NpiWeights, PriorityParams, RobotGains, Role, Scalarisation, SupervisorMode, SupervisorParams,
     Ttc, TtcKind, DP_DELTA, MAX_GAIN,
 };
-pub use plan::{ArcPlan, MAX_SEGMENTS};
+pub use plan::{ArcPlan, PlanPoint, MAX_SEGMENTS};
 pub use spherical::{
     SphericalFormationModel, SphericalFormationParams, SphericalFormationState, SphericalRobotState,
 };

@@ -10,7 +10,7 @@ use super::crossing::{crossing, Crossing, CrossingParams};
 use super::geometry::{approach_speed, bearing, blend_weights, filter_gain, norm, yields_to};
 use super::history::PathHistory;
 use super::params::{NpiWeights, PriorityParams, RobotGains, Role, SupervisorParams, Ttc, TtcKind, MAX_GAIN};
-use super::plan::ArcPlan;
+use super::plan::{ArcPlan, PlanPoint};
 use super::supervisor::{supervise, Slot};
 use super::ttc::{track, TrackInput, TrackState};
 use crate::error::{check_finite, check_positive, Error, Result};
@@ -312,24 +312,41 @@ impl<R: Reference<f64>> FormationModel<R> {
     /// # Panics
     /// When `out` or `state` do not hold this model's `K` robots.
     pub fn step(&self, state: &mut FormationState, obstacles: Option<&ObstacleField>, out: &mut [RobotStep]) {
+        let plan = PlanPoint::of(&self.plan, self.time(state.step));
+        self.step_planned(state, obstacles, &plan, out);
+    }
+
+    /// [`FormationModel::step`] with the plan at the state's step given (`plan`, as
+    /// [`PlanPoint::of`] this model's plan at that time): a batch computes it once per step.
+    ///
+    /// # Panics
+    /// As [`FormationModel::step`].
+    pub fn step_planned(
+        &self,
+        state: &mut FormationState,
+        obstacles: Option<&ObstacleField>,
+        plan: &PlanPoint,
+        out: &mut [RobotStep],
+    ) {
         let prm = &self.params;
         let (t, dt, b) = (self.time(state.step), prm.dt, prm.half_width);
         let field = obstacles.filter(|f| !f.is_empty());
         supervise(&prm.supervisor, &mut state.slots, &state.history, field, b, t, dt, &mut state.order);
-        let plan = self.plan.sample(t);
-        let speeds: [f64; MAX_ROBOTS] = {
-            let mut s = [0.0; MAX_ROBOTS];
-            for (i, r) in state.robots.iter().enumerate() {
-                s[i] = self.body_speed(r.wheels).0;
-            }
-            s
-        };
+        // Each robot's speed and heading `[cos θ, sin θ]`, computed once: the sensing, the
+        // tracking law and the kinematics all use them.
+        let mut speeds = [0.0; MAX_ROBOTS];
+        let mut headings = [[1.0, 0.0]; MAX_ROBOTS];
+        for (i, r) in state.robots.iter().enumerate() {
+            speeds[i] = self.body_speed(r.wheels).0;
+            let (s, c) = r.pose[2].sincos();
+            headings[i] = [c, s];
+        }
         let range = self.range;
         for i in 0..state.robots.len() {
             let leader = i == 0;
             let (target, target_vel) = if leader {
-                let [x, y] = [plan.pos[0], plan.pos[1]];
-                ([x, y, plan.heading()], [plan.vel[0], plan.vel[1]])
+                let s = &plan.sample;
+                ([s.pos[0], s.pos[1], plan.heading], [s.vel[0], s.vel[1]])
             } else {
                 let slot = state.slots[i - 1];
                 let target = state.history.virtual_pose(slot.p, slot.q, 0.0);
@@ -342,11 +359,21 @@ impl<R: Reference<f64>> FormationModel<R> {
             let robot = state.robots[i];
             let pose = robot.pose;
             let (d_to, theta_to) = self.nearest_obstacle(field, pose, t, range);
-            let (d_tv, theta_tv, v_ap) =
-                if leader { (f64::INFINITY, 0.0, 0.0) } else { nearest_robot(&state.robots, &speeds, i, b) };
+            let (d_tv, theta_tv, v_ap) = if leader {
+                (f64::INFINITY, 0.0, 0.0)
+            } else {
+                nearest_robot(&state.robots, &speeds, &headings, i, b)
+            };
             let gains = &prm.robots[i];
-            let input =
-                TrackInput { pose, target, target_vel, speed: speeds[i], d_min: d_to.min(d_tv).max(0.0), dt };
+            let input = TrackInput {
+                pose,
+                heading: headings[i],
+                target,
+                target_vel,
+                speed: speeds[i],
+                d_min: d_to.min(d_tv).max(0.0),
+                dt,
+            };
             let mut track_state = robot.track;
             let [w_rt, w_lt] = track(&gains.ttc, &self.flc, &input, &mut track_state);
             let theta_to =
@@ -392,11 +419,10 @@ impl<R: Reference<f64>> FormationModel<R> {
             let crossing = traffic != Crossing::Clear;
             out[i] = RobotStep { target, command, wheels, weights, d_to, d_tv, stopped, saturated, crossing };
         }
-        for (robot, &wheels) in state.robots.iter_mut().zip(&state.scratch) {
+        for ((robot, &wheels), &[c, s]) in state.robots.iter_mut().zip(&state.scratch).zip(&headings) {
             robot.wheels = wheels;
             let (v, w) = self.body_speed(wheels);
             let [x, y, th] = robot.pose;
-            let (s, c) = th.sincos();
             robot.pose = [x + dt * v * c, y + dt * v * s, wrap_angle(th + dt * w)];
         }
         state.history.push(state.robots[0].pose);
@@ -508,8 +534,15 @@ fn robots_pose([x, y, th]: [f64; 3]) -> [f64; 3] {
 }
 
 /// Follower `i`'s nearest other robot (§6 Eq. 13): clearance `d_TV = ‖p − p_V‖ − 2b`,
-/// bearing `θ_TV` and approach speed `v_ap` (from both robots' filtered-wheel velocities).
-fn nearest_robot(robots: &[RobotState], speeds: &[f64], i: usize, b: f64) -> (f64, f64, f64) {
+/// bearing `θ_TV` and approach speed `v_ap` (from both robots' filtered-wheel velocities; the
+/// headings `[cos θ, sin θ]`).
+fn nearest_robot(
+    robots: &[RobotState],
+    speeds: &[f64],
+    headings: &[[f64; 2]],
+    i: usize,
+    b: f64,
+) -> (f64, f64, f64) {
     let me = robots[i].pose;
     let mut best: Option<(usize, f64)> = None;
     for (j, r) in robots.iter().enumerate() {
@@ -523,11 +556,7 @@ fn nearest_robot(robots: &[RobotState], speeds: &[f64], i: usize, b: f64) -> (f6
     }
     let Some((j, d)) = best else { return (f64::INFINITY, 0.0, 0.0) };
     let other = robots[j].pose;
-    let vel = |pose: [f64; 3], v: f64| {
-        let (s, c) = pose[2].sincos();
-        [v * c, v * s]
-    };
-    let v_ap =
-        approach_speed([me[0], me[1]], vel(me, speeds[i]), [other[0], other[1]], vel(other, speeds[j]));
+    let vel = |k: usize| [speeds[k] * headings[k][0], speeds[k] * headings[k][1]];
+    let v_ap = approach_speed([me[0], me[1]], vel(i), [other[0], other[1]], vel(j));
     (d - 2.0 * b, bearing(me, [other[0], other[1]]), v_ap)
 }

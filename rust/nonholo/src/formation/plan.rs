@@ -157,3 +157,23 @@ impl Reference<f64> for ArcPlan {
         }
     }
 }
+
+/// The leader's plan at one step: its sample and the sample's heading. Every formation of a
+/// batch tracks the same plan at the same times, so a batch computes these once per step and
+/// hands them to each formation ([`FormationDynamics::step_planned`](super::FormationDynamics::step_planned)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanPoint {
+    /// Position, velocity and acceleration of the plan.
+    pub sample: RefSample<f64>,
+    /// `atan2(ẏ, ẋ)` of the sample.
+    pub heading: f64,
+}
+
+impl PlanPoint {
+    /// `plan` at time `t`.
+    #[inline]
+    pub fn of<R: Reference<f64>>(plan: &R, t: f64) -> Self {
+        let sample = plan.sample(t);
+        Self { heading: sample.heading(), sample }
+    }
+}

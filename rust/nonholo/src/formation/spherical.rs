@@ -13,7 +13,7 @@ use super::geometry::{atan2, norm, yields_to};
 use super::history::PathHistory;
 use super::model::{check_followers, check_starts, RobotStep, MAX_ROBOTS};
 use super::params::{PriorityParams, SupervisorParams};
-use super::plan::ArcPlan;
+use super::plan::{ArcPlan, PlanPoint};
 use super::supervisor::{supervise, Slot};
 use crate::control::{Avoidance, TaylorPredictive, TaylorSettings, TorqueCascade, TorqueSettings};
 use crate::error::{check_positive, Error, Result};
@@ -322,13 +322,21 @@ impl<R: Reference<f64>> FormationDynamics for SphericalFormationModel<R> {
         })
     }
 
+    fn step_index(&self, state: &SphericalFormationState) -> u64 {
+        state.step
+    }
+
+    fn plan_point(&self, k: u64) -> PlanPoint {
+        PlanPoint::of(&self.plan, self.time(k))
+    }
+
     /// One period: the supervisor updates `p`, `q`; the leader's cascade tracks the plan; each
     /// follower's tracks its virtual follower (backward-difference velocity), shifted by the
     /// other robots' repulsion, or holds where it stopped while the priority rule makes it
     /// yield; every robot senses the same snapshot; the torques (clamped to `tau_max`) are
     /// held over the period and the plants advance by RK4; the leader's new position and
     /// direction of travel join its history.
-    fn step(&self, state: &mut SphericalFormationState, out: &mut [RobotStep]) {
+    fn step_planned(&self, state: &mut SphericalFormationState, plan: &PlanPoint, out: &mut [RobotStep]) {
         let prm = &self.params;
         let (t, dt, radius) = (self.time(state.step), prm.dt, prm.radius());
         let field = Some(&*self.field).filter(|f| !f.is_empty());
@@ -339,9 +347,9 @@ impl<R: Reference<f64>> FormationDynamics for SphericalFormationModel<R> {
             let leader = i == 0;
             let p = Vector2::new(robot.z[0], robot.z[1]);
             let (target, reference, stopped, shift) = if leader {
-                let s = self.plan.sample(t);
+                let s = &plan.sample;
                 let ramp = Ramp { t0: t, pos: govern(p, s.pos, prm.max_error), vel: s.vel, acc: s.acc };
-                ([s.pos[0], s.pos[1], s.heading()], ramp, false, Vector2::zeros())
+                ([s.pos[0], s.pos[1], plan.heading], ramp, false, Vector2::zeros())
             } else {
                 let slot = state.slots[i - 1];
                 let target = state.history.virtual_pose(slot.p, slot.q, 0.0);

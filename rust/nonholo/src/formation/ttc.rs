@@ -11,6 +11,8 @@ use crate::math::{wrap_angle, Real};
 pub struct TrackInput {
     /// The robot's pose `(x, y, θ)`.
     pub pose: [f64; 3],
+    /// Its heading `[cos θ, sin θ]` (computed once per step by the caller).
+    pub heading: [f64; 2],
     /// Its virtual robot's pose `(x*, y*, θ*)`.
     pub target: [f64; 3],
     /// The virtual robot's velocity `ṗ*` (world frame) [m/s].
@@ -43,7 +45,7 @@ pub fn track(ttc: &Ttc, flc: &TabulatedMamdani<f64>, input: &TrackInput, state: 
     let dist = norm(e);
     let los = atan2(e[1], e[0]);
     let v_star = norm(input.target_vel);
-    let (sin_th, cos_th) = th.sincos();
+    let [cos_th, sin_th] = input.heading;
     let wheels = |a_v: f64, a_w: f64, v: f64, w: f64| [a_v * v + a_w * w, a_v * v - a_w * w];
     match *ttc {
         Ttc::Npi { kp, variable_kp, ti, k, d0, a_v, a_w, scalarisation } => {
