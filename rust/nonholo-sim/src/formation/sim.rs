@@ -282,21 +282,23 @@ impl FormationSim {
         run
     }
 
-    /// Each robot's clearance to the nearest other robot and to the nearest enlarged obstacle.
+    /// Each robot's clearance to the nearest other robot and to the nearest enlarged obstacle
+    /// (each pair's distance computed once: it is the same both ways).
     fn clearances<M: FormationDynamics>(&self, model: &M, state: &M::State, t: f64, out: &mut [(f64, f64)]) {
         let b = model.radius();
         for (i, slot) in out.iter_mut().enumerate() {
             let r = model.pose(state, i);
-            let robot = (0..model.robots())
-                .filter(|&j| j != i)
-                .map(|j| {
-                    let o = model.pose(state, j);
-                    let (dx, dy) = (o[0] - r[0], o[1] - r[1]);
-                    (dx * dx + dy * dy).sqrt() - 2.0 * b
-                })
-                .fold(f64::INFINITY, f64::min);
-            let obstacle = self.field.signed_distance(&Vector2::new(r[0], r[1]), b, t);
-            *slot = (robot, obstacle);
+            *slot = (f64::INFINITY, self.field.signed_distance(&Vector2::new(r[0], r[1]), b, t));
+        }
+        for i in 0..out.len() {
+            let r = model.pose(state, i);
+            for j in i + 1..out.len() {
+                let o = model.pose(state, j);
+                let (dx, dy) = (o[0] - r[0], o[1] - r[1]);
+                let d = (dx * dx + dy * dy).sqrt() - 2.0 * b;
+                out[i].0 = out[i].0.min(d);
+                out[j].0 = out[j].0.min(d);
+            }
         }
     }
 

@@ -89,18 +89,28 @@ pub fn yields_to(
     pose_j: [f64; 3],
     stopped: bool,
 ) -> bool {
+    let h = |th: f64| {
+        let (s, c) = crate::math::Real::sincos(th);
+        [c, s]
+    };
+    yields_to_headed(rule, radius, (i, pose_i, h(pose_i[2])), (j, pose_j, h(pose_j[2])), stopped)
+}
+
+/// [`yields_to`] with each robot given as `(index, pose, [cos θ, sin θ])` (the headings
+/// computed once per step by the caller).
+pub(crate) fn yields_to_headed(
+    rule: &PriorityParams,
+    radius: f64,
+    (i, pose_i, h_i): (usize, [f64; 3], [f64; 2]),
+    (j, pose_j, h_j): (usize, [f64; 3], [f64; 2]),
+    stopped: bool,
+) -> bool {
     let clearance = norm([pose_j[0] - pose_i[0], pose_j[1] - pose_i[1]]) - 2.0 * radius;
     let reach = rule.distance + if stopped { rule.hysteresis } else { 0.0 };
     if clearance > reach {
         return false;
     }
-    let h = |th: f64| {
-        let (s, c) = crate::math::Real::sincos(th);
-        [c, s]
-    };
-    let Some((si, sj)) =
-        heading_crossing(h(pose_i[2]), [pose_i[0], pose_i[1]], h(pose_j[2]), [pose_j[0], pose_j[1]])
-    else {
+    let Some((si, sj)) = heading_crossing(h_i, [pose_i[0], pose_i[1]], h_j, [pose_j[0], pose_j[1]]) else {
         return false;
     };
     if !(si > 0.0 && sj > 0.0 && si < rule.reach) {

@@ -7,7 +7,7 @@ use alloc::vec::Vec;
 
 use super::avoid::{break_tie, obstacle_turn, vehicle_turn};
 use super::crossing::{crossing, Crossing, CrossingParams};
-use super::geometry::{approach_speed, bearing, blend_weights, filter_gain, norm, yields_to};
+use super::geometry::{approach_speed, bearing, blend_weights, filter_gain, norm, yields_to_headed};
 use super::history::PathHistory;
 use super::params::{NpiWeights, PriorityParams, RobotGains, Role, SupervisorParams, Ttc, TtcKind, MAX_GAIN};
 use super::plan::{ArcPlan, PlanPoint};
@@ -185,6 +185,10 @@ pub struct FormationState {
     order: Vec<usize>,
     /// Each robot's new filtered wheels, applied once every robot has decided.
     scratch: Vec<[f64; 2]>,
+    /// Each robot's speed at the step (from its filtered wheels).
+    speeds: Vec<f64>,
+    /// Each robot's heading `[cos θ, sin θ]` at the step.
+    headings: Vec<[f64; 2]>,
 }
 
 /// What one robot did at one step. For a [`SphericalFormationModel`](super::SphericalFormationModel)
@@ -298,6 +302,8 @@ impl<R: Reference<f64>> FormationModel<R> {
             history: PathHistory::new(robots_pose(starts[0]), self.keep, capacity),
             order: Vec::with_capacity(self.params.followers.len()),
             scratch: vec![[0.0; 2]; starts.len()],
+            speeds: vec![0.0; starts.len()],
+            headings: vec![[1.0, 0.0]; starts.len()],
         })
     }
 
@@ -333,14 +339,13 @@ impl<R: Reference<f64>> FormationModel<R> {
         let field = obstacles.filter(|f| !f.is_empty());
         supervise(&prm.supervisor, &mut state.slots, &state.history, field, b, t, dt, &mut state.order);
         // Each robot's speed and heading `[cos θ, sin θ]`, computed once: the sensing, the
-        // tracking law and the kinematics all use them.
-        let mut speeds = [0.0; MAX_ROBOTS];
-        let mut headings = [[1.0, 0.0]; MAX_ROBOTS];
+        // tracking law, the priority rule and the kinematics all use them.
         for (i, r) in state.robots.iter().enumerate() {
-            speeds[i] = self.body_speed(r.wheels).0;
+            state.speeds[i] = self.body_speed(r.wheels).0;
             let (s, c) = r.pose[2].sincos();
-            headings[i] = [c, s];
+            state.headings[i] = [c, s];
         }
+        let (speeds, headings) = (&state.speeds, &state.headings);
         let range = self.range;
         for i in 0..state.robots.len() {
             let leader = i == 0;
@@ -359,11 +364,8 @@ impl<R: Reference<f64>> FormationModel<R> {
             let robot = state.robots[i];
             let pose = robot.pose;
             let (d_to, theta_to) = self.nearest_obstacle(field, pose, t, range);
-            let (d_tv, theta_tv, v_ap) = if leader {
-                (f64::INFINITY, 0.0, 0.0)
-            } else {
-                nearest_robot(&state.robots, &speeds, &headings, i, b)
-            };
+            let nearest = if leader { None } else { nearest_robot(&state.robots, i) };
+            let d_tv = nearest.map_or(f64::INFINITY, |(d, _)| d - 2.0 * b);
             let gains = &prm.robots[i];
             let input = TrackInput {
                 pose,
@@ -386,14 +388,16 @@ impl<R: Reference<f64>> FormationModel<R> {
             } else {
                 0.0
             };
-            let w_vac = if leader || !prm.vac || weights[2] <= 0.0 {
-                0.0
-            } else {
-                gains.blend.k_vac * vehicle_turn(&self.vac, d_tv, v_ap, theta_tv)
+            let w_vac = match nearest {
+                Some((_, j)) if prm.vac && weights[2] > 0.0 => {
+                    let (theta_tv, v_ap) = vehicle_inputs(&state.robots, speeds, headings, i, j);
+                    gains.blend.k_vac * vehicle_turn(&self.vac, d_tv, v_ap, theta_tv)
+                }
+                _ => 0.0,
             };
             let turn = weights[1] * w_oac + weights[2] * w_vac;
             let mut command = [weights[0] * w_rt + turn, weights[0] * w_lt - turn];
-            let mut stopped = !leader && prm.priority.enabled && self.must_yield(state, i);
+            let mut stopped = !leader && prm.priority.enabled && self.must_yield(state, headings, i);
             if stopped {
                 command = [0.0; 2];
             }
@@ -419,7 +423,7 @@ impl<R: Reference<f64>> FormationModel<R> {
             let crossing = traffic != Crossing::Clear;
             out[i] = RobotStep { target, command, wheels, weights, d_to, d_tv, stopped, saturated, crossing };
         }
-        for ((robot, &wheels), &[c, s]) in state.robots.iter_mut().zip(&state.scratch).zip(&headings) {
+        for ((robot, &wheels), &[c, s]) in state.robots.iter_mut().zip(&state.scratch).zip(&state.headings) {
             robot.wheels = wheels;
             let (v, w) = self.body_speed(wheels);
             let [x, y, th] = robot.pose;
@@ -484,16 +488,22 @@ impl<R: Reference<f64>> FormationModel<R> {
         verdict
     }
 
-    /// True when follower `i` yields to some other robot (§11; the leader never does).
-    fn must_yield(&self, state: &FormationState, i: usize) -> bool {
+    /// True when follower `i` yields to some other robot (§11; the leader never does;
+    /// `headings`: every robot's `[cos θ, sin θ]`).
+    fn must_yield(&self, state: &FormationState, headings: &[[f64; 2]], i: usize) -> bool {
         let b = self.params.half_width;
         let stopped = state.robots[i].track.stopped;
-        let pose_i = state.robots[i].pose;
-        state
-            .robots
-            .iter()
-            .enumerate()
-            .any(|(j, r)| j != i && yields_to(&self.params.priority, b, i, pose_i, j, r.pose, stopped))
+        let me = (state.robots[i].pose, headings[i]);
+        state.robots.iter().enumerate().any(|(j, r)| {
+            j != i
+                && yields_to_headed(
+                    &self.params.priority,
+                    b,
+                    (i, me.0, me.1),
+                    (j, r.pose, headings[j]),
+                    stopped,
+                )
+        })
     }
 }
 
@@ -533,30 +543,35 @@ fn robots_pose([x, y, th]: [f64; 3]) -> [f64; 3] {
     [x, y, wrap_angle(th)]
 }
 
-/// Follower `i`'s nearest other robot (§6 Eq. 13): clearance `d_TV = ‖p − p_V‖ − 2b`,
-/// bearing `θ_TV` and approach speed `v_ap` (from both robots' filtered-wheel velocities; the
-/// headings `[cos θ, sin θ]`).
-fn nearest_robot(
-    robots: &[RobotState],
-    speeds: &[f64],
-    headings: &[[f64; 2]],
-    i: usize,
-    b: f64,
-) -> (f64, f64, f64) {
+/// Follower `i`'s nearest other robot (§6 Eq. 13): its centre distance `‖p − p_V‖` and index
+/// (`None` alone); the clearance is `d_TV = ‖p − p_V‖ − 2b`.
+fn nearest_robot(robots: &[RobotState], i: usize) -> Option<(f64, usize)> {
     let me = robots[i].pose;
-    let mut best: Option<(usize, f64)> = None;
+    let mut best: Option<(f64, usize)> = None;
     for (j, r) in robots.iter().enumerate() {
         if j == i {
             continue;
         }
         let d = norm([r.pose[0] - me[0], r.pose[1] - me[1]]);
-        if best.is_none_or(|(_, bd)| d < bd) {
-            best = Some((j, d));
+        if best.is_none_or(|(bd, _)| d < bd) {
+            best = Some((d, j));
         }
     }
-    let Some((j, d)) = best else { return (f64::INFINITY, 0.0, 0.0) };
-    let other = robots[j].pose;
+    best
+}
+
+/// The VAC's other inputs for robot `i` and its nearest robot `j` (§6 Eq. 13): the bearing
+/// `θ_TV` and the approach speed `v_ap` (from both robots' filtered-wheel velocities along
+/// their headings `[cos θ, sin θ]`). Computed only when the VAC runs.
+fn vehicle_inputs(
+    robots: &[RobotState],
+    speeds: &[f64],
+    headings: &[[f64; 2]],
+    i: usize,
+    j: usize,
+) -> (f64, f64) {
+    let (me, other) = (robots[i].pose, robots[j].pose);
     let vel = |k: usize| [speeds[k] * headings[k][0], speeds[k] * headings[k][1]];
     let v_ap = approach_speed([me[0], me[1]], vel(i), [other[0], other[1]], vel(j));
-    (d - 2.0 * b, bearing(me, [other[0], other[1]]), v_ap)
+    (bearing(me, [other[0], other[1]]), v_ap)
 }
