@@ -28,6 +28,8 @@ pub struct PathHistory {
     /// Index of the oldest knot still needed.
     first: usize,
     origin: [f64; 3],
+    /// `(sin θ₀, cos θ₀)` of the origin (every start-up query uses it).
+    origin_sin_cos: (f64, f64),
     keep: f64,
 }
 
@@ -37,7 +39,7 @@ impl PathHistory {
     pub fn new(origin: [f64; 3], keep: f64, capacity: usize) -> Self {
         let mut knots = Vec::with_capacity(capacity.max(1));
         knots.push(Knot { s: 0.0, x: origin[0], y: origin[1], theta: origin[2] });
-        Self { knots, first: 0, origin, keep }
+        Self { knots, first: 0, origin, origin_sin_cos: origin[2].sincos(), keep }
     }
 
     /// The arc length driven so far `s_L` [m].
@@ -72,36 +74,43 @@ impl PathHistory {
     /// linearly in `s` between the knots `s_{k−1} < s ≤ s_k`; beyond the newest knot, the
     /// newest pose.
     pub fn pose_at(&self, s: f64) -> [f64; 3] {
+        self.pose_and_sin_cos_at(s).0
+    }
+
+    /// [`PathHistory::pose_at`], with `(sin θ, cos θ)` where it is known already (the
+    /// start-up extrapolation's, computed once).
+    #[inline]
+    fn pose_and_sin_cos_at(&self, s: f64) -> ([f64; 3], Option<(f64, f64)>) {
         if s <= 0.0 {
             let [x0, y0, th0] = self.origin;
-            let (sn, cs) = th0.sincos();
-            return [x0 + s * cs, y0 + s * sn, th0];
+            let (sn, cs) = self.origin_sin_cos;
+            return ([x0 + s * cs, y0 + s * sn, th0], Some((sn, cs)));
         }
         let live = &self.knots[self.first..];
         let k = first_at_or_after(live, s);
         if k >= live.len() {
             let last = live[live.len() - 1];
-            return [last.x, last.y, wrap_angle(last.theta)];
+            return ([last.x, last.y, wrap_angle(last.theta)], None);
         }
         if k == 0 {
             let a = live[0];
-            return [a.x, a.y, wrap_angle(a.theta)];
+            return ([a.x, a.y, wrap_angle(a.theta)], None);
         }
         let (a, b) = (live[k - 1], live[k]);
         let span = b.s - a.s;
         if span <= 0.0 {
-            return [b.x, b.y, wrap_angle(b.theta)];
+            return ([b.x, b.y, wrap_angle(b.theta)], None);
         }
         let f = (s - a.s) / span;
-        [a.x + f * (b.x - a.x), a.y + f * (b.y - a.y), wrap_angle(a.theta + f * (b.theta - a.theta))]
+        ([a.x + f * (b.x - a.x), a.y + f * (b.y - a.y), wrap_angle(a.theta + f * (b.theta - a.theta))], None)
     }
 
     /// The virtual follower at curvilinear offsets `(p, q)` (formation §4 Eq. 1):
     /// `x = x_L − q sin θ_L`, `y = y_L + q cos θ_L`, `θ = θ_L` at arc length `s_L − p + σ`
     /// (`σ = 0`: now; `σ > 0`: a point of its already-known future).
     pub fn virtual_pose(&self, p: f64, q: f64, sigma: f64) -> [f64; 3] {
-        let [x, y, th] = self.pose_at(self.arc_length() - p + sigma);
-        let (s, c) = th.sincos();
+        let ([x, y, th], known) = self.pose_and_sin_cos_at(self.arc_length() - p + sigma);
+        let (s, c) = known.unwrap_or_else(|| th.sincos());
         [x - q * s, y + q * c, th]
     }
 }

@@ -272,6 +272,9 @@ impl ObstacleField {
 
     /// Nearest static obstacle through the BVH.
     fn nearest_static(&self, p: &Vector2<f64>, r: f64) -> Option<Nearest> {
+        if self.static_ids.is_empty() {
+            return None;
+        }
         let contact = |leaf: u32| {
             disc_contact(
                 &self.shapes[self.static_ids[leaf as usize]],
