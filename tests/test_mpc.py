@@ -554,3 +554,20 @@ def test_plot_slice_written(law: ExplicitMpc, tmp_path: Path) -> None:
     assert Path(out).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     with raises_exactly(ParameterError, "fixed_axis"):
         law.plot_slice(tmp_path / "bad.png", fixed_axis=3)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "far"),
+    [({"r": (1e-308, 1e-308)}, [1e308, 0.0, 0.0]), ({"horizon": 1}, [1e200, 0.0, 0.0])],
+)
+def test_hot_start_never_returns_nan_or_an_input_outside_the_box(kwargs: dict, far: list) -> None:
+    # Once: u0 = (nan, nan) "solved" (tiny R), and u0 = -8.5e183 "solved" (N = 1): the hot
+    # start's check passed NaN comparisons. Whatever the status, the input is finite and boxed.
+    mpc = nonholo.LinearMpc(**kwargs)
+    mpc.solve([0.3, 0.3, 0.0])
+    for e in (far, [0.3, 0.3, 0.0], far):
+        sol = mpc.solve(e)
+        u = np.asarray(sol.u)
+        assert np.isfinite(u).all(), (e, sol.status, u)
+        assert (u[:, 0] >= -0.15 - 1e-6).all() and (u[:, 0] <= 0.45 + 1e-6).all(), (e, u)
+        assert (u[:, 1] >= -1.5 - 1e-6).all() and (u[:, 1] <= 0.9 + 1e-6).all(), (e, u)

@@ -16,7 +16,10 @@
 //! (`λ_𝒜 ≥ 0`): then it satisfies every KKT condition and is *the* optimum, exact to rounding.
 //! When the check fails, a few primal–dual active-set corrections are tried (drop the most
 //! negative multiplier, else add the most violated row); if none passes, the caller keeps the
-//! interior-point answer.
+//! interior-point answer. A candidate with a non-finite entry, or with any row (active ones
+//! included) not within the primal tolerance, never passes: comparisons with NaN are false, so
+//! the acceptance is tested in the form a NaN fails (`excess ≤ tol`, `λ ≥ −tol`), once more over
+//! every row and multiplier before `Exact` is returned.
 
 use crate::linalg::DMatrix;
 
@@ -73,7 +76,9 @@ pub enum PolishOutcome {
     },
     /// More active rows than variables, or `G_𝒜 H⁻¹ G_𝒜ᵀ` singular (LICQ fails).
     Degenerate,
-    /// No candidate passed the feasibility checks within [`POLISH_MAX_CORRECTIONS`].
+    /// No candidate passed the feasibility checks within [`POLISH_MAX_CORRECTIONS`], or the
+    /// candidate was not finite (data too large or a Hessian too ill-conditioned for the KKT
+    /// solve).
     NotVerified,
     /// The data do not match the workspace (sizes, row indices); nothing was computed.
     InvalidInput,
@@ -180,7 +185,13 @@ impl Polisher {
                 }
             }
             match (worst_dual_at, worst_primal_at) {
-                (None, None) => return PolishOutcome::Exact { corrections },
+                (None, None) => {
+                    return if self.verified(rows, w, c_scale) {
+                        PolishOutcome::Exact { corrections }
+                    } else {
+                        PolishOutcome::NotVerified
+                    };
+                }
                 (Some(a), _) => {
                     let i = self.active.remove(a);
                     self.is_active[i] = false;
@@ -193,6 +204,19 @@ impl Polisher {
             }
         }
         PolishOutcome::NotVerified
+    }
+
+    /// The whole acceptance test in a form NaN fails: every entry of `u` and `λ_𝒜` finite,
+    /// every multiplier `≥ −tol·c_scale` and every row (active ones included) within the
+    /// primal tolerance.
+    fn verified(&self, rows: &[Row], w: &[f64], c_scale: f64) -> bool {
+        let ma = self.active.len();
+        self.u.iter().all(|v| v.is_finite())
+            && self.lambda[..ma].iter().all(|&l| l.is_finite() && l >= -POLISH_DUAL_TOL * c_scale)
+            && rows
+                .iter()
+                .zip(w)
+                .all(|(row, &wi)| (row.dot(&self.u) - wi) / (1.0 + wi.abs()) <= POLISH_PRIMAL_TOL)
     }
 
     /// Fills `u`, `lambda` for the current active set; `false` when degenerate.
@@ -237,6 +261,42 @@ impl Polisher {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The box QP of the test below, `n` variables in `[−1, 1]`.
+    fn unit_box(n: usize) -> (Vec<Row>, Vec<f64>) {
+        let rows = (0..n).map(|i| Row::single(i, 1.0)).chain((0..n).map(|i| Row::single(i, -1.0))).collect();
+        (rows, vec![1.0; 2 * n])
+    }
+
+    /// A candidate that is not finite, or that only looks feasible because a comparison with
+    /// NaN is false, is never accepted (issue: a hot start once returned NaN as "solved").
+    #[test]
+    fn non_finite_or_overflowing_candidates_are_never_exact() {
+        let n = 2;
+        let (rows, w) = unit_box(n);
+        let mut p = Polisher::new(n, 2 * n);
+        let guesses: [&dyn Fn(usize) -> bool; 3] = [&|_| false, &|i| i == 0, &|i| i == 0 || i == n + 1];
+        for guess in guesses {
+            // NaN and overflowing linear terms; an overflowing inverse Hessian.
+            for (c, scale) in
+                [([f64::NAN, 0.0], 1.0), ([1e308, -1e308], 1.0), ([0.3, -0.2], 1e308), ([1e200, 1.0], 1e200)]
+            {
+                let h_inv = DMatrix::identity(n, n) * scale;
+                let out = p.polish(&h_inv, &c, &rows, &w, guess);
+                if let PolishOutcome::Exact { .. } = out {
+                    assert!(
+                        p.solution().iter().all(|v| v.is_finite() && v.abs() <= 1.0 + 1e-9),
+                        "{c:?} {scale}"
+                    );
+                }
+            }
+        }
+        // The same workspace still finds the clip of an ordinary target exactly afterwards.
+        let h_inv = DMatrix::identity(n, n);
+        let out = p.polish(&h_inv, &[-5.0, 5.0], &rows, &w, |i| i == 0 || i == n + 1);
+        assert_eq!(out, PolishOutcome::Exact { corrections: 0 });
+        assert_eq!(p.solution(), &[1.0, -1.0]);
+    }
 
     /// `min ½|U − t|²` over the box `[lo, hi]`: the answer is the clip of `t`.
     #[test]

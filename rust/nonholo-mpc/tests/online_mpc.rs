@@ -986,3 +986,32 @@ fn solve_info_reports_time_iterations_and_polish() {
     assert!(info.polished);
     let _ = MODE_QP;
 }
+
+/// The hot start accepts only a finite, feasible answer (issue: with `R = 1e-308` a hot start
+/// at `e = (1e308, 0, 0)` returned `u0 = NaN` as "solved"; with `N = 1` and `e = 1e200` an input
+/// far outside the box). Whatever the status, the input is finite and inside the box.
+#[test]
+fn the_hot_start_never_returns_non_finite_or_infeasible_inputs() {
+    let cases: [(MpcWeights, [f64; 3]); 3] = [
+        (MpcWeights { r: [1e-308, 1e-308], ..MpcWeights::default() }, [1e308, 0.0, 0.0]),
+        (MpcWeights { horizon: 1, ..MpcWeights::default() }, [1e200, 0.0, 0.0]),
+        (MpcWeights { horizon: 1, ..MpcWeights::default() }, [-1e200, 1e200, 1.0]),
+    ];
+    for (weights, far) in cases {
+        let (lo, hi) = (weights.u_min, weights.u_max);
+        let mut m = LinearMpc::new(MpcSettings { weights, ..MpcSettings::default() }).unwrap();
+        // A normal solve first, so the hot start has an active set to try.
+        m.solve(&Vector3::new(0.3, 0.3, 0.0));
+        for e in [far, [0.3, 0.3, 0.0], far] {
+            let sol = m.solve(&Vector3::new(e[0], e[1], e[2]));
+            for (k, &u) in sol.u.iter().enumerate() {
+                let j = k % 2;
+                assert!(u.is_finite(), "{e:?}: u = {:?}, {:?}", sol.u, sol.status);
+                assert!(u >= lo[j] - 1e-6 && u <= hi[j] + 1e-6, "{e:?}: u = {:?} outside the box", sol.u);
+            }
+            if sol.status == QpStatus::Solved {
+                assert!(sol.cost.is_finite() || sol.cost == f64::INFINITY);
+            }
+        }
+    }
+}
