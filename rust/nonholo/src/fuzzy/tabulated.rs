@@ -167,6 +167,9 @@ struct RuleGrid {
     rules: Vec<u8>,
 }
 
+// `RuleGrid::fire` walks the inputs in three nested loops.
+const _: () = assert!(MAX_INPUTS == 3, "RuleGrid::fire has one loop per input");
+
 impl RuleGrid {
     fn new<T: Real>(engine: &Mamdani<T>) -> Self {
         let inputs = engine.inputs();
