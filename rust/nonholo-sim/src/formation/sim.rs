@@ -286,9 +286,12 @@ impl FormationSim {
     /// (each pair's distance computed once: it is the same both ways).
     fn clearances<M: FormationDynamics>(&self, model: &M, state: &M::State, t: f64, out: &mut [(f64, f64)]) {
         let b = model.radius();
+        let field = (!self.field.is_empty()).then_some(&*self.field);
         for (i, slot) in out.iter_mut().enumerate() {
             let r = model.pose(state, i);
-            *slot = (f64::INFINITY, self.field.signed_distance(&Vector2::new(r[0], r[1]), b, t));
+            let obstacle =
+                field.map_or(f64::INFINITY, |f| f.signed_distance(&Vector2::new(r[0], r[1]), b, t));
+            *slot = (f64::INFINITY, obstacle);
         }
         for i in 0..out.len() {
             let r = model.pose(state, i);

@@ -1,15 +1,16 @@
 //! The formation method's geometry (formation §6, §10, §11, §12): the avoidance inputs, the
 //! combined controller's weights, the priority rule's collision point and the output filter.
 
-use crate::math::{wrap_angle, RealField};
+use crate::math::Real;
 use nalgebra::ComplexField;
 
 use super::params::{Blend, PriorityParams};
 
-/// `atan2(y, x)` (one definition for the std and `no_std` builds).
+/// `atan2(y, x)`: nonholo's kernel ([`crate::math::atan2_f64`], within 2 ulp; one definition
+/// for the std and `no_std` builds).
 #[inline]
 pub(crate) fn atan2(y: f64, x: f64) -> f64 {
-    RealField::atan2(y, x)
+    crate::math::atan2_f64(y, x)
 }
 
 /// `‖v‖`.
@@ -25,10 +26,31 @@ pub(crate) fn exp(x: f64) -> f64 {
 }
 
 /// The bearing of `target` seen from `pose`, relative to the heading (§6 Eq. 12–13):
-/// `wrap(atan2(y_T − y, x_T − x) − θ)`.
+/// `wrap(atan2(y_T − y, x_T − x) − θ)`, computed as [`relative_bearing`].
 #[inline]
 pub fn bearing(pose: [f64; 3], target: [f64; 2]) -> f64 {
-    wrap_angle(atan2(target[1] - pose[1], target[0] - pose[0]) - pose[2])
+    let (s, c) = pose[2].sincos();
+    relative_bearing([c, s], [target[0] - pose[0], target[1] - pose[1]])
+}
+
+/// The angle of the direction `d` relative to the heading `h = [cos θ, sin θ]`, in (−π, π]:
+/// `atan2(h × d, h · d)`. It is `wrap(atan2(d_y, d_x) − θ)` (the bearing of §6 and the
+/// line-of-sight angle of §7) without the subtraction and the wrap, so no rounding of `θ`
+/// enters it, and it needs no trigonometry of `θ` beyond the heading the step computes once.
+/// 0 for `d = 0` (no direction to turn to).
+#[inline]
+pub fn relative_bearing(h: [f64; 2], d: [f64; 2]) -> f64 {
+    let (cross, dot) = (h[0] * d[1] - h[1] * d[0], h[0] * d[0] + h[1] * d[1]);
+    if cross == 0.0 && dot == 0.0 {
+        return 0.0;
+    }
+    let a = atan2(cross, dot);
+    // atan2 gives −π for a negative-zero cross product behind: (−π, π] as `wrap_angle`.
+    if a <= -core::f64::consts::PI {
+        core::f64::consts::PI
+    } else {
+        a
+    }
 }
 
 /// The approach speed of two robots (§6): `v_ap = −ḋ = −(p_V − p)·(v_V − v)/‖p_V − p‖`,

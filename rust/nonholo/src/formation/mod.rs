@@ -55,7 +55,9 @@ mod tests_spherical;
 pub use avoid::{break_tie, obstacle_turn, vehicle_turn};
 pub use crossing::{crossing, Crossing, CrossingParams};
 pub use dynamics::{AmongObstacles, FormationDynamics};
-pub use geometry::{approach_speed, bearing, blend_weights, filter_gain, heading_crossing, yields_to};
+pub use geometry::{
+    approach_speed, bearing, blend_weights, filter_gain, heading_crossing, relative_bearing, yields_to,
+};
 pub use history::PathHistory;
 pub use model::{FormationModel, FormationParams, FormationState, RobotState, RobotStep, MAX_ROBOTS};
 pub use params::{

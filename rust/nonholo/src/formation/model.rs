@@ -7,7 +7,7 @@ use alloc::vec::Vec;
 
 use super::avoid::{break_tie, obstacle_turn, vehicle_turn};
 use super::crossing::{crossing, Crossing, CrossingParams};
-use super::geometry::{approach_speed, bearing, blend_weights, filter_gain, norm, yields_to_headed};
+use super::geometry::{approach_speed, blend_weights, filter_gain, norm, relative_bearing, yields_to_headed};
 use super::history::PathHistory;
 use super::params::{NpiWeights, PriorityParams, RobotGains, Role, SupervisorParams, Ttc, TtcKind, MAX_GAIN};
 use super::plan::{ArcPlan, PlanPoint};
@@ -363,7 +363,7 @@ impl<R: Reference<f64>> FormationModel<R> {
             };
             let robot = state.robots[i];
             let pose = robot.pose;
-            let (d_to, theta_to) = self.nearest_obstacle(field, pose, t, range);
+            let (d_to, theta_to) = self.nearest_obstacle(field, pose, headings[i], t, range);
             let nearest = if leader { None } else { nearest_robot(&state.robots, i) };
             let d_tv = nearest.map_or(f64::INFINITY, |(d, _)| d - 2.0 * b);
             let gains = &prm.robots[i];
@@ -442,11 +442,13 @@ impl<R: Reference<f64>> FormationModel<R> {
 
     /// The nearest obstacle's clearance `d_TO` and bearing `θ_TO` (§6 Eq. 12; the clearance is
     /// the signed distance of the robot's disc, `‖p − p_O‖ − r_O − b` for a disc, and the
-    /// bearing points to the nearest boundary point). `(∞, 0)` when nothing is within `range`.
+    /// bearing points to the nearest boundary point, relative to the heading `[cos θ, sin θ]`).
+    /// `(∞, 0)` when nothing is within `range`.
     fn nearest_obstacle(
         &self,
         field: Option<&ObstacleField>,
         pose: [f64; 3],
+        heading: [f64; 2],
         t: f64,
         range: f64,
     ) -> (f64, f64) {
@@ -455,7 +457,7 @@ impl<R: Reference<f64>> FormationModel<R> {
         let mut best = (f64::INFINITY, 0.0);
         field.for_each_within(&p, self.params.half_width, t, range, |_, c| {
             if c.distance < best.0 {
-                best = (c.distance, bearing(pose, [pose[0] - c.normal[0], pose[1] - c.normal[1]]));
+                best = (c.distance, relative_bearing(heading, [-c.normal[0], -c.normal[1]]));
             }
         });
         best
@@ -573,5 +575,5 @@ fn vehicle_inputs(
     let (me, other) = (robots[i].pose, robots[j].pose);
     let vel = |k: usize| [speeds[k] * headings[k][0], speeds[k] * headings[k][1]];
     let v_ap = approach_speed([me[0], me[1]], vel(i), [other[0], other[1]], vel(j));
-    (bearing(me, [other[0], other[1]]), v_ap)
+    (relative_bearing(headings[i], [other[0] - me[0], other[1] - me[1]]), v_ap)
 }

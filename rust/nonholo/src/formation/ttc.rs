@@ -1,10 +1,10 @@
 //! The five trajectory-tracking controllers (formation §7): each maps the robot's pose and its
 //! virtual robot to wheel speeds `[ω_R, ω_L]` (right first, as [`crate::models::DiffDrive`]).
 
-use super::geometry::{atan2, norm};
+use super::geometry::{norm, relative_bearing};
 use super::params::{Scalarisation, Ttc};
 use crate::fuzzy::TabulatedMamdani;
-use crate::math::{wrap_angle, Real};
+use crate::math::wrap_angle;
 
 /// What a tracking controller sees at one step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,12 +38,16 @@ pub struct TrackState {
 
 /// The wheel speeds `[ω_R, ω_L]` of `ttc` for `input` (formation §7; `flc` is the §7.2
 /// engine). Updates the nPI's integral in `state`.
+///
+/// The line of sight enters every law as its angle to the heading, `wrap(λ − θ)` with
+/// `λ = atan2(e_y, e_x)`; it is computed as [`relative_bearing`]`(h, e)` (the same angle, no
+/// rounding of `θ`, no wrap), and only where the law uses it.
 pub fn track(ttc: &Ttc, flc: &TabulatedMamdani<f64>, input: &TrackInput, state: &mut TrackState) -> [f64; 2] {
     let [x, y, th] = input.pose;
     let [xs, ys, ths] = input.target;
     let e = [xs - x, ys - y];
     let dist = norm(e);
-    let los = atan2(e[1], e[0]);
+    let los_angle = || relative_bearing(input.heading, e);
     let v_star = norm(input.target_vel);
     let [cos_th, sin_th] = input.heading;
     let wheels = |a_v: f64, a_w: f64, v: f64, w: f64| [a_v * v + a_w * w, a_v * v - a_w * w];
@@ -66,7 +70,7 @@ pub fn track(ttc: &Ttc, flc: &TabulatedMamdani<f64>, input: &TrackInput, state: 
                     Scalarisation::Projection => u[0] * cos_th + u[1] * sin_th,
                     Scalarisation::Norm => norm(u),
                 };
-                (v_star + kp * phi, wrap_angle(los - th) / input.dt)
+                (v_star + kp * phi, los_angle() / input.dt)
             } else {
                 (v_star, wrap_angle(ths - th) / input.dt)
             };
@@ -74,7 +78,7 @@ pub fn track(ttc: &Ttc, flc: &TabulatedMamdani<f64>, input: &TrackInput, state: 
         }
         Ttc::Flc { k_v, k_w } => {
             // §7.2 Eq. (5)–(6).
-            let alpha = wrap_angle(los - th);
+            let alpha = los_angle();
             let out = flc.infer(&[dist, alpha]).unwrap_or([0.0; crate::fuzzy::MAX_OUTPUTS]);
             wheels(k_v, k_w, out[0], out[1])
         }
@@ -91,14 +95,15 @@ pub fn track(ttc: &Ttc, flc: &TabulatedMamdani<f64>, input: &TrackInput, state: 
                 delta
             };
             let v = k * dist + if feedforward { v_star } else { 0.0 };
-            wheels(a_v, a_w, v, wrap_angle(los + lead - th) / input.dt)
+            wheels(a_v, a_w, v, wrap_angle(los_angle() + lead) / input.dt)
         }
         Ttc::Pn { k, n, a_v, a_w, fix, k_eps } => {
             // §7.5 Eq. (8)–(11), and the \[N\] fix.
             let lam_dot = los_rate(e, input, cos_th, sin_th);
             if fix {
-                let eps = wrap_angle(los - th);
-                let v = k * dist * eps.sincos().1.max(0.0);
+                // `v = K‖e‖ max(cos ε, 0)`, and `‖e‖ cos ε = e · h`.
+                let eps = los_angle();
+                let v = k * (e[0] * cos_th + e[1] * sin_th).max(0.0);
                 wheels(a_v, a_w, v, n * lam_dot + k_eps * eps)
             } else {
                 wheels(a_v, a_w, k * dist, n * lam_dot)

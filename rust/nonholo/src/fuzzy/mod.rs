@@ -23,6 +23,8 @@
 
 mod engine;
 mod set;
+#[cfg(feature = "alloc")]
+mod support;
 mod tables;
 #[cfg(feature = "alloc")]
 mod tabulated;

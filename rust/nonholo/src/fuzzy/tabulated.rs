@@ -14,6 +14,7 @@
 use alloc::vec::Vec;
 
 use super::engine::{Defuzz, Levels, Mamdani, ANY, MAX_INPUTS, MAX_OUTPUTS, MAX_SETS};
+use super::support::{Held, SupportIndex};
 use super::FuzzySet;
 use crate::error::Result;
 use crate::math::Real;
@@ -21,12 +22,17 @@ use crate::math::Real;
 /// The largest grid tabulated (the tables hold about four values per point and set).
 pub const MAX_TABULATED_POINTS: usize = 4097;
 
+/// The fixed window [`ClipSums::rank`] compares at once (`mu` is padded by as many `+∞`).
+const WINDOW: usize = 8;
+
 /// One clipped function's grid sums: its nonzero grid values sorted ascending, with the sums
 /// below and above each.
 #[derive(Debug, Clone, PartialEq)]
 struct ClipSums<T> {
-    /// `μ_j`, ascending.
+    /// `μ_j`, ascending, then [`WINDOW`] values `+∞` (never below any `h`).
     mu: Vec<T>,
+    /// The number of values `μ_j` (without the padding).
+    len: usize,
     /// `Σ_{i<k} μ_i` (`len + 1` entries).
     below_mu: Vec<T>,
     /// `Σ_{i<k} y_i μ_i`.
@@ -57,17 +63,21 @@ impl<T: Real> ClipSums<T> {
         for k in (0..n).rev() {
             above_y[k] = above_y[k + 1] + values[k].1;
         }
-        let mu: Vec<T> = values.iter().map(|v| v.0).collect();
+        let mut mu: Vec<T> = values.iter().map(|v| v.0).collect();
         let buckets = n.max(1);
         let first = (0..=buckets)
             .map(|b| mu.partition_point(|&m| m < T::c(b as f64 / buckets as f64)) as u32)
             .collect();
-        Self { mu, below_mu, below_moment, above_y, first }
+        mu.extend([T::c(f64::INFINITY); WINDOW]);
+        Self { mu, len: n, below_mu, below_moment, above_y, first }
     }
 
     /// The number of values below `h`, `#{μ_j < h}`: the index `partition_point` gives,
     /// searched between the bucket edges a bucket either side of `h·B` (a margin wider than
-    /// any rounding of `h·B` or of the edges).
+    /// any rounding of `h·B` or of the edges). Everything before the lower edge is below `h`
+    /// and everything from the upper edge on is not, so when the edges are at most [`WINDOW`]
+    /// apart a fixed window of comparisons from the lower edge counts the rest, without a
+    /// data-dependent loop (the values past the end are `+∞` padding).
     #[inline]
     fn rank(&self, h: T) -> usize {
         let buckets = self.first.len() - 1;
@@ -75,7 +85,10 @@ impl<T: Real> ClipSums<T> {
         // `as` saturates (NaN to 0): `b` is a bucket index or `buckets`.
         let b = (scaled as usize).min(buckets);
         let lo = self.first[b.saturating_sub(1)] as usize;
-        let hi = if b + 2 >= buckets { self.mu.len() } else { self.first[b + 2] as usize };
+        let hi = if b + 2 >= buckets { self.len } else { self.first[b + 2] as usize };
+        if hi - lo <= WINDOW {
+            return lo + self.mu[lo..lo + WINDOW].iter().map(|&m| usize::from(m < h)).sum::<usize>();
+        }
         lo + self.mu[lo..hi].iter().take_while(|&&m| m < h).count()
     }
 
@@ -83,7 +96,7 @@ impl<T: Real> ClipSums<T> {
     #[inline]
     fn at(&self, h: T) -> (T, T) {
         let k = self.rank(h);
-        let count = T::c((self.mu.len() - k) as f64);
+        let count = T::c((self.len - k) as f64);
         (self.below_mu[k] + h * count, self.below_moment[k] + h * self.above_y[k])
     }
 }
@@ -206,25 +219,21 @@ impl RuleGrid {
         Self { dims, any, start, rules }
     }
 
-    /// Each output set's clip level for the input memberships `mu` (as [`Mamdani`]'s firing).
+    /// Each output set's clip level from each input's held sets `held[i][..count[i]]` (as
+    /// [`SupportIndex::held`] finds them): [`Mamdani`]'s firing. Appends the "any" coordinate
+    /// (degree 1) to the inputs that have one.
     #[inline]
-    fn fire<T: Real>(&self, engine: &Mamdani<T>, mu: &[[T; MAX_SETS]; MAX_INPUTS]) -> Levels<T> {
-        // Per input, the coordinates that hold and their degree ("any" holds at 1).
-        let mut held = [[(0usize, T::one()); MAX_SETS + 1]; MAX_INPUTS];
-        let mut count = [1usize; MAX_INPUTS];
-        for (i, var) in engine.inputs().iter().enumerate() {
-            let mut n = 0;
-            for (s, &m) in mu[i][..var.sets().len()].iter().enumerate() {
-                if m > T::zero() {
-                    held[i][n] = (s, m);
-                    n += 1;
-                }
-            }
+    fn fire<T: Real>(
+        &self,
+        engine: &Mamdani<T>,
+        held: &mut [Held<T>; MAX_INPUTS],
+        count: &mut [usize; MAX_INPUTS],
+    ) -> Levels<T> {
+        for i in 0..engine.inputs().len() {
             if self.any[i] {
-                held[i][n] = (self.dims[i] - 1, T::one());
-                n += 1;
+                held[i][count[i]] = (self.dims[i] - 1, T::one());
+                count[i] += 1;
             }
-            count[i] = n;
         }
         let mut levels = [[T::zero(); MAX_SETS]; MAX_OUTPUTS];
         let rules = engine.rules();
@@ -259,6 +268,8 @@ pub struct TabulatedMamdani<T> {
     engine: Mamdani<T>,
     outputs: [Option<OutputSums<T>>; MAX_OUTPUTS],
     grid: RuleGrid,
+    /// Per input, which sets can hold where.
+    support: [SupportIndex<T>; MAX_INPUTS],
 }
 
 impl<T: Real> TabulatedMamdani<T> {
@@ -274,7 +285,9 @@ impl<T: Real> TabulatedMamdani<T> {
             }
         }
         let grid = RuleGrid::new(&engine);
-        Self { engine, outputs, grid }
+        let inputs = engine.inputs();
+        let support = core::array::from_fn(|i| SupportIndex::new(&inputs[i.min(inputs.len() - 1)]));
+        Self { engine, outputs, grid, support }
     }
 
     /// The engine.
@@ -287,15 +300,21 @@ impl<T: Real> TabulatedMamdani<T> {
         self.outputs.iter().filter(|o| o.is_some()).count()
     }
 
-    /// [`Mamdani::infer`], the rules fired cell by cell and the grid centroid read from the
-    /// tables.
+    /// [`Mamdani::infer`]: only the sets that can hold are evaluated, the rules fired cell by
+    /// cell and the grid centroid read from the tables.
     ///
     /// # Errors
     /// As [`Mamdani::infer`].
     #[inline]
     pub fn infer(&self, x: &[T]) -> Result<[T; MAX_OUTPUTS]> {
         self.engine.check_inputs(x)?;
-        let levels = self.grid.fire(&self.engine, &self.engine.memberships(x));
+        // Inputs the engine does not have hold one coordinate at degree 1.
+        let mut held = [[(0, T::one()); MAX_SETS + 1]; MAX_INPUTS];
+        let mut count = [1; MAX_INPUTS];
+        for (i, var) in self.engine.inputs().iter().enumerate() {
+            count[i] = self.support[i].held(var, var.clamped(x[i]), &mut held[i]);
+        }
+        let levels = self.grid.fire(&self.engine, &mut held, &mut count);
         Ok(self
             .engine
             .outputs_from(&levels, |o, levels| self.outputs[o].as_ref().map(|t| t.centroid(levels))))
@@ -348,7 +367,7 @@ mod tests {
     }
 
     #[test]
-    fn the_rule_grid_fires_the_bits_of_the_rule_loop() {
+    fn the_rule_grid_fires_the_bits_of_the_rule_loop_from_either_held_list() {
         let mut g = SplitMix64::new(5);
         for engine in engines() {
             let grid = RuleGrid::new(&engine);
@@ -365,9 +384,28 @@ mod tests {
                         }
                     })
                     .collect();
-                let (a, b) = (engine.fire(&x), grid.fire(&engine, &engine.memberships(&x)));
+                let mu = engine.memberships(&x);
+                let mut held = [[(0, 1.0); MAX_SETS + 1]; MAX_INPUTS];
+                let mut count = [1; MAX_INPUTS];
+                for (i, var) in engine.inputs().iter().enumerate() {
+                    count[i] = 0;
+                    for (s, &m) in mu[i][..var.sets().len()].iter().enumerate() {
+                        if m > 0.0 {
+                            held[i][count[i]] = (s, m);
+                            count[i] += 1;
+                        }
+                    }
+                }
+                let (a, b) = (engine.fire(&x), grid.fire(&engine, &mut held, &mut count));
                 let bits = |l: &Levels<f64>| l.map(|o| o.map(f64::to_bits));
                 assert_eq!(bits(&a), bits(&b), "{x:?}");
+                // The support index's lists: the same bits.
+                let mut held = [[(0, 1.0); MAX_SETS + 1]; MAX_INPUTS];
+                let mut count = [1; MAX_INPUTS];
+                for (i, var) in engine.inputs().iter().enumerate() {
+                    count[i] = SupportIndex::new(var).held(var, var.clamped(x[i]), &mut held[i]);
+                }
+                assert_eq!(bits(&a), bits(&grid.fire(&engine, &mut held, &mut count)), "{x:?}");
             }
         }
     }
@@ -378,11 +416,12 @@ mod tests {
         for n in [1usize, 2, 3, 10, 103, 500] {
             let sums =
                 ClipSums::new((0..n).map(|j| ((g.range(0.0, 1.0) * 8.0).round() / 8.0, j as f64)).collect());
-            let mut probes: Vec<f64> = sums.mu.clone();
+            let values = &sums.mu[..sums.len];
+            let mut probes: Vec<f64> = values.to_vec();
             probes.extend([0.0, 1.0, 0.5, 1e-300, 1.0 - 1e-16, 2.0, -1.0, f64::NAN]);
             probes.extend((0..2000).map(|_| g.range(0.0, 1.0)));
             for h in probes {
-                assert_eq!(sums.rank(h), sums.mu.partition_point(|&m| m < h), "n {n}, h {h}");
+                assert_eq!(sums.rank(h), values.partition_point(|&m| m < h), "n {n}, h {h}");
             }
         }
         let empty = ClipSums::<f64>::new(Vec::new());

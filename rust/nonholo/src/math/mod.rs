@@ -3,11 +3,13 @@
 //! Nothing else in the crate imports nalgebra directly; moving to another linear-algebra
 //! version touches this file only.
 
+mod atan2;
 mod exp;
 mod lanes;
 mod rng;
 mod sincos;
 
+pub use atan2::atan2_f64;
 pub use exp::exp_f64;
 pub use lanes::{F64Lanes, Lane, LaneMask, Mask};
 pub use nalgebra::{RealField, SMatrix, SVector};
