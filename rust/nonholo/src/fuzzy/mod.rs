@@ -23,8 +23,6 @@
 
 mod engine;
 mod set;
-#[cfg(feature = "alloc")]
-mod support;
 mod tables;
 #[cfg(feature = "alloc")]
 mod tabulated;

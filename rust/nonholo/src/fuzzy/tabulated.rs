@@ -14,7 +14,6 @@
 use alloc::vec::Vec;
 
 use super::engine::{Defuzz, Levels, Mamdani, ANY, MAX_INPUTS, MAX_OUTPUTS, MAX_SETS};
-use super::support::{Held, SupportIndex};
 use super::FuzzySet;
 use crate::error::Result;
 use crate::math::Real;
@@ -219,21 +218,25 @@ impl RuleGrid {
         Self { dims, any, start, rules }
     }
 
-    /// Each output set's clip level from each input's held sets `held[i][..count[i]]` (as
-    /// [`SupportIndex::held`] finds them): [`Mamdani`]'s firing. Appends the "any" coordinate
-    /// (degree 1) to the inputs that have one.
+    /// Each output set's clip level for the input memberships `mu` (as [`Mamdani`]'s firing).
     #[inline]
-    fn fire<T: Real>(
-        &self,
-        engine: &Mamdani<T>,
-        held: &mut [Held<T>; MAX_INPUTS],
-        count: &mut [usize; MAX_INPUTS],
-    ) -> Levels<T> {
-        for i in 0..engine.inputs().len() {
-            if self.any[i] {
-                held[i][count[i]] = (self.dims[i] - 1, T::one());
-                count[i] += 1;
+    fn fire<T: Real>(&self, engine: &Mamdani<T>, mu: &[[T; MAX_SETS]; MAX_INPUTS]) -> Levels<T> {
+        // Per input, the coordinates that hold and their degree ("any" holds at 1).
+        let mut held = [[(0usize, T::one()); MAX_SETS + 1]; MAX_INPUTS];
+        let mut count = [1usize; MAX_INPUTS];
+        for (i, var) in engine.inputs().iter().enumerate() {
+            let mut n = 0;
+            for (s, &m) in mu[i][..var.sets().len()].iter().enumerate() {
+                if m > T::zero() {
+                    held[i][n] = (s, m);
+                    n += 1;
+                }
             }
+            if self.any[i] {
+                held[i][n] = (self.dims[i] - 1, T::one());
+                n += 1;
+            }
+            count[i] = n;
         }
         let mut levels = [[T::zero(); MAX_SETS]; MAX_OUTPUTS];
         let rules = engine.rules();
@@ -268,8 +271,6 @@ pub struct TabulatedMamdani<T> {
     engine: Mamdani<T>,
     outputs: [Option<OutputSums<T>>; MAX_OUTPUTS],
     grid: RuleGrid,
-    /// Per input, which sets can hold where.
-    support: [SupportIndex<T>; MAX_INPUTS],
 }
 
 impl<T: Real> TabulatedMamdani<T> {
@@ -285,9 +286,7 @@ impl<T: Real> TabulatedMamdani<T> {
             }
         }
         let grid = RuleGrid::new(&engine);
-        let inputs = engine.inputs();
-        let support = core::array::from_fn(|i| SupportIndex::new(&inputs[i.min(inputs.len() - 1)]));
-        Self { engine, outputs, grid, support }
+        Self { engine, outputs, grid }
     }
 
     /// The engine.
@@ -300,21 +299,15 @@ impl<T: Real> TabulatedMamdani<T> {
         self.outputs.iter().filter(|o| o.is_some()).count()
     }
 
-    /// [`Mamdani::infer`]: only the sets that can hold are evaluated, the rules fired cell by
-    /// cell and the grid centroid read from the tables.
+    /// [`Mamdani::infer`], the rules fired cell by cell and the grid centroid read from the
+    /// tables.
     ///
     /// # Errors
     /// As [`Mamdani::infer`].
     #[inline]
     pub fn infer(&self, x: &[T]) -> Result<[T; MAX_OUTPUTS]> {
         self.engine.check_inputs(x)?;
-        // Inputs the engine does not have hold one coordinate at degree 1.
-        let mut held = [[(0, T::one()); MAX_SETS + 1]; MAX_INPUTS];
-        let mut count = [1; MAX_INPUTS];
-        for (i, var) in self.engine.inputs().iter().enumerate() {
-            count[i] = self.support[i].held(var, var.clamped(x[i]), &mut held[i]);
-        }
-        let levels = self.grid.fire(&self.engine, &mut held, &mut count);
+        let levels = self.grid.fire(&self.engine, &self.engine.memberships(x));
         Ok(self
             .engine
             .outputs_from(&levels, |o, levels| self.outputs[o].as_ref().map(|t| t.centroid(levels))))
@@ -367,7 +360,7 @@ mod tests {
     }
 
     #[test]
-    fn the_rule_grid_fires_the_bits_of_the_rule_loop_from_either_held_list() {
+    fn the_rule_grid_fires_the_bits_of_the_rule_loop() {
         let mut g = SplitMix64::new(5);
         for engine in engines() {
             let grid = RuleGrid::new(&engine);
@@ -384,28 +377,9 @@ mod tests {
                         }
                     })
                     .collect();
-                let mu = engine.memberships(&x);
-                let mut held = [[(0, 1.0); MAX_SETS + 1]; MAX_INPUTS];
-                let mut count = [1; MAX_INPUTS];
-                for (i, var) in engine.inputs().iter().enumerate() {
-                    count[i] = 0;
-                    for (s, &m) in mu[i][..var.sets().len()].iter().enumerate() {
-                        if m > 0.0 {
-                            held[i][count[i]] = (s, m);
-                            count[i] += 1;
-                        }
-                    }
-                }
-                let (a, b) = (engine.fire(&x), grid.fire(&engine, &mut held, &mut count));
+                let (a, b) = (engine.fire(&x), grid.fire(&engine, &engine.memberships(&x)));
                 let bits = |l: &Levels<f64>| l.map(|o| o.map(f64::to_bits));
                 assert_eq!(bits(&a), bits(&b), "{x:?}");
-                // The support index's lists: the same bits.
-                let mut held = [[(0, 1.0); MAX_SETS + 1]; MAX_INPUTS];
-                let mut count = [1; MAX_INPUTS];
-                for (i, var) in engine.inputs().iter().enumerate() {
-                    count[i] = SupportIndex::new(var).held(var, var.clamped(x[i]), &mut held[i]);
-                }
-                assert_eq!(bits(&a), bits(&grid.fire(&engine, &mut held, &mut count)), "{x:?}");
             }
         }
     }
