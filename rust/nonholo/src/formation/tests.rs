@@ -278,3 +278,25 @@ fn crossing_rule_geometry() {
     assert_eq!(crossing(&rule, [0.1, 0.0, 0.0], b, [0.0, -3.0], v, r), Crossing::Clear);
     assert!(CrossingParams { escape: 2.0, ..rule }.validate().is_err());
 }
+
+#[test]
+fn the_relative_bearing_is_the_wrapped_line_of_sight_angle() {
+    use crate::math::{wrap_angle, Real, SplitMix64};
+    let mut g = SplitMix64::new(23);
+    for _ in 0..100_000 {
+        let th = g.range(-10.0, 10.0);
+        let d = [g.range(-5.0, 5.0), g.range(-5.0, 5.0)];
+        let (s, c) = th.sincos();
+        let ours = relative_bearing([c, s], d);
+        let spec = wrap_angle(d[1].atan2(d[0]) - th);
+        assert!(ours > -core::f64::consts::PI && ours <= core::f64::consts::PI);
+        // The same angle; near ±π the two may sit on either side of the cut.
+        let gap = wrap_angle(ours - spec).abs();
+        assert!(gap < 1e-14, "θ {th}, d {d:?}: {ours} vs {spec}");
+        assert_eq!(bearing([0.0, 0.0, th], d), ours);
+    }
+    // Behind on the cut, and no direction at all.
+    assert_eq!(relative_bearing([1.0, 0.0], [-1.0, -0.0]), core::f64::consts::PI);
+    assert_eq!(relative_bearing([1.0, 0.0], [-1.0, 0.0]), core::f64::consts::PI);
+    assert_eq!(relative_bearing([0.6, 0.8], [0.0, 0.0]), 0.0);
+}
