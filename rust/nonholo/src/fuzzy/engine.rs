@@ -84,16 +84,6 @@ impl<T: Real> Variable<T> {
     pub fn sets(&self) -> &[FuzzySet<T>] {
         &self.sets[..self.len]
     }
-
-    /// `x` as the sets see it: moved into the universe where the variable clamps.
-    #[inline]
-    pub(super) fn clamped(&self, x: T) -> T {
-        if self.clamp {
-            x.max(self.lo).min(self.hi)
-        } else {
-            x
-        }
-    }
 }
 
 /// One rule: `IF input_0 IS when[0] AND input_1 IS when[1] … THEN output_0 IS then[0] …`, set
@@ -325,7 +315,7 @@ impl<T: Real> Mamdani<T> {
     pub(super) fn memberships(&self, x: &[T]) -> [[T; MAX_SETS]; MAX_INPUTS] {
         let mut mu = [[T::zero(); MAX_SETS]; MAX_INPUTS];
         for (i, var) in self.inputs().iter().enumerate() {
-            let v = var.clamped(x[i]);
+            let v = if var.clamp { x[i].max(var.lo).min(var.hi) } else { x[i] };
             for (s, set) in var.sets().iter().enumerate() {
                 mu[i][s] = set.membership(v);
             }

@@ -121,7 +121,7 @@ pub fn atan2_f64(y: f64, x: f64) -> f64 {
     a.copysign(y)
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "std"))]
 mod tests {
     use super::*;
     use crate::math::SplitMix64;
