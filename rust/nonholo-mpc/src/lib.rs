@@ -13,6 +13,7 @@ mod dense;
 pub mod error_model;
 pub mod explicit;
 pub mod linalg;
+pub mod nmpc;
 pub mod online;
 pub mod polish;
 pub mod prediction;

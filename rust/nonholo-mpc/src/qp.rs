@@ -67,7 +67,7 @@ pub struct Csc {
 impl Csc {
     /// Builds from `(row, col, value)` triplets with distinct positions; also returns, for each
     /// triplet, the index of its entry in `nzval`.
-    fn from_triplets(nrows: usize, ncols: usize, t: &[(usize, usize, f64)]) -> (Self, Vec<usize>) {
+    pub(crate) fn from_triplets(nrows: usize, ncols: usize, t: &[(usize, usize, f64)]) -> (Self, Vec<usize>) {
         let mut order: Vec<usize> = (0..t.len()).collect();
         order.sort_by_key(|&k| (t[k].1, t[k].0));
         let mut colptr = vec![0; ncols + 1];
@@ -107,7 +107,7 @@ impl Csc {
         Some(m)
     }
 
-    fn to_clarabel(&self) -> CscMatrix<f64> {
+    pub(crate) fn to_clarabel(&self) -> CscMatrix<f64> {
         CscMatrix::new(self.nrows, self.ncols, self.colptr.clone(), self.rowval.clone(), self.nzval.clone())
     }
 }
@@ -269,7 +269,7 @@ pub enum QpStatus {
 }
 
 impl QpStatus {
-    fn from_clarabel(s: SolverStatus) -> Self {
+    pub(crate) fn from_clarabel(s: SolverStatus) -> Self {
         match s {
             SolverStatus::Solved => Self::Solved,
             SolverStatus::AlmostSolved => Self::AlmostSolved,

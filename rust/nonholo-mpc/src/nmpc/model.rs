@@ -1,0 +1,66 @@
+//! What [`super::Nmpc`] needs of a plant model: its RK4 step with exact sensitivities, and the
+//! state and input a reference sample asks for.
+
+use crate::linalg::{SMatrix, SVector, Vector2};
+use nonholo::models::{DiffDrive, Linearize, Unicycle};
+use nonholo::reference::RefSample;
+
+/// A model [`super::Nmpc`] can predict with: [`Linearize`] (analytic `∂f/∂x`, `∂f/∂u`), plus the
+/// reference state and input of a trajectory sample and where the position sits in the state.
+pub trait NmpcModel<const NX: usize, const NU: usize>: Linearize<f64, NX, NU> {
+    /// The state `x_ref` and input `u_ref` that follow the reference sample `s` exactly.
+    fn reference(&self, s: &RefSample<f64>) -> (SVector<f64, NX>, SVector<f64, NU>);
+
+    /// The indices of the position `(x, y)` in the state (the obstacle constraints' point).
+    fn position(&self) -> [usize; 2] {
+        [0, 1]
+    }
+}
+
+impl NmpcModel<3, 2> for Unicycle<f64> {
+    /// `x_ref = (x_r, y_r, θ_r)` with `θ_r` the velocity direction, `u_ref = (v_r, ω_r)`.
+    fn reference(&self, s: &RefSample<f64>) -> (SVector<f64, 3>, SVector<f64, 2>) {
+        (SVector::<f64, 3>::new(s.pos[0], s.pos[1], s.heading()), Vector2::new(s.speed(), s.turn_rate()))
+    }
+}
+
+impl NmpcModel<3, 2> for DiffDrive<f64> {
+    /// The unicycle's reference with `(v_r, ω_r)` mapped to wheel speeds `[ω_R, ω_L]`.
+    fn reference(&self, s: &RefSample<f64>) -> (SVector<f64, 3>, SVector<f64, 2>) {
+        let u = self.wheel_speeds(&Vector2::new(s.speed(), s.turn_rate()));
+        (SVector::<f64, 3>::new(s.pos[0], s.pos[1], s.heading()), u)
+    }
+}
+
+/// One RK4 step of `model` under a zero-order hold with its exact sensitivities:
+/// `(x⁺, ∂x⁺/∂x, ∂x⁺/∂u)`. `x⁺` is [`nonholo::models::Dynamics::rk4_step`] (the plant's own
+/// step, bit for bit); the Jacobians differentiate the four stages
+/// `k₁ = f(x, u)`, `k₂ = f(x + ½Δt k₁, u)`, `k₃ = f(x + ½Δt k₂, u)`, `k₄ = f(x + Δt k₃, u)`
+/// by the chain rule, `∂k_{i+1} = A_{i+1}(I + c Δt ∂k_i) …` (`docs/nmpc.md`).
+pub fn rk4_linearized<M: Linearize<f64, NX, NU>, const NX: usize, const NU: usize>(
+    model: &M,
+    t: f64,
+    x: &SVector<f64, NX>,
+    u: &SVector<f64, NU>,
+    dt: f64,
+) -> (SVector<f64, NX>, SMatrix<f64, NX, NX>, SMatrix<f64, NX, NU>) {
+    let half = 0.5 * dt;
+    let eye = SMatrix::<f64, NX, NX>::identity();
+    let k1 = model.derivative(t, x, u);
+    let (a1, b1) = model.jacobians(t, x, u);
+    let x2 = x + k1 * half;
+    let k2 = model.derivative(t + half, &x2, u);
+    let (a2, b2) = model.jacobians(t + half, &x2, u);
+    let (k2x, k2u) = (a2 * (eye + a1 * half), a2 * b1 * half + b2);
+    let x3 = x + k2 * half;
+    let k3 = model.derivative(t + half, &x3, u);
+    let (a3, b3) = model.jacobians(t + half, &x3, u);
+    let (k3x, k3u) = (a3 * (eye + k2x * half), a3 * k2u * half + b3);
+    let x4 = x + k3 * dt;
+    let (a4, b4) = model.jacobians(t + dt, &x4, u);
+    let (k4x, k4u) = (a4 * (eye + k3x * dt), a4 * k3u * dt + b4);
+    let w = dt / 6.0;
+    let ad = eye + (a1 + (k2x + k3x) * 2.0 + k4x) * w;
+    let bd = (b1 + (k2u + k3u) * 2.0 + k4u) * w;
+    (model.rk4_step(t, x, u, dt), ad, bd)
+}

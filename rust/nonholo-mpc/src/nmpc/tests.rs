@@ -1,0 +1,286 @@
+use super::*;
+use nonholo::models::{DiffDrive, Dynamics, Unicycle};
+use nonholo::obstacles::{Motion, Obstacle, Shape};
+use nonholo::reference::{Circle, Diamond, DiamondTiming};
+
+type Nmpc3 = Nmpc<Unicycle<f64>, 3, 2>;
+
+fn unicycle() -> Unicycle<f64> {
+    Unicycle::default()
+}
+
+/// The NMPC benchmark's course: a diamond of half-diagonal 3 m, one lap in 40 s from (3, 0),
+/// and six discs of radius 0.3–0.5 m whose centres sit 0.40–0.50 m off the path.
+pub(crate) fn diamond_course() -> (Diamond<f64>, ObstacleField) {
+    let w = 2.0 * core::f64::consts::PI / 40.0;
+    let d = Diamond::new(3.0, w, [0.0, 0.0], DiamondTiming::ConstantSpeed).unwrap();
+    let v = [[3.0, 0.0], [0.0, 3.0], [-3.0, 0.0], [0.0, -3.0]];
+    // (edge, fraction along it, offset along the outward normal, radius)
+    let spots = [
+        (0, 0.3, 0.45, 0.4),
+        (0, 0.75, -0.4, 0.3),
+        (1, 0.5, 0.5, 0.5),
+        (2, 0.4, -0.45, 0.45),
+        (3, 0.3, 0.4, 0.35),
+        (3, 0.75, -0.5, 0.5),
+    ];
+    let obstacles = spots
+        .iter()
+        .map(|&(e, f, off, r)| {
+            let (a, b): ([f64; 2], [f64; 2]) = (v[e], v[(e + 1) % 4]);
+            let p = [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])];
+            let mid = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
+            let n = (mid[0] * mid[0] + mid[1] * mid[1]).sqrt();
+            let out = [mid[0] / n, mid[1] / n];
+            Obstacle::fixed(Shape::Circle { radius: r }, [p[0] + off * out[0], p[1] + off * out[1]])
+        })
+        .collect();
+    (d, ObstacleField::new(obstacles).unwrap())
+}
+
+/// A closed loop of `steps` NMPC steps on the RK4 unicycle plant; returns the poses, the
+/// smallest clearance of the robot disc, the position RMS and the statuses.
+fn closed_loop(
+    mpc: &mut Nmpc3,
+    reference: &dyn Reference<f64>,
+    field: Option<&ObstacleField>,
+    x0: SVector<f64, 3>,
+    steps: usize,
+) -> (Vec<SVector<f64, 3>>, f64, f64, Vec<NmpcStatus>) {
+    let dt = mpc.settings().dt;
+    let radius = mpc.settings().robot_radius;
+    let plant = unicycle();
+    let mut x = x0;
+    let (mut poses, mut statuses) = (vec![x], Vec::new());
+    let (mut clearance, mut sq) = (f64::INFINITY, 0.0);
+    for k in 0..steps {
+        let t = k as f64 * dt;
+        let u = mpc.step(t, &x, reference, field);
+        assert!(all_finite(&u), "step {k}: {u:?}");
+        for i in 0..2 {
+            assert!(u[i] >= mpc.settings().u_min[i] - 1e-12 && u[i] <= mpc.settings().u_max[i] + 1e-12);
+        }
+        statuses.push(mpc.info().status);
+        x = plant.rk4_step(t, &x, &u, dt);
+        x[2] = wrap_angle(x[2]);
+        let tn = t + dt;
+        let r = reference.sample(tn);
+        sq += (x[0] - r.pos[0]).powi(2) + (x[1] - r.pos[1]).powi(2);
+        if let Some(f) = field {
+            clearance = clearance.min(f.signed_distance(&Vector2::new(x[0], x[1]), radius, tn));
+        }
+        poses.push(x);
+    }
+    (poses, clearance, (sq / steps as f64).sqrt(), statuses)
+}
+
+#[test]
+fn the_rk4_sensitivities_are_the_finite_differences_of_the_step() {
+    fn check<M: Linearize3>(m: &M) {
+        let mut g = nonholo::math::SplitMix64::new(3);
+        for _ in 0..50 {
+            let x = SVector::<f64, 3>::new(g.range(-2.0, 2.0), g.range(-2.0, 2.0), g.range(-3.0, 3.0));
+            let u = SVector::<f64, 2>::new(g.range(-1.0, 1.0), g.range(-2.0, 2.0));
+            let dt = 0.05;
+            let (xn, a, b) = rk4_linearized(m, 0.3, &x, &u, dt);
+            assert_eq!(xn, m.rk4_step(0.3, &x, &u, dt));
+            let h = 1e-6;
+            for j in 0..3 {
+                let mut e = SVector::<f64, 3>::zeros();
+                e[j] = h;
+                let fd = (m.rk4_step(0.3, &(x + e), &u, dt) - m.rk4_step(0.3, &(x - e), &u, dt)) / (2.0 * h);
+                for i in 0..3 {
+                    assert!((fd[i] - a[(i, j)]).abs() < 1e-8, "A[{i},{j}] {} vs {}", a[(i, j)], fd[i]);
+                }
+            }
+            for j in 0..2 {
+                let mut e = SVector::<f64, 2>::zeros();
+                e[j] = h;
+                let fd = (m.rk4_step(0.3, &x, &(u + e), dt) - m.rk4_step(0.3, &x, &(u - e), dt)) / (2.0 * h);
+                for i in 0..3 {
+                    assert!((fd[i] - b[(i, j)]).abs() < 1e-8, "B[{i},{j}] {} vs {}", b[(i, j)], fd[i]);
+                }
+            }
+        }
+    }
+    trait Linearize3: NmpcModel<3, 2> {}
+    impl Linearize3 for Unicycle<f64> {}
+    impl Linearize3 for DiffDrive<f64> {}
+    check(&unicycle());
+    check(&DiffDrive::default());
+}
+
+#[test]
+fn without_obstacles_it_converges_onto_a_circle_within_the_box() {
+    let circle = Circle::new(1.5, 0.4, [0.0, 0.0], 0.0).unwrap();
+    let mut mpc = Nmpc3::new(unicycle(), NmpcSettings::default()).unwrap();
+    let (poses, _, _, statuses) =
+        closed_loop(&mut mpc, &circle, None, SVector::<f64, 3>::new(1.0, -0.5, 0.5), 300);
+    let end = poses.last().unwrap();
+    let r = circle.sample(300.0 * 0.05);
+    let err = ((end[0] - r.pos[0]).powi(2) + (end[1] - r.pos[1]).powi(2)).sqrt();
+    assert!(err < 0.02, "final position error {err}");
+    assert!(wrap_angle(end[2] - r.heading()).abs() < 0.05);
+    assert!(statuses.iter().all(|s| matches!(s, NmpcStatus::Solved | NmpcStatus::Budget)), "{statuses:?}");
+    // On the settled circle the SQP converges.
+    assert!(statuses[250..].iter().all(|&s| s == NmpcStatus::Solved));
+}
+
+#[test]
+fn on_the_benchmark_course_it_never_collides_and_keeps_the_margin() {
+    let (diamond, field) = diamond_course();
+    let mut mpc = Nmpc3::new(unicycle(), NmpcSettings::default()).unwrap();
+    let (_, clearance, rms, statuses) =
+        closed_loop(&mut mpc, &diamond, Some(&field), SVector::<f64, 3>::new(3.0, 0.0, 2.356), 800);
+    let margin = mpc.settings().margin;
+    assert!(clearance >= margin - 1e-3, "min clearance {clearance} (margin {margin})");
+    assert!(rms < 0.25, "position RMS {rms}");
+    assert!(
+        !statuses.iter().any(|s| matches!(s, NmpcStatus::FallbackPlan | NmpcStatus::Braking)),
+        "{statuses:?}"
+    );
+}
+
+#[test]
+fn a_known_crossing_obstacle_is_avoided() {
+    // Straight line along x at 0.4 m/s; a disc crosses it at 0.3 m/s from below.
+    let line = nonholo::reference::Waypoints::new(&[[0.0, 0.0], [8.0, 0.0]], &[0.0, 20.0], false).unwrap();
+    let crossing = Obstacle {
+        shape: Shape::Circle { radius: 0.3 },
+        motion: Motion::ConstantVelocity { origin: [2.0, -1.5], velocity: [0.0, 0.3], t0: 0.0, angle: 0.0 },
+    };
+    let field = ObstacleField::new(vec![crossing]).unwrap();
+    let mut mpc = Nmpc3::new(unicycle(), NmpcSettings::default()).unwrap();
+    let (poses, clearance, _, _) =
+        closed_loop(&mut mpc, &line, Some(&field), SVector::<f64, 3>::zeros(), 300);
+    assert!(clearance >= mpc.settings().margin - 1e-3, "min clearance {clearance}");
+    assert!(poses.last().unwrap()[0] > 5.0, "the robot got past: {:?}", poses.last());
+}
+
+#[test]
+fn one_clarabel_iteration_gives_the_fallback_and_its_status() {
+    let circle = Circle::new(1.5, 0.4, [0.0, 0.0], 0.0).unwrap();
+    let x0 = SVector::<f64, 3>::new(1.4, 0.1, 1.6);
+    // Cold: no plan, so braking (the zero input, inside the box).
+    let mut mpc = Nmpc3::new(unicycle(), NmpcSettings { qp_max_iter: 1, ..NmpcSettings::default() }).unwrap();
+    let u = mpc.control(&Context::new(0.0, &x0, &circle).with_dt(0.05)).unwrap();
+    assert_eq!(mpc.info().status, NmpcStatus::Braking);
+    assert_eq!(u.status, ControlStatus::SolverMaxIter);
+    assert_eq!(u.u, SVector::<f64, 2>::zeros());
+    assert_eq!(mpc.mode(), MODE_FALLBACK);
+    // With a plan from a good step, a failing step shifts the plan.
+    let mut mpc = Nmpc3::new(unicycle(), NmpcSettings::default()).unwrap();
+    let first = mpc.step(0.0, &x0, &circle, None);
+    let (_, plan) = mpc.plan();
+    let second_input = plan[1];
+    mpc.settings.qp_max_iter = 1;
+    mpc.qp = OcpQp::new(
+        mpc.qp.layout,
+        (&mpc.settings.r, &mpc.settings.q, &mpc.settings.p),
+        (&mpc.settings.u_min, &mpc.settings.u_max),
+        None,
+        mpc.settings.slack_weight,
+        [0, 1],
+        QpOptions { max_iter: 1, tol: 1e-7, time_limit: f64::INFINITY },
+    )
+    .unwrap();
+    let x1 = unicycle().rk4_step(0.0, &x0, &first, 0.05);
+    let u = mpc.step(0.05, &x1, &circle, None);
+    assert_eq!(mpc.info().status, NmpcStatus::FallbackPlan);
+    assert_eq!(u, second_input);
+}
+
+#[test]
+fn starting_inside_the_margin_softens_the_plan_and_backs_out() {
+    let line = nonholo::reference::Waypoints::new(&[[0.0, 0.0], [8.0, 0.0]], &[0.0, 20.0], false).unwrap();
+    // A disc whose boundary is 0.05 m from the robot's centre: inside the robot's disc.
+    let field =
+        ObstacleField::new(vec![Obstacle::fixed(Shape::Circle { radius: 0.3 }, [0.0, 0.35])]).unwrap();
+    let mut mpc = Nmpc3::new(unicycle(), NmpcSettings::default()).unwrap();
+    let x0 = SVector::<f64, 3>::zeros();
+    let cmd = mpc.control(&Context::new(0.0, &x0, &line).with_dt(0.05).with_obstacles(Some(&field))).unwrap();
+    assert_eq!(mpc.info().status, NmpcStatus::Softened);
+    assert_eq!(cmd.status, ControlStatus::Infeasible);
+    assert!(mpc.info().max_slack > SLACK_TOL);
+    let clearance_start = field.signed_distance(&Vector2::new(0.0, 0.0), 0.2, 0.0);
+    let (poses, _, _, _) = closed_loop(&mut mpc, &line, Some(&field), x0, 60);
+    let end = poses.last().unwrap();
+    let clearance_end = field.signed_distance(&Vector2::new(end[0], end[1]), 0.2, 3.0);
+    assert!(
+        clearance_end > clearance_start && clearance_end >= 0.1 - 1e-3,
+        "{clearance_start} -> {clearance_end}"
+    );
+}
+
+#[test]
+fn a_non_finite_state_brakes_without_nan() {
+    let circle = Circle::new(1.5, 0.4, [0.0, 0.0], 0.0).unwrap();
+    let mut mpc = Nmpc3::new(unicycle(), NmpcSettings::default()).unwrap();
+    let x = SVector::<f64, 3>::new(f64::NAN, 0.0, 0.0);
+    let cmd = mpc.control(&Context::new(0.0, &x, &circle)).unwrap();
+    assert_eq!(cmd.status, ControlStatus::Fallback);
+    assert_eq!(cmd.u, SVector::<f64, 2>::zeros());
+}
+
+#[test]
+fn bad_settings_are_typed_errors_before_anything_is_allocated() {
+    use nonholo::error::Error;
+    let bad = |s: NmpcSettings| Nmpc3::new(unicycle(), s).err().unwrap();
+    let d = NmpcSettings::default;
+    assert!(matches!(
+        bad(NmpcSettings { horizon: 0, ..d() }),
+        Error::InvalidParameter { field: "horizon", .. }
+    ));
+    assert!(matches!(
+        bad(NmpcSettings { horizon: usize::MAX, ..d() }),
+        Error::InvalidParameter { field: "horizon", .. }
+    ));
+    assert!(matches!(
+        bad(NmpcSettings { q: vec![1.0; 2], ..d() }),
+        Error::InvalidParameter { field: "q", .. }
+    ));
+    assert!(matches!(
+        bad(NmpcSettings { r: vec![0.0, 1.0], ..d() }),
+        Error::InvalidParameter { field: "r", .. }
+    ));
+    assert!(matches!(
+        bad(NmpcSettings { u_min: vec![2.0, -1.0], ..d() }),
+        Error::InvalidParameter { field: "u_min", .. }
+    ));
+    assert!(matches!(
+        bad(NmpcSettings { u_max: vec![f64::INFINITY, 1.0], ..d() }),
+        Error::NonFinite { field: "u_max" }
+    ));
+    assert!(matches!(bad(NmpcSettings { dt: f64::NAN, ..d() }), Error::NonFinite { field: "dt" }));
+    assert!(matches!(
+        bad(NmpcSettings { max_obstacles: 100, ..d() }),
+        Error::InvalidParameter { field: "max_obstacles", .. }
+    ));
+    assert!(matches!(
+        bad(NmpcSettings { du_max: Some(vec![1.0]), ..d() }),
+        Error::InvalidParameter { field: "du_max", .. }
+    ));
+}
+
+#[test]
+fn rate_bounds_hold_in_closed_loop() {
+    let circle = Circle::new(1.5, 0.4, [0.0, 0.0], 0.0).unwrap();
+    let du = [0.05, 0.1];
+    let mut mpc =
+        Nmpc3::new(unicycle(), NmpcSettings { du_max: Some(du.to_vec()), ..NmpcSettings::default() })
+            .unwrap();
+    let plant = unicycle();
+    let mut x = SVector::<f64, 3>::new(1.0, -0.5, 0.5);
+    let mut prev: Option<SVector<f64, 2>> = None;
+    for k in 0..200 {
+        let t = k as f64 * 0.05;
+        let u = mpc.step(t, &x, &circle, None);
+        if let Some(p) = prev {
+            for i in 0..2 {
+                assert!((u[i] - p[i]).abs() <= du[i] + 1e-6, "step {k}: {u:?} after {p:?}");
+            }
+        }
+        prev = Some(u);
+        x = plant.rk4_step(t, &x, &u, 0.05);
+    }
+}
