@@ -12,14 +12,15 @@
 
 mod model;
 mod ocp;
+mod riccati;
 mod settings;
 #[cfg(test)]
 mod tests;
 
 pub use model::{rk4_linearized, NmpcModel};
-pub use settings::{NmpcSettings, MAX_HORIZON, MAX_OBSTACLES_PER_STAGE};
+pub use settings::{NmpcSettings, QpSolver, MAX_HORIZON, MAX_OBSTACLES_PER_STAGE};
 
-use crate::linalg::SVector;
+use crate::linalg::{SMatrix, SVector};
 use crate::qp::QpStatus;
 use nonholo::control::{Command, Context, ControlStatus, Controller};
 use nonholo::error::Result;
@@ -27,6 +28,7 @@ use nonholo::math::{all_finite, wrap_angle, Vector2};
 use nonholo::obstacles::ObstacleField;
 use nonholo::reference::Reference;
 use ocp::{Layout, OcpQp, QpOptions};
+use riccati::{Fixed, ObstacleRow, RiccatiIpm, Stage};
 use std::time::Instant;
 
 /// A slack above this [m] means the plan violates an obstacle constraint (reported as
@@ -92,6 +94,12 @@ pub struct NmpcInfo {
     pub solve_time_ns: u64,
 }
 
+/// The QP solver of an [`Nmpc`].
+enum Backend<const NX: usize, const NU: usize> {
+    Riccati(Box<RiccatiIpm<NX, NU>>),
+    Clarabel(Box<OcpQp>),
+}
+
 /// [`Controller::mode`] code: the command comes from the QP plan.
 pub const MODE_PLAN: u8 = 0;
 /// [`Controller::mode`] code: the fallback command.
@@ -132,7 +140,10 @@ pub const MODE_FALLBACK: u8 = 1;
 pub struct Nmpc<M, const NX: usize, const NU: usize> {
     model: M,
     settings: NmpcSettings,
-    qp: OcpQp,
+    backend: Backend<NX, NU>,
+    /// The QP of the current SQP iterate, stage by stage (both backends read it).
+    stages: Vec<Stage<NX, NU>>,
+    fixed: Fixed<NX, NU>,
     /// The iterate: `x_0 … x_N` and `u_0 … u_{N−1}`.
     xs: Vec<SVector<f64, NX>>,
     us: Vec<SVector<f64, NU>>,
@@ -155,30 +166,47 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
     pub fn new(model: M, settings: NmpcSettings) -> Result<Self> {
         settings.validate(NX, NU)?;
         let n = settings.horizon;
-        let layout = Layout {
-            nx: NX,
-            nu: NU,
-            horizon: n,
-            slots: settings.max_obstacles,
-            du_rows: settings.du_max.is_some(),
+        let backend = match settings.qp_solver.resolve(settings.du_max.is_some())? {
+            QpSolver::Clarabel => {
+                let layout = Layout {
+                    nx: NX,
+                    nu: NU,
+                    horizon: n,
+                    slots: settings.max_obstacles,
+                    du_rows: settings.du_max.is_some(),
+                };
+                let opts = QpOptions {
+                    max_iter: settings.qp_max_iter,
+                    tol: settings.qp_tol,
+                    time_limit: settings.time_limit,
+                };
+                Backend::Clarabel(Box::new(OcpQp::new(
+                    layout,
+                    (&settings.r, &settings.q, &settings.p),
+                    (&settings.u_min, &settings.u_max),
+                    settings.du_max.as_deref(),
+                    settings.slack_weight,
+                    model.position(),
+                    opts,
+                )?))
+            }
+            _ => Backend::Riccati(Box::new(RiccatiIpm::new(n))),
         };
-        let opts = QpOptions {
-            max_iter: settings.qp_max_iter,
-            tol: settings.qp_tol,
-            time_limit: settings.time_limit,
+        let vec = |v: &[f64]| SVector::<f64, NX>::from_fn(|i, _| 2.0 * v[i]);
+        let fixed = Fixed {
+            ru: SVector::from_fn(|i, _| 2.0 * settings.r[i]),
+            qx: vec(&settings.q),
+            px: vec(&settings.p),
+            lb: SVector::from_fn(|i, _| settings.u_min[i]),
+            ub: SVector::from_fn(|i, _| settings.u_max[i]),
+            rho: settings.slack_weight,
+            position: model.position(),
         };
-        let qp = OcpQp::new(
-            layout,
-            (&settings.r, &settings.q, &settings.p),
-            (&settings.u_min, &settings.u_max),
-            settings.du_max.as_deref(),
-            settings.slack_weight,
-            model.position(),
-            opts,
-        )?;
         Ok(Self {
             model,
-            qp,
+            backend,
+            stages: vec![Stage::default(); n],
+            fixed,
             xs: vec![SVector::zeros(); n + 1],
             us: vec![SVector::zeros(); n],
             x_ref: vec![SVector::zeros(); n],
@@ -335,24 +363,23 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
         info: &mut NmpcInfo,
         start: Instant,
     ) -> Option<SVector<f64, NU>> {
-        if let Some(du) = self.settings.du_max.as_deref() {
-            self.qp.set_du_start(du, self.u_prev.as_ref().map(|u| u.as_slice()));
+        if let (Some(du), Backend::Clarabel(qp)) = (self.settings.du_max.as_deref(), &mut self.backend) {
+            qp.set_du_start(du, self.u_prev.as_ref().map(|u| u.as_slice()));
         }
         let mut solved_once = false;
         for _ in 0..self.settings.max_sqp_iter {
             self.linearize(t, field);
-            let (status, iters) = self.qp.solve();
+            let (status, iters) = self.solve_qp(x);
             info.qp_status = status;
             info.qp_iterations += iters;
             info.sqp_iterations += 1;
-            if !matches!(status, QpStatus::Solved | QpStatus::AlmostSolved)
-                || !self.qp.iterate().iter().all(|v| v.is_finite())
-            {
+            if !matches!(status, QpStatus::Solved | QpStatus::AlmostSolved) {
                 break;
             }
-            let step = self.accept(x);
+            let Some(step) = self.accept(x) else { break };
             solved_once = true;
             info.step = step;
+            info.max_slack = self.max_slack();
             if step < self.settings.sqp_tol {
                 info.status = NmpcStatus::Solved;
                 break;
@@ -365,57 +392,41 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
         if !solved_once {
             return None;
         }
-        let l = self.qp.layout;
-        let z = self.qp.iterate();
-        info.max_slack = (0..l.horizon)
-            .flat_map(|k| (0..l.slots).map(move |j| (k, j)))
-            .fold(0.0, |m: f64, (k, j)| m.max(z[l.s(k, j)]));
         if info.max_slack > SLACK_TOL {
             info.status = NmpcStatus::Softened;
         }
         Some(self.clip(&self.us[0]))
     }
 
-    /// Writes the QP of the current iterate: references (angles unwrapped to the iterate),
-    /// linearised dynamics, and each stage's nearest obstacles.
+    /// The QP of the current iterate, stage by stage: references (angles unwrapped to the
+    /// iterate), linearised dynamics, and each stage's nearest obstacles.
     fn linearize(&mut self, t: f64, field: Option<&ObstacleField>) {
         let s = &self.settings;
-        let (n, dt, l) = (s.horizon, s.dt, self.qp.layout);
+        let (n, dt) = (s.horizon, s.dt);
         let angles = self.model.info().angle_states;
+        let pos = self.model.position();
+        let mut near = [(f64::INFINITY, [0.0; 2]); MAX_OBSTACLES_PER_STAGE];
+        let m = s.max_obstacles;
         for k in 0..n {
+            let st = &mut self.stages[k];
             let w = if k + 1 == n { &s.p } else { &s.q };
             let mut xr = self.x_ref[k];
             for &a in angles {
                 xr[a] = self.xs[k + 1][a] + wrap_angle(xr[a] - self.xs[k + 1][a]);
             }
-            for i in 0..NX {
-                self.qp.q[l.x(k, i)] = -2.0 * w[i] * xr[i];
-            }
-            for i in 0..NU {
-                self.qp.q[l.u(k, i)] = -2.0 * s.r[i] * self.u_ref[k][i];
-            }
+            st.gx = SVector::from_fn(|i, _| -2.0 * w[i] * xr[i]);
+            st.gu = SVector::from_fn(|i, _| -2.0 * s.r[i] * self.u_ref[k][i]);
             let tk = t + k as f64 * dt;
             let (xn, a, b) = rk4_linearized(&self.model, tk, &self.xs[k], &self.us[k], dt);
-            // `x_0` is the measured state, not a variable: stage 0 has no `A_0` term.
-            let mut c = xn - b * self.us[k];
-            if k > 0 {
-                c -= a * self.xs[k];
-                self.qp.set_a(k, |i, j| a[(i, j)]);
-            }
-            self.qp.set_b(k, |i, j| b[(i, j)]);
-            for i in 0..NX {
-                self.qp.b[k * NX + i] = c[i];
-            }
-        }
-        let pos = self.model.position();
-        let mut near = [(f64::INFINITY, [0.0; 2]); MAX_OBSTACLES_PER_STAGE];
-        for k in 0..n {
-            let m = l.slots;
+            // `x_0` is the measured state, not a variable: `c_0 = F(x_0, ū_0) − B_0 ū_0`, and the
+            // stage-0 `A_0 x_0` term is already in `F`.
+            st.c = xn - b * self.us[k] - if k > 0 { a * self.xs[k] } else { SVector::zeros() };
+            st.a = if k > 0 { a } else { SMatrix::zeros() };
+            st.b = b;
             near[..m].fill((f64::INFINITY, [0.0; 2]));
             let p_bar = Vector2::new(self.xs[k + 1][pos[0]], self.xs[k + 1][pos[1]]);
-            let tk = t + (k + 1) as f64 * dt;
             if let Some(f) = field {
-                f.for_each_within(&p_bar, s.robot_radius, tk, s.sensing_range, |_, c| {
+                f.for_each_within(&p_bar, s.robot_radius, tk + dt, s.sensing_range, |_, c| {
                     if c.distance.is_finite() && c.distance < near[m - 1].0 {
                         let mut at = m - 1;
                         while at > 0 && near[at - 1].0 > c.distance {
@@ -427,35 +438,78 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
                 });
             }
             let margin = s.margin + s.margin_growth * (k + 1) as f64 * dt;
-            for (j, &(d, nrm)) in near[..m].iter().enumerate() {
-                let row = l.obstacle_row(k, j);
-                if d.is_finite() {
-                    self.qp.set_normal(k, j, nrm);
-                    self.qp.b[row] = d - (nrm[0] * p_bar[0] + nrm[1] * p_bar[1]) - margin;
-                } else {
-                    self.qp.set_normal(k, j, [0.0; 2]);
-                    self.qp.b[row] = 0.0;
-                }
+            st.count = 0;
+            for &(d, nrm) in near[..m].iter().take_while(|(d, _)| d.is_finite()) {
+                // d̄ + nᵀ(p − p̄) ≥ margin − s  ⟺  nᵀp + s ≥ nᵀp̄ − d̄ + margin.
+                let h = nrm[0] * p_bar[0] + nrm[1] * p_bar[1] - d + margin;
+                st.rows[st.count] = ObstacleRow { n: nrm, h };
+                st.count += 1;
             }
         }
     }
 
-    /// Takes the QP's answer as the new iterate; returns the largest input change.
-    fn accept(&mut self, x: &SVector<f64, NX>) -> f64 {
-        let l = self.qp.layout;
-        let z = self.qp.iterate();
-        let mut step = 0.0f64;
-        self.xs[0] = *x;
-        for k in 0..l.horizon {
-            for i in 0..NU {
-                step = step.max((z[l.u(k, i)] - self.us[k][i]).abs());
-                self.us[k][i] = z[l.u(k, i)];
+    /// Solves the QP of `self.stages` with the backend.
+    fn solve_qp(&mut self, x: &SVector<f64, NX>) -> (QpStatus, u32) {
+        match &mut self.backend {
+            Backend::Riccati(ipm) => {
+                let r = ipm.solve(
+                    &self.fixed,
+                    &self.stages,
+                    x,
+                    (&self.us, &self.xs),
+                    self.settings.qp_max_iter,
+                    self.settings.qp_tol,
+                );
+                (r.status, r.iterations)
             }
-            for i in 0..NX {
-                self.xs[k + 1][i] = z[l.x(k, i)];
+            Backend::Clarabel(qp) => {
+                qp.load(&self.stages);
+                qp.solve()
             }
         }
-        step
+    }
+
+    /// The QP's stage `k`: `(u_k, x_{k+1}, slacks)` (`slots` slacks for clarabel).
+    fn qp_stage(&self, k: usize) -> (SVector<f64, NU>, SVector<f64, NX>, &[f64]) {
+        match &self.backend {
+            Backend::Riccati(ipm) => {
+                let (u, x, s) = ipm.stage(k);
+                (*u, *x, &s[..self.stages[k].count])
+            }
+            Backend::Clarabel(qp) => {
+                let l = qp.layout;
+                let z = qp.iterate();
+                let u = SVector::from_fn(|i, _| z[l.u(k, i)]);
+                let x = SVector::from_fn(|i, _| z[l.x(k, i)]);
+                (u, x, &z[l.s(k, 0)..l.s(k, 0) + l.slots])
+            }
+        }
+    }
+
+    /// The largest slack of the QP's answer.
+    fn max_slack(&self) -> f64 {
+        (0..self.settings.horizon).fold(0.0f64, |m, k| self.qp_stage(k).2.iter().fold(m, |m, &s| m.max(s)))
+    }
+
+    /// Takes the QP's answer as the new iterate; returns the largest input change (`None`
+    /// when the answer is not finite).
+    fn accept(&mut self, x: &SVector<f64, NX>) -> Option<f64> {
+        let n = self.settings.horizon;
+        if !(0..n).all(|k| {
+            let (u, xk, s) = self.qp_stage(k);
+            all_finite(&u) && all_finite(&xk) && s.iter().all(|v| v.is_finite())
+        }) {
+            return None;
+        }
+        let mut step = 0.0f64;
+        self.xs[0] = *x;
+        for k in 0..n {
+            let (u, xk, _) = self.qp_stage(k);
+            step = step.max((u - self.us[k]).amax());
+            self.us[k] = u;
+            self.xs[k + 1] = xk;
+        }
+        Some(step)
     }
 
     /// The command when the QP gave none: the previous plan shifted, else the zero input

@@ -260,6 +260,35 @@ impl OcpQp {
         self.a_nz[self.n_slots[at + 1]] = -n[1];
     }
 
+    /// Writes the values of `stages` into the QP (stage 0's `A` is not a variable's).
+    pub fn load<const NX: usize, const NU: usize>(&mut self, stages: &[super::riccati::Stage<NX, NU>]) {
+        let l = self.layout;
+        for (k, st) in stages.iter().enumerate() {
+            if k > 0 {
+                self.set_a(k, |i, j| st.a[(i, j)]);
+            }
+            self.set_b(k, |i, j| st.b[(i, j)]);
+            for i in 0..NX {
+                self.b[k * NX + i] = st.c[i];
+                self.q[l.x(k, i)] = st.gx[i];
+            }
+            for i in 0..NU {
+                self.q[l.u(k, i)] = st.gu[i];
+            }
+            for j in 0..l.slots {
+                let row = l.obstacle_row(k, j);
+                if j < st.count {
+                    // nᵀp + s ≥ h  ⟺  −nᵀp − s ≤ −h.
+                    self.set_normal(k, j, st.rows[j].n);
+                    self.b[row] = -st.rows[j].h;
+                } else {
+                    self.set_normal(k, j, [0.0; 2]);
+                    self.b[row] = 0.0;
+                }
+            }
+        }
+    }
+
     /// Pushes `A`, `q` and `b` to clarabel and solves.
     pub fn solve(&mut self) -> (QpStatus, u32) {
         let ok = self.solver.update_A(&self.a_nz).is_ok()

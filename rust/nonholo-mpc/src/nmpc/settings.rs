@@ -11,13 +11,43 @@ pub const MAX_OBSTACLES_PER_STAGE: usize = 16;
 /// The largest magnitude of a weight, bound or distance setting (keeps every QP entry finite).
 const MAX_VALUE: f64 = 1e9;
 
+/// Which QP solver an [`super::Nmpc`] uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum QpSolver {
+    /// The structured interior point when it applies (no `du_max`), else clarabel. The default.
+    #[default]
+    Auto,
+    /// nonholo's interior point with a Riccati recursion over the stages (no `Δu` rows).
+    Riccati,
+    /// clarabel on the sparse QP (every constraint, including `Δu`).
+    Clarabel,
+}
+
+impl QpSolver {
+    /// The solver `Auto` stands for (`du`: rate bounds are set).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] (`qp_solver`) for `Riccati` with rate bounds.
+    pub fn resolve(self, du: bool) -> Result<Self> {
+        match (self, du) {
+            (Self::Riccati, true) => Err(Error::InvalidParameter {
+                field: "qp_solver",
+                reason: "the riccati solver has no du_max rows: use clarabel",
+            }),
+            (Self::Auto, true) | (Self::Clarabel, _) => Ok(Self::Clarabel),
+            _ => Ok(Self::Riccati),
+        }
+    }
+}
+
 /// Settings of [`super::Nmpc`] (`docs/nmpc.md`). Vectors are per state (`q`, `p`) or per input
 /// (`r`, `u_min`, `u_max`, `du_max`); [`super::Nmpc::new`] checks their lengths against the model.
 ///
 /// `Default` is the unicycle problem of the NMPC benchmark: `N = 20`, `dt = 0.05 s`,
 /// `Q = P = diag(10, 10, 0.1)`, `R = diag(0.1, 0.1)`, `|v| ≤ 1`, `|ω| ≤ 2`, robot radius 0.2 m,
 /// margin 0.1 m, 4 obstacles per stage sensed within 2 m, L1 penalty 1000, SQP with at most
-/// 5 iterations.
+/// 5 iterations, QPs by the structured interior point.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct NmpcSettings {
@@ -57,9 +87,12 @@ pub struct NmpcSettings {
     pub max_sqp_iter: u32,
     /// The SQP stops when the largest input change of an iteration is below this.
     pub sqp_tol: f64,
-    /// clarabel's iteration limit per QP.
+    /// The QP solver (default [`QpSolver::Auto`]).
+    pub qp_solver: QpSolver,
+    /// The QP solver's iteration limit per QP.
     pub qp_max_iter: u32,
-    /// clarabel's gap and feasibility tolerances.
+    /// The QP solver's tolerance (clarabel: gap and feasibility; Riccati: residuals relative to
+    /// the gradient's scale, and the mean complementarity).
     pub qp_tol: f64,
     /// Wall-time budget per control step \[s\] (also clarabel's time limit per QP): no further
     /// SQP iteration starts once it is spent. `∞` = none.
@@ -85,6 +118,7 @@ impl Default for NmpcSettings {
             slack_weight: 1e3,
             max_sqp_iter: 5,
             sqp_tol: 1e-4,
+            qp_solver: QpSolver::Auto,
             qp_max_iter: 50,
             qp_tol: 1e-7,
             time_limit: f64::INFINITY,
@@ -173,6 +207,7 @@ impl NmpcSettings {
             return Err(Error::InvalidParameter { field: "qp_max_iter", reason: "must be in 1..=10000" });
         }
         check_positive("qp_tol", self.qp_tol)?;
+        self.qp_solver.resolve(self.du_max.is_some())?;
         if self.time_limit.is_nan() || self.time_limit <= 0.0 {
             return Err(Error::InvalidParameter { field: "time_limit", reason: "must be > 0" });
         }

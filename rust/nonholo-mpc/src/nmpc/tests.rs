@@ -1,3 +1,4 @@
+use super::riccati::RiccatiIpm;
 use super::*;
 use nonholo::models::{DiffDrive, Dynamics, Unicycle};
 use nonholo::obstacles::{Motion, Obstacle, Shape};
@@ -129,16 +130,22 @@ fn without_obstacles_it_converges_onto_a_circle_within_the_box() {
 #[test]
 fn on_the_benchmark_course_it_never_collides_and_keeps_the_margin() {
     let (diamond, field) = diamond_course();
-    let mut mpc = Nmpc3::new(unicycle(), NmpcSettings::default()).unwrap();
-    let (_, clearance, rms, statuses) =
-        closed_loop(&mut mpc, &diamond, Some(&field), SVector::<f64, 3>::new(3.0, 0.0, 2.356), 800);
-    let margin = mpc.settings().margin;
-    assert!(clearance >= margin - 1e-3, "min clearance {clearance} (margin {margin})");
-    assert!(rms < 0.25, "position RMS {rms}");
-    assert!(
-        !statuses.iter().any(|s| matches!(s, NmpcStatus::FallbackPlan | NmpcStatus::Braking)),
-        "{statuses:?}"
-    );
+    let mut runs = Vec::new();
+    for qp_solver in [QpSolver::Riccati, QpSolver::Clarabel] {
+        let mut mpc = Nmpc3::new(unicycle(), NmpcSettings { qp_solver, ..NmpcSettings::default() }).unwrap();
+        let x0 = SVector::<f64, 3>::new(3.0, 0.0, 2.356);
+        let (poses, clearance, rms, statuses) = closed_loop(&mut mpc, &diamond, Some(&field), x0, 800);
+        let margin = mpc.settings().margin;
+        assert!(clearance >= margin - 1e-3, "{qp_solver:?}: min clearance {clearance} (margin {margin})");
+        assert!(rms < 0.25, "{qp_solver:?}: position RMS {rms}");
+        let fallbacks =
+            statuses.iter().filter(|s| matches!(s, NmpcStatus::FallbackPlan | NmpcStatus::Braking));
+        assert_eq!(fallbacks.count(), 0, "{qp_solver:?}: {statuses:?}");
+        runs.push(poses);
+    }
+    // Two independent QP solvers drive the same closed loop (to their tolerances).
+    let gap = runs[0].iter().zip(&runs[1]).map(|(a, b)| (a - b).amax()).fold(0.0, f64::max);
+    assert!(gap < 1e-3, "the closed loops differ by {gap} m");
 }
 
 #[test]
@@ -161,29 +168,23 @@ fn a_known_crossing_obstacle_is_avoided() {
 fn one_clarabel_iteration_gives_the_fallback_and_its_status() {
     let circle = Circle::new(1.5, 0.4, [0.0, 0.0], 0.0).unwrap();
     let x0 = SVector::<f64, 3>::new(1.4, 0.1, 1.6);
-    // Cold: no plan, so braking (the zero input, inside the box).
-    let mut mpc = Nmpc3::new(unicycle(), NmpcSettings { qp_max_iter: 1, ..NmpcSettings::default() }).unwrap();
-    let u = mpc.control(&Context::new(0.0, &x0, &circle).with_dt(0.05)).unwrap();
-    assert_eq!(mpc.info().status, NmpcStatus::Braking);
-    assert_eq!(u.status, ControlStatus::SolverMaxIter);
-    assert_eq!(u.u, SVector::<f64, 2>::zeros());
-    assert_eq!(mpc.mode(), MODE_FALLBACK);
+    // Cold: no plan, so braking (the zero input, inside the box), with either QP solver.
+    for qp_solver in [QpSolver::Riccati, QpSolver::Clarabel] {
+        let s = NmpcSettings { qp_max_iter: 1, qp_solver, ..NmpcSettings::default() };
+        let mut mpc = Nmpc3::new(unicycle(), s).unwrap();
+        let u = mpc.control(&Context::new(0.0, &x0, &circle).with_dt(0.05)).unwrap();
+        assert_eq!(mpc.info().status, NmpcStatus::Braking, "{qp_solver:?}");
+        assert_eq!(u.status, ControlStatus::SolverMaxIter);
+        assert_eq!(u.u, SVector::<f64, 2>::zeros());
+        assert_eq!(mpc.mode(), MODE_FALLBACK);
+    }
     // With a plan from a good step, a failing step shifts the plan.
     let mut mpc = Nmpc3::new(unicycle(), NmpcSettings::default()).unwrap();
     let first = mpc.step(0.0, &x0, &circle, None);
     let (_, plan) = mpc.plan();
     let second_input = plan[1];
+    // The structured solver reads its limit every step.
     mpc.settings.qp_max_iter = 1;
-    mpc.qp = OcpQp::new(
-        mpc.qp.layout,
-        (&mpc.settings.r, &mpc.settings.q, &mpc.settings.p),
-        (&mpc.settings.u_min, &mpc.settings.u_max),
-        None,
-        mpc.settings.slack_weight,
-        [0, 1],
-        QpOptions { max_iter: 1, tol: 1e-7, time_limit: f64::INFINITY },
-    )
-    .unwrap();
     let x1 = unicycle().rk4_step(0.0, &x0, &first, 0.05);
     let u = mpc.step(0.05, &x1, &circle, None);
     assert_eq!(mpc.info().status, NmpcStatus::FallbackPlan);
@@ -283,4 +284,94 @@ fn rate_bounds_hold_in_closed_loop() {
         prev = Some(u);
         x = plant.rk4_step(t, &x, &u, 0.05);
     }
+}
+
+/// A QP of the benchmark course at step `k` of a clarabel closed loop (one SQP linearisation
+/// after the warm start), with clarabel's answer solved.
+fn course_qp(steps: usize) -> Vec<(Nmpc3, SVector<f64, 3>)> {
+    let (diamond, field) = diamond_course();
+    let clarabel = || NmpcSettings {
+        qp_solver: QpSolver::Clarabel,
+        max_sqp_iter: 1,
+        qp_tol: 1e-11,
+        ..NmpcSettings::default()
+    };
+    let mut mpc = Nmpc3::new(unicycle(), clarabel()).unwrap();
+    let plant = unicycle();
+    let mut x = SVector::<f64, 3>::new(3.0, 0.0, 2.356);
+    let mut out = Vec::new();
+    for k in 0..steps {
+        let t = k as f64 * 0.05;
+        if k % 20 == 0 {
+            let mut twin = Nmpc3::new(unicycle(), clarabel()).unwrap();
+            // The twin inherits the plan, so its warm start is the loop's.
+            twin.us.copy_from_slice(&mpc.us);
+            twin.has_plan = mpc.has_plan;
+            twin.plan_time = mpc.plan_time;
+            assert!(twin.references(t, &diamond));
+            twin.warm_start(t, &x);
+            twin.linearize(t, Some(&field));
+            let (status, _) = twin.solve_qp(&x);
+            assert_eq!(status, QpStatus::Solved, "step {k}");
+            out.push((twin, x));
+        }
+        let u = mpc.step(t, &x, &diamond, Some(&field));
+        x = plant.rk4_step(t, &x, &u, 0.05);
+    }
+    out
+}
+
+/// The objective of a QP answer given stage by stage, and its largest constraint violation.
+fn objective(
+    twin: &Nmpc3,
+    x0: &SVector<f64, 3>,
+    stage: &dyn Fn(usize) -> (SVector<f64, 2>, SVector<f64, 3>, Vec<f64>),
+) -> (f64, f64) {
+    let (f, n) = (&twin.fixed, twin.settings.horizon);
+    let (mut cost, mut violation, mut prev) = (0.0, 0.0f64, *x0);
+    for k in 0..n {
+        let (st, (u, x, s)) = (&twin.stages[k], stage(k));
+        let q = if k + 1 == n { f.px } else { f.qx };
+        cost += 0.5 * u.dot(&f.ru.component_mul(&u)) + st.gu.dot(&u);
+        cost += 0.5 * x.dot(&q.component_mul(&x)) + st.gx.dot(&x);
+        violation = violation.max((x - st.a * prev - st.b * u - st.c).amax());
+        violation = violation.max((f.lb - u).max()).max((u - f.ub).max());
+        for (j, row) in st.rows[..st.count].iter().enumerate() {
+            cost += f.rho * s[j];
+            violation = violation.max(row.h - row.n[0] * x[0] - row.n[1] * x[1] - s[j]).max(-s[j]);
+        }
+        prev = x;
+    }
+    (cost, violation)
+}
+
+#[test]
+fn the_structured_solver_agrees_with_clarabel_on_the_course_qps() {
+    // clarabel and the Riccati interior point on the same QPs (one per second of a run, with
+    // obstacle rows): the same optimal value, both feasible, the same plan to within what the
+    // optimal value's tolerance allows (R = 0.1 leaves the last inputs weakly determined).
+    let (mut worst_cost, mut worst_plan, mut rows) = (0.0f64, 0.0f64, 0);
+    for (twin, x) in course_qp(800) {
+        let mut ipm = RiccatiIpm::<3, 2>::new(twin.settings.horizon);
+        let r = ipm.solve(&twin.fixed, &twin.stages, &x, (&twin.us, &twin.xs), 100, 1e-11);
+        assert!(matches!(r.status, QpStatus::Solved | QpStatus::AlmostSolved), "{r:?}");
+        let c = objective(&twin, &x, &|k| {
+            let (u, xk, s) = twin.qp_stage(k);
+            (u, xk, s.to_vec())
+        });
+        let m = objective(&twin, &x, &|k| {
+            let (u, xk, s) = ipm.stage(k);
+            (*u, *xk, s.to_vec())
+        });
+        assert!(c.1 < 1e-9 && m.1 < 1e-9, "violations {} {}", c.1, m.1);
+        worst_cost = worst_cost.max((c.0 - m.0).abs() / c.0.abs().max(1.0));
+        for j in 0..twin.settings.horizon {
+            let ((uc, xc, _), (ur, xr, _)) = (twin.qp_stage(j), ipm.stage(j));
+            worst_plan = worst_plan.max((uc - ur).amax()).max((xc - xr).amax());
+        }
+        rows += twin.stages.iter().map(|s| s.count).sum::<usize>();
+    }
+    assert!(rows > 0, "no QP had an obstacle row");
+    assert!(worst_cost < 1e-10, "optimal values differ by {worst_cost:e} (relative)");
+    assert!(worst_plan < 1e-4, "plans differ by {worst_plan:e}");
 }
