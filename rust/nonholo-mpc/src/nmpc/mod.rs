@@ -10,6 +10,7 @@
 //! along their known motion), updates the one QP ([`ocp`]) in place and solves it. The obstacle
 //! constraints are soft with an exact L1 penalty, so every QP is feasible.
 
+pub mod course;
 mod model;
 mod ocp;
 mod riccati;

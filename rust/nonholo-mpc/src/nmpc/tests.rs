@@ -1,3 +1,4 @@
+use super::course::{self, benchmark_course as diamond_course};
 use super::riccati::RiccatiIpm;
 use super::*;
 use nonholo::models::{DiffDrive, Dynamics, Unicycle};
@@ -8,35 +9,6 @@ type Nmpc3 = Nmpc<Unicycle<f64>, 3, 2>;
 
 fn unicycle() -> Unicycle<f64> {
     Unicycle::default()
-}
-
-/// The NMPC benchmark's course: a diamond of half-diagonal 3 m, one lap in 40 s from (3, 0),
-/// and six discs of radius 0.3–0.5 m whose centres sit 0.40–0.50 m off the path.
-pub(crate) fn diamond_course() -> (Diamond<f64>, ObstacleField) {
-    let w = 2.0 * core::f64::consts::PI / 40.0;
-    let d = Diamond::new(3.0, w, [0.0, 0.0], DiamondTiming::ConstantSpeed).unwrap();
-    let v = [[3.0, 0.0], [0.0, 3.0], [-3.0, 0.0], [0.0, -3.0]];
-    // (edge, fraction along it, offset along the outward normal, radius)
-    let spots = [
-        (0, 0.3, 0.45, 0.4),
-        (0, 0.75, -0.4, 0.3),
-        (1, 0.5, 0.5, 0.5),
-        (2, 0.4, -0.45, 0.45),
-        (3, 0.3, 0.4, 0.35),
-        (3, 0.75, -0.5, 0.5),
-    ];
-    let obstacles = spots
-        .iter()
-        .map(|&(e, f, off, r)| {
-            let (a, b): ([f64; 2], [f64; 2]) = (v[e], v[(e + 1) % 4]);
-            let p = [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])];
-            let mid = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
-            let n = (mid[0] * mid[0] + mid[1] * mid[1]).sqrt();
-            let out = [mid[0] / n, mid[1] / n];
-            Obstacle::fixed(Shape::Circle { radius: r }, [p[0] + off * out[0], p[1] + off * out[1]])
-        })
-        .collect();
-    (d, ObstacleField::new(obstacles).unwrap())
 }
 
 /// A closed loop of `steps` NMPC steps on the RK4 unicycle plant; returns the poses, the
@@ -133,7 +105,7 @@ fn on_the_benchmark_course_it_never_collides_and_keeps_the_margin() {
     let mut runs = Vec::new();
     for qp_solver in [QpSolver::Riccati, QpSolver::Clarabel] {
         let mut mpc = Nmpc3::new(unicycle(), NmpcSettings { qp_solver, ..NmpcSettings::default() }).unwrap();
-        let x0 = SVector::<f64, 3>::new(3.0, 0.0, 2.356);
+        let x0 = SVector::<f64, 3>::from(course::START);
         let (poses, clearance, rms, statuses) = closed_loop(&mut mpc, &diamond, Some(&field), x0, 800);
         let margin = mpc.settings().margin;
         assert!(clearance >= margin - 1e-3, "{qp_solver:?}: min clearance {clearance} (margin {margin})");
@@ -298,7 +270,7 @@ fn course_qp(steps: usize) -> Vec<(Nmpc3, SVector<f64, 3>)> {
     };
     let mut mpc = Nmpc3::new(unicycle(), clarabel()).unwrap();
     let plant = unicycle();
-    let mut x = SVector::<f64, 3>::new(3.0, 0.0, 2.356);
+    let mut x = SVector::<f64, 3>::from(course::START);
     let mut out = Vec::new();
     for k in 0..steps {
         let t = k as f64 * 0.05;
