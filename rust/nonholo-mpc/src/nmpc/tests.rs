@@ -3,7 +3,7 @@ use super::riccati::RiccatiIpm;
 use super::*;
 use nonholo::models::{DiffDrive, Dynamics, Unicycle};
 use nonholo::obstacles::{Motion, Obstacle, Shape};
-use nonholo::reference::{Circle, Diamond, DiamondTiming};
+use nonholo::reference::Circle;
 
 type Nmpc3 = Nmpc<Unicycle<f64>, 3, 2>;
 
