@@ -23,6 +23,7 @@ CLASSES: dict[str, Any] = {
     "fl_apf": nonholo.FlApf,
     "linear_mpc": nonholo.LinearMpc,
     "mpc_apf": nonholo.MpcApf,
+    "nmpc": nonholo.Nmpc,
     "taylor_predictive": nonholo.TaylorPredictive,
     "spherical_fl": nonholo.SphericalFl,
     "torque_cascade": nonholo.TorqueCascade,

@@ -41,6 +41,7 @@ _Controller: TypeAlias = (
     | PidHeading
     | LinearMpc
     | MpcApf
+    | Nmpc
     | TaylorPredictive
     | SphericalFl
     | TorqueCascade
@@ -77,6 +78,7 @@ __all__ = [
     "Motion",
     "MpcApf",
     "MpcSolution",
+    "Nmpc",
     "Obstacle",
     "ObstacleField",
     "PidHeading",
@@ -713,6 +715,114 @@ class MpcApf:
         """The supervisor of a spec dict (``to_dict()`` output; a missing ``kind`` is filled in)."""
     def __reduce__(self) -> tuple[Callable[[_Spec], Self], tuple[_Spec]]:
         """Pickles as ``(MpcApf.from_dict, (spec,))``."""
+    def __getattribute__(self, name: str, /) -> Any:
+        """Any other name: the spec field (``AttributeError`` for an unknown one)."""
+    def __eq__(self, other: object, /) -> bool:
+        """Equal specs."""
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+
+@final
+class Nmpc:
+    """Nonlinear MPC with soft obstacle constraints along the horizon: Gauss-Newton SQP on the RK4
+    prediction, QPs by a structured interior point (Riccati) or clarabel; runs in ``simulate``,
+    ``BatchSim`` or ``System`` (it senses the simulation's obstacles)."""
+
+    def __new__(
+        cls,
+        model: _PlanarModel,
+        *,
+        horizon: int = 20,
+        dt: float = 0.05,
+        q: _Vec | None = None,
+        r: _Vec | None = None,
+        p: _Vec | None = None,
+        u_min: _Vec | None = None,
+        u_max: _Vec | None = None,
+        du_max: _Vec | None = None,
+        robot_radius: float = 0.2,
+        margin: float = 0.1,
+        margin_growth: float = 0.0,
+        max_obstacles: int = 4,
+        sensing_range: float = 2.0,
+        slack_weight: float = 1000.0,
+        max_sqp_iter: int = 5,
+        sqp_tol: float = 1e-4,
+        qp_solver: Literal["auto", "riccati", "clarabel"] | str = "auto",
+        qp_max_iter: int = 50,
+        qp_tol: float = 1e-7,
+        time_limit: float = ...,
+    ) -> Self:
+        """Settings of ``docs/nmpc.md`` (defaults: the NMPC benchmark's unicycle problem)."""
+    horizon: Final[int]
+    """Horizon ``N``."""
+    dt: Final[float]
+    """Prediction step [s]."""
+    q: Final[_T3]
+    """State weights."""
+    r: Final[_T2]
+    """Input weights (on ``u - u_ref``)."""
+    p: Final[_T3]
+    """Terminal weights."""
+    u_min: Final[_T2]
+    """Lower input bounds."""
+    u_max: Final[_T2]
+    """Upper input bounds."""
+    du_max: Final[_T2 | None]
+    """Rate bounds (``None``: none)."""
+    robot_radius: Final[float]
+    """Robot disc radius [m]."""
+    margin: Final[float]
+    """Clearance asked of the disc [m]."""
+    margin_growth: Final[float]
+    """Margin growth along the horizon [m/s]."""
+    max_obstacles: Final[int]
+    """Obstacles constrained per stage."""
+    sensing_range: Final[float]
+    """Obstacles farther than this [m] are not constrained."""
+    slack_weight: Final[float]
+    """Exact L1 penalty weight."""
+    max_sqp_iter: Final[int]
+    """SQP iterations per step (1: real-time iteration)."""
+    sqp_tol: Final[float]
+    """SQP stop: largest input change."""
+    qp_solver: Final[str]
+    """``"auto"``, ``"riccati"`` or ``"clarabel"``."""
+    qp_max_iter: Final[int]
+    """QP iteration limit."""
+    qp_tol: Final[float]
+    """QP tolerance."""
+    time_limit: Final[float]
+    """Wall-time budget per step [s]."""
+    def control(
+        self,
+        x: _Rows,
+        t: float,
+        reference: _Reference,
+        dt: float = 0.05,
+        obstacles: _Obstacles | None = None,
+        robot_radius: float = 0.0,
+    ) -> _Command:
+        """``(u, status)`` at time ``t`` for ``x`` ``(3,)`` / ``(N, 3)`` among ``obstacles``; each
+        row keeps its controller (built by the first call for its ``reference``)."""
+    def plan(self, row: int = 0) -> tuple[_F64, _F64]:
+        """The last plan of ``row``: states ``(horizon + 1, 3)``, inputs ``(horizon, 2)``."""
+    def info(self, row: int = 0) -> dict[str, Any]:
+        """What the last step of ``row`` did (status, iterations, max slack, solve time)."""
+    def reset(self) -> None:
+        """Forgets every row's controller (and the number of rows)."""
+    @property
+    def n_rows(self) -> int:
+        """Rows with a controller (0 before the first call / after ``reset()``)."""
+    @property
+    def model(self) -> _PlanarModel:
+        """The prediction model (a copy)."""
+    def to_dict(self) -> _Spec:
+        """The spec as a dict (``{"kind": "nmpc", ...}``, what ``from_dict`` reads)."""
+    @classmethod
+    def from_dict(cls, d: _Spec) -> Self:
+        """The controller of a spec dict (``to_dict()`` output; a missing ``kind`` is filled in)."""
+    def __reduce__(self) -> tuple[Callable[[_Spec], Self], tuple[_Spec]]:
+        """Pickles as ``(Nmpc.from_dict, (spec,))``."""
     def __getattribute__(self, name: str, /) -> Any:
         """Any other name: the spec field (``AttributeError`` for an unknown one)."""
     def __eq__(self, other: object, /) -> bool:

@@ -52,6 +52,7 @@ fn own_model(spec: &ControllerSpec) -> Option<PlantSpec> {
         ControllerSpec::PidHeading(s) => s.model,
         ControllerSpec::FlApf(s) => s.model,
         ControllerSpec::MpcApf(s) => s.model,
+        ControllerSpec::Nmpc(s) => s.model,
         _ => None,
     }
 }
@@ -69,6 +70,7 @@ fn with_model(mut spec: ControllerSpec, model: PlantSpec) -> ControllerSpec {
         ControllerSpec::PidHeading(s) => s.model = Some(model),
         ControllerSpec::FlApf(s) => s.model = Some(model),
         ControllerSpec::MpcApf(s) => s.model = Some(model),
+        ControllerSpec::Nmpc(s) => s.model = Some(model),
         _ => {}
     }
     spec
@@ -341,6 +343,73 @@ planar_law!(PyPidHeading, "PidHeading", "pid_heading", &[], &[], {
     }
 });
 
+/// One stateful controller per row of ``x``, built by the first ``control`` call for its
+/// reference, period and world; later calls must pass the same ones and the same number of
+/// rows until ``reset`` (else ``ParameterError`` / ``ShapeError``, memory unchanged).
+#[derive(Debug, Default)]
+struct RowMemory {
+    memory: Vec<PlanarController>,
+    bound: Option<(nonholo::reference::AnyReference<f64>, f64, World)>,
+}
+
+impl RowMemory {
+    /// One step of every row's controller of `spec` (`class`: for the messages).
+    #[allow(clippy::too_many_arguments)]
+    fn control<'py>(
+        &mut self,
+        py: Python<'py>,
+        spec: &ControllerSpec,
+        class: &str,
+        x: &Bound<'py, PyAny>,
+        t: f64,
+        reference: &Bound<'py, PyAny>,
+        dt: f64,
+        obstacles: Option<&Bound<'py, PyAny>>,
+        robot_radius: f64,
+    ) -> PyResult<(F64Array<'py>, Bound<'py, PyAny>)> {
+        let xs = rows::<3>(x, "x")?;
+        let (t, dt) = (finite("t", t)?, positive("dt", dt)?);
+        let r = extract_reference(reference, "reference")?;
+        let world = World::of(obstacles, robot_radius)?;
+        let field = world.field()?;
+        let n = xs.len();
+        if let Some((r0, dt0, w0)) = &self.bound {
+            if self.memory.len() != n {
+                return Err(ShapeError::new_err(format!(
+                    "`x`: this {class} holds memory for {} row(s), got {n} (shape {}); call reset() to resize",
+                    self.memory.len(),
+                    crate::convert::fmt_shape(&xs.shape())
+                )));
+            }
+            if *r0 != r
+                || *dt0 != dt
+                || w0.obstacles != world.obstacles
+                || w0.robot_radius != world.robot_radius
+            {
+                return Err(crate::errors::ParameterError::new_err(format!(
+                    "{class}.control: the controllers were built for another reference, dt or obstacles; call reset() first"
+                )));
+            }
+        } else if n > 0 {
+            let mut built = Vec::with_capacity(n);
+            for _ in 0..n {
+                built.push(planar(spec, &world, Some(r.clone()), dt, class)?);
+            }
+            self.memory = built;
+            self.bound = Some((r.clone(), dt, world.clone()));
+        }
+        let memory = &mut self.memory;
+        let result = detached(py, || control_rows(memory, &xs.rows, t, &r, dt, field.as_ref()))?;
+        let (u, s) = result.py()?;
+        command_out(py, &xs, u, s)
+    }
+
+    fn reset(&mut self) {
+        self.memory.clear();
+        self.bound = None;
+    }
+}
+
 /// The MPC + APF supervisor of spec ``mpc-apf.md`` §12: MPC tracking (TRACK, the explicit law
 /// by default) switched to a potential-field heading loop toward a virtual goal (AVOID) when an
 /// obstacle enters the forward detection ellipse, and back on arrival or timeout.
@@ -362,9 +431,7 @@ planar_law!(PyPidHeading, "PidHeading", "pid_heading", &[], &[], {
 pub struct PyMpcApf {
     spec: ControllerSpec,
     /// One supervisor per row, built by the first :meth:`control` call.
-    memory: Vec<PlanarController>,
-    /// The reference, period and world the memory was built for.
-    bound: Option<(nonholo::reference::AnyReference<f64>, f64, World)>,
+    rows: RowMemory,
 }
 
 impl PyMpcApf {
@@ -374,7 +441,7 @@ impl PyMpcApf {
             let settings = &s.settings;
             settings.supervisor.validate().py()?;
         }
-        Ok(Self { spec, memory: Vec::new(), bound: None })
+        Ok(Self { spec, rows: RowMemory::default() })
     }
 }
 
@@ -411,54 +478,137 @@ planar_law!(
             obstacles: Option<&Bound<'py, PyAny>>,
             robot_radius: f64,
         ) -> PyResult<(F64Array<'py>, Bound<'py, PyAny>)> {
-            let xs = rows::<3>(x, "x")?;
-            let (t, dt) = (finite("t", t)?, positive("dt", dt)?);
-            let r = extract_reference(reference, "reference")?;
-            let world = World::of(obstacles, robot_radius)?;
-            let field = world.field()?;
-            let n = xs.len();
-            if let Some((r0, dt0, w0)) = &self.bound {
-                if self.memory.len() != n {
-                    return Err(ShapeError::new_err(format!(
-                        "`x`: this MpcApf holds memory for {} row(s), got {n} (shape {}); call reset() to resize",
-                        self.memory.len(),
-                        crate::convert::fmt_shape(&xs.shape())
-                    )));
-                }
-                if *r0 != r
-                    || *dt0 != dt
-                    || w0.obstacles != world.obstacles
-                    || w0.robot_radius != world.robot_radius
-                {
-                    return Err(crate::errors::ParameterError::new_err(
-                        "MpcApf.control: the supervisors were built for another reference, dt or obstacles; call reset() first",
-                    ));
-                }
-            } else if n > 0 {
-                let mut built = Vec::with_capacity(n);
-                for _ in 0..n {
-                    built.push(planar(&self.spec, &world, Some(r.clone()), dt, Self::CLASS)?);
-                }
-                self.memory = built;
-                self.bound = Some((r.clone(), dt, world.clone()));
-            }
-            let memory = &mut self.memory;
-            let result = detached(py, || control_rows(memory, &xs.rows, t, &r, dt, field.as_ref()))?;
-            let (u, s) = result.py()?;
-            command_out(py, &xs, u, s)
+            self.rows.control(py, &self.spec, Self::CLASS, x, t, reference, dt, obstacles, robot_radius)
         }
 
         /// Forgets every row's supervisor (and the reference, period and obstacles they were
         /// built for).
         fn reset(&mut self) {
-            self.memory.clear();
-            self.bound = None;
+            self.rows.reset();
         }
 
         /// Number of rows with a supervisor (0 before the first call / after ``reset()``).
         #[getter]
         fn n_rows(&self) -> usize {
-            self.memory.len()
+            self.rows.memory.len()
+        }
+    }
+);
+
+/// Nonlinear MPC with soft obstacle constraints along the horizon (``docs/nmpc.md``): per step,
+/// Gauss-Newton SQP on the RK4 prediction of ``model``, each QP solved by a structured interior
+/// point (a Riccati recursion over the stages) or clarabel; the obstacles' signed distance and
+/// normal are linearised at every stage's predicted position and time (moving obstacles along
+/// their known motion); the obstacle constraints are soft with an exact L1 penalty.
+///
+/// Settings (keywords; defaults the NMPC benchmark's unicycle problem): ``horizon`` (20),
+/// ``dt`` (0.05 s, the prediction step: call it every ``dt``), ``q`` / ``p`` (state and terminal
+/// weights, (10, 10, 0.1)), ``r`` (input weights on ``u - u_ref``, (0.1, 0.1)), ``u_min`` /
+/// ``u_max`` ((-1, -2) / (1, 2)), ``du_max`` (None), ``robot_radius`` (0.2 m), ``margin``
+/// (0.1 m), ``margin_growth`` (0 m/s), ``max_obstacles`` (4 per stage), ``sensing_range``
+/// (2 m), ``slack_weight`` (1000), ``max_sqp_iter`` (5; 1 = real-time iteration), ``sqp_tol``
+/// (1e-4), ``qp_solver`` (``"auto"``, ``"riccati"`` or ``"clarabel"``), ``qp_max_iter`` (50),
+/// ``qp_tol`` (1e-7), ``time_limit`` (inf s). Statuses: 0 ok, 3 infeasible (the soft plan
+/// violates a constraint, e.g. a start inside an obstacle's margin), 2 / 4 the fallback (the
+/// previous plan shifted, else braking). Mode codes: 0 plan, 1 fallback.
+#[pyclass(module = "nonholo._native", name = "Nmpc", skip_from_py_object)]
+#[derive(Debug)]
+pub struct PyNmpc {
+    spec: ControllerSpec,
+    /// One controller per row, built by the first :meth:`control` call.
+    rows: RowMemory,
+}
+
+impl PyNmpc {
+    fn checked(spec: ControllerSpec) -> PyResult<Self> {
+        planar(&spec, &World::default(), None, 0.01, Self::CLASS)?;
+        Ok(Self { spec, rows: RowMemory::default() })
+    }
+}
+
+planar_law!(
+    PyNmpc,
+    "Nmpc",
+    "nmpc",
+    &[
+        ("q", &[Dim::Fixed(3)]),
+        ("r", &[Dim::Fixed(2)]),
+        ("p", &[Dim::Fixed(3)]),
+        ("u_min", &[Dim::Fixed(2)]),
+        ("u_max", &[Dim::Fixed(2)]),
+        ("du_max", &[Dim::Fixed(2)]),
+    ],
+    &["du_max"],
+    {
+        /// One NMPC step at time ``t`` for ``x`` ``(3,)`` or ``(N, 3)`` among ``obstacles``
+        /// (an ``ObstacleField``, a list of ``Obstacle`` or None): ``(u, status)`` as
+        /// :meth:`FeedbackLinearization.control`. Each row keeps its controller (plan, warm
+        /// start), built by the first call for its ``reference`` and obstacles; later calls
+        /// must pass the same ones and the same number of rows until :meth:`reset`. ``dt`` and
+        /// ``robot_radius`` describe the caller's world (the NMPC predicts with its own ``dt``
+        /// and ``robot_radius``).
+        #[pyo3(signature = (x, t, reference, dt = 0.05, obstacles = None, robot_radius = 0.0))]
+        #[allow(clippy::too_many_arguments)]
+        fn control<'py>(
+            &mut self,
+            py: Python<'py>,
+            x: &Bound<'py, PyAny>,
+            t: f64,
+            reference: &Bound<'py, PyAny>,
+            dt: f64,
+            obstacles: Option<&Bound<'py, PyAny>>,
+            robot_radius: f64,
+        ) -> PyResult<(F64Array<'py>, Bound<'py, PyAny>)> {
+            self.rows.control(py, &self.spec, Self::CLASS, x, t, reference, dt, obstacles, robot_radius)
+        }
+
+        /// The last plan of row ``row``: predicted states ``(horizon + 1, 3)`` (from the
+        /// measured state) and inputs ``(horizon, 2)``.
+        #[pyo3(signature = (row = 0))]
+        fn plan<'py>(&self, py: Python<'py>, row: usize) -> PyResult<(F64Array<'py>, F64Array<'py>)> {
+            let Some(PlanarController::Nmpc(c)) = self.rows.memory.get(row) else {
+                return Err(crate::errors::ParameterError::new_err(format!(
+                    "`row`: no plan for row {row} ({} row(s) so far; call control() first)",
+                    self.rows.memory.len()
+                )));
+            };
+            let (xs, us) = c.plan();
+            let states: Vec<f64> = xs.iter().flat_map(|x| x.iter().copied()).collect();
+            let inputs: Vec<f64> = us.iter().flat_map(|u| u.iter().copied()).collect();
+            Ok((array(py, states, &[xs.len(), 3])?, array(py, inputs, &[us.len(), 2])?))
+        }
+
+        /// What the last step of row ``row`` did: a dict with ``status`` (``"solved"``,
+        /// ``"budget"``, ``"softened"``, ``"fallback_plan"``, ``"braking"``), ``sqp_iterations``,
+        /// ``qp_iterations``, ``max_slack`` [m], ``step`` and ``solve_time`` [s].
+        #[pyo3(signature = (row = 0))]
+        fn info<'py>(&self, py: Python<'py>, row: usize) -> PyResult<Bound<'py, PyDict>> {
+            let Some(PlanarController::Nmpc(c)) = self.rows.memory.get(row) else {
+                return Err(crate::errors::ParameterError::new_err(format!(
+                    "`row`: no step for row {row} ({} row(s) so far; call control() first)",
+                    self.rows.memory.len()
+                )));
+            };
+            let i = c.info();
+            let d = PyDict::new(py);
+            d.set_item("status", i.status.name())?;
+            d.set_item("sqp_iterations", i.sqp_iterations)?;
+            d.set_item("qp_iterations", i.qp_iterations)?;
+            d.set_item("max_slack", i.max_slack)?;
+            d.set_item("step", i.step)?;
+            d.set_item("solve_time", i.solve_time_ns as f64 * 1e-9)?;
+            Ok(d)
+        }
+
+        /// Forgets every row's controller (plan, warm start) and what they were built for.
+        fn reset(&mut self) {
+            self.rows.reset();
+        }
+
+        /// Number of rows with a controller (0 before the first call / after ``reset()``).
+        #[getter]
+        fn n_rows(&self) -> usize {
+            self.rows.memory.len()
         }
     }
 );
@@ -475,7 +625,7 @@ pub(crate) fn controller_spec(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Co
             }
         )*};
     }
-    try_class!(PyFeedbackLinearization, PyFlApf, PyPidHeading, PyMpcApf);
+    try_class!(PyFeedbackLinearization, PyFlApf, PyPidHeading, PyMpcApf, PyNmpc);
     try_class!(
         crate::linear_mpc::PyLinearMpc,
         crate::spherical_laws::PyTaylorPredictive,
@@ -484,7 +634,7 @@ pub(crate) fn controller_spec(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Co
     );
     Err(UnsupportedError::new_err(format!(
         "`{name}` must be a controller (FeedbackLinearization, PidHeading, FlApf, LinearMpc, MpcApf, \
-         TaylorPredictive, SphericalFl or TorqueCascade), got {}",
+         Nmpc, TaylorPredictive, SphericalFl or TorqueCascade), got {}",
         type_name(obj)
     )))
 }
@@ -499,6 +649,7 @@ pub(crate) fn controller_object<'py>(py: Python<'py>, spec: &ControllerSpec) -> 
         ControllerSpec::PidHeading(_) => Bound::new(py, PyPidHeading::from_spec(py, s)?)?.into_any(),
         ControllerSpec::FlApf(_) => Bound::new(py, PyFlApf::from_spec(py, s)?)?.into_any(),
         ControllerSpec::MpcApf(_) => Bound::new(py, PyMpcApf::from_spec(py, s)?)?.into_any(),
+        ControllerSpec::Nmpc(_) => Bound::new(py, PyNmpc::from_spec(py, s)?)?.into_any(),
         ControllerSpec::LinearMpc(_) => {
             Bound::new(py, crate::linear_mpc::PyLinearMpc::from_spec(py, s)?)?.into_any()
         }
@@ -519,6 +670,7 @@ pub(crate) fn register_controllers(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyFlApf>()?;
     m.add_class::<PyPidHeading>()?;
     m.add_class::<PyMpcApf>()?;
+    m.add_class::<PyNmpc>()?;
     let names: Vec<&str> = STATUS_NAMES.iter().map(|s| s.name()).collect();
     m.add("STATUS_NAMES", PyTuple::new(m.py(), names)?)?;
     Ok(())

@@ -60,6 +60,18 @@ pub enum NmpcStatus {
 }
 
 impl NmpcStatus {
+    /// Lower-case name (`"solved"`, `"budget"`, …).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Unsolved => "unsolved",
+            Self::Solved => "solved",
+            Self::Budget => "budget",
+            Self::Softened => "softened",
+            Self::FallbackPlan => "fallback_plan",
+            Self::Braking => "braking",
+        }
+    }
+
     /// The [`ControlStatus`] a command with this outcome carries.
     pub fn control_status(self, qp: QpStatus) -> ControlStatus {
         match self {
@@ -541,6 +553,16 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
         }
         self.has_plan = false;
         zero
+    }
+}
+
+impl<M: core::fmt::Debug, const NX: usize, const NU: usize> core::fmt::Debug for Nmpc<M, NX, NU> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Nmpc")
+            .field("model", &self.model)
+            .field("settings", &self.settings)
+            .field("info", &self.info)
+            .finish_non_exhaustive()
     }
 }
 

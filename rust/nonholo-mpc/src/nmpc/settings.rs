@@ -49,7 +49,7 @@ impl QpSolver {
 /// margin 0.1 m, 4 obstacles per stage sensed within 2 m, L1 penalty 1000, SQP with at most
 /// 5 iterations, QPs by the structured interior point.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[serde(default)]
 pub struct NmpcSettings {
     /// Horizon `N` (stages), `1..=`[`MAX_HORIZON`].
     pub horizon: usize,

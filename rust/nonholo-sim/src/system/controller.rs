@@ -9,6 +9,7 @@ use nonholo::control::{
 use nonholo::error::Result;
 use nonholo::math::{Vector2, Vector3};
 use nonholo::potential::TanhRepulsion;
+use nonholo_mpc::nmpc::{Nmpc, NmpcSettings};
 use nonholo_mpc::online::{LinearMpc, MpcSettings};
 use nonholo_mpc::supervisor::{AnyTrackLaw, MpcApfSettings, Supervisor};
 use serde::{Deserialize, Serialize};
@@ -39,6 +40,10 @@ pub enum ControllerSpec {
     /// `kind = "mpc_apf"`: the MPC + APF [`Supervisor`] (spec `mpc-apf.md` §12) around the
     /// system's obstacles.
     MpcApf(Planar<MpcApfSettings>),
+    /// `kind = "nmpc"`: nonlinear MPC with soft obstacle constraints along the horizon
+    /// ([`Nmpc`], `docs/nmpc.md`) on its model (default: the plant), sensing the system's
+    /// obstacles.
+    Nmpc(Planar<NmpcSettings>),
     /// `kind = "taylor_predictive"`: the spherical robot's Taylor-series predictive law (spec
     /// `spherical.md` §3.1; the paper's "MPC"), velocity inputs.
     TaylorPredictive(SphericalLawSpec<TaylorSettings<f64>>),
@@ -142,6 +147,7 @@ impl ControllerSpec {
             Self::FlApf(_) => "fl_apf",
             Self::LinearMpc(_) => "linear_mpc",
             Self::MpcApf(_) => "mpc_apf",
+            Self::Nmpc(_) => "nmpc",
             Self::TaylorPredictive(_) => "taylor_predictive",
             Self::SphericalFl(_) => "spherical_fl",
             Self::TorqueCascade(_) => "torque_cascade",
@@ -179,6 +185,7 @@ impl ControllerSpec {
             "fl_apf" => Self::FlApf(Planar::default()),
             "linear_mpc" => Self::LinearMpc(MpcSettings::default()),
             "mpc_apf" => Self::MpcApf(Planar::default()),
+            "nmpc" => Self::Nmpc(Planar::default()),
             "taylor_predictive" => Self::TaylorPredictive(SphericalLawSpec::default()),
             "spherical_fl" => Self::SphericalFl(SphericalLawSpec::default()),
             "torque_cascade" => Self::TorqueCascade(TorqueCascadeSpec::default()),
@@ -201,6 +208,9 @@ pub enum PlanarController {
     LinearMpc(Box<LinearMpc>),
     /// The MPC + APF [`Supervisor`] (boxed). Mode codes: see [`Supervisor`].
     MpcApf(Box<Supervisor<AnyTrackLaw, PlanarPlant>>),
+    /// Nonlinear MPC (boxed: it holds its solver and plan). Mode codes:
+    /// [`nonholo_mpc::nmpc::MODE_PLAN`], `MODE_FALLBACK`.
+    Nmpc(Box<Nmpc<PlanarPlant, 3, 2>>),
 }
 
 /// Dispatches `$body` with `$c` bound to the variant's controller.
@@ -212,6 +222,7 @@ macro_rules! dispatch {
             PlanarController::FlApf($c) => $body,
             PlanarController::LinearMpc($c) => $body,
             PlanarController::MpcApf($c) => $body,
+            PlanarController::Nmpc($c) => $body,
         }
     };
 }
@@ -225,6 +236,7 @@ impl PlanarController {
             Self::FlApf(_) => "fl_apf",
             Self::LinearMpc(_) => "linear_mpc",
             Self::MpcApf(_) => "mpc_apf",
+            Self::Nmpc(_) => "nmpc",
         }
     }
 }

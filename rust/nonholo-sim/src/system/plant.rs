@@ -263,6 +263,20 @@ impl Linearize<f64, 3, 2> for PlanarPlant {
     }
 }
 
+impl nonholo_mpc::nmpc::NmpcModel<3, 2> for PlanarPlant {
+    /// The plant's own reference: `(v_r, ω_r)` for a unicycle, the wheel speeds for a
+    /// differential drive.
+    fn reference(
+        &self,
+        s: &nonholo::reference::RefSample<f64>,
+    ) -> (nonholo::math::SVector<f64, 3>, nonholo::math::SVector<f64, 2>) {
+        match self {
+            Self::Unicycle(m) => m.reference(s),
+            Self::DiffDrive(m) => m.reference(s),
+        }
+    }
+}
+
 impl PlanarPlant {
     /// The input limits as unicycle bounds: what the MPC box mappings use. A differential
     /// drive's limit is per wheel; its box is [`DiffDrive::inscribed_bounds`].

@@ -20,6 +20,7 @@ use nonholo::models::SphericalRobot;
 use nonholo::obstacles::ObstacleField;
 use nonholo::potential::TanhRepulsion;
 use nonholo::reference::Reference;
+use nonholo_mpc::nmpc::{Nmpc, NmpcSettings};
 use nonholo_mpc::online::{LinearMpc, MpcSettings};
 use nonholo_mpc::supervisor::{Obstacles, Supervisor, SupervisorSettings, TrackPrototype};
 
@@ -104,6 +105,13 @@ pub const CONTROLLERS: &[ControllerKind] = &[
         summary: "MPC tracking switched to an APF heading loop toward a virtual goal (mpc-apf.md §12)",
         drives: Drives::Planar,
         modes: &["TRACK explicit", "TRACK fallback QP", "AVOID", "TRACK online QP", "TRACK unconstrained"],
+        has_memory: true,
+    },
+    ControllerKind {
+        kind: "nmpc",
+        summary: "nonlinear MPC: SQP with soft obstacle constraints along the horizon (docs/nmpc.md)",
+        drives: Drives::Planar,
+        modes: &["plan", "fallback"],
         has_memory: true,
     },
     ControllerKind {
@@ -209,6 +217,8 @@ pub(crate) enum PlanarFactory {
     LinearMpc(Box<MpcSettings>),
     /// The TRACK law's shared part; each robot gets its own supervisor.
     MpcApf(Box<MpcApfParts>),
+    /// The model and settings; each robot builds its solver.
+    Nmpc(Box<(PlanarPlant, NmpcSettings)>),
 }
 
 /// The parts of an MPC + APF supervisor shared by every robot.
@@ -234,6 +244,7 @@ impl PlanarFactory {
                 p.settings,
                 Obstacles::Field(p.obstacles.clone()),
             )?)),
+            Self::Nmpc(p) => PlanarController::Nmpc(Box::new(Nmpc::new(p.0, p.1.clone())?)),
         })
     }
 }
@@ -308,6 +319,13 @@ pub(crate) fn factory(spec: &ControllerSpec, cx: &BuildCx<'_>, path: &str) -> Re
             };
             let factory = PlanarFactory::MpcApf(Box::new(parts));
             // Build one now: a setting the supervisor refuses is an error of the spec.
+            factory.make().map_err(core)?;
+            Factory::Planar(factory)
+        }
+        ControllerSpec::Nmpc(s) => {
+            let model = planar_model(s, cx, path)?;
+            let factory = PlanarFactory::Nmpc(Box::new((model, s.settings.clone())));
+            // Build one now: settings the solver refuses are an error of the spec.
             factory.make().map_err(core)?;
             Factory::Planar(factory)
         }

@@ -1,0 +1,114 @@
+"""Nonlinear MPC from Python: the benchmark course in ``simulate``, stepping by hand, plans,
+settings errors, specs (docs/nmpc.md)."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+import nonholo
+from conftest import raises_exactly
+from nonholo import Diamond, Nmpc, Obstacle, ObstacleField, ParameterError, ShapeError, Unicycle
+
+# The benchmark course (nonholo_mpc::nmpc::course): a diamond of half-diagonal 3 m, one lap in
+# 40 s at constant speed, six discs whose centres sit 0.40-0.50 m off the path.
+SPOTS = [
+    (0, 0.3, 0.45, 0.4),
+    (0, 0.75, -0.4, 0.3),
+    (1, 0.5, 0.5, 0.5),
+    (2, 0.4, -0.45, 0.45),
+    (3, 0.3, 0.4, 0.35),
+    (3, 0.75, -0.5, 0.5),
+]
+START = [3.0, 0.0, 3 * np.pi / 4]
+
+
+def course() -> tuple[Diamond, ObstacleField]:
+    v = np.array([[3.0, 0.0], [0.0, 3.0], [-3.0, 0.0], [0.0, -3.0]])
+    obstacles = []
+    for e, f, off, r in SPOTS:
+        a, b = v[e], v[(e + 1) % 4]
+        mid = (a + b) / 2
+        p = a + f * (b - a) + off * mid / np.linalg.norm(mid)
+        obstacles.append(Obstacle.circle(r, p))
+    return Diamond(3.0, 2 * np.pi / 40, timing="constant_speed"), ObstacleField(obstacles)
+
+
+def test_the_benchmark_course_in_simulate_keeps_the_margin() -> None:
+    diamond, field = course()
+    law = Nmpc(Unicycle())
+    tr = nonholo.simulate(
+        Unicycle(), law, diamond, START, dt=0.05, steps=800, obstacles=field, robot_radius=0.2
+    )
+    contacts = tr.contacts
+    assert contacts is not None
+    assert int(contacts["collisions"][0]) == 0
+    assert float(contacts["min_clearance"][0]) >= law.margin - 1e-3
+    # Tracking: the position RMS over the lap (the detours around the discs included).
+    ref = diamond.sample(tr.t)[0]
+    rms = float(np.sqrt(np.mean(np.sum((tr.x[:, 0, :2] - ref) ** 2, axis=1))))
+    assert rms < 0.25
+    assert (
+        np.all(np.isfinite(tr.u))
+        and np.all(np.abs(tr.u[..., 0]) <= 1.0)
+        and np.all(np.abs(tr.u[..., 1]) <= 2.0)
+    )
+    # Statuses: no fallback on this course.
+    assert not np.any(np.isin(tr.status, [2, 4]))
+
+
+def test_stepping_by_hand_gives_the_plan_and_the_outcome() -> None:
+    diamond, field = course()
+    law = Nmpc(Unicycle(), max_sqp_iter=1)
+    u, status = law.control(START, 0.0, diamond, obstacles=field)
+    assert u.shape == (2,) and int(status) == 0
+    states, inputs = law.plan()
+    assert states.shape == (21, 3) and inputs.shape == (20, 2)
+    np.testing.assert_array_equal(states[0], START)
+    np.testing.assert_array_equal(inputs[0], u)
+    info = law.info()
+    assert info["status"] in ("solved", "budget") and info["sqp_iterations"] == 1
+    assert info["max_slack"] <= 1e-4 and info["solve_time"] > 0
+    # Every predicted disc keeps the margin at its stage's time.
+    d = field.signed_distance(states[1:, :2], 0.2, 0.0)
+    assert np.all(np.asarray(d) >= 0.1 - 1e-3)
+    assert law.n_rows == 1
+    with raises_exactly(ShapeError, "1 row(s)", "got 2", "reset()"):
+        law.control([START, START], 0.05, diamond, obstacles=field)
+    with raises_exactly(ParameterError, "row 3"):
+        law.plan(3)
+    law.reset()
+    assert law.n_rows == 0
+    with raises_exactly(ParameterError, "call control() first"):
+        law.info()
+
+
+def test_bad_settings_are_typed_errors() -> None:
+    with raises_exactly(ParameterError, "horizon"):
+        Nmpc(Unicycle(), horizon=0)
+    with raises_exactly(ParameterError, "horizon"):
+        Nmpc(Unicycle(), horizon=10**9)
+    with raises_exactly(ParameterError, "r"):
+        Nmpc(Unicycle(), r=(0.0, 1.0))
+    with raises_exactly(ParameterError, "qp_solver"):
+        Nmpc(Unicycle(), qp_solver="riccati", du_max=(0.1, 0.1))
+    with pytest.raises(ShapeError):
+        Nmpc(Unicycle(), q=(1.0, 2.0))
+    with pytest.raises(ParameterError):
+        Nmpc(Unicycle(), margin=float("nan"))
+
+
+def test_the_spec_round_trips_and_a_batch_equals_single_runs() -> None:
+    law = Nmpc(Unicycle(), horizon=10, du_max=(0.2, 0.4), qp_solver="clarabel")
+    assert law.to_dict()["kind"] == "nmpc" and law.du_max == (0.2, 0.4)
+    assert Nmpc.from_dict(law.to_dict()) == law
+    assert pickle.loads(pickle.dumps(law)) == law
+    diamond, field = course()
+    starts = np.array([START, [3.1, -0.1, 2.2]])
+    kw = dict(dt=0.05, steps=40, obstacles=field, robot_radius=0.2)
+    both = nonholo.simulate(Unicycle(), Nmpc(Unicycle()), diamond, starts, **kw)
+    for e in range(2):
+        one = nonholo.simulate(Unicycle(), Nmpc(Unicycle()), diamond, starts[e], **kw)
+        np.testing.assert_array_equal(both.x[:, e], one.x[:, 0])
