@@ -112,3 +112,20 @@ def test_the_spec_round_trips_and_a_batch_equals_single_runs() -> None:
     for e in range(2):
         one = nonholo.simulate(Unicycle(), Nmpc(Unicycle()), diamond, starts[e], **kw)
         np.testing.assert_array_equal(both.x[:, e], one.x[:, 0])
+
+
+def test_an_obstacle_of_unknown_motion_is_avoided_from_its_observed_positions() -> None:
+    line = nonholo.Waypoints([[0.0, 0.0], [8.0, 0.0]], [0.0, 20.0], smooth=False)
+    crossing = Obstacle.circle(0.3, motion=nonholo.Motion.constant_velocity([2.0, -1.5], [0.0, 0.3]))
+    field = ObstacleField([crossing])
+    law = Nmpc(Unicycle(), prediction={"kind": "constant_velocity", "window": 0.5, "growth": 0.1})
+    assert law.prediction == {"kind": "constant_velocity", "window": 0.5, "growth": 0.1}
+    tr = nonholo.simulate(
+        Unicycle(), law, line, [0.0, 0.0, 0.0], dt=0.05, steps=300, obstacles=field, robot_radius=0.2
+    )
+    assert tr.contacts is not None
+    assert int(tr.contacts["collisions"][0]) == 0
+    assert float(tr.contacts["min_clearance"][0]) >= 0.1 - 1e-3
+    assert tr.x[-1, 0, 0] > 5.0
+    with raises_exactly(ParameterError, "prediction.window"):
+        Nmpc(Unicycle(), prediction={"kind": "constant_velocity", "window": 0.0, "growth": 0.1})

@@ -742,6 +742,7 @@ class Nmpc:
         robot_radius: float = 0.2,
         margin: float = 0.1,
         margin_growth: float = 0.0,
+        prediction: dict[str, Any] | None = None,
         max_obstacles: int = 4,
         sensing_range: float = 2.0,
         slack_weight: float = 1000.0,
@@ -775,6 +776,8 @@ class Nmpc:
     """Clearance asked of the disc [m]."""
     margin_growth: Final[float]
     """Margin growth along the horizon [m/s]."""
+    prediction: Final[dict[str, Any]]
+    """Moving obstacles: ``{"kind": "known"}`` or ``{"kind": "constant_velocity", "window", "growth"}``."""
     max_obstacles: Final[int]
     """Obstacles constrained per stage."""
     sensing_range: Final[float]

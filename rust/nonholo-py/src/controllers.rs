@@ -505,7 +505,9 @@ planar_law!(
 /// ``dt`` (0.05 s, the prediction step: call it every ``dt``), ``q`` / ``p`` (state and terminal
 /// weights, (10, 10, 0.1)), ``r`` (input weights on ``u - u_ref``, (0.1, 0.1)), ``u_min`` /
 /// ``u_max`` ((-1, -2) / (1, 2)), ``du_max`` (None), ``robot_radius`` (0.2 m), ``margin``
-/// (0.1 m), ``margin_growth`` (0 m/s), ``max_obstacles`` (4 per stage), ``sensing_range``
+/// (0.1 m), ``margin_growth`` (0 m/s), ``prediction`` (``{"kind": "known"}``: moving obstacles
+/// along their motion; ``{"kind": "constant_velocity", "window": 0.5, "growth": 0.1}``: from
+/// their observed positions only), ``max_obstacles`` (4 per stage), ``sensing_range``
 /// (2 m), ``slack_weight`` (1000), ``max_sqp_iter`` (5; 1 = real-time iteration), ``sqp_tol``
 /// (1e-4), ``qp_solver`` (``"auto"``, ``"riccati"`` or ``"clarabel"``), ``qp_max_iter`` (50),
 /// ``qp_tol`` (1e-7), ``time_limit`` (inf s). Statuses: 0 ok, 3 infeasible (the soft plan

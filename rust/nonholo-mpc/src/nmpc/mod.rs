@@ -11,6 +11,7 @@
 //! constraints are soft with an exact L1 penalty, so every QP is feasible.
 
 pub mod course;
+mod estimate;
 mod model;
 mod ocp;
 mod riccati;
@@ -18,11 +19,13 @@ mod settings;
 #[cfg(test)]
 mod tests;
 
+pub use estimate::{ObstaclePrediction, MAX_TRACKED};
 pub use model::{rk4_linearized, NmpcModel};
 pub use settings::{NmpcSettings, QpSolver, MAX_HORIZON, MAX_OBSTACLES_PER_STAGE};
 
 use crate::linalg::{SMatrix, SVector};
 use crate::qp::QpStatus;
+use estimate::Estimator;
 use nonholo::control::{Command, Context, ControlStatus, Controller};
 use nonholo::error::Result;
 use nonholo::math::{all_finite, wrap_angle, Vector2};
@@ -166,6 +169,8 @@ pub struct Nmpc<M, const NX: usize, const NU: usize> {
     has_plan: bool,
     plan_time: f64,
     u_prev: Option<SVector<f64, NU>>,
+    /// Velocity estimates of the moving obstacles ([`ObstaclePrediction::ConstantVelocity`]).
+    estimator: Box<Estimator>,
     info: NmpcInfo,
     mode: u8,
 }
@@ -227,6 +232,7 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
             has_plan: false,
             plan_time: 0.0,
             u_prev: None,
+            estimator: Box::default(),
             info: NmpcInfo::default(),
             mode: MODE_PLAN,
             settings,
@@ -256,6 +262,7 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
 
     /// Forgets the plan and the previous command (the next step starts cold).
     pub fn clear(&mut self) {
+        self.estimator.clear();
         self.has_plan = false;
         self.u_prev = None;
         self.mode = MODE_PLAN;
@@ -274,9 +281,17 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
         let start = Instant::now();
         let mut info = NmpcInfo::default();
         let ok = t.is_finite() && all_finite(x) && self.references(t, reference);
+        let field = obstacles.filter(|f| !f.is_empty());
+        if let (Some(f), ObstaclePrediction::ConstantVelocity { window, .. }) =
+            (field, self.settings.prediction)
+        {
+            if t.is_finite() {
+                self.estimator.observe(f, t, window);
+            }
+        }
         let command = if ok {
             self.warm_start(t, x);
-            self.iterate(t, x, obstacles.filter(|f| !f.is_empty()), &mut info, start)
+            self.iterate(t, x, field, &mut info, start)
         } else {
             None
         };
@@ -418,7 +433,7 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
         let (n, dt) = (s.horizon, s.dt);
         let angles = self.model.info().angle_states;
         let pos = self.model.position();
-        let mut near = [(f64::INFINITY, [0.0; 2]); MAX_OBSTACLES_PER_STAGE];
+        let mut near = [(f64::INFINITY, [0.0; 2], 0.0); MAX_OBSTACLES_PER_STAGE];
         let m = s.max_obstacles;
         for k in 0..n {
             let st = &mut self.stages[k];
@@ -436,25 +451,49 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
             st.c = xn - b * self.us[k] - if k > 0 { a * self.xs[k] } else { SVector::zeros() };
             st.a = if k > 0 { a } else { SMatrix::zeros() };
             st.b = b;
-            near[..m].fill((f64::INFINITY, [0.0; 2]));
+            near[..m].fill((f64::INFINITY, [0.0; 2], 0.0));
             let p_bar = Vector2::new(self.xs[k + 1][pos[0]], self.xs[k + 1][pos[1]]);
-            if let Some(f) = field {
-                f.for_each_within(&p_bar, s.robot_radius, tk + dt, s.sensing_range, |_, c| {
-                    if c.distance.is_finite() && c.distance < near[m - 1].0 {
-                        let mut at = m - 1;
-                        while at > 0 && near[at - 1].0 > c.distance {
-                            near[at] = near[at - 1];
-                            at -= 1;
-                        }
-                        near[at] = (c.distance, [c.normal[0], c.normal[1]]);
+            // Keeps the `m` rows of smallest clearance beyond their margin.
+            let mut keep = |d: f64, n: [f64; 2], extra: f64| {
+                if d.is_finite() && d - extra < near[m - 1].0 - near[m - 1].2 {
+                    let mut at = m - 1;
+                    while at > 0 && near[at - 1].0 - near[at - 1].2 > d - extra {
+                        near[at] = near[at - 1];
+                        at -= 1;
                     }
-                });
+                    near[at] = (d, n, extra);
+                }
+            };
+            let tk1 = tk + dt;
+            match (field, s.prediction) {
+                (Some(f), ObstaclePrediction::Known) => {
+                    f.for_each_within(&p_bar, s.robot_radius, tk1, s.sensing_range, |_, c| {
+                        keep(c.distance, [c.normal[0], c.normal[1]], 0.0)
+                    });
+                }
+                (Some(f), ObstaclePrediction::ConstantVelocity { growth, .. }) => {
+                    f.for_each_static_within(&p_bar, s.robot_radius, s.sensing_range, |_, c| {
+                        keep(c.distance, [c.normal[0], c.normal[1]], 0.0)
+                    });
+                    // A moving obstacle where its fitted velocity takes it: its shape at `t`
+                    // seen from the stage's point moved back by the predicted displacement.
+                    let ahead = tk1 - t;
+                    for &i in f.moving_indices() {
+                        let v = self.estimator.velocity_of(i);
+                        let seen = Vector2::new(p_bar[0] - v[0] * ahead, p_bar[1] - v[1] * ahead);
+                        let c = f.contact(i, &seen, s.robot_radius, t);
+                        if c.distance <= s.sensing_range {
+                            keep(c.distance, [c.normal[0], c.normal[1]], growth * ahead);
+                        }
+                    }
+                }
+                (None, _) => {}
             }
             let margin = s.margin + s.margin_growth * (k + 1) as f64 * dt;
             st.count = 0;
-            for &(d, nrm) in near[..m].iter().take_while(|(d, _)| d.is_finite()) {
+            for &(d, nrm, extra) in near[..m].iter().take_while(|(d, _, _)| d.is_finite()) {
                 // d̄ + nᵀ(p − p̄) ≥ margin − s  ⟺  nᵀp + s ≥ nᵀp̄ − d̄ + margin.
-                let h = nrm[0] * p_bar[0] + nrm[1] * p_bar[1] - d + margin;
+                let h = nrm[0] * p_bar[0] + nrm[1] * p_bar[1] - d + margin + extra;
                 st.rows[st.count] = ObstacleRow { n: nrm, h };
                 st.count += 1;
             }

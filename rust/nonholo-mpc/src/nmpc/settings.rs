@@ -1,5 +1,6 @@
 //! [`NmpcSettings`]: the optimal-control problem and the solver budget of [`super::Nmpc`].
 
+use super::estimate::ObstaclePrediction;
 use nonholo::error::{check_finite, check_positive, Error, Result};
 
 /// The longest horizon `N` (a larger one is a [`Error::InvalidParameter`], never an allocation).
@@ -74,6 +75,9 @@ pub struct NmpcSettings {
     /// Growth of the margin along the horizon \[m/s\]: stage `k` asks for
     /// `margin + margin_growth · k Δt` (the uncertainty of a predicted obstacle; 0 = none).
     pub margin_growth: f64,
+    /// How moving obstacles are predicted: along their known motion (default) or by a
+    /// constant-velocity fit to their observed positions ([`ObstaclePrediction`]).
+    pub prediction: ObstaclePrediction,
     /// Obstacles constrained per stage: the nearest ones at the stage's predicted pose and time
     /// (`1..=`[`MAX_OBSTACLES_PER_STAGE`]).
     pub max_obstacles: usize,
@@ -113,6 +117,7 @@ impl Default for NmpcSettings {
             robot_radius: 0.2,
             margin: 0.1,
             margin_growth: 0.0,
+            prediction: ObstaclePrediction::Known,
             max_obstacles: 4,
             sensing_range: 2.0,
             slack_weight: 1e3,
@@ -190,6 +195,7 @@ impl NmpcSettings {
         if self.robot_radius > MAX_VALUE {
             return Err(Error::InvalidParameter { field: "robot_radius", reason: "must be at most 1e9" });
         }
+        self.prediction.validate()?;
         if self.max_obstacles == 0 || self.max_obstacles > MAX_OBSTACLES_PER_STAGE {
             return Err(Error::InvalidParameter { field: "max_obstacles", reason: "must be in 1..=16" });
         }

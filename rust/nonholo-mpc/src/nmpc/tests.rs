@@ -137,6 +137,54 @@ fn a_known_crossing_obstacle_is_avoided() {
 }
 
 #[test]
+fn an_obstacle_of_unknown_motion_is_estimated_and_avoided() {
+    // The crossing disc of the known-motion test, but the controller only sees where it is.
+    let line = nonholo::reference::Waypoints::new(&[[0.0, 0.0], [8.0, 0.0]], &[0.0, 20.0], false).unwrap();
+    let crossing = Obstacle {
+        shape: Shape::Circle { radius: 0.3 },
+        motion: Motion::ConstantVelocity { origin: [2.0, -1.5], velocity: [0.0, 0.3], t0: 0.0, angle: 0.0 },
+    };
+    let field = ObstacleField::new(vec![crossing]).unwrap();
+    let prediction = ObstaclePrediction::ConstantVelocity { window: 0.5, growth: 0.1 };
+    let mut mpc = Nmpc3::new(unicycle(), NmpcSettings { prediction, ..NmpcSettings::default() }).unwrap();
+    let (poses, clearance, _, _) =
+        closed_loop(&mut mpc, &line, Some(&field), SVector::<f64, 3>::zeros(), 300);
+    assert!(clearance >= mpc.settings().margin - 1e-3, "min clearance {clearance}");
+    assert!(poses.last().unwrap()[0] > 5.0, "the robot got past: {:?}", poses.last());
+    // The fit recovers the true velocity.
+    let v = mpc.estimator.velocity_of(0);
+    assert!((v[0] - 0.0).abs() < 1e-9 && (v[1] - 0.3).abs() < 1e-9, "{v:?}");
+    // Predicting it at rest instead (no estimate: a window shorter than one step) cuts closer.
+    let at_rest = ObstaclePrediction::ConstantVelocity { window: 1e-6, growth: 0.0 };
+    let mut blind =
+        Nmpc3::new(unicycle(), NmpcSettings { prediction: at_rest, ..NmpcSettings::default() }).unwrap();
+    let (_, blind_clearance, _, _) =
+        closed_loop(&mut blind, &line, Some(&field), SVector::<f64, 3>::zeros(), 300);
+    assert!(blind_clearance < clearance, "{blind_clearance} vs {clearance}");
+}
+
+#[test]
+fn the_velocity_fit_is_exact_on_constant_velocity_and_restarts_on_a_time_jump() {
+    let moving = Obstacle {
+        shape: Shape::Circle { radius: 0.3 },
+        motion: Motion::ConstantVelocity { origin: [1.0, 2.0], velocity: [-0.4, 0.25], t0: 0.0, angle: 0.0 },
+    };
+    let field =
+        ObstacleField::new(vec![Obstacle::fixed(Shape::Circle { radius: 0.2 }, [0.0, 0.0]), moving]).unwrap();
+    let mut e = estimate::Estimator::default();
+    e.observe(&field, 0.0, 1.0);
+    assert_eq!(e.velocity_of(1), [0.0; 2], "one observation: at rest");
+    for k in 1..40 {
+        e.observe(&field, 0.05 * k as f64, 1.0);
+    }
+    let v = e.velocity_of(1);
+    assert!((v[0] + 0.4).abs() < 1e-12 && (v[1] - 0.25).abs() < 1e-12, "{v:?}");
+    assert_eq!(e.velocity_of(0), [0.0; 2], "the static obstacle is not tracked");
+    e.observe(&field, 0.5, 1.0);
+    assert_eq!(e.velocity_of(1), [0.0; 2], "time went back: the estimates restart");
+}
+
+#[test]
 fn one_clarabel_iteration_gives_the_fallback_and_its_status() {
     let circle = Circle::new(1.5, 0.4, [0.0, 0.0], 0.0).unwrap();
     let x0 = SVector::<f64, 3>::new(1.4, 0.1, 1.6);

@@ -204,6 +204,24 @@ impl ObstacleField {
         radius: f64,
         mut f: impl FnMut(usize, &Contact),
     ) {
+        self.for_each_static_within(p, r, radius, &mut f);
+        for &i in &self.moving_ids {
+            let c = self.contact(i, p, r, t);
+            if c.distance <= radius {
+                f(i, &c);
+            }
+        }
+    }
+
+    /// [`ObstacleField::for_each_within`] over the static obstacles only (through the broad
+    /// phase; they do not depend on time).
+    pub fn for_each_static_within(
+        &self,
+        p: &Vector2<f64>,
+        r: f64,
+        radius: f64,
+        mut f: impl FnMut(usize, &Contact),
+    ) {
         let reach = r + radius.max(0.0);
         let (lo, hi) = (p - Vector2::new(reach, reach), p + Vector2::new(reach, reach));
         self.tree.for_each_overlapping(&lo, &hi, |leaf| {
@@ -213,12 +231,6 @@ impl ObstacleField {
                 f(i, &c);
             }
         });
-        for &i in &self.moving_ids {
-            let c = self.contact(i, p, r, t);
-            if c.distance <= radius {
-                f(i, &c);
-            }
-        }
     }
 
     /// All obstacles within `radius` of the disc at time `t`, appended to `out`.
