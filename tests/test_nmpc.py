@@ -129,3 +129,14 @@ def test_an_obstacle_of_unknown_motion_is_avoided_from_its_observed_positions() 
     assert tr.x[-1, 0, 0] > 5.0
     with raises_exactly(ParameterError, "prediction.window"):
         Nmpc(Unicycle(), prediction={"kind": "constant_velocity", "window": 0.0, "growth": 0.1})
+
+
+def test_an_obstacle_centred_on_the_path_is_passed() -> None:
+    line = nonholo.Waypoints([[0.0, 0.0], [8.0, 0.0]], [0.0, 20.0], smooth=False)
+    field = ObstacleField([Obstacle.circle(0.4, [2.0, 0.0])])
+    kw = dict(dt=0.05, steps=400, obstacles=field, robot_radius=0.2)
+    stuck = nonholo.simulate(Unicycle(), Nmpc(Unicycle(), escape=False), line, [0.0, 0.0, 0.0], **kw)
+    assert abs(stuck.x[-1, 0, 0] - 1.3) < 1e-3
+    tr = nonholo.simulate(Unicycle(), Nmpc(Unicycle()), line, [0.0, 0.0, 0.0], **kw)
+    assert tr.contacts is not None and float(tr.contacts["min_clearance"][0]) >= 0.1 - 1e-3
+    assert tr.x[-1, 0, 0] > 7.9 and abs(tr.x[-1, 0, 1]) < 0.01

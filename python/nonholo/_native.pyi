@@ -745,6 +745,8 @@ class Nmpc:
         prediction: dict[str, Any] | None = None,
         max_obstacles: int = 4,
         sensing_range: float = 2.0,
+        escape: bool = True,
+        escape_offset: float = 0.5,
         slack_weight: float = 1000.0,
         max_sqp_iter: int = 5,
         sqp_tol: float = 1e-4,
@@ -782,6 +784,10 @@ class Nmpc:
     """Obstacles constrained per stage."""
     sensing_range: Final[float]
     """Obstacles farther than this [m] are not constrained."""
+    escape: Final[bool]
+    """Escape the stop in front of an obstacle centred on the path."""
+    escape_offset: Final[float]
+    """Sideways offset of the detour's linearisation point [m]."""
     slack_weight: Final[float]
     """Exact L1 penalty weight."""
     max_sqp_iter: Final[int]

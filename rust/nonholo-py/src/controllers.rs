@@ -508,7 +508,8 @@ planar_law!(
 /// (0.1 m), ``margin_growth`` (0 m/s), ``prediction`` (``{"kind": "known"}``: moving obstacles
 /// along their motion; ``{"kind": "constant_velocity", "window": 0.5, "growth": 0.1}``: from
 /// their observed positions only), ``max_obstacles`` (4 per stage), ``sensing_range``
-/// (2 m), ``slack_weight`` (1000), ``max_sqp_iter`` (5; 1 = real-time iteration), ``sqp_tol``
+/// (2 m), ``escape`` (True: a detour past an obstacle centred on the path) and ``escape_offset``
+/// (0.5 m), ``slack_weight`` (1000), ``max_sqp_iter`` (5; 1 = real-time iteration), ``sqp_tol``
 /// (1e-4), ``qp_solver`` (``"auto"``, ``"riccati"`` or ``"clarabel"``), ``qp_max_iter`` (50),
 /// ``qp_tol`` (1e-7), ``time_limit`` (inf s). Statuses: 0 ok, 3 infeasible (the soft plan
 /// violates a constraint, e.g. a start inside an obstacle's margin), 2 / 4 the fallback (the

@@ -108,6 +108,8 @@ pub struct NmpcInfo {
     pub step: f64,
     /// Wall time of the step [ns].
     pub solve_time_ns: u64,
+    /// The SQP started from a detour ([`NmpcSettings::escape`]).
+    pub detour: bool,
 }
 
 /// The QP solver of an [`Nmpc`].
@@ -169,6 +171,8 @@ pub struct Nmpc<M, const NX: usize, const NU: usize> {
     has_plan: bool,
     plan_time: f64,
     u_prev: Option<SVector<f64, NU>>,
+    /// The detour in progress: its side (`+1` left, `−1` right) and the steps it still lasts.
+    detour: Option<(f64, usize)>,
     /// Velocity estimates of the moving obstacles ([`ObstaclePrediction::ConstantVelocity`]).
     estimator: Box<Estimator>,
     info: NmpcInfo,
@@ -232,6 +236,7 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
             has_plan: false,
             plan_time: 0.0,
             u_prev: None,
+            detour: None,
             estimator: Box::default(),
             info: NmpcInfo::default(),
             mode: MODE_PLAN,
@@ -263,6 +268,7 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
     /// Forgets the plan and the previous command (the next step starts cold).
     pub fn clear(&mut self) {
         self.estimator.clear();
+        self.detour = None;
         self.has_plan = false;
         self.u_prev = None;
         self.mode = MODE_PLAN;
@@ -291,6 +297,12 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
         }
         let command = if ok {
             self.warm_start(t, x);
+            info.detour = self.detour.is_some();
+            if let Some((side, left)) = self.detour {
+                if left == self.settings.horizon {
+                    self.start_detour(side);
+                }
+            }
             self.iterate(t, x, field, &mut info, start)
         } else {
             None
@@ -300,6 +312,12 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
                 self.mode = MODE_PLAN;
                 self.has_plan = true;
                 self.plan_time = t;
+                // A detour lasts one horizon of steps; a new deadlock starts another.
+                self.detour = match (self.detour, self.settings.escape) {
+                    (_, false) => None,
+                    (Some((side, left)), true) if left > 1 => Some((side, left - 1)),
+                    (_, true) => self.deadlock_side().map(|side| (side, self.settings.horizon)),
+                };
                 u
             }
             None => {
@@ -358,6 +376,62 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
                 self.us[k] = self.clip(&self.us[k]);
             }
             self.rollout(t, x);
+        }
+    }
+
+    /// The side to detour to when the plan is stuck in front of an obstacle (see
+    /// [`NmpcSettings::escape`]): the plan moves less than 5 cm over the horizon, the reference
+    /// is more than 30 cm ahead, and an obstacle row binds the first stage; `None` otherwise.
+    fn deadlock_side(&self) -> Option<f64> {
+        let [px, py] = self.model.position();
+        let n = self.settings.horizon;
+        let p0 = [self.xs[0][px], self.xs[0][py]];
+        let moved = (self.xs[n][px] - p0[0]).hypot(self.xs[n][py] - p0[1]);
+        let ahead = [self.x_ref[n - 1][px] - p0[0], self.x_ref[n - 1][py] - p0[1]];
+        let lead = ahead[0].hypot(ahead[1]);
+        let first = &self.stages[0];
+        if moved >= 0.05 || lead <= 0.3 || first.count == 0 {
+            return None;
+        }
+        // The binding obstacle lies along −n from the robot: pass on the side away from it.
+        let nrm = first.rows[0].n;
+        let cross = ahead[0] * -nrm[1] - ahead[1] * -nrm[0];
+        Some(if cross > 1e-3 * lead { -1.0 } else { 1.0 })
+    }
+
+    /// The first iterate of a detour: the reference inputs (so the prediction moves: a
+    /// unicycle linearised at rest cannot move sideways) and the predicted positions moved
+    /// sideways, ramping to [`NmpcSettings::escape_offset`] over the first half of the
+    /// horizon, their headings along the detour.
+    fn start_detour(&mut self, side: f64) {
+        let [px, py] = self.model.position();
+        let n = self.settings.horizon;
+        for k in 0..n {
+            self.us[k] = self.clip(&self.u_ref[k]);
+        }
+        let p0 = [self.xs[0][px], self.xs[0][py]];
+        let ahead = [self.x_ref[n - 1][px] - p0[0], self.x_ref[n - 1][py] - p0[1]];
+        let lead = ahead[0].hypot(ahead[1]);
+        if lead.is_nan() || lead <= 0.0 {
+            return;
+        }
+        let (dir, left) = ([ahead[0] / lead, ahead[1] / lead], [-ahead[1] / lead, ahead[0] / lead]);
+        let half = (n as f64 / 2.0).max(1.0);
+        let step = lead / n as f64;
+        for k in 1..=n {
+            let f = k as f64;
+            let s = side * self.settings.escape_offset * (f / half).min(1.0);
+            self.xs[k][px] = p0[0] + f * step * dir[0] + s * left[0];
+            self.xs[k][py] = p0[1] + f * step * dir[1] + s * left[1];
+        }
+        if let Some(h) = self.model.heading() {
+            for k in 1..=n {
+                let prev = [self.xs[k - 1][px], self.xs[k - 1][py]];
+                let d = [self.xs[k][px] - prev[0], self.xs[k][py] - prev[1]];
+                let target = d[1].atan2(d[0]);
+                // Continuous from the previous stage's heading.
+                self.xs[k][h] = self.xs[k - 1][h] + wrap_angle(target - self.xs[k - 1][h]);
+            }
         }
     }
 
@@ -435,6 +509,24 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
         let pos = self.model.position();
         let mut near = [(f64::INFINITY, [0.0; 2], 0.0); MAX_OBSTACLES_PER_STAGE];
         let m = s.max_obstacles;
+        // During a detour every obstacle row is linearised `escape_offset` to the detour's side
+        // of the iterate. The signed distance to a convex obstacle is a convex function, so its
+        // linearisation anywhere, `d(q) + ∇d(q)ᵀ(p − q)`, never exceeds `d(p)`: the row stays a
+        // supporting half-plane (safe), only tilted towards the side, which removes the
+        // stationary point behind an obstacle centred on the path.
+        let detour_shift = match self.detour {
+            Some((side, _)) => {
+                let p0 = [self.xs[0][pos[0]], self.xs[0][pos[1]]];
+                let ahead = [self.x_ref[n - 1][pos[0]] - p0[0], self.x_ref[n - 1][pos[1]] - p0[1]];
+                let lead = ahead[0].hypot(ahead[1]);
+                if lead > 0.0 {
+                    Vector2::new(-ahead[1], ahead[0]) * (side * s.escape_offset / lead)
+                } else {
+                    Vector2::zeros()
+                }
+            }
+            None => Vector2::zeros(),
+        };
         for k in 0..n {
             let st = &mut self.stages[k];
             let w = if k + 1 == n { &s.p } else { &s.q };
@@ -452,7 +544,9 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
             st.a = if k > 0 { a } else { SMatrix::zeros() };
             st.b = b;
             near[..m].fill((f64::INFINITY, [0.0; 2], 0.0));
-            let p_bar = Vector2::new(self.xs[k + 1][pos[0]], self.xs[k + 1][pos[1]]);
+            // The point the obstacles are linearised at: the iterate's, or during a detour the
+            // iterate's moved sideways (any point gives a safe row: see `detour_shift`).
+            let p_bar = Vector2::new(self.xs[k + 1][pos[0]], self.xs[k + 1][pos[1]]) + detour_shift;
             // Keeps the `m` rows of smallest clearance beyond their margin.
             let mut keep = |d: f64, n: [f64; 2], extra: f64| {
                 if d.is_finite() && d - extra < near[m - 1].0 - near[m - 1].2 {

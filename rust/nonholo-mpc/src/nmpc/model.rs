@@ -15,12 +15,22 @@ pub trait NmpcModel<const NX: usize, const NU: usize>: Linearize<f64, NX, NU> {
     fn position(&self) -> [usize; 2] {
         [0, 1]
     }
+
+    /// The index of the heading in the state, when the state has one (the deadlock escape
+    /// points its detour guess along the detour). Default: none.
+    fn heading(&self) -> Option<usize> {
+        None
+    }
 }
 
 impl NmpcModel<3, 2> for Unicycle<f64> {
     /// `x_ref = (x_r, y_r, θ_r)` with `θ_r` the velocity direction, `u_ref = (v_r, ω_r)`.
     fn reference(&self, s: &RefSample<f64>) -> (SVector<f64, 3>, SVector<f64, 2>) {
         (SVector::<f64, 3>::new(s.pos[0], s.pos[1], s.heading()), Vector2::new(s.speed(), s.turn_rate()))
+    }
+
+    fn heading(&self) -> Option<usize> {
+        Some(2)
     }
 }
 
@@ -29,6 +39,10 @@ impl NmpcModel<3, 2> for DiffDrive<f64> {
     fn reference(&self, s: &RefSample<f64>) -> (SVector<f64, 3>, SVector<f64, 2>) {
         let u = self.wheel_speeds(&Vector2::new(s.speed(), s.turn_rate()));
         (SVector::<f64, 3>::new(s.pos[0], s.pos[1], s.heading()), u)
+    }
+
+    fn heading(&self) -> Option<usize> {
+        Some(2)
     }
 }
 

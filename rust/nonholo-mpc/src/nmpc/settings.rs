@@ -84,6 +84,14 @@ pub struct NmpcSettings {
     /// Obstacles farther than this signed distance \[m\] from a stage's predicted disc are not
     /// constrained at that stage.
     pub sensing_range: f64,
+    /// Escape the deadlock in front of an obstacle centred on the path (default `true`): when
+    /// a plan barely moves (less than 5 cm over the horizon) while the reference runs ahead
+    /// (more than 30 cm) and an obstacle row binds the first stage, the next `horizon` steps
+    /// linearise the obstacles `escape_offset` to the side away from the obstacle (ties:
+    /// left), which tilts their rows towards that side and keeps them safe (`docs/nmpc.md`).
+    pub escape: bool,
+    /// The detour's sideways offset of the linearisation point \[m\] (> 0).
+    pub escape_offset: f64,
     /// Weight `ρ` of the exact L1 penalty on the constraint slacks (> 0; large enough that the
     /// slack is 0 whenever the hard constraint is feasible).
     pub slack_weight: f64,
@@ -120,6 +128,8 @@ impl Default for NmpcSettings {
             prediction: ObstaclePrediction::Known,
             max_obstacles: 4,
             sensing_range: 2.0,
+            escape: true,
+            escape_offset: 0.5,
             slack_weight: 1e3,
             max_sqp_iter: 5,
             sqp_tol: 1e-4,
@@ -201,6 +211,10 @@ impl NmpcSettings {
         }
         check_positive("sensing_range", self.sensing_range)?;
         check_positive("slack_weight", self.slack_weight)?;
+        check_positive("escape_offset", self.escape_offset)?;
+        if self.escape_offset > 1e3 {
+            return Err(Error::InvalidParameter { field: "escape_offset", reason: "must be at most 1000 m" });
+        }
         if self.slack_weight > MAX_VALUE || self.sensing_range > MAX_VALUE {
             let field = if self.slack_weight > MAX_VALUE { "slack_weight" } else { "sensing_range" };
             return Err(Error::InvalidParameter { field, reason: "must be at most 1e9" });

@@ -395,3 +395,27 @@ fn the_structured_solver_agrees_with_clarabel_on_the_course_qps() {
     assert!(worst_cost < 1e-10, "optimal values differ by {worst_cost:e} (relative)");
     assert!(worst_plan < 1e-4, "plans differ by {worst_plan:e}");
 }
+
+#[test]
+fn an_obstacle_centred_on_the_path_is_passed_and_the_path_rejoined() {
+    // Without the escape the robot stops in front of the disc (x = 2 − 0.4 − 0.2 − 0.1): the
+    // stationary point of a 1 s position-tracking horizon. With it, it passes on the left.
+    let line = nonholo::reference::Waypoints::new(&[[0.0, 0.0], [8.0, 0.0]], &[0.0, 20.0], false).unwrap();
+    let field = ObstacleField::new(vec![Obstacle::fixed(Shape::Circle { radius: 0.4 }, [2.0, 0.0])]).unwrap();
+    let stuck = NmpcSettings { escape: false, ..NmpcSettings::default() };
+    let mut mpc = Nmpc3::new(unicycle(), stuck).unwrap();
+    let (poses, _, _, _) = closed_loop(&mut mpc, &line, Some(&field), SVector::<f64, 3>::zeros(), 400);
+    let end = poses.last().unwrap();
+    assert!((end[0] - 1.3).abs() < 1e-3 && end[1].abs() < 1e-6, "the deadlock: {end:?}");
+    for max_sqp_iter in [5, 1] {
+        let mut mpc =
+            Nmpc3::new(unicycle(), NmpcSettings { max_sqp_iter, ..NmpcSettings::default() }).unwrap();
+        let (poses, clearance, _, _) =
+            closed_loop(&mut mpc, &line, Some(&field), SVector::<f64, 3>::zeros(), 400);
+        let end = poses.last().unwrap();
+        assert!(clearance >= mpc.settings().margin - 1e-3, "min clearance {clearance}");
+        assert!(end[0] > 7.9 && end[1].abs() < 0.01, "passed and back on the path: {end:?}");
+        let widest = poses.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max);
+        assert!(widest > 0.6, "passed on the left: {widest}");
+    }
+}

@@ -275,6 +275,10 @@ impl nonholo_mpc::nmpc::NmpcModel<3, 2> for PlanarPlant {
             Self::DiffDrive(m) => m.reference(s),
         }
     }
+
+    fn heading(&self) -> Option<usize> {
+        Some(2)
+    }
 }
 
 impl PlanarPlant {
