@@ -35,10 +35,10 @@ impl NmpcModel<3, 2> for Unicycle<f64> {
 }
 
 impl NmpcModel<3, 2> for DiffDrive<f64> {
-    /// The unicycle's reference with `(v_r, ω_r)` mapped to wheel speeds `[ω_R, ω_L]`.
+    /// The unicycle's reference: a differential drive's input is `(v, ω)` too (its wheels
+    /// realise it).
     fn reference(&self, s: &RefSample<f64>) -> (SVector<f64, 3>, SVector<f64, 2>) {
-        let u = self.wheel_speeds(&Vector2::new(s.speed(), s.turn_rate()));
-        (SVector::<f64, 3>::new(s.pos[0], s.pos[1], s.heading()), u)
+        (SVector::<f64, 3>::new(s.pos[0], s.pos[1], s.heading()), Vector2::new(s.speed(), s.turn_rate()))
     }
 
     fn heading(&self) -> Option<usize> {

@@ -264,8 +264,7 @@ impl Linearize<f64, 3, 2> for PlanarPlant {
 }
 
 impl nonholo_mpc::nmpc::NmpcModel<3, 2> for PlanarPlant {
-    /// The plant's own reference: `(v_r, ω_r)` for a unicycle, the wheel speeds for a
-    /// differential drive.
+    /// The plant's own reference (`(v_r, ω_r)` for both planar models).
     fn reference(
         &self,
         s: &nonholo::reference::RefSample<f64>,
