@@ -419,3 +419,19 @@ fn an_obstacle_centred_on_the_path_is_passed_and_the_path_rejoined() {
         assert!(widest > 0.6, "passed on the left: {widest}");
     }
 }
+
+#[test]
+fn a_differential_drive_converges_onto_a_circle_too() {
+    let circle = Circle::new(1.5, 0.4, [0.0, 0.0], 0.0).unwrap();
+    let model = DiffDrive::new(0.025, 0.06, 40.0).unwrap();
+    let mut mpc = Nmpc::new(model, NmpcSettings::default()).unwrap();
+    let mut x = SVector::<f64, 3>::new(1.0, -0.5, 0.5);
+    for k in 0..300 {
+        let t = k as f64 * 0.05;
+        let u = mpc.step(t, &x, &circle, None);
+        x = model.rk4_step(t, &x, &model.saturate(&u).0, 0.05);
+    }
+    let r = circle.sample(15.0);
+    let err = ((x[0] - r.pos[0]).powi(2) + (x[1] - r.pos[1]).powi(2)).sqrt();
+    assert!(err < 0.02, "final position error {err}");
+}
