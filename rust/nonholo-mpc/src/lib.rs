@@ -18,4 +18,5 @@ pub mod online;
 pub mod polish;
 pub mod prediction;
 pub mod qp;
+pub mod safety;
 pub mod supervisor;
