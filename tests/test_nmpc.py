@@ -140,3 +140,23 @@ def test_an_obstacle_centred_on_the_path_is_passed() -> None:
     tr = nonholo.simulate(Unicycle(), Nmpc(Unicycle()), line, [0.0, 0.0, 0.0], **kw)
     assert tr.contacts is not None and float(tr.contacts["min_clearance"][0]) >= 0.1 - 1e-3
     assert tr.x[-1, 0, 0] > 7.9 and abs(tr.x[-1, 0, 1]) < 0.01
+
+
+def test_the_safety_filter_keeps_fl_clear_of_obstacles_on_the_path() -> None:
+    line = nonholo.Waypoints([[0.0, 0.0], [6.0, 0.0]], [0.0, 12.0], smooth=False)
+    field = ObstacleField([Obstacle.circle(0.3, [2.0, 0.05]), Obstacle.box((0.2, 0.2), [4.0, -0.1])])
+    model = Unicycle(-1.0, 1.0, 2.0)
+    fl = nonholo.FeedbackLinearization(model)
+    kw = dict(dt=0.02, steps=700, obstacles=field, robot_radius=0.2)
+    bare = nonholo.simulate(model, fl, line, [0.0, 0.0, 0.0], **kw)
+    assert bare.contacts is not None and int(bare.contacts["collisions"][0]) > 0
+    safe = nonholo.SafetyFilter(fl)
+    tr = nonholo.simulate(model, safe, line, [0.0, 0.0, 0.0], **kw)
+    assert tr.contacts is not None and int(tr.contacts["collisions"][0]) == 0
+    assert np.any(tr.mode == 1) and np.any(tr.mode == 0)
+    assert safe.inner == fl and nonholo.SafetyFilter.from_dict(safe.to_dict()) == safe
+    assert pickle.loads(pickle.dumps(safe)) == safe
+    u, _ = safe.control([1.4, 0.0, 0.0], 0.0, line, obstacles=field)
+    assert u.shape == (2,) and safe.intervened()
+    with raises_exactly(ParameterError, "margin"):
+        nonholo.SafetyFilter(fl, margin=-1.0)

@@ -24,6 +24,7 @@ CLASSES: dict[str, Any] = {
     "linear_mpc": nonholo.LinearMpc,
     "mpc_apf": nonholo.MpcApf,
     "nmpc": nonholo.Nmpc,
+    "safety_filter": nonholo.SafetyFilter,
     "taylor_predictive": nonholo.TaylorPredictive,
     "spherical_fl": nonholo.SphericalFl,
     "torque_cascade": nonholo.TorqueCascade,
@@ -108,6 +109,9 @@ def _controller_object(spec: dict[str, Any], model: Any) -> Any:
         law = settings.pop("law")
         kinematic = nonholo.SphericalRobot(model.variant, "velocity", radius=model.radius)
         return cls(_controller_object(law, kinematic), **settings)
+    if spec["kind"] == "safety_filter":
+        inner = settings.pop("inner")
+        return cls(_controller_object(inner, model), **settings)
     return cls(model, **settings)
 
 

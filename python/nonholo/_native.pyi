@@ -42,6 +42,7 @@ _Controller: TypeAlias = (
     | LinearMpc
     | MpcApf
     | Nmpc
+    | SafetyFilter
     | TaylorPredictive
     | SphericalFl
     | TorqueCascade
@@ -82,6 +83,7 @@ __all__ = [
     "Obstacle",
     "ObstacleField",
     "PidHeading",
+    "SafetyFilter",
     "Scenario",
     "SolveInfo",
     "SphericalFl",
@@ -832,6 +834,81 @@ class Nmpc:
         """The controller of a spec dict (``to_dict()`` output; a missing ``kind`` is filled in)."""
     def __reduce__(self) -> tuple[Callable[[_Spec], Self], tuple[_Spec]]:
         """Pickles as ``(Nmpc.from_dict, (spec,))``."""
+    def __getattribute__(self, name: str, /) -> Any:
+        """Any other name: the spec field (``AttributeError`` for an unknown one)."""
+    def __eq__(self, other: object, /) -> bool:
+        """Equal specs."""
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+
+@final
+class SafetyFilter:
+    """A control-barrier-function QP around a planar controller: the smallest change of its command
+    that keeps every sensed obstacle's barrier non-negative; runs in ``simulate``, ``BatchSim`` or
+    ``System``."""
+
+    def __new__(
+        cls,
+        inner: _Controller,
+        *,
+        lookahead: float = 0.1,
+        alpha: float = 2.0,
+        robot_radius: float = 0.2,
+        margin: float = 0.05,
+        weights: _Vec | None = None,
+        max_obstacles: int = 8,
+        sensing_range: float = 2.0,
+        u_min: _Vec | None = None,
+        u_max: _Vec | None = None,
+        slack_weight: float = 10000.0,
+    ) -> Self:
+        """Settings of ``docs/nmpc.md`` ("Safety filter")."""
+    lookahead: Final[float]
+    """Look-ahead distance of the barrier's point [m]."""
+    alpha: Final[float]
+    """Class-K gain [1/s]."""
+    robot_radius: Final[float]
+    """Robot disc radius [m]."""
+    margin: Final[float]
+    """Clearance the barrier keeps [m]."""
+    weights: Final[_T2]
+    """Weights of the command change ``(v, ω)``."""
+    max_obstacles: Final[int]
+    """Obstacles constrained per step."""
+    sensing_range: Final[float]
+    """Obstacles farther than this [m] are not constrained."""
+    u_min: Final[_T2]
+    """Lower input bounds."""
+    u_max: Final[_T2]
+    """Upper input bounds."""
+    slack_weight: Final[float]
+    """Weight of the barrier slack."""
+    @property
+    def inner(self) -> _Controller:
+        """The wrapped controller (a copy)."""
+    def control(
+        self,
+        x: _Rows,
+        t: float,
+        reference: _Reference,
+        dt: float = 0.01,
+        obstacles: _Obstacles | None = None,
+        robot_radius: float = 0.0,
+    ) -> _Command:
+        """``(u, status)`` at time ``t`` for ``x`` ``(3,)`` / ``(N, 3)`` among ``obstacles``."""
+    def intervened(self, row: int = 0) -> bool:
+        """Whether the last step of ``row`` changed the command."""
+    def reset(self) -> None:
+        """Forgets every row's filter (and the number of rows)."""
+    @property
+    def n_rows(self) -> int:
+        """Rows with a filter (0 before the first call / after ``reset()``)."""
+    def to_dict(self) -> _Spec:
+        """The spec as a dict (``{"kind": "safety_filter", "inner": {...}, ...}``)."""
+    @classmethod
+    def from_dict(cls, d: _Spec) -> Self:
+        """The filter of a spec dict (``to_dict()`` output; a missing ``kind`` is filled in)."""
+    def __reduce__(self) -> tuple[Callable[[_Spec], Self], tuple[_Spec]]:
+        """Pickles as ``(SafetyFilter.from_dict, (spec,))``."""
     def __getattribute__(self, name: str, /) -> Any:
         """Any other name: the spec field (``AttributeError`` for an unknown one)."""
     def __eq__(self, other: object, /) -> bool:

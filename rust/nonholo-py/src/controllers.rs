@@ -616,6 +616,113 @@ planar_law!(
     }
 );
 
+/// A control-barrier-function safety filter (``docs/nmpc.md``) around a planar controller
+/// ``inner``: each step it changes ``inner``'s command ``u_nom = (v, ω)`` as little as possible
+/// (weights ``W``) so that every sensed obstacle's barrier ``h = d(p_l) − margin`` on the
+/// look-ahead point ``p_l = p + l (cos θ, sin θ)`` keeps ``dh/dt ≥ −α h``; the command is
+/// unchanged (mode 0) when no barrier binds, filtered (mode 1) otherwise, status 3 when no input
+/// in the box keeps every barrier. Settings: ``lookahead`` (0.1 m), ``alpha`` (2 1/s),
+/// ``robot_radius`` (0.2 m), ``margin`` (0.05 m), ``weights`` ((1, 0.1)), ``max_obstacles``
+/// (8), ``sensing_range`` (2 m), ``u_min`` / ``u_max`` ((-1, -2) / (1, 2)), ``slack_weight``
+/// (1e4).
+#[pyclass(module = "nonholo._native", name = "SafetyFilter", skip_from_py_object)]
+#[derive(Debug)]
+pub struct PySafetyFilter {
+    spec: ControllerSpec,
+    /// One filter (and inner controller) per row, built by the first :meth:`control` call.
+    rows: RowMemory,
+}
+
+impl PySpec for PySafetyFilter {
+    type Spec = ControllerSpec;
+    const CLASS: &'static str = "SafetyFilter";
+    const TAG: Option<(&'static str, &'static str)> = Some(("kind", "safety_filter"));
+    const ARRAYS: &'static [ArrayField] =
+        &[("weights", &[Dim::Fixed(2)]), ("u_min", &[Dim::Fixed(2)]), ("u_max", &[Dim::Fixed(2)])];
+    fn spec(&self) -> &ControllerSpec {
+        &self.spec
+    }
+    fn from_spec(_py: Python<'_>, spec: ControllerSpec) -> PyResult<Self> {
+        planar(&spec, &World::default(), None, 0.01, Self::CLASS)?;
+        Ok(Self { spec, rows: RowMemory::default() })
+    }
+    fn repr_lead(&self, py: Python<'_>) -> PyResult<(Vec<String>, Vec<&'static str>)> {
+        let ControllerSpec::SafetyFilter(c) = &self.spec else { return Ok((Vec::new(), Vec::new())) };
+        let inner = controller_object(py, &c.inner)?;
+        Ok((vec![inner.repr()?.to_string()], vec!["inner"]))
+    }
+}
+
+spec_class!(PySafetyFilter, {
+    #[new]
+    #[pyo3(signature = (inner, **settings))]
+    fn new(py: Python<'_>, inner: &Bound<'_, PyAny>, settings: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let inner_spec = controller_spec(inner, "inner")?;
+        let kw = PyDict::new(py);
+        if let Some(s) = settings {
+            kw.update(s.as_mapping())?;
+        }
+        if kw.contains("inner")? {
+            return Err(crate::errors::ParameterError::new_err(
+                "SafetyFilter: give the inner controller positionally",
+            ));
+        }
+        kw.set_item("inner", crate::spec::dict_of(py, &inner_spec)?)?;
+        let spec: ControllerSpec = from_checked_kwargs(Some(&kw), Self::ARRAYS, Self::TAG, Self::CLASS)?;
+        Self::from_spec(py, spec)
+    }
+
+    /// The wrapped controller (a copy).
+    #[getter]
+    fn inner<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let ControllerSpec::SafetyFilter(c) = &self.spec else {
+            return Err(UnsupportedError::new_err("SafetyFilter: not this kind"));
+        };
+        controller_object(py, &c.inner)
+    }
+
+    /// One filtered step at time ``t`` for ``x`` ``(3,)`` or ``(N, 3)`` among ``obstacles``:
+    /// ``(u, status)`` as :meth:`FeedbackLinearization.control`. Each row keeps its filter
+    /// and inner controller, built by the first call for its ``reference`` and obstacles.
+    #[pyo3(signature = (x, t, reference, dt = 0.01, obstacles = None, robot_radius = 0.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn control<'py>(
+        &mut self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        t: f64,
+        reference: &Bound<'py, PyAny>,
+        dt: f64,
+        obstacles: Option<&Bound<'py, PyAny>>,
+        robot_radius: f64,
+    ) -> PyResult<(F64Array<'py>, Bound<'py, PyAny>)> {
+        self.rows.control(py, &self.spec, Self::CLASS, x, t, reference, dt, obstacles, robot_radius)
+    }
+
+    /// Whether the last step of row ``row`` changed the command.
+    #[pyo3(signature = (row = 0))]
+    fn intervened(&self, row: usize) -> PyResult<bool> {
+        match self.rows.memory.get(row) {
+            Some(PlanarController::SafetyFilter(c)) => Ok(c.info().intervened),
+            _ => Err(crate::errors::ParameterError::new_err(format!(
+                "`row`: no step for row {row} ({} row(s) so far; call control() first)",
+                self.rows.memory.len()
+            ))),
+        }
+    }
+
+    /// Forgets every row's filter and inner controller.
+    fn reset(&mut self) {
+        self.rows.reset();
+    }
+
+    /// Number of rows with a filter (0 before the first call / after ``reset()``).
+    #[getter]
+    fn n_rows(&self) -> usize {
+        self.rows.memory.len()
+    }
+});
+
 /// The spec of any controller object.
 ///
 /// # Errors
@@ -628,7 +735,7 @@ pub(crate) fn controller_spec(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Co
             }
         )*};
     }
-    try_class!(PyFeedbackLinearization, PyFlApf, PyPidHeading, PyMpcApf, PyNmpc);
+    try_class!(PyFeedbackLinearization, PyFlApf, PyPidHeading, PyMpcApf, PyNmpc, PySafetyFilter);
     try_class!(
         crate::linear_mpc::PyLinearMpc,
         crate::spherical_laws::PyTaylorPredictive,
@@ -637,7 +744,7 @@ pub(crate) fn controller_spec(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Co
     );
     Err(UnsupportedError::new_err(format!(
         "`{name}` must be a controller (FeedbackLinearization, PidHeading, FlApf, LinearMpc, MpcApf, \
-         Nmpc, TaylorPredictive, SphericalFl or TorqueCascade), got {}",
+         Nmpc, SafetyFilter, TaylorPredictive, SphericalFl or TorqueCascade), got {}",
         type_name(obj)
     )))
 }
@@ -653,6 +760,7 @@ pub(crate) fn controller_object<'py>(py: Python<'py>, spec: &ControllerSpec) -> 
         ControllerSpec::FlApf(_) => Bound::new(py, PyFlApf::from_spec(py, s)?)?.into_any(),
         ControllerSpec::MpcApf(_) => Bound::new(py, PyMpcApf::from_spec(py, s)?)?.into_any(),
         ControllerSpec::Nmpc(_) => Bound::new(py, PyNmpc::from_spec(py, s)?)?.into_any(),
+        ControllerSpec::SafetyFilter(_) => Bound::new(py, PySafetyFilter::from_spec(py, s)?)?.into_any(),
         ControllerSpec::LinearMpc(_) => {
             Bound::new(py, crate::linear_mpc::PyLinearMpc::from_spec(py, s)?)?.into_any()
         }
@@ -674,6 +782,7 @@ pub(crate) fn register_controllers(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyPidHeading>()?;
     m.add_class::<PyMpcApf>()?;
     m.add_class::<PyNmpc>()?;
+    m.add_class::<PySafetyFilter>()?;
     let names: Vec<&str> = STATUS_NAMES.iter().map(|s| s.name()).collect();
     m.add("STATUS_NAMES", PyTuple::new(m.py(), names)?)?;
     Ok(())

@@ -11,6 +11,7 @@ use nonholo::math::{Vector2, Vector3};
 use nonholo::potential::TanhRepulsion;
 use nonholo_mpc::nmpc::{Nmpc, NmpcSettings};
 use nonholo_mpc::online::{LinearMpc, MpcSettings};
+use nonholo_mpc::safety::{SafetyFilter, SafetySettings};
 use nonholo_mpc::supervisor::{AnyTrackLaw, MpcApfSettings, Supervisor};
 use serde::{Deserialize, Serialize};
 
@@ -44,6 +45,9 @@ pub enum ControllerSpec {
     /// ([`Nmpc`], `docs/nmpc.md`) on its model (default: the plant), sensing the system's
     /// obstacles.
     Nmpc(Planar<NmpcSettings>),
+    /// `kind = "safety_filter"`: a control-barrier-function QP ([`SafetyFilter`]) around a
+    /// planar controller (`inner = { kind = … }`), sensing the system's obstacles.
+    SafetyFilter(SafetyFilterSpec),
     /// `kind = "taylor_predictive"`: the spherical robot's Taylor-series predictive law (spec
     /// `spherical.md` §3.1; the paper's "MPC"), velocity inputs.
     TaylorPredictive(SphericalLawSpec<TaylorSettings<f64>>),
@@ -128,6 +132,25 @@ pub struct TorqueCascadeSpec {
     pub robot: Option<SphericalRobotSpec>,
 }
 
+/// `kind = "safety_filter"`: the filter's settings (flat) and the planar controller it wraps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SafetyFilterSpec {
+    /// The wrapped planar controller.
+    pub inner: Box<ControllerSpec>,
+    /// Look-ahead, gain, radius, margin, weights, box, …
+    #[serde(flatten)]
+    pub settings: SafetySettings,
+}
+
+impl Default for SafetyFilterSpec {
+    fn default() -> Self {
+        Self {
+            inner: Box::new(ControllerSpec::FeedbackLinearization(Planar::default())),
+            settings: SafetySettings::default(),
+        }
+    }
+}
+
 impl Default for TorqueCascadeSpec {
     fn default() -> Self {
         Self {
@@ -148,6 +171,7 @@ impl ControllerSpec {
             Self::LinearMpc(_) => "linear_mpc",
             Self::MpcApf(_) => "mpc_apf",
             Self::Nmpc(_) => "nmpc",
+            Self::SafetyFilter(_) => "safety_filter",
             Self::TaylorPredictive(_) => "taylor_predictive",
             Self::SphericalFl(_) => "spherical_fl",
             Self::TorqueCascade(_) => "torque_cascade",
@@ -160,6 +184,7 @@ impl ControllerSpec {
     pub fn law_kind(&self) -> &'static str {
         match self {
             Self::TorqueCascade(c) => c.law.law_kind(),
+            Self::SafetyFilter(c) => c.inner.law_kind(),
             other => other.kind(),
         }
     }
@@ -171,6 +196,11 @@ impl ControllerSpec {
             Self::TorqueCascade(c) => {
                 let mut w = vec![self.kind()];
                 w.extend(c.law.wrappers());
+                w
+            }
+            Self::SafetyFilter(c) => {
+                let mut w = vec![self.kind()];
+                w.extend(c.inner.wrappers());
                 w
             }
             _ => Vec::new(),
@@ -186,6 +216,7 @@ impl ControllerSpec {
             "linear_mpc" => Self::LinearMpc(MpcSettings::default()),
             "mpc_apf" => Self::MpcApf(Planar::default()),
             "nmpc" => Self::Nmpc(Planar::default()),
+            "safety_filter" => Self::SafetyFilter(SafetyFilterSpec::default()),
             "taylor_predictive" => Self::TaylorPredictive(SphericalLawSpec::default()),
             "spherical_fl" => Self::SphericalFl(SphericalLawSpec::default()),
             "torque_cascade" => Self::TorqueCascade(TorqueCascadeSpec::default()),
@@ -211,6 +242,9 @@ pub enum PlanarController {
     /// Nonlinear MPC (boxed: it holds its solver and plan). Mode codes:
     /// [`nonholo_mpc::nmpc::MODE_PLAN`], `MODE_FALLBACK`.
     Nmpc(Box<Nmpc<PlanarPlant, 3, 2>>),
+    /// A CBF [`SafetyFilter`] around a planar controller. Mode codes:
+    /// [`nonholo_mpc::safety::MODE_PASS`], `MODE_FILTERED`.
+    SafetyFilter(Box<SafetyFilter<PlanarController>>),
 }
 
 /// Dispatches `$body` with `$c` bound to the variant's controller.
@@ -223,6 +257,7 @@ macro_rules! dispatch {
             PlanarController::LinearMpc($c) => $body,
             PlanarController::MpcApf($c) => $body,
             PlanarController::Nmpc($c) => $body,
+            PlanarController::SafetyFilter($c) => $body,
         }
     };
 }
@@ -237,6 +272,7 @@ impl PlanarController {
             Self::LinearMpc(_) => "linear_mpc",
             Self::MpcApf(_) => "mpc_apf",
             Self::Nmpc(_) => "nmpc",
+            Self::SafetyFilter(_) => "safety_filter",
         }
     }
 }

@@ -19,7 +19,9 @@ mod spec;
 
 pub(crate) use build::build_field;
 pub use build::{BuiltController, BuiltSystem, KinematicSim, Paths, PlanarSim, TorqueSim};
-pub use controller::{ControllerSpec, Planar, PlanarController, SphericalLawSpec, TorqueCascadeSpec};
+pub use controller::{
+    ControllerSpec, Planar, PlanarController, SafetyFilterSpec, SphericalLawSpec, TorqueCascadeSpec,
+};
 pub(crate) use error::join;
 pub use error::SpecError;
 pub use plant::{

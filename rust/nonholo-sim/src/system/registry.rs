@@ -22,6 +22,7 @@ use nonholo::potential::TanhRepulsion;
 use nonholo::reference::Reference;
 use nonholo_mpc::nmpc::{Nmpc, NmpcSettings};
 use nonholo_mpc::online::{LinearMpc, MpcSettings};
+use nonholo_mpc::safety::{SafetyFilter, SafetySettings};
 use nonholo_mpc::supervisor::{Obstacles, Supervisor, SupervisorSettings, TrackPrototype};
 
 use super::build::BuiltController;
@@ -113,6 +114,13 @@ pub const CONTROLLERS: &[ControllerKind] = &[
         drives: Drives::Planar,
         modes: &["plan", "fallback"],
         has_memory: true,
+    },
+    ControllerKind {
+        kind: "safety_filter",
+        summary: "a control-barrier-function QP around a planar controller (docs/nmpc.md)",
+        drives: Drives::Planar,
+        modes: &["pass", "filtered"],
+        has_memory: false,
     },
     ControllerKind {
         kind: "taylor_predictive",
@@ -219,6 +227,8 @@ pub(crate) enum PlanarFactory {
     MpcApf(Box<MpcApfParts>),
     /// The model and settings; each robot builds its solver.
     Nmpc(Box<(PlanarPlant, NmpcSettings)>),
+    /// The inner controller's factory and the filter's settings.
+    SafetyFilter(Box<(PlanarFactory, SafetySettings)>),
 }
 
 /// The parts of an MPC + APF supervisor shared by every robot.
@@ -245,6 +255,9 @@ impl PlanarFactory {
                 Obstacles::Field(p.obstacles.clone()),
             )?)),
             Self::Nmpc(p) => PlanarController::Nmpc(Box::new(Nmpc::new(p.0, p.1.clone())?)),
+            Self::SafetyFilter(p) => {
+                PlanarController::SafetyFilter(Box::new(SafetyFilter::new(p.0.make()?, p.1.clone())?))
+            }
         })
     }
 }
@@ -326,6 +339,18 @@ pub(crate) fn factory(spec: &ControllerSpec, cx: &BuildCx<'_>, path: &str) -> Re
             let model = planar_model(s, cx, path)?;
             let factory = PlanarFactory::Nmpc(Box::new((model, s.settings.clone())));
             // Build one now: settings the solver refuses are an error of the spec.
+            factory.make().map_err(core)?;
+            Factory::Planar(factory)
+        }
+        ControllerSpec::SafetyFilter(s) => {
+            let ipath = join(path, "inner");
+            let Factory::Planar(inner) = factory(&s.inner, cx, &ipath)? else {
+                return Err(SpecError::invalid(
+                    join(&ipath, "kind"),
+                    "a safety filter wraps a planar controller",
+                ));
+            };
+            let factory = PlanarFactory::SafetyFilter(Box::new((inner, s.settings.clone())));
             factory.make().map_err(core)?;
             Factory::Planar(factory)
         }
