@@ -156,7 +156,7 @@ def test_the_safety_filter_keeps_fl_clear_of_obstacles_on_the_path() -> None:
     assert np.any(tr.mode == 1) and np.any(tr.mode == 0)
     assert safe.inner == fl and nonholo.SafetyFilter.from_dict(safe.to_dict()) == safe
     assert pickle.loads(pickle.dumps(safe)) == safe
-    u, _ = safe.control([1.4, 0.0, 0.0], 0.0, line, obstacles=field)
+    u, _ = safe.control([1.4, 0.0, 0.0], 4.0, line, obstacles=field)  # FL drives into the disc
     assert u.shape == (2,) and safe.intervened()
     with raises_exactly(ParameterError, "margin"):
         nonholo.SafetyFilter(fl, margin=-1.0)
