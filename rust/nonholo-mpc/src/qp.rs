@@ -305,19 +305,27 @@ pub(crate) struct ClarabelQp {
     update_failed: bool,
 }
 
-impl ClarabelQp {
-    pub(crate) fn new(qp: &StandardQp, slots: Slots, horizon: usize, opts: SolverOptions) -> Result<Self> {
-        let settings = DefaultSettings {
+impl SolverOptions {
+    /// clarabel's settings for a QP built once and updated in place: quiet, presolve and
+    /// zero-dropping off (what `update_*` need), these limits and tolerances.
+    pub(crate) fn clarabel(&self) -> DefaultSettings<f64> {
+        DefaultSettings {
             verbose: false,
             presolve_enable: false,
             input_sparse_dropzeros: false,
-            max_iter: opts.max_iter,
-            time_limit: opts.time_limit,
-            tol_gap_abs: opts.tol,
-            tol_gap_rel: opts.tol,
-            tol_feas: opts.tol,
+            max_iter: self.max_iter,
+            time_limit: self.time_limit,
+            tol_gap_abs: self.tol,
+            tol_gap_rel: self.tol,
+            tol_feas: self.tol,
             ..DefaultSettings::default()
-        };
+        }
+    }
+}
+
+impl ClarabelQp {
+    pub(crate) fn new(qp: &StandardQp, slots: Slots, horizon: usize, opts: SolverOptions) -> Result<Self> {
+        let settings = opts.clarabel();
         let cones = if qp.n_eq > 0 {
             vec![SupportedConeT::ZeroConeT(qp.n_eq), SupportedConeT::NonnegativeConeT(qp.n_ineq)]
         } else {

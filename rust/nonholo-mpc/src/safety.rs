@@ -17,8 +17,8 @@
 //! unchanged, without a solve.
 
 use crate::linalg::{Vector2, Vector3};
-use crate::qp::{Csc, QpStatus};
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SupportedConeT};
+use crate::qp::{Csc, QpStatus, SolverOptions};
+use clarabel::solver::{DefaultSolver, IPSolver, SupportedConeT};
 use nonholo::control::{Command, Context, ControlStatus, Controller};
 use nonholo::error::{check_finite, check_positive, Error, Result};
 use nonholo::obstacles::ObstacleField;
@@ -183,13 +183,8 @@ impl<C: Controller<f64, 3, 2>> SafetyFilter<C> {
             -settings.u_min[1],
         ]);
         let q = vec![0.0, 0.0, settings.slack_weight];
-        let opts = DefaultSettings {
-            verbose: false,
-            presolve_enable: false,
-            input_sparse_dropzeros: false,
-            max_iter: 50,
-            ..DefaultSettings::default()
-        };
+        // clarabel's own tolerances (1e-8), at most 50 iterations.
+        let opts = SolverOptions { max_iter: 50, tol: 1e-8, time_limit: f64::INFINITY }.clarabel();
         let solver = DefaultSolver::new(
             &pm.to_clarabel(),
             &q,

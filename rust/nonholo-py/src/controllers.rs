@@ -408,6 +408,16 @@ impl RowMemory {
         self.memory.clear();
         self.bound = None;
     }
+
+    /// Row `row`'s controller (`ParameterError` before the first call or past the rows).
+    fn row(&self, row: usize) -> PyResult<&PlanarController> {
+        self.memory.get(row).ok_or_else(|| {
+            crate::errors::ParameterError::new_err(format!(
+                "`row`: no step for row {row} ({} row(s) so far; call control() first)",
+                self.memory.len()
+            ))
+        })
+    }
 }
 
 /// The MPC + APF supervisor of spec ``mpc-apf.md`` §12: MPC tracking (TRACK, the explicit law
@@ -569,11 +579,8 @@ planar_law!(
         /// measured state) and inputs ``(horizon, 2)``.
         #[pyo3(signature = (row = 0))]
         fn plan<'py>(&self, py: Python<'py>, row: usize) -> PyResult<(F64Array<'py>, F64Array<'py>)> {
-            let Some(PlanarController::Nmpc(c)) = self.rows.memory.get(row) else {
-                return Err(crate::errors::ParameterError::new_err(format!(
-                    "`row`: no plan for row {row} ({} row(s) so far; call control() first)",
-                    self.rows.memory.len()
-                )));
+            let PlanarController::Nmpc(c) = self.rows.row(row)? else {
+                return Err(UnsupportedError::new_err("Nmpc: not this kind"));
             };
             let (xs, us) = c.plan();
             let states: Vec<f64> = xs.iter().flat_map(|x| x.iter().copied()).collect();
@@ -586,11 +593,8 @@ planar_law!(
         /// ``qp_iterations``, ``max_slack`` [m], ``step`` and ``solve_time`` [s].
         #[pyo3(signature = (row = 0))]
         fn info<'py>(&self, py: Python<'py>, row: usize) -> PyResult<Bound<'py, PyDict>> {
-            let Some(PlanarController::Nmpc(c)) = self.rows.memory.get(row) else {
-                return Err(crate::errors::ParameterError::new_err(format!(
-                    "`row`: no step for row {row} ({} row(s) so far; call control() first)",
-                    self.rows.memory.len()
-                )));
+            let PlanarController::Nmpc(c) = self.rows.row(row)? else {
+                return Err(UnsupportedError::new_err("Nmpc: not this kind"));
             };
             let i = c.info();
             let d = PyDict::new(py);
@@ -702,12 +706,9 @@ spec_class!(PySafetyFilter, {
     /// Whether the last step of row ``row`` changed the command.
     #[pyo3(signature = (row = 0))]
     fn intervened(&self, row: usize) -> PyResult<bool> {
-        match self.rows.memory.get(row) {
-            Some(PlanarController::SafetyFilter(c)) => Ok(c.info().intervened),
-            _ => Err(crate::errors::ParameterError::new_err(format!(
-                "`row`: no step for row {row} ({} row(s) so far; call control() first)",
-                self.rows.memory.len()
-            ))),
+        match self.rows.row(row)? {
+            PlanarController::SafetyFilter(c) => Ok(c.info().intervened),
+            _ => Err(UnsupportedError::new_err("SafetyFilter: not this kind")),
         }
     }
 

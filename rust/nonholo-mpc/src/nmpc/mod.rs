@@ -25,13 +25,14 @@ pub use settings::{NmpcSettings, QpSolver, MAX_HORIZON, MAX_OBSTACLES_PER_STAGE}
 
 use crate::linalg::{SMatrix, SVector};
 use crate::qp::QpStatus;
+use crate::qp::SolverOptions;
 use estimate::Estimator;
 use nonholo::control::{Command, Context, ControlStatus, Controller};
 use nonholo::error::Result;
 use nonholo::math::{all_finite, wrap_angle, Vector2};
 use nonholo::obstacles::ObstacleField;
 use nonholo::reference::Reference;
-use ocp::{Layout, OcpQp, QpOptions};
+use ocp::{Layout, OcpQp};
 use riccati::{Fixed, ObstacleRow, RiccatiIpm, Stage};
 use std::time::Instant;
 
@@ -197,7 +198,7 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
                     slots: settings.max_obstacles,
                     du_rows: settings.du_max.is_some(),
                 };
-                let opts = QpOptions {
+                let opts = SolverOptions {
                     max_iter: settings.qp_max_iter,
                     tol: settings.qp_tol,
                     time_limit: settings.time_limit,
@@ -379,16 +380,23 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
         }
     }
 
+    /// The measured position `p_0` and the way to the reference's end, `x_r(t_N) − p_0`, with
+    /// its length (the deadlock's test and the detour's direction).
+    fn reference_lead(&self) -> ([f64; 2], [f64; 2], f64) {
+        let ([px, py], n) = (self.model.position(), self.settings.horizon);
+        let p0 = [self.xs[0][px], self.xs[0][py]];
+        let ahead = [self.x_ref[n - 1][px] - p0[0], self.x_ref[n - 1][py] - p0[1]];
+        (p0, ahead, ahead[0].hypot(ahead[1]))
+    }
+
     /// The side to detour to when the plan is stuck in front of an obstacle (see
     /// [`NmpcSettings::escape`]): the plan moves less than 5 cm over the horizon, the reference
     /// is more than 30 cm ahead, and an obstacle row binds the first stage; `None` otherwise.
     fn deadlock_side(&self) -> Option<f64> {
         let [px, py] = self.model.position();
         let n = self.settings.horizon;
-        let p0 = [self.xs[0][px], self.xs[0][py]];
+        let (p0, ahead, lead) = self.reference_lead();
         let moved = (self.xs[n][px] - p0[0]).hypot(self.xs[n][py] - p0[1]);
-        let ahead = [self.x_ref[n - 1][px] - p0[0], self.x_ref[n - 1][py] - p0[1]];
-        let lead = ahead[0].hypot(ahead[1]);
         let first = &self.stages[0];
         if moved >= 0.05 || lead <= 0.3 || first.count == 0 {
             return None;
@@ -409,9 +417,7 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
         for k in 0..n {
             self.us[k] = self.clip(&self.u_ref[k]);
         }
-        let p0 = [self.xs[0][px], self.xs[0][py]];
-        let ahead = [self.x_ref[n - 1][px] - p0[0], self.x_ref[n - 1][py] - p0[1]];
-        let lead = ahead[0].hypot(ahead[1]);
+        let (p0, ahead, lead) = self.reference_lead();
         if lead.is_nan() || lead <= 0.0 {
             return;
         }
@@ -516,9 +522,7 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
         // stationary point behind an obstacle centred on the path.
         let detour_shift = match self.detour {
             Some((side, _)) => {
-                let p0 = [self.xs[0][pos[0]], self.xs[0][pos[1]]];
-                let ahead = [self.x_ref[n - 1][pos[0]] - p0[0], self.x_ref[n - 1][pos[1]] - p0[1]];
-                let lead = ahead[0].hypot(ahead[1]);
+                let (_, ahead, lead) = self.reference_lead();
                 if lead > 0.0 {
                     Vector2::new(-ahead[1], ahead[0]) * (side * s.escape_offset / lead)
                 } else {

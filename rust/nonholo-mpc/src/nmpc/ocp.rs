@@ -12,8 +12,8 @@
 //!   `d̄ + nᵀ(p − p̄) ≥ margin_k − s` written `−nᵀ p − s ≤ d̄ − nᵀ p̄ − margin_k`; `s ≥ 0`. An
 //!   unused slot has `n = 0` and right-hand side 0 (`−s ≤ 0`).
 
-use crate::qp::{Csc, QpStatus};
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SupportedConeT};
+use crate::qp::{Csc, QpStatus, SolverOptions};
+use clarabel::solver::{DefaultSolver, IPSolver, SupportedConeT};
 use nonholo::error::{Error, Result};
 
 /// The sizes and column/row numbering of the QP.
@@ -99,14 +99,6 @@ pub(crate) struct OcpQp {
     update_failed: bool,
 }
 
-/// The solver options of one QP.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct QpOptions {
-    pub max_iter: u32,
-    pub tol: f64,
-    pub time_limit: f64,
-}
-
 impl OcpQp {
     /// The QP of `layout` with diagonal weights `r` (inputs), `q` (states), `p` (terminal), the
     /// box `u_min..u_max`, `Δu` bounds `du` (when `layout.du_rows`) and slack weight `rho`;
@@ -119,7 +111,7 @@ impl OcpQp {
         du: Option<&[f64]>,
         rho: f64,
         position: [usize; 2],
-        opts: QpOptions,
+        opts: SolverOptions,
     ) -> Result<Self> {
         let (r, q, p) = weights;
         let (nx, nu, n, m) = (layout.nx, layout.nu, layout.n(), layout.m());
@@ -200,17 +192,7 @@ impl OcpQp {
                 qv[layout.s(k, j)] = rho;
             }
         }
-        let settings = DefaultSettings {
-            verbose: false,
-            presolve_enable: false,
-            input_sparse_dropzeros: false,
-            max_iter: opts.max_iter,
-            time_limit: opts.time_limit,
-            tol_gap_abs: opts.tol,
-            tol_gap_rel: opts.tol,
-            tol_feas: opts.tol,
-            ..DefaultSettings::default()
-        };
+        let settings = opts.clarabel();
         let cones =
             [SupportedConeT::ZeroConeT(layout.m_eq()), SupportedConeT::NonnegativeConeT(m - layout.m_eq())];
         let solver =
