@@ -25,6 +25,7 @@ CLASSES: dict[str, Any] = {
     "mpc_apf": nonholo.MpcApf,
     "nmpc": nonholo.Nmpc,
     "safety_filter": nonholo.SafetyFilter,
+    "spherical_nmpc": nonholo.SphericalNmpc,
     "taylor_predictive": nonholo.TaylorPredictive,
     "spherical_fl": nonholo.SphericalFl,
     "torque_cascade": nonholo.TorqueCascade,

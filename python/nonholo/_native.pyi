@@ -47,7 +47,7 @@ _Controller: TypeAlias = (
     | SphericalFl
     | TorqueCascade
 )
-_SphericalLaw: TypeAlias = TaylorPredictive | SphericalFl
+_SphericalLaw: TypeAlias = TaylorPredictive | SphericalFl | SphericalNmpc
 _Agent: TypeAlias = _Controller | dict[str, Any]
 _Agents: TypeAlias = _Agent | list[_Agent]
 _References: TypeAlias = _Reference | list[_Reference]
@@ -763,11 +763,11 @@ class Nmpc:
     dt: Final[float]
     """Prediction step [s]."""
     q: Final[_T3]
-    """State weights."""
+    """State weights (default ``(10, 10, 0.1)``)."""
     r: Final[_T2]
-    """Input weights (on ``u - u_ref``)."""
+    """Input weights (on ``u - u_ref``; default ``(0.1, 0.1)``)."""
     p: Final[_T3]
-    """Terminal weights."""
+    """Terminal weights (default ``(10, 10, 0.1)``)."""
     u_min: Final[_T2]
     """Lower input bounds."""
     u_max: Final[_T2]
@@ -916,6 +916,96 @@ class SafetyFilter:
     __hash__: ClassVar[None]  # type: ignore[assignment]
 
 # ---- spherical laws ----
+
+@final
+class SphericalNmpc:
+    """Nonlinear MPC on the spherical robot's kinematics ``dq/dt = S(q) v`` (state
+    ``[x, y, psi, beta, phi]``, inputs ``[beta_dot, phi_dot]``), obstacle constraints on the
+    shell's disc along the horizon; wrap it in :class:`TorqueCascade` for the torque plant."""
+
+    def __new__(
+        cls,
+        robot: SphericalRobot,
+        *,
+        horizon: int = 20,
+        dt: float = 0.05,
+        q: _Vec | None = None,
+        r: _Vec | None = None,
+        p: _Vec | None = None,
+        u_min: _Vec | None = None,
+        u_max: _Vec | None = None,
+        du_max: _Vec | None = None,
+        robot_radius: float = 0.2,
+        margin: float = 0.1,
+        margin_growth: float = 0.0,
+        prediction: dict[str, Any] | None = None,
+        max_obstacles: int = 4,
+        sensing_range: float = 2.0,
+        escape: bool = True,
+        escape_offset: float = 0.5,
+        slack_weight: float = 1000.0,
+        max_sqp_iter: int = 5,
+        sqp_tol: float = 1e-4,
+        qp_solver: Literal["auto", "riccati", "clarabel"] | str = "auto",
+        qp_max_iter: int = 50,
+        qp_tol: float = 1e-7,
+        time_limit: float = ...,
+    ) -> Self:
+        """Settings as :class:`Nmpc`; ``q`` / ``p`` default to ``(10, 10, 0, 0, 0)``, ``r`` to
+        ``R^2`` per input, ``u_min`` / ``u_max`` to ``-/+ 3/R`` rad/s."""
+    horizon: Final[int]
+    """Horizon ``N``."""
+    dt: Final[float]
+    """Prediction step [s]."""
+    q: Final[tuple[float, float, float, float, float]]
+    """State weights."""
+    r: Final[_T2]
+    """Input weights (on ``u - u_ref``)."""
+    p: Final[tuple[float, float, float, float, float]]
+    """Terminal weights."""
+    u_min: Final[_T2]
+    """Lower input bounds [rad/s]."""
+    u_max: Final[_T2]
+    """Upper input bounds [rad/s]."""
+    robot_radius: Final[float]
+    """Robot disc radius [m]."""
+    margin: Final[float]
+    """Clearance asked of the disc [m]."""
+    def control(
+        self,
+        x: _Rows,
+        t: float,
+        reference: _Reference,
+        dt: float = 0.05,
+        obstacles: _Obstacles | None = None,
+        robot_radius: float = 0.0,
+    ) -> _Command:
+        """``(v, status)`` at time ``t`` for ``x`` ``(5,)`` / ``(N, 5)`` among ``obstacles``; each
+        row keeps its controller (built by the first call for its ``reference``)."""
+    def plan(self, row: int = 0) -> tuple[_F64, _F64]:
+        """The last plan of ``row``: configurations ``(horizon + 1, 5)``, inputs ``(horizon, 2)``."""
+    def info(self, row: int = 0) -> dict[str, Any]:
+        """What the last step of ``row`` did (as :meth:`Nmpc.info`)."""
+    def reset(self) -> None:
+        """Forgets every row's controller (and the number of rows)."""
+    @property
+    def n_rows(self) -> int:
+        """Rows with a controller (0 before the first call / after ``reset()``)."""
+    @property
+    def robot(self) -> SphericalRobot:
+        """The prediction model (a copy, velocity inputs)."""
+    def to_dict(self) -> _Spec:
+        """The spec as a dict (``{"kind": "spherical_nmpc", ...}``)."""
+    @classmethod
+    def from_dict(cls, d: _Spec) -> Self:
+        """The controller of a spec dict (``to_dict()`` output; a missing ``kind`` is filled in)."""
+    def __reduce__(self) -> tuple[Callable[[_Spec], Self], tuple[_Spec]]:
+        """Pickles as ``(SphericalNmpc.from_dict, (spec,))``."""
+    def __getattribute__(self, name: str, /) -> Any:
+        """Any other name: the spec field (``AttributeError`` for an unknown one)."""
+    def __eq__(self, other: object, /) -> bool:
+        """Equal specs."""
+    __hash__: ClassVar[None]  # type: ignore[assignment]
 
 @final
 class TaylorPredictive:

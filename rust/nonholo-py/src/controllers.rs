@@ -346,19 +346,25 @@ planar_law!(PyPidHeading, "PidHeading", "pid_heading", &[], &[], {
 /// One stateful controller per row of ``x``, built by the first ``control`` call for its
 /// reference, period and world; later calls must pass the same ones and the same number of
 /// rows until ``reset`` (else ``ParameterError`` / ``ShapeError``, memory unchanged).
-#[derive(Debug, Default)]
-struct RowMemory {
-    memory: Vec<PlanarController>,
+#[derive(Debug)]
+pub(crate) struct RowMemory<C = PlanarController, const NX: usize = 3> {
+    pub(crate) memory: Vec<C>,
     bound: Option<(nonholo::reference::AnyReference<f64>, f64, World)>,
 }
 
-impl RowMemory {
-    /// One step of every row's controller of `spec` (`class`: for the messages).
+impl<C, const NX: usize> Default for RowMemory<C, NX> {
+    fn default() -> Self {
+        Self { memory: Vec::new(), bound: None }
+    }
+}
+
+impl<C: nonholo::control::Controller<f64, NX, 2> + Send, const NX: usize> RowMemory<C, NX> {
+    /// One step of every row's controller, each built by `make(world, reference, dt)` on the
+    /// first call (`class`: for the messages).
     #[allow(clippy::too_many_arguments)]
-    fn control<'py>(
+    pub(crate) fn control<'py>(
         &mut self,
         py: Python<'py>,
-        spec: &ControllerSpec,
         class: &str,
         x: &Bound<'py, PyAny>,
         t: f64,
@@ -366,8 +372,9 @@ impl RowMemory {
         dt: f64,
         obstacles: Option<&Bound<'py, PyAny>>,
         robot_radius: f64,
+        make: impl Fn(&World, nonholo::reference::AnyReference<f64>, f64) -> PyResult<C>,
     ) -> PyResult<(F64Array<'py>, Bound<'py, PyAny>)> {
-        let xs = rows::<3>(x, "x")?;
+        let xs = rows::<NX>(x, "x")?;
         let (t, dt) = (finite("t", t)?, positive("dt", dt)?);
         let r = extract_reference(reference, "reference")?;
         let world = World::of(obstacles, robot_radius)?;
@@ -393,7 +400,7 @@ impl RowMemory {
         } else if n > 0 {
             let mut built = Vec::with_capacity(n);
             for _ in 0..n {
-                built.push(planar(spec, &world, Some(r.clone()), dt, class)?);
+                built.push(make(&world, r.clone(), dt)?);
             }
             self.memory = built;
             self.bound = Some((r.clone(), dt, world.clone()));
@@ -404,13 +411,13 @@ impl RowMemory {
         command_out(py, &xs, u, s)
     }
 
-    fn reset(&mut self) {
+    pub(crate) fn reset(&mut self) {
         self.memory.clear();
         self.bound = None;
     }
 
     /// Row `row`'s controller (`ParameterError` before the first call or past the rows).
-    fn row(&self, row: usize) -> PyResult<&PlanarController> {
+    pub(crate) fn row(&self, row: usize) -> PyResult<&C> {
         self.memory.get(row).ok_or_else(|| {
             crate::errors::ParameterError::new_err(format!(
                 "`row`: no step for row {row} ({} row(s) so far; call control() first)",
@@ -418,6 +425,30 @@ impl RowMemory {
             ))
         })
     }
+}
+
+/// An NMPC's last plan as arrays: predicted states `(horizon + 1, NX)` and inputs
+/// `(horizon, 2)`.
+pub(crate) fn plan_arrays<'py, M: nonholo_mpc::nmpc::NmpcModel<NX, 2>, const NX: usize>(
+    py: Python<'py>,
+    c: &nonholo_mpc::nmpc::Nmpc<M, NX, 2>,
+) -> PyResult<(F64Array<'py>, F64Array<'py>)> {
+    let (xs, us) = c.plan();
+    let states: Vec<f64> = xs.iter().flat_map(|x| x.iter().copied()).collect();
+    let inputs: Vec<f64> = us.iter().flat_map(|u| u.iter().copied()).collect();
+    Ok((array(py, states, &[xs.len(), NX])?, array(py, inputs, &[us.len(), 2])?))
+}
+
+/// An NMPC's last outcome as the dict of ``Nmpc.info``.
+pub(crate) fn info_dict<'py>(py: Python<'py>, i: nonholo_mpc::nmpc::NmpcInfo) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("status", i.status.name())?;
+    d.set_item("sqp_iterations", i.sqp_iterations)?;
+    d.set_item("qp_iterations", i.qp_iterations)?;
+    d.set_item("max_slack", i.max_slack)?;
+    d.set_item("step", i.step)?;
+    d.set_item("solve_time", i.solve_time_ns as f64 * 1e-9)?;
+    Ok(d)
 }
 
 /// The MPC + APF supervisor of spec ``mpc-apf.md`` §12: MPC tracking (TRACK, the explicit law
@@ -488,7 +519,12 @@ planar_law!(
             obstacles: Option<&Bound<'py, PyAny>>,
             robot_radius: f64,
         ) -> PyResult<(F64Array<'py>, Bound<'py, PyAny>)> {
-            self.rows.control(py, &self.spec, Self::CLASS, x, t, reference, dt, obstacles, robot_radius)
+            {
+            let spec = &self.spec;
+            self.rows.control(py, Self::CLASS, x, t, reference, dt, obstacles, robot_radius, |w, r, dt| {
+                planar(spec, w, Some(r), dt, Self::CLASS)
+            })
+        }
         }
 
         /// Forgets every row's supervisor (and the reference, period and obstacles they were
@@ -533,7 +569,12 @@ pub struct PyNmpc {
 }
 
 impl PyNmpc {
-    fn checked(spec: ControllerSpec) -> PyResult<Self> {
+    /// The class of `spec` (its empty weights and bounds the planar models' defaults, so the
+    /// getters and `to_dict` show the values used).
+    fn checked(mut spec: ControllerSpec) -> PyResult<Self> {
+        if let ControllerSpec::Nmpc(s) = &mut spec {
+            s.settings = s.settings.clone().with_model_defaults(&nonholo_mpc::nmpc::ModelDefaults::planar());
+        }
         planar(&spec, &World::default(), None, 0.01, Self::CLASS)?;
         Ok(Self { spec, rows: RowMemory::default() })
     }
@@ -572,7 +613,12 @@ planar_law!(
             obstacles: Option<&Bound<'py, PyAny>>,
             robot_radius: f64,
         ) -> PyResult<(F64Array<'py>, Bound<'py, PyAny>)> {
-            self.rows.control(py, &self.spec, Self::CLASS, x, t, reference, dt, obstacles, robot_radius)
+            {
+            let spec = &self.spec;
+            self.rows.control(py, Self::CLASS, x, t, reference, dt, obstacles, robot_radius, |w, r, dt| {
+                planar(spec, w, Some(r), dt, Self::CLASS)
+            })
+        }
         }
 
         /// The last plan of row ``row``: predicted states ``(horizon + 1, 3)`` (from the
@@ -582,10 +628,7 @@ planar_law!(
             let PlanarController::Nmpc(c) = self.rows.row(row)? else {
                 return Err(UnsupportedError::new_err("Nmpc: not this kind"));
             };
-            let (xs, us) = c.plan();
-            let states: Vec<f64> = xs.iter().flat_map(|x| x.iter().copied()).collect();
-            let inputs: Vec<f64> = us.iter().flat_map(|u| u.iter().copied()).collect();
-            Ok((array(py, states, &[xs.len(), 3])?, array(py, inputs, &[us.len(), 2])?))
+            plan_arrays(py, c)
         }
 
         /// What the last step of row ``row`` did: a dict with ``status`` (``"solved"``,
@@ -596,15 +639,7 @@ planar_law!(
             let PlanarController::Nmpc(c) = self.rows.row(row)? else {
                 return Err(UnsupportedError::new_err("Nmpc: not this kind"));
             };
-            let i = c.info();
-            let d = PyDict::new(py);
-            d.set_item("status", i.status.name())?;
-            d.set_item("sqp_iterations", i.sqp_iterations)?;
-            d.set_item("qp_iterations", i.qp_iterations)?;
-            d.set_item("max_slack", i.max_slack)?;
-            d.set_item("step", i.step)?;
-            d.set_item("solve_time", i.solve_time_ns as f64 * 1e-9)?;
-            Ok(d)
+            info_dict(py, c.info())
         }
 
         /// Forgets every row's controller (plan, warm start) and what they were built for.
@@ -700,7 +735,12 @@ spec_class!(PySafetyFilter, {
         obstacles: Option<&Bound<'py, PyAny>>,
         robot_radius: f64,
     ) -> PyResult<(F64Array<'py>, Bound<'py, PyAny>)> {
-        self.rows.control(py, &self.spec, Self::CLASS, x, t, reference, dt, obstacles, robot_radius)
+        {
+            let spec = &self.spec;
+            self.rows.control(py, Self::CLASS, x, t, reference, dt, obstacles, robot_radius, |w, r, dt| {
+                planar(spec, w, Some(r), dt, Self::CLASS)
+            })
+        }
     }
 
     /// Whether the last step of row ``row`` changed the command.
@@ -762,6 +802,9 @@ pub(crate) fn controller_object<'py>(py: Python<'py>, spec: &ControllerSpec) -> 
         ControllerSpec::MpcApf(_) => Bound::new(py, PyMpcApf::from_spec(py, s)?)?.into_any(),
         ControllerSpec::Nmpc(_) => Bound::new(py, PyNmpc::from_spec(py, s)?)?.into_any(),
         ControllerSpec::SafetyFilter(_) => Bound::new(py, PySafetyFilter::from_spec(py, s)?)?.into_any(),
+        ControllerSpec::SphericalNmpc(_) => {
+            Bound::new(py, crate::spherical_laws::PySphericalNmpc::from_spec(py, s)?)?.into_any()
+        }
         ControllerSpec::LinearMpc(_) => {
             Bound::new(py, crate::linear_mpc::PyLinearMpc::from_spec(py, s)?)?.into_any()
         }

@@ -13,7 +13,7 @@ use nonholo::models::SphericalDynamic;
 use nonholo::reference::AnyReference;
 use nonholo_sim::system::{
     BuiltController, ControllerSpec, PlantSpec, SphericalInputs, SphericalRobotSpec, SphericalSpec,
-    TorqueCascadeSpec,
+    SphericalTorqueController, SphericalVelocityController, TorqueCascadeSpec,
 };
 
 use crate::convert::{detached, finite, positive, rows, rows_out, type_name, F64Array, Rows};
@@ -45,6 +45,7 @@ fn law_robot(spec: &ControllerSpec) -> SphericalRobotSpec {
     match spec {
         ControllerSpec::TaylorPredictive(s) => s.robot,
         ControllerSpec::SphericalFl(s) => s.robot,
+        ControllerSpec::SphericalNmpc(s) => s.robot,
         ControllerSpec::TorqueCascade(c) => c.robot.or_else(|| Some(law_robot(&c.law))),
         _ => None,
     }
@@ -80,17 +81,44 @@ fn tracking_point_shorthand(settings: Option<&Bound<'_, PyDict>>) -> PyResult<()
 fn kinematic(spec: &ControllerSpec, world: &World, what: &str) -> PyResult<SphericalLaw<f64>> {
     let plant = plant_of(law_robot(spec), SphericalInputs::Velocity);
     match build(plant, spec, any_reference(), 0.01, world, what)? {
-        BuiltController::Kinematic(l) => Ok(l),
+        BuiltController::Kinematic(SphericalVelocityController::Law(l)) => Ok(l),
         _ => Err(UnsupportedError::new_err(format!("{what}: not a kinematic law"))),
     }
 }
 
-/// The registry's torque cascade of `spec` among `world`.
-fn cascade(spec: &ControllerSpec, world: &World, what: &str) -> PyResult<TorqueCascade<SphericalLaw<f64>>> {
+/// The registry's torque controller of `spec` among `world` (a cascade of a paper's law or of
+/// the NMPC).
+fn torque_controller(spec: &ControllerSpec, world: &World, what: &str) -> PyResult<SphericalTorqueController> {
     let plant = plant_of(law_robot(spec), SphericalInputs::Torque);
     match build(plant, spec, any_reference(), 0.01, world, what)? {
         BuiltController::Torque(c) => Ok(c),
         _ => Err(UnsupportedError::new_err(format!("{what}: not a torque cascade"))),
+    }
+}
+
+/// The registry's torque cascade of a paper's law of `spec` among `world` (evaluated by hand:
+/// a cascade of the NMPC keeps memory, it runs in a simulation).
+fn cascade(spec: &ControllerSpec, world: &World, what: &str) -> PyResult<TorqueCascade<SphericalLaw<f64>>> {
+    match torque_controller(spec, world, what)? {
+        SphericalTorqueController::Cascade(c) => Ok(c),
+        SphericalTorqueController::Nmpc(_) => Err(UnsupportedError::new_err(format!(
+            "{what}: a cascade of SphericalNmpc keeps memory (its plan); run it in simulate, BatchSim or System"
+        ))),
+    }
+}
+
+/// The registry's spherical NMPC of `spec` among `world` for `reference` and `dt`.
+fn spherical_nmpc(
+    spec: &ControllerSpec,
+    world: &World,
+    reference: Option<AnyReference<f64>>,
+    dt: f64,
+    what: &str,
+) -> PyResult<SphericalVelocityController> {
+    let plant = plant_of(law_robot(spec), SphericalInputs::Velocity);
+    match build(plant, spec, reference.unwrap_or_else(any_reference), dt, world, what)? {
+        BuiltController::Kinematic(c @ SphericalVelocityController::Nmpc(_)) => Ok(c),
+        _ => Err(UnsupportedError::new_err(format!("{what}: not a spherical NMPC"))),
     }
 }
 
@@ -301,7 +329,7 @@ impl PySpec for PyTorqueCascade {
         &self.spec
     }
     fn from_spec(_py: Python<'_>, spec: ControllerSpec) -> PyResult<Self> {
-        cascade(&spec, &World::default(), Self::CLASS)?;
+        torque_controller(&spec, &World::default(), Self::CLASS)?;
         Ok(Self { spec })
     }
     fn repr_lead(&self, py: Python<'_>) -> PyResult<(Vec<String>, Vec<&'static str>)> {
@@ -321,9 +349,12 @@ spec_class!(PyTorqueCascade, {
         settings: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let law_spec = crate::controllers::controller_spec(law, "law")?;
-        if !matches!(law_spec, ControllerSpec::TaylorPredictive(_) | ControllerSpec::SphericalFl(_)) {
+        if !matches!(
+            law_spec,
+            ControllerSpec::TaylorPredictive(_) | ControllerSpec::SphericalFl(_) | ControllerSpec::SphericalNmpc(_)
+        ) {
             return Err(UnsupportedError::new_err(format!(
-                "`law` must be a TaylorPredictive or a SphericalFl, got {}",
+                "`law` must be a TaylorPredictive, a SphericalFl or a SphericalNmpc, got {}",
                 type_name(law)
             )));
         }
@@ -412,7 +443,117 @@ spec_class!(PyTorqueCascade, {
     }
 });
 
+/// Nonlinear MPC on the spherical robot's kinematics ``dq/dt = S(q) v`` (``docs/nmpc.md``): the
+/// :class:`Nmpc` of the unicycle with the robot's state ``[x, y, psi, beta, phi]`` and inputs
+/// ``v = [beta_dot, phi_dot]``, obstacle constraints on the shell's disc along the horizon.
+/// Settings as :class:`Nmpc`; ``q``, ``p`` default to ``(10, 10, 0, 0, 0)`` (the position
+/// only), ``r`` to ``R^2`` per input, ``u_min`` / ``u_max`` to ``-/+ 3 / R`` rad/s
+/// (3 m/s of rolling). :meth:`control` steps it for the velocity plant; wrap it in
+/// :class:`TorqueCascade` for the torque plant (its plan's first two inputs give ``v_d`` and
+/// ``dv_d/dt``), run in ``simulate``, ``BatchSim`` or ``System``.
+#[pyclass(module = "nonholo._native", name = "SphericalNmpc", skip_from_py_object)]
+#[derive(Debug)]
+pub struct PySphericalNmpc {
+    spec: ControllerSpec,
+    /// One controller per row, built by the first :meth:`control` call.
+    rows: crate::controllers::RowMemory<SphericalVelocityController, 5>,
+}
+
+impl PySpec for PySphericalNmpc {
+    type Spec = ControllerSpec;
+    const CLASS: &'static str = "SphericalNmpc";
+    const TAG: Option<(&'static str, &'static str)> = Some(("kind", "spherical_nmpc"));
+    const OPTIONAL: &'static [&'static str] = &["robot", "du_max"];
+    fn spec(&self) -> &ControllerSpec {
+        &self.spec
+    }
+    fn from_spec(_py: Python<'_>, mut spec: ControllerSpec) -> PyResult<Self> {
+        if let ControllerSpec::SphericalNmpc(s) = &mut spec {
+            let robot = s.robot.unwrap_or_default().build().map_err(crate::errors::core_err)?;
+            let defaults = nonholo_mpc::nmpc::ModelDefaults::spherical(robot.params().radius);
+            s.settings = s.settings.clone().with_model_defaults(&defaults);
+        }
+        spherical_nmpc(&spec, &World::default(), None, 0.01, Self::CLASS)?;
+        Ok(Self { spec, rows: Default::default() })
+    }
+    fn repr_lead(&self, py: Python<'_>) -> PyResult<(Vec<String>, Vec<&'static str>)> {
+        let robot = PySphericalRobot::of_robot(law_robot(&self.spec), SphericalInputs::Velocity)?;
+        Ok((vec![Bound::new(py, robot)?.repr()?.to_string()], vec!["robot"]))
+    }
+}
+
+spec_class!(PySphericalNmpc, {
+    #[new]
+    #[pyo3(signature = (robot, **settings))]
+    fn new(py: Python<'_>, robot: &Bound<'_, PyAny>, settings: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let r = extract_robot(robot, "robot")?;
+        let mut spec: ControllerSpec = from_kwargs(settings, Self::TAG, Self::CLASS)?;
+        if let ControllerSpec::SphericalNmpc(s) = &mut spec {
+            s.robot = Some(r.robot_spec());
+        }
+        Self::from_spec(py, spec)
+    }
+
+    /// One NMPC step at time ``t`` for configurations ``x = [x, y, psi, beta, phi]`` ``(5,)``
+    /// or ``(N, 5)`` among ``obstacles``: ``(u, status)`` as :meth:`Nmpc.control` (per-row
+    /// memory, the same reference and obstacles until :meth:`reset`).
+    #[pyo3(signature = (x, t, reference, dt = 0.05, obstacles = None, robot_radius = 0.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn control<'py>(
+        &mut self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        t: f64,
+        reference: &Bound<'py, PyAny>,
+        dt: f64,
+        obstacles: Option<&Bound<'py, PyAny>>,
+        robot_radius: f64,
+    ) -> PyResult<(F64Array<'py>, Bound<'py, PyAny>)> {
+        let spec = &self.spec;
+        self.rows.control(py, Self::CLASS, x, t, reference, dt, obstacles, robot_radius, |w, r, dt| {
+            spherical_nmpc(spec, w, Some(r), dt, Self::CLASS)
+        })
+    }
+
+    /// The last plan of row ``row``: predicted configurations ``(horizon + 1, 5)`` and inputs
+    /// ``(horizon, 2)``.
+    #[pyo3(signature = (row = 0))]
+    fn plan<'py>(&self, py: Python<'py>, row: usize) -> PyResult<(F64Array<'py>, F64Array<'py>)> {
+        let SphericalVelocityController::Nmpc(c) = self.rows.row(row)? else {
+            return Err(UnsupportedError::new_err("SphericalNmpc: not this kind"));
+        };
+        crate::controllers::plan_arrays(py, c)
+    }
+
+    /// What the last step of row ``row`` did (as :meth:`Nmpc.info`).
+    #[pyo3(signature = (row = 0))]
+    fn info<'py>(&self, py: Python<'py>, row: usize) -> PyResult<Bound<'py, PyDict>> {
+        let SphericalVelocityController::Nmpc(c) = self.rows.row(row)? else {
+            return Err(UnsupportedError::new_err("SphericalNmpc: not this kind"));
+        };
+        crate::controllers::info_dict(py, c.info())
+    }
+
+    /// Forgets every row's controller (plan, warm start) and what they were built for.
+    fn reset(&mut self) {
+        self.rows.reset();
+    }
+
+    /// Number of rows with a controller (0 before the first call / after ``reset()``).
+    #[getter]
+    fn n_rows(&self) -> usize {
+        self.rows.memory.len()
+    }
+
+    /// The robot model the NMPC predicts with (a copy, velocity inputs).
+    #[getter]
+    fn robot(&self) -> PyResult<PySphericalRobot> {
+        PySphericalRobot::of_robot(law_robot(&self.spec), SphericalInputs::Velocity)
+    }
+});
+
 pub(crate) fn register_spherical_laws(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PySphericalNmpc>()?;
     m.add_class::<PyTaylorPredictive>()?;
     m.add_class::<PySphericalFl>()?;
     m.add_class::<PyTorqueCascade>()?;

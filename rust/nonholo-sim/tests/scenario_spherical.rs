@@ -226,3 +226,30 @@ fn spherical_files_are_checked_field_by_field() {
     let msg = Scenario::from_toml_str(&planar).unwrap_err().to_string();
     assert!(msg.starts_with("controllers[0].kind") && msg.contains("spherical"), "{msg}");
 }
+
+/// Beyond the paper (`docs/nmpc.md`, "The spherical robot"): on the moving-obstacle spiral the
+/// NMPC on Model O's kinematics, through the same torque layer and without knowing the
+/// obstacle's motion (a constant-velocity fit to its observed positions), keeps its 5 cm
+/// margin, tracks with a lower position RMS than the paper's Taylor law with the repulsive
+/// field (which keeps 24 cm), never falls back and ends on the reference.
+#[test]
+fn nmpc_on_model_o_keeps_its_margin_on_the_moving_spiral() {
+    let res = run("spherical-spiral-moving-nmpc");
+    for (label, traj) in &res.trajectories {
+        assert!(traj.halts.is_empty(), "{label}: {:?}", traj.halts);
+    }
+    let nmpc = &res.trajectories.iter().find(|(l, _)| l == "NMPC").unwrap().1;
+    assert!(nmpc.status.iter().all(|&s| s == 0 || s == 1), "a fallback or softened step");
+    assert!(nmpc.mode.iter().all(|&m| m == 0), "the fallback mode was used");
+    let robots = res.runs.iter().map(|r| r.robot).max().unwrap() + 1;
+    assert_eq!(robots, 3);
+    for robot in 0..robots {
+        let m = |c: &str, k: &str| metric(&res, c, robot, k);
+        assert_eq!(m("NMPC", "collisions"), 0.0);
+        assert!(m("NMPC", "min_clearance") >= 0.05 - 1e-3, "{robot}: {}", m("NMPC", "min_clearance"));
+        let e = |c: &str| m(c, "rms_ex").hypot(m(c, "rms_ey"));
+        assert!(e("NMPC") < e("MPC"), "{robot}: NMPC {} vs Taylor {}", e("NMPC"), e("MPC"));
+        assert!(m("NMPC", "final_error") < 1e-2, "{robot}: {}", m("NMPC", "final_error"));
+        assert!(m("NMPC", "max_tau_beta").is_finite() && m("NMPC", "rms_tau_beta") > 0.0);
+    }
+}

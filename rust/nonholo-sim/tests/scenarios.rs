@@ -84,6 +84,7 @@ fn builtins_are_listed_parse_and_run() {
             "spherical-spiral-static",
             "spherical-diamond-moving",
             "spherical-spiral-moving",
+            "spherical-spiral-moving-nmpc",
             "spherical-lean-diamond-static",
             "spherical-lean-spiral-static",
             "spherical-lean-diamond-moving",

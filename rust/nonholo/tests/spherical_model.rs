@@ -454,3 +454,35 @@ fn f32_matches_f64() {
         assert!(n32.iter().zip(n64.iter()).all(|(a, b)| d(*a, *b)));
     }
 }
+
+proptest! {
+    /// `Linearize` of the kinematic plant (`A = ∂(S v)/∂q`, `B = S`) equals central finite
+    /// differences of `q̇ = S(q) v`, both models, the odd parameters.
+    #[test]
+    fn kinematic_jacobians_equal_finite_differences(q in q_strategy(), v in v_strategy()) {
+        use nonholo::models::Linearize;
+        for model in MODELS {
+            let plant = SphericalKinematic::new(SphericalRobot::new(model, odd_params()).unwrap());
+            let (a, b) = plant.jacobians(0.0, &q, &v);
+            let h = 1e-6;
+            for j in 0..5 {
+                let (mut qp, mut qm) = (q, q);
+                qp[j] += h;
+                qm[j] -= h;
+                let d = (plant.derivative(0.0, &qp, &v) - plant.derivative(0.0, &qm, &v)) / (2.0 * h);
+                for i in 0..5 {
+                    prop_assert!((a[(i, j)] - d[i]).abs() < 1e-7, "{model:?} A[{i},{j}] {} vs {}", a[(i, j)], d[i]);
+                }
+            }
+            for j in 0..2 {
+                let (mut vp, mut vm) = (v, v);
+                vp[j] += h;
+                vm[j] -= h;
+                let d = (plant.derivative(0.0, &q, &vp) - plant.derivative(0.0, &q, &vm)) / (2.0 * h);
+                for i in 0..5 {
+                    prop_assert!((b[(i, j)] - d[i]).abs() < 1e-7, "{model:?} B[{i},{j}]");
+                }
+            }
+        }
+    }
+}

@@ -10,6 +10,7 @@
 //! along their known motion), updates the one QP ([`ocp`]) in place and solves it. The obstacle
 //! constraints are soft with an exact L1 penalty, so every QP is feasible.
 
+mod cascade;
 pub mod course;
 mod estimate;
 mod model;
@@ -19,8 +20,9 @@ mod settings;
 #[cfg(test)]
 mod tests;
 
+pub use cascade::NmpcCascade;
 pub use estimate::{ObstaclePrediction, MAX_TRACKED};
-pub use model::{rk4_linearized, NmpcModel};
+pub use model::{rk4_linearized, ModelDefaults, NmpcModel};
 pub use settings::{NmpcSettings, QpSolver, MAX_HORIZON, MAX_OBSTACLES_PER_STAGE};
 
 use crate::linalg::{SMatrix, SVector};
@@ -181,12 +183,14 @@ pub struct Nmpc<M, const NX: usize, const NU: usize> {
 }
 
 impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
-    /// The controller of `model` with `settings`, its QP built once.
+    /// The controller of `model` with `settings` (their empty weights and bounds the model's,
+    /// [`NmpcModel::defaults`]), its QP built once.
     ///
     /// # Errors
     /// [`NmpcSettings::validate`]'s; [`nonholo::error::Error::InvalidParameter`] when clarabel
     /// refuses the QP.
     pub fn new(model: M, settings: NmpcSettings) -> Result<Self> {
+        let settings = settings.with_model_defaults(&model.defaults());
         settings.validate(NX, NU)?;
         let n = settings.horizon;
         let backend = match settings.qp_solver.resolve(settings.du_max.is_some())? {
@@ -245,7 +249,7 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
         })
     }
 
-    /// The settings.
+    /// The settings (the model's defaults filled in).
     pub fn settings(&self) -> &NmpcSettings {
         &self.settings
     }

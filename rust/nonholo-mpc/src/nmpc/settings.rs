@@ -1,6 +1,7 @@
 //! [`NmpcSettings`]: the optimal-control problem and the solver budget of [`super::Nmpc`].
 
 use super::estimate::ObstaclePrediction;
+use super::model::ModelDefaults;
 use nonholo::error::{check_finite, check_positive, Error, Result};
 
 /// The longest horizon `N` (a larger one is a [`Error::InvalidParameter`], never an allocation).
@@ -45,10 +46,11 @@ impl QpSolver {
 /// Settings of [`super::Nmpc`] (`docs/nmpc.md`). Vectors are per state (`q`, `p`) or per input
 /// (`r`, `u_min`, `u_max`, `du_max`); [`super::Nmpc::new`] checks their lengths against the model.
 ///
-/// `Default` is the unicycle problem of the NMPC benchmark: `N = 20`, `dt = 0.05 s`,
-/// `Q = P = diag(10, 10, 0.1)`, `R = diag(0.1, 0.1)`, `|v| ≤ 1`, `|ω| ≤ 2`, robot radius 0.2 m,
-/// margin 0.1 m, 4 obstacles per stage sensed within 2 m, L1 penalty 1000, SQP with at most
-/// 5 iterations, QPs by the structured interior point.
+/// `Default` is the problem of the NMPC benchmark: `N = 20`, `dt = 0.05 s`, the model's weights
+/// and input box (`q`, `r`, `p`, `u_min`, `u_max` empty: [`super::NmpcModel::defaults`], for the
+/// unicycle `Q = P = diag(10, 10, 0.1)`, `R = diag(0.1, 0.1)`, `|v| ≤ 1`, `|ω| ≤ 2`), robot
+/// radius 0.2 m, margin 0.1 m, 4 obstacles per stage sensed within 2 m, L1 penalty 1000, SQP
+/// with at most 5 iterations, QPs by the structured interior point.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
 pub struct NmpcSettings {
@@ -56,15 +58,15 @@ pub struct NmpcSettings {
     pub horizon: usize,
     /// Discretisation step `Δt` \[s\] of the RK4 prediction (call the controller every `Δt`).
     pub dt: f64,
-    /// Stage state weights `Q` (diagonal, ≥ 0).
+    /// Stage state weights `Q` (diagonal, ≥ 0; empty: the model's).
     pub q: Vec<f64>,
-    /// Stage input weights `R` on `u − u_ref` (diagonal, > 0).
+    /// Stage input weights `R` on `u − u_ref` (diagonal, > 0; empty: the model's).
     pub r: Vec<f64>,
-    /// Terminal state weights `P` (diagonal, ≥ 0).
+    /// Terminal state weights `P` (diagonal, ≥ 0; empty: the model's).
     pub p: Vec<f64>,
-    /// Input lower bounds (finite).
+    /// Input lower bounds (finite; empty: the model's).
     pub u_min: Vec<f64>,
-    /// Input upper bounds (finite, ≥ `u_min`).
+    /// Input upper bounds (finite, ≥ `u_min`; empty: the model's).
     pub u_max: Vec<f64>,
     /// Optional rate bounds `|u_k − u_{k−1}| ≤ du_max` (`u_{−1}`: the previous command).
     pub du_max: Option<Vec<f64>>,
@@ -116,11 +118,11 @@ impl Default for NmpcSettings {
         Self {
             horizon: 20,
             dt: 0.05,
-            q: vec![10.0, 10.0, 0.1],
-            r: vec![0.1, 0.1],
-            p: vec![10.0, 10.0, 0.1],
-            u_min: vec![-1.0, -2.0],
-            u_max: vec![1.0, 2.0],
+            q: Vec::new(),
+            r: Vec::new(),
+            p: Vec::new(),
+            u_min: Vec::new(),
+            u_max: Vec::new(),
             du_max: None,
             robot_radius: 0.2,
             margin: 0.1,
@@ -142,6 +144,23 @@ impl Default for NmpcSettings {
 }
 
 impl NmpcSettings {
+    /// The settings with each of `q`, `r`, `p`, `u_min`, `u_max` that is empty taken from
+    /// `defaults` (the model's, [`super::NmpcModel::defaults`]).
+    pub fn with_model_defaults(mut self, defaults: &ModelDefaults) -> Self {
+        for (v, d) in [
+            (&mut self.q, &defaults.q),
+            (&mut self.r, &defaults.r),
+            (&mut self.p, &defaults.p),
+            (&mut self.u_min, &defaults.u_min),
+            (&mut self.u_max, &defaults.u_max),
+        ] {
+            if v.is_empty() {
+                v.clone_from(d);
+            }
+        }
+        self
+    }
+
     /// Checks every field for a model with `nx` states and `nu` inputs.
     ///
     /// # Errors

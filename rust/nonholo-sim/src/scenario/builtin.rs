@@ -19,6 +19,7 @@ const SOURCES: &[(&str, &str)] = &[
     ("spherical-spiral-static", include_str!("../../scenarios/spherical-spiral-static.toml")),
     ("spherical-diamond-moving", include_str!("../../scenarios/spherical-diamond-moving.toml")),
     ("spherical-spiral-moving", include_str!("../../scenarios/spherical-spiral-moving.toml")),
+    ("spherical-spiral-moving-nmpc", include_str!("../../scenarios/spherical-spiral-moving-nmpc.toml")),
     ("spherical-lean-diamond-static", include_str!("../../scenarios/spherical-lean-diamond-static.toml")),
     ("spherical-lean-spiral-static", include_str!("../../scenarios/spherical-lean-spiral-static.toml")),
     ("spherical-lean-diamond-moving", include_str!("../../scenarios/spherical-lean-diamond-moving.toml")),

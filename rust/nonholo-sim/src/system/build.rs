@@ -4,12 +4,11 @@
 
 use std::sync::Arc;
 
-use nonholo::control::{SphericalLaw, TorqueCascade};
 use nonholo::math::SVector;
 use nonholo::models::{Dynamics, SphericalDynamic, SphericalKinematic};
 use nonholo::obstacles::{Obstacle, ObstacleField};
 
-use super::controller::PlanarController;
+use super::controller::{PlanarController, SphericalTorqueController, SphericalVelocityController};
 use super::error::{join, SpecError};
 use super::plant::{BuiltPlant, PlanarPlant, SphericalPlant};
 use super::registry::{factory, kernel_for, BuildCx, Factory};
@@ -19,9 +18,9 @@ use crate::engine::{BatchSim, SimSettings, Trajectory, MAX_ROBOTS};
 /// The planar batch of a system.
 pub type PlanarSim = BatchSim<PlanarPlant, PlanarController, AgentReference, 3, 2>;
 /// The spherical batch with velocity inputs.
-pub type KinematicSim = BatchSim<SphericalKinematic<f64>, SphericalLaw<f64>, AgentReference, 5, 2>;
+pub type KinematicSim = BatchSim<SphericalKinematic<f64>, SphericalVelocityController, AgentReference, 5, 2>;
 /// The spherical batch with torque inputs.
-pub type TorqueSim = BatchSim<SphericalDynamic<f64>, TorqueCascade<SphericalLaw<f64>>, AgentReference, 7, 2>;
+pub type TorqueSim = BatchSim<SphericalDynamic<f64>, SphericalTorqueController, AgentReference, 7, 2>;
 
 /// A built system, by plant family (the one dispatch over the families: their state sizes
 /// differ); each variant is the engine's [`BatchSim`].
@@ -113,10 +112,10 @@ impl BuiltSystem {
 pub enum BuiltController {
     /// A planar controller.
     Planar(PlanarController),
-    /// A spherical kinematic law (velocity inputs).
-    Kinematic(SphericalLaw<f64>),
-    /// A torque cascade (torque inputs).
-    Torque(TorqueCascade<SphericalLaw<f64>>),
+    /// A spherical controller for velocity inputs (a paper's law or the NMPC).
+    Kinematic(SphericalVelocityController),
+    /// A spherical controller for torque inputs (a torque cascade).
+    Torque(SphericalTorqueController),
 }
 
 /// What [`SystemSpec::prepare`] settles before any robot is built.

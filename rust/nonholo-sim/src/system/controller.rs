@@ -4,12 +4,14 @@
 
 use nonholo::control::{
     Command, Context, Controller, FeedbackLinearization, FlApf, FlApfSettings, FlSettings, PidHeading,
-    PidSettings, SphericalFlSettings, TaylorSettings, TorqueSettings, TrackingPoint,
+    PidSettings, SphericalFlSettings, SphericalLaw, TaylorSettings, TorqueCascade, TorqueSettings,
+    TrackingPoint,
 };
 use nonholo::error::Result;
-use nonholo::math::{Vector2, Vector3};
+use nonholo::math::{SVector, Vector2, Vector3};
+use nonholo::models::SphericalKinematic;
 use nonholo::potential::TanhRepulsion;
-use nonholo_mpc::nmpc::{Nmpc, NmpcSettings};
+use nonholo_mpc::nmpc::{Nmpc, NmpcCascade, NmpcSettings};
 use nonholo_mpc::online::{LinearMpc, MpcSettings};
 use nonholo_mpc::safety::{SafetyFilter, SafetySettings};
 use nonholo_mpc::supervisor::{AnyTrackLaw, MpcApfSettings, Supervisor};
@@ -54,9 +56,26 @@ pub enum ControllerSpec {
     /// `kind = "spherical_fl"`: the spherical robot's feedback linearisation (spec
     /// `spherical.md` §3.2; the paper's "FLC"), velocity inputs.
     SphericalFl(SphericalLawSpec<SphericalFlSettings<f64>>),
+    /// `kind = "spherical_nmpc"`: nonlinear MPC ([`Nmpc`], `docs/nmpc.md`) on the spherical
+    /// robot's kinematics `q̇ = S(q) v`, velocity inputs; inside a `torque_cascade` its plan
+    /// drives the torque layer ([`NmpcCascade`]).
+    SphericalNmpc(SphericalNmpcSpec),
     /// `kind = "torque_cascade"`: the Lyapunov torque layer (spec `spherical.md` §4) around a
     /// spherical law, torque inputs.
     TorqueCascade(TorqueCascadeSpec),
+}
+
+/// `kind = "spherical_nmpc"`: the NMPC's settings (flat; the weights and input box default to
+/// the spherical model's, [`nonholo_mpc::nmpc::ModelDefaults::spherical`]) and its optional
+/// own robot model.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SphericalNmpcSpec {
+    /// Horizon, step, weights, bounds, obstacle constraints, solver budget.
+    #[serde(flatten)]
+    pub settings: NmpcSettings,
+    /// The NMPC's own robot model; `None`: the plant's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<SphericalRobotSpec>,
 }
 
 /// A planar law's settings (flat) and its optional internal model (`model = { model = … }`;
@@ -174,6 +193,7 @@ impl ControllerSpec {
             Self::SafetyFilter(_) => "safety_filter",
             Self::TaylorPredictive(_) => "taylor_predictive",
             Self::SphericalFl(_) => "spherical_fl",
+            Self::SphericalNmpc(_) => "spherical_nmpc",
             Self::TorqueCascade(_) => "torque_cascade",
         }
     }
@@ -219,6 +239,7 @@ impl ControllerSpec {
             "safety_filter" => Self::SafetyFilter(SafetyFilterSpec::default()),
             "taylor_predictive" => Self::TaylorPredictive(SphericalLawSpec::default()),
             "spherical_fl" => Self::SphericalFl(SphericalLawSpec::default()),
+            "spherical_nmpc" => Self::SphericalNmpc(SphericalNmpcSpec::default()),
             "torque_cascade" => Self::TorqueCascade(TorqueCascadeSpec::default()),
             _ => return None,
         })
@@ -301,3 +322,71 @@ impl Controller<f64, 3, 2> for PlanarController {
         dispatch!(self, |c| c.tracked_point(x))
     }
 }
+
+/// A controller for the spherical robot's velocity inputs: a kinematic law of the paper or the
+/// NMPC.
+#[derive(Debug)]
+pub enum SphericalVelocityController {
+    /// `taylor_predictive` / `spherical_fl`.
+    Law(SphericalLaw<f64>),
+    /// `spherical_nmpc` (boxed: it holds its solver and plan).
+    Nmpc(Box<Nmpc<SphericalKinematic<f64>, 5, 2>>),
+}
+
+/// A controller for the spherical robot's torque inputs: the torque cascade around a paper's
+/// law or around the NMPC.
+#[derive(Debug)]
+pub enum SphericalTorqueController {
+    /// The cascade of `taylor_predictive` / `spherical_fl` (spec §4).
+    Cascade(TorqueCascade<SphericalLaw<f64>>),
+    /// The cascade of `spherical_nmpc` (boxed).
+    Nmpc(Box<NmpcCascade>),
+}
+
+/// Implements [`Controller`] for a two-variant spherical dispatch type.
+macro_rules! spherical_dispatch {
+    ($ty:ident, $nx:literal, $a:ident, $b:ident) => {
+        impl Controller<f64, $nx, 2> for $ty {
+            #[inline]
+            fn control(&mut self, ctx: &Context<'_, f64, $nx>) -> Result<Command<f64, 2>> {
+                match self {
+                    Self::$a(c) => c.control(ctx),
+                    Self::$b(c) => c.control(ctx),
+                }
+            }
+
+            fn reset(&mut self) {
+                match self {
+                    Self::$a(c) => c.reset(),
+                    Self::$b(c) => c.reset(),
+                }
+            }
+
+            #[inline]
+            fn mode(&self) -> u8 {
+                match self {
+                    Self::$a(c) => c.mode(),
+                    Self::$b(c) => c.mode(),
+                }
+            }
+
+            fn is_memoryless(&self) -> bool {
+                match self {
+                    Self::$a(c) => c.is_memoryless(),
+                    Self::$b(c) => c.is_memoryless(),
+                }
+            }
+
+            #[inline]
+            fn tracked_point(&self, x: &SVector<f64, $nx>) -> Vector2<f64> {
+                match self {
+                    Self::$a(c) => c.tracked_point(x),
+                    Self::$b(c) => c.tracked_point(x),
+                }
+            }
+        }
+    };
+}
+
+spherical_dispatch!(SphericalVelocityController, 5, Law, Nmpc);
+spherical_dispatch!(SphericalTorqueController, 7, Cascade, Nmpc);

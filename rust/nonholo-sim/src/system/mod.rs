@@ -20,7 +20,8 @@ mod spec;
 pub(crate) use build::build_field;
 pub use build::{BuiltController, BuiltSystem, KinematicSim, Paths, PlanarSim, TorqueSim};
 pub use controller::{
-    ControllerSpec, Planar, PlanarController, SafetyFilterSpec, SphericalLawSpec, TorqueCascadeSpec,
+    ControllerSpec, Planar, PlanarController, SafetyFilterSpec, SphericalLawSpec, SphericalNmpcSpec,
+    SphericalTorqueController, SphericalVelocityController, TorqueCascadeSpec,
 };
 pub(crate) use error::join;
 pub use error::SpecError;

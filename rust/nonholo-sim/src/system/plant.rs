@@ -278,6 +278,10 @@ impl nonholo_mpc::nmpc::NmpcModel<3, 2> for PlanarPlant {
     fn heading(&self) -> Option<usize> {
         Some(2)
     }
+
+    fn defaults(&self) -> nonholo_mpc::nmpc::ModelDefaults {
+        nonholo_mpc::nmpc::ModelDefaults::planar()
+    }
 }
 
 impl PlanarPlant {

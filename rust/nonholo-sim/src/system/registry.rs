@@ -12,21 +12,24 @@ use std::sync::Arc;
 
 use nonholo::control::{
     Avoidance, FeedbackLinearization, FlApf, PidHeading, SphericalFl, SphericalLaw, TaylorPredictive,
-    TorqueCascade, TrackingPoint,
+    TorqueCascade, TorqueSettings, TrackingPoint,
 };
 use nonholo::error::Result as CoreResult;
 use nonholo::integrate::Integrator;
-use nonholo::models::SphericalRobot;
+use nonholo::models::{SphericalKinematic, SphericalRobot};
 use nonholo::obstacles::ObstacleField;
 use nonholo::potential::TanhRepulsion;
 use nonholo::reference::Reference;
-use nonholo_mpc::nmpc::{Nmpc, NmpcSettings};
+use nonholo_mpc::nmpc::{Nmpc, NmpcCascade, NmpcSettings};
 use nonholo_mpc::online::{LinearMpc, MpcSettings};
 use nonholo_mpc::safety::{SafetyFilter, SafetySettings};
 use nonholo_mpc::supervisor::{Obstacles, Supervisor, SupervisorSettings, TrackPrototype};
 
 use super::build::BuiltController;
-use super::controller::{ControllerSpec, Planar, PlanarController, SphericalLawSpec};
+use super::controller::{
+    ControllerSpec, Planar, PlanarController, SphericalLawSpec, SphericalNmpcSpec, SphericalTorqueController,
+    SphericalVelocityController,
+};
 use super::error::{join, SpecError};
 use super::plant::{BuiltPlant, PlanarPlant, PlantSpec, SphericalPlant, SphericalRobotSpec};
 use crate::engine::{LaneKernel, PlanarLanes, SphericalLanes};
@@ -137,6 +140,13 @@ pub const CONTROLLERS: &[ControllerKind] = &[
         has_memory: false,
     },
     ControllerKind {
+        kind: "spherical_nmpc",
+        summary: "nonlinear MPC on the spherical robot's kinematics, obstacle constraints along the horizon (docs/nmpc.md)",
+        drives: Drives::SphericalVelocity,
+        modes: &["plan", "fallback"],
+        has_memory: true,
+    },
+    ControllerKind {
         kind: "torque_cascade",
         summary: "the Lyapunov torque layer around a spherical kinematic law (spherical.md §4)",
         drives: Drives::SphericalTorque,
@@ -210,6 +220,11 @@ pub(crate) enum Factory {
     Kinematic(SphericalLaw<f64>),
     /// A torque cascade (a plain value: copied per robot).
     Torque(TorqueCascade<SphericalLaw<f64>>),
+    /// The spherical NMPC: its robot and settings (each robot builds its solver).
+    KinematicNmpc(Box<(SphericalRobot<f64>, NmpcSettings)>),
+    /// The torque cascade of the spherical NMPC: the NMPC's robot and settings, the torque
+    /// layer's robot and settings.
+    TorqueNmpc(Box<(SphericalRobot<f64>, NmpcSettings, SphericalRobot<f64>, TorqueSettings<f64>)>),
 }
 
 /// What builds a planar controller per robot.
@@ -267,8 +282,14 @@ impl Factory {
     pub(crate) fn make(&self) -> CoreResult<BuiltController> {
         Ok(match self {
             Self::Planar(f) => BuiltController::Planar(f.make()?),
-            Self::Kinematic(l) => BuiltController::Kinematic(l.clone()),
-            Self::Torque(c) => BuiltController::Torque(c.clone()),
+            Self::Kinematic(l) => BuiltController::Kinematic(SphericalVelocityController::Law(l.clone())),
+            Self::Torque(c) => BuiltController::Torque(SphericalTorqueController::Cascade(c.clone())),
+            Self::KinematicNmpc(p) => BuiltController::Kinematic(SphericalVelocityController::Nmpc(Box::new(
+                Nmpc::new(SphericalKinematic::new(p.0), p.1.clone())?,
+            ))),
+            Self::TorqueNmpc(p) => BuiltController::Torque(SphericalTorqueController::Nmpc(Box::new(
+                NmpcCascade::new(p.0, p.1.clone(), p.2, p.3)?,
+            ))),
         })
     }
 }
@@ -357,17 +378,35 @@ pub(crate) fn factory(spec: &ControllerSpec, cx: &BuildCx<'_>, path: &str) -> Re
         ControllerSpec::TaylorPredictive(_) | ControllerSpec::SphericalFl(_) => {
             Factory::Kinematic(spherical_law(spec, cx, path)?)
         }
+        ControllerSpec::SphericalNmpc(s) => {
+            let factory = Factory::KinematicNmpc(Box::new((nmpc_robot(s, cx, path)?, s.settings.clone())));
+            // Build one now: settings the solver refuses are an error of the spec.
+            factory.make().map_err(core)?;
+            factory
+        }
         ControllerSpec::TorqueCascade(s) => {
             let lpath = join(path, "law");
             let law = match &*s.law {
                 l @ (ControllerSpec::TaylorPredictive(_) | ControllerSpec::SphericalFl(_)) => {
                     spherical_law(l, cx, &lpath)?
                 }
+                ControllerSpec::SphericalNmpc(n) => {
+                    let law_robot = nmpc_robot(n, cx, &lpath)?;
+                    let torque_robot = match &s.robot {
+                        Some(r) => r.build().map_err(SpecError::core(&join(path, "robot")))?,
+                        None => law_robot,
+                    };
+                    s.settings.validate().map_err(&core)?;
+                    let parts = (law_robot, n.settings.clone(), torque_robot, s.settings);
+                    let factory = Factory::TorqueNmpc(Box::new(parts));
+                    factory.make().map_err(SpecError::core(&lpath))?;
+                    return Ok(factory);
+                }
                 other => {
                     return Err(SpecError::invalid(
                         join(&lpath, "kind"),
                         format!(
-                            "a torque cascade wraps `taylor_predictive` or `spherical_fl`, got `{}`",
+                            "a torque cascade wraps `taylor_predictive`, `spherical_fl` or `spherical_nmpc`, got `{}`",
                             other.kind()
                         ),
                     ))
@@ -442,17 +481,31 @@ fn spherical_law(
     finish_spherical(law, avoid, repulsion, point, cx, path)
 }
 
+/// The spherical NMPC's robot: its own `robot`, else the plant's.
+fn nmpc_robot(spec: &SphericalNmpcSpec, cx: &BuildCx<'_>, path: &str) -> Result<SphericalRobot<f64>, SpecError> {
+    robot_or_plant(spec.robot.as_ref(), cx, path)
+}
+
+/// A law's own `robot` (errors under `path.robot`), else the plant's.
+fn robot_or_plant(
+    own: Option<&SphericalRobotSpec>,
+    cx: &BuildCx<'_>,
+    path: &str,
+) -> Result<SphericalRobot<f64>, SpecError> {
+    match (own, cx.plant) {
+        (Some(r), _) => r.build().map_err(SpecError::core(&join(path, "robot"))),
+        (None, BuiltPlant::Spherical(p)) => Ok(*p.robot()),
+        (None, BuiltPlant::Planar(_)) => unreachable!("the kind check admits spherical plants only"),
+    }
+}
+
 /// The law's robot: its own `robot`, else the plant's.
 fn spherical_robot<S>(
     spec: &SphericalLawSpec<S>,
     cx: &BuildCx<'_>,
     path: &str,
 ) -> Result<SphericalRobot<f64>, SpecError> {
-    match (&spec.robot, cx.plant) {
-        (Some(r), _) => r.build().map_err(SpecError::core(&join(path, "robot"))),
-        (None, BuiltPlant::Spherical(p)) => Ok(*p.robot()),
-        (None, BuiltPlant::Planar(_)) => unreachable!("the kind check admits spherical plants only"),
-    }
+    robot_or_plant(spec.robot.as_ref(), cx, path)
 }
 
 /// Adds the obstacle term (the system's obstacles, when `avoid`) and the tracked point.

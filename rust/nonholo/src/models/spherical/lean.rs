@@ -49,6 +49,30 @@ pub(super) fn s_matrix_trig<T: Real>(p: &SphericalParams<T>, t: &Trig<T>) -> SMa
     SMatrix::<T, 5, 2>::new(r * cp * cf, r * sp, r * sp * cf, -r * cp, -sf, z, o, z, z, o)
 }
 
+/// `∂(S(q) v)/∂q` (5×5): only the `ψ` and `φ` columns are non-zero,
+///
+/// $$\frac{\partial \dot x}{\partial \psi} = R(-s_\psi c_\phi \dot\beta + c_\psi \dot\phi),\quad
+///   \frac{\partial \dot x}{\partial \phi} = -R c_\psi s_\phi \dot\beta,\quad
+///   \frac{\partial \dot y}{\partial \psi} = R(c_\psi c_\phi \dot\beta + s_\psi \dot\phi),\quad
+///   \frac{\partial \dot y}{\partial \phi} = -R s_\psi s_\phi \dot\beta,\quad
+///   \frac{\partial \dot\psi}{\partial \phi} = -c_\phi \dot\beta.$$
+pub(super) fn velocity_jacobian<T: Real>(
+    p: &SphericalParams<T>,
+    q: &SVector<T, 5>,
+    v: &Vector2<T>,
+) -> SMatrix<T, 5, 5> {
+    let (sp, cp, sf, cf) = trig(q);
+    let r = p.radius;
+    let (bd, fd) = (v[0], v[1]);
+    let mut a = SMatrix::<T, 5, 5>::zeros();
+    a[(0, 2)] = r * (-sp * cf * bd + cp * fd);
+    a[(0, 4)] = -r * cp * sf * bd;
+    a[(1, 2)] = r * (cp * cf * bd + sp * fd);
+    a[(1, 4)] = -r * sp * sf * bd;
+    a[(2, 4)] = -cf * bd;
+    a
+}
+
 /// Eq. 2–3: the rolling and no-spin constraints `A(q) q̇ = 0`.
 ///
 /// $$A = \begin{bmatrix} 1&0&0&-R c_\psi c_\phi & -R s_\psi\\ 0&1&0&-R s_\psi c_\phi & R c_\psi\\

@@ -147,6 +147,16 @@ impl<T: Real> SphericalRobot<T> {
         }
     }
 
+    /// `∂(S(q) v)/∂q` (5×5), the state Jacobian of the kinematic model `q̇ = S(q) v`: zero for
+    /// Model O (`S` constant), the `ψ` and `φ` columns for Model L.
+    #[inline]
+    pub fn velocity_jacobian(&self, q: &SVector<T, 5>, v: &Vector2<T>) -> SMatrix<T, 5, 5> {
+        match self.model {
+            SphericalModel::Level => SMatrix::zeros(),
+            SphericalModel::Lean => lean::velocity_jacobian(&self.params, q, v),
+        }
+    }
+
     /// The position map `G(q) = ∂(ẋ, ẏ)/∂(β̇, φ̇)`, the first two rows of `S` (§2.1.4):
     /// Model L `G = R[[c_ψ c_φ, s_ψ], [s_ψ c_φ, −c_ψ]]` (`det G = −R² c_φ`), Model O the same
     /// with `φ = 0`, `ψ = ψ₀` (`det G = −R²`).

@@ -3,8 +3,8 @@
 
 use super::{SphericalModel, SphericalRobot};
 use crate::error::{Error, Result};
-use crate::math::{clamp_lanes, Lane, Real, SVector, Vector2};
-use crate::models::{Dynamics, ModelInfo, SaturateLanes};
+use crate::math::{clamp_lanes, Lane, Real, SMatrix, SVector, Vector2};
+use crate::models::{Dynamics, Linearize, ModelInfo, SaturateLanes};
 
 /// Angle states: `ψ` and `β` wrap for both models (no map depends on `β`, and only `sin`/`cos`
 /// of `ψ` enter), `φ` too for Model O (a pure rolling angle there); Model L's lean `φ` is not
@@ -80,6 +80,14 @@ impl<T: Real> Dynamics<T, 5, 2> for SphericalKinematic<T> {
     #[inline]
     fn check_state(&self, x: &SVector<T, 5>) -> Result<()> {
         self.robot.check_configuration(x)
+    }
+}
+
+impl<T: Real> Linearize<T, 5, 2> for SphericalKinematic<T> {
+    /// `A = ∂(S(q) v)/∂q` ([`SphericalRobot::velocity_jacobian`]: zero for Model O), `B = S(q)`.
+    #[inline]
+    fn jacobians(&self, _t: T, x: &SVector<T, 5>, u: &Vector2<T>) -> (SMatrix<T, 5, 5>, SMatrix<T, 5, 2>) {
+        (self.robot.velocity_jacobian(x, u), self.robot.s_matrix(x))
     }
 }
 
