@@ -4,6 +4,7 @@ settings errors, specs (docs/nmpc.md)."""
 from __future__ import annotations
 
 import pickle
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -160,3 +161,80 @@ def test_the_safety_filter_keeps_fl_clear_of_obstacles_on_the_path() -> None:
     assert u.shape == (2,) and safe.intervened()
     with raises_exactly(ParameterError, "margin"):
         nonholo.SafetyFilter(fl, margin=-1.0)
+
+
+def test_the_spherical_nmpc_avoids_the_moving_disc_through_the_torque_layer() -> None:
+    """Model O on the paper's spiral with the crossing disc (its motion not given to the NMPC),
+    the NMPC inside the torque layer: no contact, the margin kept, the spiral tracked; the
+    same law on the velocity plant by hand gives (5,)-state plans."""
+    spiral = nonholo.Spiral(1.0, 0.15, 2 * np.pi / 30)
+    disc = Obstacle.circle(
+        0.45,
+        motion=nonholo.Motion.constant_velocity(
+            [-2.0652475842498525, 1.845798706418925], [0.4, -0.3], t0=12.0
+        ),
+    )
+    robot = nonholo.SphericalRobot("level", "velocity")
+    law = nonholo.SphericalNmpc(
+        robot,
+        robot_radius=0.15,
+        margin=0.05,
+        prediction={"kind": "constant_velocity", "window": 0.5, "growth": 0.1},
+    )
+    # The spherical model's defaults, shown by the getters (R = 0.15 m).
+    assert law.q == (10.0, 10.0, 0.0, 0.0, 0.0) and law.r == pytest.approx((0.0225, 0.0225))
+    assert law.u_max == pytest.approx((20.0, 20.0))
+    cascade = nonholo.TorqueCascade(law)
+    plant = nonholo.SphericalRobot("level", "torque")
+    tr = nonholo.simulate(
+        plant,
+        cascade,
+        spiral,
+        [3.0, -2.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        dt=0.005,
+        duration=20.0,
+        obstacles=ObstacleField([disc]),
+        robot_radius=0.15,
+    )
+    assert tr.contacts["collisions"][0] == 0
+    assert tr.contacts["min_clearance"][0] >= 0.05 - 1e-3
+    assert np.isfinite(tr.u).all() and (tr.status <= 1).all()
+    err = np.hypot(*tr.err[-400:, 0].T)  # the last 2 s: back on the spiral
+    assert err.max() < 0.02
+    # By hand, on the velocity plant: the plan has the 5 configuration states.
+    u, status = law.control([3.0, -2.0, 0.0, 0.0, 0.0], 0.0, spiral)
+    states, inputs = law.plan()
+    assert states.shape == (21, 5) and inputs.shape == (20, 2) and status == 0
+    assert np.all(np.abs(u) <= 20.0 + 1e-12)
+    assert law.info()["status"] in ("solved", "budget")
+    # The cascade of an NMPC keeps memory: it is run in a simulation, not evaluated by hand.
+    with raises_exactly(nonholo.UnsupportedError, "keeps memory"):
+        cascade.control([3.0, -2.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0.0, spiral)
+    again = pickle.loads(pickle.dumps(cascade))
+    assert again == cascade and again.to_dict()["law"]["kind"] == "spherical_nmpc"
+    with raises_exactly(ParameterError, "q"):
+        nonholo.SphericalNmpc(robot, q=(1.0, 1.0, 0.1))
+
+
+def test_record_horizon_keeps_every_plan_and_draws_it(tmp_path: Path) -> None:
+    """Per-step plans (what the demo animates): each plan starts at the measured state, the
+    run keeps the margin, and the PNG / GIF are written."""
+    from nonholo.horizon import animate_horizon, plot_horizon, record_horizon
+
+    diamond, field = course()
+    law = Nmpc(Unicycle(), max_sqp_iter=1)
+    rec = record_horizon(law, Unicycle(), diamond, START, steps=60, obstacles=field, robot_radius=0.2)
+    assert rec.plans.shape == (60, 21, 3) and rec.x.shape == (61, 3) and rec.u.shape == (60, 2)
+    np.testing.assert_array_equal(rec.plans[:, 0, :], rec.x[:-1])
+    assert rec.collisions == 0 and rec.min_clearance >= 0.1 - 1e-3
+    assert (rec.solve_time > 0).all() and set(rec.outcome) <= {"solved", "budget"}
+    # The driven step is the plan's first predicted step (the model is the plant) up to the
+    # linearisation error of the last QP's iterate (multiple shooting, one QP per step here).
+    np.testing.assert_allclose(rec.plans[:, 1, :], rec.x[1:], atol=1e-4)
+    with pytest.raises(ValueError, match="steps"):
+        record_horizon(law, Unicycle(), diamond, START, steps=0)
+    pytest.importorskip("matplotlib")
+    drawn = [{"center": (2.418, 1.218), "radius": 0.4}]
+    png = plot_horizon(rec, tmp_path / "h.png", reference=diamond, obstacles=drawn)
+    gif = animate_horizon(rec, tmp_path / "h.gif", reference=diamond, obstacles=drawn, stride=20)
+    assert png.stat().st_size > 1000 and gif.read_bytes()[:3] == b"GIF"

@@ -199,6 +199,8 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
     extra = []
     if "mpc-apf-circle" in names:
         extra.append(studies.explicit_partition_markdown(args.out, plots=not args.no_plots))
+    if studies.NMPC_COURSE in names:
+        extra.append(studies.nmpc_horizon_markdown(args.out, plots=not args.no_plots))
     if formations:
         from .report.formation import formation_markdown
 

@@ -29,6 +29,7 @@ __all__ = [
     "PAPER_LAW_CASES",
     "PAPER_LAW_PREFIX",
     "explicit_partition_markdown",
+    "nmpc_horizon_markdown",
     "paper_law_scenario",
     "paper_laws_on_model_l",
     "singularity_summary",
@@ -110,4 +111,71 @@ def explicit_partition_markdown(out_dir: str | Path, *, plots: bool = True) -> s
         for stem, axis, value in EXPLICIT_SLICES:
             path = law.plot_slice(out / f"{stem}.png", fixed_axis=axis, fixed_value=value)
             parts += [f"![explicit MPC partition, e{axis + 1} = {value}]({Path(path).name})", ""]
+    return "\n".join(parts)
+
+
+#: The built-in scenario whose NMPC run the horizon study replays.
+NMPC_COURSE = "unicycle-nmpc-course"
+
+
+def nmpc_horizon_markdown(out_dir: str | Path, *, plots: bool = True) -> str:
+    """Replays the NMPC of the :data:`NMPC_COURSE` scenario by hand (:func:`record_horizon`),
+    keeping every step's predicted horizon; draws the horizon at eight instants and animates the
+    whole run into ``out_dir`` (``nmpc_horizon.png``, ``nmpc_horizon.gif``) and returns the report
+    section (the run's clearance, RMS and per-step solve times, measured here)."""
+    import numpy as np
+
+    from . import _native as api
+    from .horizon import animate_horizon, plot_horizon, record_horizon
+
+    scenario = load_scenario(NMPC_COURSE)
+    spec = scenario.to_dict()
+    ref = spec["reference"]
+    reference = api.Diamond(ref["a"], ref["omega"], timing=ref["timing"])
+    obstacles = [api.Obstacle.from_dict(o) for o in spec["obstacles"]]
+    field = api.ObstacleField(obstacles)
+    drawn = [
+        {"center": o["motion"]["position"], "radius": o["shape"]["radius"]}
+        for o in spec["obstacles"]
+        if o["shape"]["kind"] == "circle"
+    ]
+    nmpc = next(c for c in spec["controllers"] if c.get("name") == "NMPC")
+    # Empty weights / bounds in a scenario table mean the model's defaults: leave them out.
+    settings = {k: v for k, v in nmpc.items() if k not in ("kind", "name") and v != []}
+    law = api.Nmpc(api.Unicycle(), **settings)
+    rec = record_horizon(
+        law,
+        api.Unicycle(),
+        reference,
+        scenario.starts[0],
+        steps=scenario.steps,
+        dt=scenario.dt,
+        obstacles=field,
+        robot_radius=law.robot_radius,
+    )
+    err = rec.x[:-1, :2] - np.array([reference.sample(float(t))[0] for t in rec.t])
+    rms = float(np.sqrt((err**2).sum(axis=1).mean()))
+    micros = rec.solve_time * 1e6
+    parts = [
+        "## NMPC horizon",
+        "",
+        f"The `NMPC` of the `{NMPC_COURSE}` scenario stepped by hand from Python "
+        f"(`nonholo.horizon.record_horizon`, {len(rec.t)} steps of {fmt(scenario.dt)} s), every "
+        f"step's predicted horizon kept: {rec.collisions} collision(s), minimum clearance "
+        f"{fmt(rec.min_clearance)} m (margin {fmt(law.margin)} m), position RMS {fmt(rms)} m; the solve "
+        f"took {np.median(micros):.0f} µs median and {np.percentile(micros, 99):.0f} µs p99 per step on "
+        "this machine (one run, wall clock).",
+        "",
+    ]
+    if plots:
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        png = plot_horizon(rec, out / "nmpc_horizon.png", reference=reference, obstacles=drawn)
+        gif = animate_horizon(rec, out / "nmpc_horizon.gif", reference=reference, obstacles=drawn, stride=8)
+        parts += [
+            f"![NMPC horizon at eight instants]({png.name})",
+            "",
+            f"![NMPC horizon, animated]({gif.name})",
+            "",
+        ]
     return "\n".join(parts)

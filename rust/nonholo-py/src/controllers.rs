@@ -440,7 +440,10 @@ pub(crate) fn plan_arrays<'py, M: nonholo_mpc::nmpc::NmpcModel<NX, 2>, const NX:
 }
 
 /// An NMPC's last outcome as the dict of ``Nmpc.info``.
-pub(crate) fn info_dict<'py>(py: Python<'py>, i: nonholo_mpc::nmpc::NmpcInfo) -> PyResult<Bound<'py, PyDict>> {
+pub(crate) fn info_dict<'py>(
+    py: Python<'py>,
+    i: nonholo_mpc::nmpc::NmpcInfo,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("status", i.status.name())?;
     d.set_item("sqp_iterations", i.sqp_iterations)?;
@@ -520,11 +523,19 @@ planar_law!(
             robot_radius: f64,
         ) -> PyResult<(F64Array<'py>, Bound<'py, PyAny>)> {
             {
-            let spec = &self.spec;
-            self.rows.control(py, Self::CLASS, x, t, reference, dt, obstacles, robot_radius, |w, r, dt| {
-                planar(spec, w, Some(r), dt, Self::CLASS)
-            })
-        }
+                let spec = &self.spec;
+                self.rows.control(
+                    py,
+                    Self::CLASS,
+                    x,
+                    t,
+                    reference,
+                    dt,
+                    obstacles,
+                    robot_radius,
+                    |w, r, dt| planar(spec, w, Some(r), dt, Self::CLASS),
+                )
+            }
         }
 
         /// Forgets every row's supervisor (and the reference, period and obstacles they were
@@ -614,11 +625,19 @@ planar_law!(
             robot_radius: f64,
         ) -> PyResult<(F64Array<'py>, Bound<'py, PyAny>)> {
             {
-            let spec = &self.spec;
-            self.rows.control(py, Self::CLASS, x, t, reference, dt, obstacles, robot_radius, |w, r, dt| {
-                planar(spec, w, Some(r), dt, Self::CLASS)
-            })
-        }
+                let spec = &self.spec;
+                self.rows.control(
+                    py,
+                    Self::CLASS,
+                    x,
+                    t,
+                    reference,
+                    dt,
+                    obstacles,
+                    robot_radius,
+                    |w, r, dt| planar(spec, w, Some(r), dt, Self::CLASS),
+                )
+            }
         }
 
         /// The last plan of row ``row``: predicted states ``(horizon + 1, 3)`` (from the
@@ -781,11 +800,12 @@ pub(crate) fn controller_spec(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Co
         crate::linear_mpc::PyLinearMpc,
         crate::spherical_laws::PyTaylorPredictive,
         crate::spherical_laws::PySphericalFl,
+        crate::spherical_laws::PySphericalNmpc,
         crate::spherical_laws::PyTorqueCascade
     );
     Err(UnsupportedError::new_err(format!(
         "`{name}` must be a controller (FeedbackLinearization, PidHeading, FlApf, LinearMpc, MpcApf, \
-         Nmpc, SafetyFilter, TaylorPredictive, SphericalFl or TorqueCascade), got {}",
+         Nmpc, SafetyFilter, TaylorPredictive, SphericalFl, SphericalNmpc or TorqueCascade), got {}",
         type_name(obj)
     )))
 }

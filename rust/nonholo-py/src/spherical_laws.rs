@@ -88,7 +88,11 @@ fn kinematic(spec: &ControllerSpec, world: &World, what: &str) -> PyResult<Spher
 
 /// The registry's torque controller of `spec` among `world` (a cascade of a paper's law or of
 /// the NMPC).
-fn torque_controller(spec: &ControllerSpec, world: &World, what: &str) -> PyResult<SphericalTorqueController> {
+fn torque_controller(
+    spec: &ControllerSpec,
+    world: &World,
+    what: &str,
+) -> PyResult<SphericalTorqueController> {
     let plant = plant_of(law_robot(spec), SphericalInputs::Torque);
     match build(plant, spec, any_reference(), 0.01, world, what)? {
         BuiltController::Torque(c) => Ok(c),
@@ -351,7 +355,9 @@ spec_class!(PyTorqueCascade, {
         let law_spec = crate::controllers::controller_spec(law, "law")?;
         if !matches!(
             law_spec,
-            ControllerSpec::TaylorPredictive(_) | ControllerSpec::SphericalFl(_) | ControllerSpec::SphericalNmpc(_)
+            ControllerSpec::TaylorPredictive(_)
+                | ControllerSpec::SphericalFl(_)
+                | ControllerSpec::SphericalNmpc(_)
         ) {
             return Err(UnsupportedError::new_err(format!(
                 "`law` must be a TaylorPredictive, a SphericalFl or a SphericalNmpc, got {}",

@@ -80,6 +80,7 @@ fn builtins_are_listed_parse_and_run() {
             "unicycle-obstacles",
             "unicycle-fleet-circle",
             "mpc-apf-circle",
+            "unicycle-nmpc-course",
             "spherical-diamond-static",
             "spherical-spiral-static",
             "spherical-diamond-moving",

@@ -101,11 +101,8 @@ impl Controller<f64, 7, 2> for NmpcCascade {
             lyapunov: 0.5 * e.norm_squared(),
         };
         let info = self.nmpc.info();
-        let status = if ca || cb {
-            ControlStatus::Saturated
-        } else {
-            info.status.control_status(info.qp_status)
-        };
+        let status =
+            if ca || cb { ControlStatus::Saturated } else { info.status.control_status(info.qp_status) };
         Ok(Command { u: Vector2::new(a, b), status })
     }
 

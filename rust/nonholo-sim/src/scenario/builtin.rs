@@ -15,6 +15,7 @@ const SOURCES: &[(&str, &str)] = &[
     ("unicycle-obstacles", include_str!("../../scenarios/unicycle-obstacles.toml")),
     ("unicycle-fleet-circle", include_str!("../../scenarios/unicycle-fleet-circle.toml")),
     ("mpc-apf-circle", include_str!("../../scenarios/mpc-apf-circle.toml")),
+    ("unicycle-nmpc-course", include_str!("../../scenarios/unicycle-nmpc-course.toml")),
     ("spherical-diamond-static", include_str!("../../scenarios/spherical-diamond-static.toml")),
     ("spherical-spiral-static", include_str!("../../scenarios/spherical-spiral-static.toml")),
     ("spherical-diamond-moving", include_str!("../../scenarios/spherical-diamond-moving.toml")),

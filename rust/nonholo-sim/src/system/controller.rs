@@ -11,7 +11,7 @@ use nonholo::error::Result;
 use nonholo::math::{SVector, Vector2, Vector3};
 use nonholo::models::SphericalKinematic;
 use nonholo::potential::TanhRepulsion;
-use nonholo_mpc::nmpc::{Nmpc, NmpcCascade, NmpcSettings};
+use nonholo_mpc::nmpc::{ModelDefaults, Nmpc, NmpcCascade, NmpcSettings};
 use nonholo_mpc::online::{LinearMpc, MpcSettings};
 use nonholo_mpc::safety::{SafetyFilter, SafetySettings};
 use nonholo_mpc::supervisor::{AnyTrackLaw, MpcApfSettings, Supervisor};
@@ -235,11 +235,20 @@ impl ControllerSpec {
             "fl_apf" => Self::FlApf(Planar::default()),
             "linear_mpc" => Self::LinearMpc(MpcSettings::default()),
             "mpc_apf" => Self::MpcApf(Planar::default()),
-            "nmpc" => Self::Nmpc(Planar::default()),
+            // The NMPC kinds show the weights and box their model's defaults give.
+            "nmpc" => Self::Nmpc(Planar {
+                settings: NmpcSettings::default().with_model_defaults(&ModelDefaults::planar()),
+                model: None,
+            }),
             "safety_filter" => Self::SafetyFilter(SafetyFilterSpec::default()),
             "taylor_predictive" => Self::TaylorPredictive(SphericalLawSpec::default()),
             "spherical_fl" => Self::SphericalFl(SphericalLawSpec::default()),
-            "spherical_nmpc" => Self::SphericalNmpc(SphericalNmpcSpec::default()),
+            "spherical_nmpc" => Self::SphericalNmpc(SphericalNmpcSpec {
+                settings: NmpcSettings::default().with_model_defaults(&ModelDefaults::spherical(
+                    nonholo::models::SphericalParams::<f64>::default().radius,
+                )),
+                robot: None,
+            }),
             "torque_cascade" => Self::TorqueCascade(TorqueCascadeSpec::default()),
             _ => return None,
         })
@@ -326,6 +335,10 @@ impl Controller<f64, 3, 2> for PlanarController {
 /// A controller for the spherical robot's velocity inputs: a kinematic law of the paper or the
 /// NMPC.
 #[derive(Debug)]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "the paper's laws are the common case, stepped by value; the NMPC is boxed"
+)]
 pub enum SphericalVelocityController {
     /// `taylor_predictive` / `spherical_fl`.
     Law(SphericalLaw<f64>),
@@ -336,6 +349,10 @@ pub enum SphericalVelocityController {
 /// A controller for the spherical robot's torque inputs: the torque cascade around a paper's
 /// law or around the NMPC.
 #[derive(Debug)]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "the paper's cascades are the common case, stepped by value; the NMPC is boxed"
+)]
 pub enum SphericalTorqueController {
     /// The cascade of `taylor_predictive` / `spherical_fl` (spec §4).
     Cascade(TorqueCascade<SphericalLaw<f64>>),

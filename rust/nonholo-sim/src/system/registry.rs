@@ -222,9 +222,21 @@ pub(crate) enum Factory {
     Torque(TorqueCascade<SphericalLaw<f64>>),
     /// The spherical NMPC: its robot and settings (each robot builds its solver).
     KinematicNmpc(Box<(SphericalRobot<f64>, NmpcSettings)>),
-    /// The torque cascade of the spherical NMPC: the NMPC's robot and settings, the torque
-    /// layer's robot and settings.
-    TorqueNmpc(Box<(SphericalRobot<f64>, NmpcSettings, SphericalRobot<f64>, TorqueSettings<f64>)>),
+    /// The torque cascade of the spherical NMPC.
+    TorqueNmpc(Box<TorqueNmpcParts>),
+}
+
+/// What builds the torque cascade of a spherical NMPC per robot.
+#[derive(Debug)]
+pub(crate) struct TorqueNmpcParts {
+    /// The NMPC's robot model.
+    law_robot: SphericalRobot<f64>,
+    /// The NMPC's settings.
+    nmpc: NmpcSettings,
+    /// The torque layer's robot model.
+    torque_robot: SphericalRobot<f64>,
+    /// The torque layer's settings.
+    torque: TorqueSettings<f64>,
 }
 
 /// What builds a planar controller per robot.
@@ -284,11 +296,11 @@ impl Factory {
             Self::Planar(f) => BuiltController::Planar(f.make()?),
             Self::Kinematic(l) => BuiltController::Kinematic(SphericalVelocityController::Law(l.clone())),
             Self::Torque(c) => BuiltController::Torque(SphericalTorqueController::Cascade(c.clone())),
-            Self::KinematicNmpc(p) => BuiltController::Kinematic(SphericalVelocityController::Nmpc(Box::new(
-                Nmpc::new(SphericalKinematic::new(p.0), p.1.clone())?,
-            ))),
+            Self::KinematicNmpc(p) => BuiltController::Kinematic(SphericalVelocityController::Nmpc(
+                Box::new(Nmpc::new(SphericalKinematic::new(p.0), p.1.clone())?),
+            )),
             Self::TorqueNmpc(p) => BuiltController::Torque(SphericalTorqueController::Nmpc(Box::new(
-                NmpcCascade::new(p.0, p.1.clone(), p.2, p.3)?,
+                NmpcCascade::new(p.law_robot, p.nmpc.clone(), p.torque_robot, p.torque)?,
             ))),
         })
     }
@@ -397,7 +409,8 @@ pub(crate) fn factory(spec: &ControllerSpec, cx: &BuildCx<'_>, path: &str) -> Re
                         None => law_robot,
                     };
                     s.settings.validate().map_err(&core)?;
-                    let parts = (law_robot, n.settings.clone(), torque_robot, s.settings);
+                    let parts =
+                        TorqueNmpcParts { law_robot, nmpc: n.settings.clone(), torque_robot, torque: s.settings };
                     let factory = Factory::TorqueNmpc(Box::new(parts));
                     factory.make().map_err(SpecError::core(&lpath))?;
                     return Ok(factory);
@@ -482,7 +495,11 @@ fn spherical_law(
 }
 
 /// The spherical NMPC's robot: its own `robot`, else the plant's.
-fn nmpc_robot(spec: &SphericalNmpcSpec, cx: &BuildCx<'_>, path: &str) -> Result<SphericalRobot<f64>, SpecError> {
+fn nmpc_robot(
+    spec: &SphericalNmpcSpec,
+    cx: &BuildCx<'_>,
+    path: &str,
+) -> Result<SphericalRobot<f64>, SpecError> {
     robot_or_plant(spec.robot.as_ref(), cx, path)
 }
 
