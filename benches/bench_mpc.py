@@ -1,27 +1,45 @@
-"""MPC step benchmark: nonholo's online MPC vs OSQP and DAQP on the identical QP, and the explicit law.
+"""MPC step benchmark: nonholo's online MPC (the default path users get) vs DAQP, OSQP and
+clarabel-python on the identical QP, on two point sets, and the explicit law.
 
-The parameter points are the Kanayama errors (spec mpc-apf.md §8.1) along a closed-loop run of
-nonholo's LinearMpc on the spec's circle (v_r = 0.45, ω_r = −0.3, T = 0.02 s) from the spec's
-start (e(0) = (0.3, 0.3, 0): input bounds active over the first seconds). For N = 10 and N = 30,
-every point's QP is taken from ``LinearMpc.qp_matrices`` (the arrays clarabel receives) and solved by
+The parameter points are the Kanayama errors (spec mpc-apf.md §8.1) along the closed loop of the
+built-in ``mpc-apf-circle`` scenario: the spec's circle (v_r = 0.45, ω_r = −0.3, T = 0.02 s), the
+MPC + APF supervisor from the spec's start, **with the obstacle episode** (TRACK → AVOID around
+the obstacle on the path → TRACK: the errors grow while the potential field steers, and the MPC
+takes over far from the reference, its input bounds active). Two orders:
 
-- nonholo ``LinearMpc.solve`` from Python (clarabel + exact active-set polish), both formulations,
-  and with ``hot_start=True`` (the previous point's active set solved exactly and verified;
-  clarabel only when that fails);
-- OSQP on the same arrays (condensed and sparse; eps 1e-9, polishing and warm start on, the
-  problem set up once and only ``q`` / ``l, u`` updated per point, as OSQP's MPC example does);
-- DAQP (dense, the box-constrained condensed form: ``H = P``, simple bounds read off ``A = [I; −I]``,
-  one ``daqp.Model`` updated per point, so it warm-starts from the previous active set).
+- **closed loop**: the points in the order of the run (what a controller sees; the hot start's
+  best case),
+- **shuffled**: the same points in a seeded random order (every solve starts from an unrelated
+  previous active set),
+- **random**: as many errors drawn uniformly from the explicit law's box (|e₁|, |e₂| ≤ 1.5 m,
+  |e₃| ≤ π/2), seeded: most of them put several input bounds active, a different set each time
+  (the slowest branches: the hot start fails, the active-set step has work to do).
 
-It checks that every answer agrees with nonholo's polished optimum to 1e-5 (prints the max
-difference), and prints the median and p99 wall time per solve (µs, Python call included; the
-peers' ``q`` is precomputed outside the timing) and the ratios. Then it times the explicit law
-(``ExplicitMpc``, N = 10) from Python: one ``evaluate`` call per point, and one batch call.
+For N = 10 and N = 30 every point's condensed QP (``LinearMpc.qp_matrices``: the arrays the solvers
+receive) is solved by
 
-Peers: ``pip install osqp daqp scipy`` (the ``bench`` extra); without them the script says so and
-exits 0.
+- **nonholo default** — ``LinearMpc(horizon=N).solve(e)`` from Python: the previous active set
+  solved exactly and verified (hot start), else the exact dual active-set step (Goldfarb–Idnani,
+  warm-started from that set) verified the same way, clarabel only when both fail; the ratios are
+  against this row;
+- nonholo clarabel — the same with ``hot_start=False, active_set=False`` (clarabel + polish every
+  step: the old fallback, for scale);
+- **DAQP** (dense, simple bounds, one ``daqp.Model`` updated per point: it warm-starts from the
+  previous active set) — the peer a speed-minded user picks for small dense MPC QPs;
+- OSQP in its best form for this QP: ``A = I`` with ``l ≤ z ≤ u`` (the box as one row per
+  variable), set up once, ``q`` updated per point, warm start and polishing on, eps 1e-9;
+- clarabel-python on the condensed arrays (``A = [I; −I]``, the nonnegative cone), its
+  ``update(q=…)`` per point.
 
-    python benches/bench_mpc.py [--points 300] [--passes 3]
+Agreement: every solver's answers against DAQP's (an independent exact active-set solver), max
+|ΔU| printed, the run fails above 1e-5. Times: median and p99 wall time per solve (µs, Python
+call included; the peers' ``q`` is precomputed outside the timing), interleaved passes. The
+target line compares the default path with DAQP (median and p99, N = 10 and 30).
+
+Peers: ``pip install osqp daqp scipy clarabel`` (the ``bench`` extra); without them the script
+says so and exits 0.
+
+    python benches/bench_mpc.py [--points 600] [--passes 3]
 """
 
 from __future__ import annotations
@@ -40,34 +58,36 @@ import numpy as np
 import nonholo
 
 try:
+    import clarabel
     import daqp
     import osqp
     import scipy.sparse as sp
 except ImportError as exc:  # pragma: no cover - depends on the environment
     print(
         f"bench_mpc: the peer solver package {exc.name!r} is not installed; "
-        "install the peers with `pip install osqp daqp scipy` (or the `bench` extra). Skipping."
+        "install the peers with `pip install osqp daqp scipy clarabel` (or the `bench` extra). Skipping."
     )
     sys.exit(0)
 
-V_R, W_R, DT = 0.45, -0.3, 0.02
-REFERENCE = nonholo.Circle(1.5, W_R, center=(0.0, 0.0), phase=math.pi / 2)
-X0 = np.array([-0.3, 1.2, 0.0])  # spec §13 start: e(0) = (0.3, 0.3, 0)
+REFERENCE = nonholo.Circle(1.5, -0.3, center=(0.0, 0.0), phase=math.pi / 2)
 TOL = 1e-5
+SCENARIO = "mpc-apf-circle"
 
 
-def error_points(n: int) -> np.ndarray:
-    """Kanayama errors e = Rot(θ)ᵀ (r − p), θ_r − θ (§8.1) along a closed-loop LinearMpc run."""
-    traj = nonholo.simulate(
-        nonholo.Unicycle(0.0, 0.6, 1.2), nonholo.LinearMpc(), REFERENCE, X0, dt=DT, steps=n
-    )
+def episode_points(n: int) -> tuple[np.ndarray, list[str]]:
+    """Kanayama errors e = Rot(θ)ᵀ (r − p), θ_r − θ (§8.1) along the first run of the
+    ``mpc-apf-circle`` scenario (``n`` steps), and the supervisor's mode names seen."""
+    scenario = nonholo.load_scenario(SCENARIO)
+    _label, system = scenario.systems()[0]
+    traj = system.simulate(np.array([scenario.starts[0]]), steps=n)
     x = traj.x[:n, 0, :]
     pos, vel, _ = REFERENCE.sample(traj.t[:n])
     th_r = np.arctan2(vel[:, 1], vel[:, 0])
     dx, dy = pos[:, 0] - x[:, 0], pos[:, 1] - x[:, 1]
     c, s = np.cos(x[:, 2]), np.sin(x[:, 2])
     e3 = (th_r - x[:, 2] + np.pi) % (2 * np.pi) - np.pi
-    return np.ascontiguousarray(np.column_stack([c * dx + s * dy, -s * dx + c * dy, e3]))
+    modes = sorted({int(m) for m in np.asarray(traj.mode)[:n].ravel()})
+    return np.ascontiguousarray(np.column_stack([c * dx + s * dy, -s * dx + c * dy, e3])), [str(m) for m in modes]
 
 
 def csc(t: tuple[Any, Any, Any, tuple[int, int]]) -> Any:
@@ -78,7 +98,7 @@ def csc(t: tuple[Any, Any, Any, tuple[int, int]]) -> Any:
 @contextlib.contextmanager
 def c_stdout_silenced() -> Iterator[None]:
     """Sends the C-level stdout to /dev/null (OSQP's polish prints "Polishing not needed" even
-    with ``verbose=False``); Python's own prints are flushed first."""
+    with ``verbose=False``)."""
     sys.stdout.flush()
     saved = os.dup(1)
     devnull = os.open(os.devnull, os.O_WRONLY)
@@ -86,6 +106,7 @@ def c_stdout_silenced() -> Iterator[None]:
         os.dup2(devnull, 1)
         yield
     finally:
+        sys.stdout.flush()
         os.dup2(saved, 1)
         os.close(devnull)
         os.close(saved)
@@ -111,10 +132,7 @@ def timed_passes(
     answers: dict[str, list[np.ndarray]] = {}
     for _ in range(passes):
         for name, solve in solvers.items():
-            if name.startswith("OSQP"):
-                with c_stdout_silenced():
-                    answers[name] = sweep(points, solve, times[name])
-            else:
+            with c_stdout_silenced() if name.startswith("OSQP") else contextlib.nullcontext():
                 answers[name] = sweep(points, solve, times[name])
     return {name: (np.array(times[name], dtype=np.float64), answers[name]) for name in solvers}
 
@@ -123,74 +141,20 @@ def stats(times_ns: np.ndarray) -> tuple[float, float]:
     return float(np.median(times_ns)) * 1e-3, float(np.percentile(times_ns, 99)) * 1e-3
 
 
-def cond_or_sparse(horizon: int) -> str:
-    """nonholo's measured faster formulation (``Formulation::fastest_for``)."""
-    return "condensed" if horizon <= 16 else "sparse"
-
-
-def bench_horizon(horizon: int, points: np.ndarray, passes: int) -> dict[str, float]:
+def make_solvers(horizon: int, points: np.ndarray) -> dict[str, Callable[[int], np.ndarray]]:
+    """Fresh solvers for one sweep order (each keeps its own warm start)."""
     n_u = 2 * horizon
-    # clarabel every step (cold) and the default, hot-started solver
-    cond = nonholo.LinearMpc(horizon=horizon, hot_start=False)
-    sparse = nonholo.LinearMpc(horizon=horizon, formulation="sparse", hot_start=False)
-    hot = nonholo.LinearMpc(horizon=horizon, formulation=cond_or_sparse(horizon), hot_start=True)
-    ref = [cond.solve(e).u.ravel().copy() for e in points]
-    assert all(cond.solve(e).polished for e in points[:5])
-    n_active = sum(bool(cond.solve(e).active) for e in points)
-    qc = [cond.qp_matrices(e) for e in points]
-    qs = [sparse.qp_matrices(e, formulation="sparse") for e in points]
-    q0, s0 = qc[0], qs[0]
+    default = nonholo.LinearMpc(horizon=horizon)
+    cold = nonholo.LinearMpc(horizon=horizon, hot_start=False, active_set=False)
+    qc = [default.qp_matrices(e) for e in points]
+    q0 = qc[0]
     assert np.array_equal(q0["A"], np.vstack([np.eye(n_u), -np.eye(n_u)]))
-    upper, lower = q0["b"][:n_u], -q0["b"][n_u:]
-    solvers: dict[str, Callable[[int], np.ndarray]] = {}
-    rust_c: list[float] = []
-    rust_s: list[float] = []
+    upper, lower = q0["b"][:n_u].copy(), -q0["b"][n_u:].copy()
+    solvers: dict[str, Callable[[int], np.ndarray]] = {
+        "nonholo default": lambda i: default.solve(points[i]).u,
+        "nonholo clarabel (cold)": lambda i: cold.solve(points[i]).u,
+    }
 
-    # nonholo, from Python: the call, conversion and the returned object included; the time
-    # measured inside Rust (SolveInfo.solve_time) is collected on the side.
-    def nonholo_cond(i: int) -> np.ndarray:
-        u = cond.solve(points[i]).u
-        rust_c.append(cond.last_solve.solve_time * 1e9)
-        return u
-
-    def nonholo_sparse(i: int) -> np.ndarray:
-        u = sparse.solve(points[i]).u
-        rust_s.append(sparse.last_solve.solve_time * 1e9)
-        return u
-
-    solvers["nonholo condensed"] = nonholo_cond
-    solvers["nonholo sparse"] = nonholo_sparse
-    # The exact KKT solve of the previous point's active set, verified; clarabel only when it fails.
-    solvers[f"nonholo {cond_or_sparse(horizon)} hot start"] = lambda i: hot.solve(points[i]).u
-
-    osqp_settings = dict(
-        eps_abs=1e-9, eps_rel=1e-9, polishing=True, warm_starting=True, max_iter=20000, verbose=False
-    )
-    # OSQP on the condensed arrays: A z ≤ b  ->  -inf ≤ A z ≤ b.
-    oc = osqp.OSQP()
-    oc.setup(
-        csc(q0["P_csc"]), q0["q"], csc(q0["A_csc"]), np.full(len(q0["b"]), -np.inf), q0["b"], **osqp_settings
-    )
-
-    def osqp_cond(i: int) -> np.ndarray:
-        oc.update(q=qc[i]["q"])
-        r = oc.solve(raise_error=False)
-        return r.x
-
-    solvers["OSQP condensed"] = osqp_cond
-    # OSQP on the sparse arrays: equality rows l = u = b, then the inequalities.
-    n_eq = s0["n_eq"]
-    l_s = [np.concatenate([q["b"][:n_eq], np.full(q["n_ineq"], -np.inf)]) for q in qs]
-    os_ = osqp.OSQP()
-    os_.setup(csc(s0["P_csc"]), s0["q"], csc(s0["A_csc"]), l_s[0], s0["b"], **osqp_settings)
-
-    def osqp_sparse(i: int) -> np.ndarray:
-        os_.update(l=l_s[i], u=qs[i]["b"])
-        r = os_.solve(raise_error=False)
-        return r.x[:n_u]
-
-    solvers["OSQP sparse"] = osqp_sparse
-    # DAQP, dense box form (simple bounds only: A has no rows).
     dq = daqp.Model()
     dq.setup(np.ascontiguousarray(q0["P"]), q0["q"].copy(), np.zeros((0, n_u)), upper.copy(), lower.copy())
 
@@ -201,83 +165,126 @@ def bench_horizon(horizon: int, points: np.ndarray, passes: int) -> dict[str, fl
             raise SystemExit(f"DAQP exit flag {flag} at point {i}")
         return x
 
-    solvers["DAQP box (dense)"] = daqp_box
-    results = timed_passes(points, passes, solvers)
+    solvers["DAQP (warm)"] = daqp_box
 
-    best = f"nonholo {cond_or_sparse(horizon)}"
-    best_med = stats(results[best][0])[0]
-    print(
-        f"N = {horizon}: {n_u} variables; condensed {len(q0['b'])} inequality rows, sparse "
-        f"{s0['n_eq']} equality + {s0['n_ineq']} inequality rows; {n_active}/{len(points)} points with "
-        f"an active bound; {passes} passes"
+    oq = osqp.OSQP()
+    oq.setup(
+        csc(q0["P_csc"]),
+        q0["q"],
+        sp.identity(n_u, format="csc"),
+        lower,
+        upper,
+        eps_abs=1e-9,
+        eps_rel=1e-9,
+        polishing=True,
+        warm_starting=True,
+        max_iter=20000,
+        verbose=False,
     )
-    print(f"  {'solver':<28} {'median µs':>10} {'p99 µs':>9} {'max |U - U*|':>13} {'median / ' + best:>28}")
-    worst = 0.0
-    out: dict[str, float] = {}
+
+    def osqp_identity(i: int) -> np.ndarray:
+        oq.update(q=qc[i]["q"])
+        return oq.solve(raise_error=False).x
+
+    solvers["OSQP (A = I, warm)"] = osqp_identity
+
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    # Tighter than its defaults (1e-8) so that its answers agree with the exact ones to 1e-5.
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-10
+    cones = [clarabel.NonnegativeConeT(2 * n_u)]
+    cl = clarabel.DefaultSolver(csc(q0["P_csc"]), q0["q"], csc(q0["A_csc"]), q0["b"], cones, settings)
+
+    def clarabel_py(i: int) -> np.ndarray:
+        cl.update(q=qc[i]["q"])
+        return np.asarray(cl.solve().x)
+
+    solvers["clarabel-python"] = clarabel_py
+    return solvers
+
+
+def bench(horizon: int, points: np.ndarray, order: str, passes: int) -> tuple[float, float, float, float]:
+    """One table; returns (default median, default p99, DAQP median, DAQP p99) in µs."""
+    n_u = 2 * horizon
+    results = timed_passes(points, passes, make_solvers(horizon, points))
+    methods = nonholo.LinearMpc(horizon=horizon)
+    counts: dict[str, int] = {}
+    for e in points:
+        m = methods.solve(e).method
+        counts[m] = counts.get(m, 0) + 1
+    d_med, d_p99 = stats(results["nonholo default"][0])
+    daqp_answers = results["DAQP (warm)"][1]
+    active = sum(bool(methods.solve(e).active) for e in points)
+    print(
+        f"N = {horizon}, {order} ({len(points)} points, {active} with an active bound, {passes} passes): "
+        f"the default path answered by {counts}"
+    )
+    print(f"  {'solver':<26} {'median µs':>10} {'p99 µs':>9} {'max |U - U_DAQP|':>17} {'median / default':>17} {'p99 / default':>14}")
     for name, (times, answers) in results.items():
-        diff = max(float(np.abs(np.asarray(a).ravel()[:n_u] - r).max()) for a, r in zip(answers, ref))
-        if not name.startswith("nonholo"):
-            worst = max(worst, diff)
+        diff = max(float(np.abs(np.asarray(a).ravel()[:n_u] - r).max()) for a, r in zip(answers, daqp_answers, strict=True))
         med, p99 = stats(times)
-        out[name] = med
-        print(f"  {name:<28} {med:10.2f} {p99:9.2f} {diff:13.1e} {med / best_med:27.2f}x")
-    for name, rust in (("nonholo condensed", rust_c), ("nonholo sparse", rust_s)):
-        med, p99 = stats(np.array(rust))
-        print(f"  {name + ' (in Rust)':<28} {med:10.2f} {p99:9.2f}   (SolveInfo.solve_time)")
-    print(f"  max |U_peer - U_nonholo| = {worst:.2e} (tolerance {TOL:g})")
-    if worst > TOL:
-        raise SystemExit(f"N = {horizon}: answers differ by {worst:.3e} > {TOL}")
-    return out
+        print(f"  {name:<26} {med:10.2f} {p99:9.2f} {diff:17.1e} {med / d_med:16.2f}x {p99 / d_p99:13.2f}x")
+        if diff > TOL:
+            raise SystemExit(f"N = {horizon} {order}: {name} differs from DAQP by {diff:.3e} > {TOL}")
+    q_med, q_p99 = stats(results["DAQP (warm)"][0])
+    return d_med, d_p99, q_med, q_p99
 
 
 def bench_explicit(points: np.ndarray, passes: int, online_med: float) -> None:
     law = nonholo.ExplicitMpc.build()
     mpc = nonholo.LinearMpc()
-    u_batch, region = law.evaluate(points)
-    assert np.all(region >= 0), "trajectory left the explicit law's box"
-    diff = max(float(np.abs(u_batch[i] - mpc.solve(e).u0).max()) for i, e in enumerate(points))
-    single, _ = timed_passes(points, passes, {"explicit": lambda i: law.evaluate(points[i])[0]})["explicit"]
+    inside = np.all(np.abs(points) <= np.array([1.5, 1.5, math.pi / 2]), axis=1)
+    pts = np.ascontiguousarray(points[inside])
+    u_batch, region = law.evaluate(pts)
+    assert np.all(region >= 0), "a point left the explicit law's box"
+    diff = max(float(np.abs(u_batch[i] - mpc.solve(e).u0).max()) for i, e in enumerate(pts))
+    single, _ = timed_passes(pts, passes, {"explicit": lambda i: law.evaluate(pts[i])[0]})["explicit"]
     batch = []
     for _ in range(max(passes, 5)):
         t0 = time.perf_counter_ns()
-        law.evaluate(points)
-        batch.append((time.perf_counter_ns() - t0) / len(points))
-    big = np.ascontiguousarray(np.tile(points, (100, 1)))
-    t0 = time.perf_counter_ns()
-    law.evaluate(big)
-    big_ns = (time.perf_counter_ns() - t0) / len(big)
+        law.evaluate(pts)
+        batch.append((time.perf_counter_ns() - t0) / len(pts))
     med, p99 = stats(single)
     print(
-        f"explicit MPC (N = 10, {law.n_regions} regions) from Python, {len(points)} trajectory points: "
+        f"explicit MPC (N = 10, {law.n_regions} regions) from Python, {len(pts)} of the points inside its box: "
         f"max |u_explicit - u_QP| = {diff:.1e}"
     )
-    print(
-        f"  single evaluate(e)   median {med:8.3f} µs   p99 {p99:8.3f} µs"
-        f"   (solve / this: {online_med / med:.0f}x)"
-    )
-    print(
-        f"  batch evaluate(E)    {np.median(batch) * 1e-3:8.3f} µs per point ({len(points)} points per call)"
-    )
-    print(f"  batch evaluate(E)    {big_ns * 1e-3:8.3f} µs per point ({len(big)} points, GIL released)")
+    print(f"  single evaluate(e)   median {med:8.3f} µs   p99 {p99:8.3f} µs   (online default / this: {online_med / med:.1f}x)")
+    print(f"  batch evaluate(E)    {np.median(batch) * 1e-3:8.3f} µs per point ({len(pts)} points per call)")
     if diff > TOL:
         raise SystemExit(f"explicit law differs from the QP by {diff:.3e}")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--points", type=int, default=300, help="closed-loop steps (parameter points)")
+    ap.add_argument("--points", type=int, default=600, help="closed-loop steps (parameter points)")
     ap.add_argument("--passes", type=int, default=3, help="sweeps over the points per solver")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the shuffled order")
     args = ap.parse_args()
-    points = error_points(args.points)
+    points, modes = episode_points(args.points)
+    rng = np.random.default_rng(args.seed)
+    shuffled = np.ascontiguousarray(points[rng.permutation(len(points))])
+    random = np.ascontiguousarray(rng.uniform(-1.0, 1.0, (len(points), 3)) * np.array([1.5, 1.5, math.pi / 2]))
     print(
-        f"MPC QP along a closed-loop LinearMpc run on the spec circle: {len(points)} points, "
-        f"e(0) = ({points[0, 0]:.3f}, {points[0, 1]:.3f}, {points[0, 2]:.3f}); "
-        f"osqp {osqp.__version__}, daqp (Model API), numpy {np.__version__}"
+        f"MPC QP along the {SCENARIO} closed loop (MPC + APF, obstacle episode; supervisor modes {modes}): "
+        f"{len(points)} points, max |e| = ({', '.join(f'{v:.3f}' for v in np.abs(points).max(axis=0))}); "
+        f"daqp, osqp {osqp.__version__}, clarabel {clarabel.__version__}, numpy {np.__version__}"
     )
-    meds = {}
+    verdicts = []
+    online_med = 0.0
     for horizon in (10, 30):
-        meds[horizon] = bench_horizon(horizon, points, args.passes)
-    bench_explicit(points, args.passes, meds[10]["nonholo condensed"])
+        for order, pts in (("closed loop", points), ("shuffled", shuffled), ("random", random)):
+            d_med, d_p99, q_med, q_p99 = bench(horizon, pts, order, args.passes)
+            if horizon == 10 and order == "closed loop":
+                online_med = d_med
+            ok = d_med <= q_med and d_p99 <= q_p99
+            verdicts.append(
+                f"  N = {horizon:>2} {order:<12} default {d_med:7.2f} / {d_p99:7.2f} µs vs DAQP "
+                f"{q_med:7.2f} / {q_p99:7.2f} µs (median / p99): {'met' if ok else 'NOT met'}"
+            )
+    print("target: the default step at or below DAQP's median and p99")
+    print("\n".join(verdicts))
+    bench_explicit(points, args.passes, online_med)
 
 
 if __name__ == "__main__":

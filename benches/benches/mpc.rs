@@ -23,7 +23,8 @@ use std::time::Duration;
 const T: f64 = 0.02;
 const STEPS: usize = 500;
 
-/// Variant of the step: polish on, polish off, or polish + active-set hot start.
+/// Variant of the step: clarabel + polish, clarabel alone, or the default path (the hot start,
+/// the exact dual active-set step, clarabel only when both fail).
 #[derive(Clone, Copy, PartialEq)]
 enum Variant {
     Polish,
@@ -43,6 +44,9 @@ fn settings(
         linearization,
         polish: variant != Variant::NoPolish,
         hot_start: variant == Variant::HotStart,
+        // clarabel's rows measure clarabel; the hot-start rows the default path (hot start,
+        // then the exact dual active-set step).
+        active_set: variant == Variant::HotStart,
         input_bounds: if linearization == Linearization::AlongHorizon {
             InputBounds::FromLimits
         } else {

@@ -1203,7 +1203,10 @@ class MpcSolution:
         """clarabel's outcome (``"solved"``, ``"almost_solved"``, ``"max_iterations"``, ...)."""
     @property
     def iterations(self) -> int:
-        """clarabel iterations (0 when the hot start verified the previous active set)."""
+        """clarabel iterations (0 when the hot start or the active-set step answered)."""
+    @property
+    def method(self) -> str:
+        """``"hot_start"``, ``"active_set"``, ``"clarabel"`` or ``"none"``."""
     @property
     def polished(self) -> bool:
         """``u`` is the polished, KKT-verified exact optimum."""
@@ -1224,6 +1227,9 @@ class SolveInfo:
     @property
     def iterations(self) -> int:
         """clarabel iterations."""
+    @property
+    def method(self) -> str:
+        """The path that answered (see ``MpcSolution.method``)."""
     @property
     def solve_time(self) -> float:
         """Wall time of the step [s], measured in Rust."""
@@ -1260,6 +1266,7 @@ class LinearMpc:
         limits: _Limits | None = None,
         polish: bool = True,
         hot_start: bool = True,
+        active_set: bool = True,
         max_iter: int = 100,
         tol: float = 1e-08,
         time_limit: float = ...,
@@ -1298,6 +1305,8 @@ class LinearMpc:
     """Polish to the exact optimum."""
     hot_start: Final[bool]
     """Hot start from the previous active set."""
+    active_set: Final[bool]
+    """The exact dual active-set step before clarabel."""
     max_iter: Final[int]
     """clarabel iteration limit."""
     tol: Final[float]

@@ -10,6 +10,7 @@
 
 pub mod condensed;
 mod dense;
+pub mod dual_active;
 pub mod error_model;
 pub mod explicit;
 pub mod linalg;

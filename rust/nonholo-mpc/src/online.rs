@@ -10,8 +10,12 @@
 //! [`Controller`]: nonholo::control::Controller
 
 use crate::condensed::{MpcWeights, NU, NX};
+use crate::dual_active::{DualActiveSet, DualOutcome};
 use crate::error_model::{aux_bounds, discretize, tracking_error, Discretization};
-use crate::polish::{PolishOutcome, Polisher, Row};
+use crate::polish::{PolishOutcome, Polisher, Row, POLISH_MAX_CORRECTIONS};
+
+/// Active-set corrections the hot start tries before the exact active-set step takes over.
+const HOT_START_CORRECTIONS: usize = 1;
 use crate::prediction::{Prediction, StageModel};
 use crate::qp::{standard_qp, ClarabelQp, Formulation, QpStatus, SolverOptions, StandardQp};
 use nonholo::control::{Command, Context, ControlStatus, Controller};
@@ -86,6 +90,12 @@ pub struct MpcSettings {
     /// (`tests/online_mpc.rs`); only the work changes (~20× less on a closed loop, where the
     /// active set rarely changes between steps). `false` runs clarabel every step.
     pub hot_start: bool,
+    /// Exact dual active-set step (default `true`): when the hot start fails (or is off), the
+    /// Goldfarb–Idnani dual active-set method ([`crate::dual_active`]), warm-started from the
+    /// previous active set, finds the optimal active set, whose KKT solve is verified as the
+    /// polish's; clarabel runs only when that fails (never observed on the MPC's box and rate
+    /// rows). Needs the condensed prediction (any formulation keeps it with this on).
+    pub active_set: bool,
     /// clarabel iteration limit. Default 100.
     pub max_iter: u32,
     /// clarabel gap and feasibility tolerances (`tol_gap_abs = tol_gap_rel = tol_feas`). Default
@@ -109,6 +119,7 @@ impl Default for MpcSettings {
             limits: UnicycleBounds { v_min: 0.0, v_max: 0.6, omega_max: 1.2 },
             polish: true,
             hot_start: true,
+            active_set: true,
             max_iter: 100,
             tol: 1e-8,
             time_limit: f64::INFINITY,
@@ -173,6 +184,32 @@ impl MpcSettings {
     }
 }
 
+/// Which path of [`LinearMpc::solve`] gave the answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SolveMethod {
+    /// No answer yet, or the data were not finite.
+    #[default]
+    None,
+    /// The previous step's active set, solved exactly and verified.
+    HotStart,
+    /// The dual active-set method's active set, solved exactly and verified.
+    ActiveSet,
+    /// clarabel (polished when [`QpSolution::polished`]).
+    Clarabel,
+}
+
+impl SolveMethod {
+    /// `"none"`, `"hot_start"`, `"active_set"` or `"clarabel"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::HotStart => "hot_start",
+            Self::ActiveSet => "active_set",
+            Self::Clarabel => "clarabel",
+        }
+    }
+}
+
 /// The answer of one MPC QP.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QpSolution {
@@ -183,8 +220,10 @@ pub struct QpSolution {
     pub cost: f64,
     /// clarabel's outcome.
     pub status: QpStatus,
-    /// clarabel iterations (0 when the hot start verified the previous active set).
+    /// clarabel iterations (0 when the hot start or the active-set step answered).
     pub iterations: u32,
+    /// The path that gave the answer.
+    pub method: SolveMethod,
     /// `U` is the polished, KKT-verified exact optimum.
     pub polished: bool,
     /// When polished: the active inequality rows (§9.2 numbering: `i < 2N` upper bound of `U_i`,
@@ -199,6 +238,7 @@ impl QpSolution {
             cost: f64::INFINITY,
             status: QpStatus::Unsolved,
             iterations: 0,
+            method: SolveMethod::None,
             polished: false,
             active: Vec::with_capacity(rows),
         }
@@ -223,6 +263,8 @@ pub struct SolveInfo {
     pub status: QpStatus,
     /// clarabel iterations.
     pub iterations: u32,
+    /// The path that gave the answer.
+    pub method: SolveMethod,
     /// Wall time \[ns\] of the step: linearise (in `control`) + update + solve + polish.
     pub solve_time_ns: u64,
     /// The answer was polished to the exact optimum.
@@ -300,6 +342,7 @@ pub struct LinearMpc {
     w_dirty: bool,
     qp: ClarabelQp,
     polisher: Polisher,
+    dual: DualActiveSet,
     c: Vec<f64>,
     /// Active set of the last exact answer (hot start), and whether there is one.
     hot_mask: Vec<bool>,
@@ -365,6 +408,7 @@ impl LinearMpc {
             pred_stale: false,
             pred_ok,
             polisher: Polisher::new(n, rows.len()),
+            dual: DualActiveSet::new(n, rows.len()),
             solution: QpSolution::empty(horizon, rows.len()),
             hot_mask: vec![false; rows.len()],
             hot_valid: false,
@@ -473,6 +517,7 @@ impl LinearMpc {
         self.info = SolveInfo {
             status: self.solution.status,
             iterations: self.solution.iterations,
+            method: self.solution.method,
             solve_time_ns: start.elapsed().as_nanos() as u64,
             polished: self.solution.polished,
             control_status: ControlStatus::Ok,
@@ -538,7 +583,10 @@ impl LinearMpc {
 
     /// The prediction data are needed every step (condensed QP data, or the polish).
     fn needs_prediction(&self) -> bool {
-        self.settings.formulation == Formulation::Condensed || self.settings.polish || self.settings.hot_start
+        self.settings.formulation == Formulation::Condensed
+            || self.settings.polish
+            || self.settings.hot_start
+            || self.settings.active_set
     }
 
     /// Moves `next_refs` into the models (`models`) and/or the input box (`bounds`).
@@ -577,6 +625,7 @@ impl LinearMpc {
         let sol = &mut self.solution;
         sol.polished = false;
         sol.active.clear();
+        sol.method = SolveMethod::None;
         if !all_finite(x) {
             sol.u.fill(0.0);
             sol.cost = f64::INFINITY;
@@ -590,18 +639,44 @@ impl LinearMpc {
         }
         if self.settings.hot_start && pred_current && self.hot_valid {
             let mask = &self.hot_mask;
-            let out = self.polisher.polish(&self.pred.h_inv, &self.c, &self.rows, &self.w, |i| mask[i]);
+            // With the active-set step behind it, the hot start tries one correction at most:
+            // the dual active-set method, warm-started from the same set, is cheaper than more.
+            let corrections =
+                if self.settings.active_set { HOT_START_CORRECTIONS } else { POLISH_MAX_CORRECTIONS };
+            let out = self.polisher.polish_with(
+                &self.pred.h_inv,
+                &self.c,
+                &self.rows,
+                &self.w,
+                |i| mask[i],
+                corrections,
+            );
             if let PolishOutcome::Exact { .. } = out {
-                sol.u.copy_from_slice(self.polisher.solution());
-                sol.active.extend_from_slice(self.polisher.active_set());
-                sol.polished = true;
-                sol.status = QpStatus::Solved;
-                sol.iterations = 0;
-                sol.cost = self.pred.cost(x, &sol.u);
-                self.remember_active_set();
+                self.accept_exact(x, SolveMethod::HotStart);
                 return;
             }
         }
+        if self.settings.active_set && pred_current {
+            let (mask, warm) = (&self.hot_mask, self.hot_valid);
+            let h_inv = self.pred.h_inv.as_slice();
+            let out = self.dual.solve(h_inv, &self.c, &self.rows, &self.w, |i| warm && mask[i]);
+            if let DualOutcome::Optimal { .. } = out {
+                let set = self.dual.active_set();
+                let out = self.polisher.polish_with(
+                    &self.pred.h_inv,
+                    &self.c,
+                    &self.rows,
+                    &self.w,
+                    |i| set.binary_search(&i).is_ok(),
+                    0,
+                );
+                if let PolishOutcome::Exact { .. } = out {
+                    self.accept_exact(x, SolveMethod::ActiveSet);
+                    return;
+                }
+            }
+        }
+        let sol = &mut self.solution;
         self.qp.set_x(x, &self.c, &self.models[0].a);
         if self.w_dirty {
             self.qp.set_w(&self.w);
@@ -610,6 +685,7 @@ impl LinearMpc {
         let (status, iterations) = self.qp.solve();
         sol.status = status;
         sol.iterations = iterations;
+        sol.method = SolveMethod::Clarabel;
         let finite_iterate = self.qp.inputs().iter().all(|v| v.is_finite());
         let usable = status.has_iterate() && finite_iterate;
         if usable {
@@ -636,6 +712,19 @@ impl LinearMpc {
         } else {
             sparse_cost(&self.settings.weights, x, self.qp.iterate(), self.horizon)
         };
+        self.remember_active_set();
+    }
+
+    /// Takes the polisher's verified exact optimum as the answer (found by `method`).
+    fn accept_exact(&mut self, x: &Vector3<f64>, method: SolveMethod) {
+        let sol = &mut self.solution;
+        sol.u.copy_from_slice(self.polisher.solution());
+        sol.active.extend_from_slice(self.polisher.active_set());
+        sol.polished = true;
+        sol.status = QpStatus::Solved;
+        sol.iterations = 0;
+        sol.method = method;
+        sol.cost = self.pred.cost(x, &sol.u);
         self.remember_active_set();
     }
 
@@ -796,6 +885,7 @@ impl Controller<f64, 3, 2> for LinearMpc {
         self.info = SolveInfo {
             status: self.solution.status,
             iterations: self.solution.iterations,
+            method: self.solution.method,
             solve_time_ns: start.elapsed().as_nanos() as u64,
             polished: self.solution.polished,
             control_status: status,

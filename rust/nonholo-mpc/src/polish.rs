@@ -131,7 +131,8 @@ impl Polisher {
     }
 
     /// Solves the KKT system of the active set `guess` (row `i` active when `guess(i)`) of
-    /// `min ½ UᵀHU + cᵀU s.t. rows·U ≤ w`, given `h_inv = H⁻¹`, and verifies it (module docs).
+    /// `min ½ UᵀHU + cᵀU s.t. rows·U ≤ w`, given `h_inv = H⁻¹`, and verifies it (module docs),
+    /// with up to [`POLISH_MAX_CORRECTIONS`] corrections.
     pub fn polish(
         &mut self,
         h_inv: &DMatrix<f64>,
@@ -139,6 +140,20 @@ impl Polisher {
         rows: &[Row],
         w: &[f64],
         guess: impl Fn(usize) -> bool,
+    ) -> PolishOutcome {
+        self.polish_with(h_inv, c, rows, w, guess, POLISH_MAX_CORRECTIONS)
+    }
+
+    /// [`Polisher::polish`] with up to `max_corrections` active-set corrections (0: only the
+    /// guess is solved and checked).
+    pub fn polish_with(
+        &mut self,
+        h_inv: &DMatrix<f64>,
+        c: &[f64],
+        rows: &[Row],
+        w: &[f64],
+        guess: impl Fn(usize) -> bool,
+        max_corrections: usize,
     ) -> PolishOutcome {
         let n = self.n;
         let m = self.is_active.len();
@@ -153,8 +168,12 @@ impl Polisher {
             return PolishOutcome::InvalidInput;
         }
         let h = h_inv.as_slice();
-        for i in 0..n {
-            self.u_free[i] = -(0..n).map(|k| h[i + k * n] * c[k]).sum::<f64>();
+        // u_free = −H⁻¹ c, column by column (contiguous).
+        self.u_free.fill(0.0);
+        for (k, &ck) in c.iter().enumerate() {
+            for (ui, hk) in self.u_free.iter_mut().zip(&h[k * n..(k + 1) * n]) {
+                *ui -= ck * hk;
+            }
         }
         self.active.clear();
         for (i, flag) in self.is_active.iter_mut().enumerate() {
@@ -164,7 +183,7 @@ impl Polisher {
             }
         }
         let c_scale = 1.0 + c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        for corrections in 0..=POLISH_MAX_CORRECTIONS {
+        for corrections in 0..=max_corrections {
             if !self.solve_active(h, rows, w) {
                 return PolishOutcome::Degenerate;
             }

@@ -12,7 +12,7 @@ use nonholo_mpc::condensed::{CondensedQp, MpcWeights};
 use nonholo_mpc::error_model::{discretize, tracking_error, Discretization};
 use nonholo_mpc::linalg::{DMatrix, DVector};
 use nonholo_mpc::online::{
-    InputBounds, LinearMpc, Linearization, MpcSettings, MODE_FALLBACK, MODE_POLISHED, MODE_QP,
+    InputBounds, LinearMpc, Linearization, MpcSettings, SolveMethod, MODE_FALLBACK, MODE_POLISHED, MODE_QP,
 };
 use nonholo_mpc::qp::{Formulation, QpStatus};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -318,7 +318,9 @@ fn polished_answers_equal_the_independent_box_qp_solution_over_the_parameter_box
     let (lo, hi) = spec_box(10);
     let mut cond = mpc(Formulation::Condensed);
     let mut sparse = mpc(Formulation::Sparse);
-    let mut raw = LinearMpc::new(MpcSettings { polish: false, ..MpcSettings::default() }).unwrap();
+    // clarabel alone (no exact step), unpolished.
+    let mut raw =
+        LinearMpc::new(MpcSettings { polish: false, active_set: false, ..MpcSettings::default() }).unwrap();
     let mut rng = Rng(SplitMix64::new(2024));
     let (mut worst, mut worst_cs, mut worst_raw, mut worst_cost) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let mut n_active = 0;
@@ -443,10 +445,11 @@ fn hot_start_gives_the_same_exact_answers_and_mostly_skips_clarabel() {
                 linearization,
                 du_max,
                 hot_start: false,
+                active_set: false,
                 ..MpcSettings::default()
             };
             let mut cold = LinearMpc::new(base.clone()).unwrap();
-            let mut hot = LinearMpc::new(MpcSettings { hot_start: true, ..base }).unwrap();
+            let mut hot = LinearMpc::new(MpcSettings { hot_start: true, active_set: true, ..base }).unwrap();
             let a = closed_loop(&mut cold, r, q0, 400);
             let mut q = q0;
             let mut skipped = 0;
@@ -461,6 +464,45 @@ fn hot_start_gives_the_same_exact_answers_and_mostly_skips_clarabel() {
             println!("{linearization:?} {formulation:?}: hot start skipped clarabel on {skipped}/400 steps");
             assert!(skipped > 350, "{skipped}");
         }
+    }
+}
+
+/// Points in random order (the hot start's worst case: the previous active set is unrelated),
+/// N = 10 and 30, with and without rate rows: the default path (hot start, then the exact dual
+/// active-set step) gives clarabel + polish's exact answers and never needs clarabel.
+#[test]
+fn the_active_set_step_answers_shuffled_points_without_clarabel() {
+    let mut rng = Rng(SplitMix64::new(77));
+    for (horizon, du_max) in [(10, None), (30, None), (10, Some([0.05, 0.1])), (30, Some([0.05, 0.1]))] {
+        let base = MpcSettings {
+            weights: MpcWeights { horizon, ..MpcWeights::default() },
+            du_max,
+            ..MpcSettings::default()
+        };
+        let mut default = LinearMpc::new(base.clone()).unwrap();
+        let mut clarabel =
+            LinearMpc::new(MpcSettings { hot_start: false, active_set: false, ..base }).unwrap();
+        let (mut worst, mut by_clarabel, mut by_active_set) = (0.0f64, 0, 0);
+        for k in 0..400 {
+            let x = rng.in_box() * 2.0;
+            if du_max.is_some() {
+                // u_{−1} inside the box (else the rate rows and the box contradict).
+                let r = rng.in_box() / 1.5;
+                let prev = Some([0.15 + 0.25 * r[0], -0.3 + 1.0 * r[1]]);
+                default.set_previous_input(prev).unwrap();
+                clarabel.set_previous_input(prev).unwrap();
+            }
+            let want = clarabel.solve(&x).clone();
+            let got = default.solve(&x).clone();
+            assert!(want.polished && got.polished, "{horizon} {du_max:?} point {k}");
+            worst = worst.max(max_abs_diff(&got.u, &want.u));
+            by_clarabel += usize::from(got.method == SolveMethod::Clarabel);
+            by_active_set += usize::from(got.method == SolveMethod::ActiveSet);
+        }
+        println!("N = {horizon} du {du_max:?}: max diff {worst:.1e}, active-set step {by_active_set}/400, clarabel {by_clarabel}");
+        assert!(worst < 1e-9, "{horizon} {du_max:?}: {worst}");
+        assert_eq!(by_clarabel, 0, "{horizon} {du_max:?}");
+        assert!(by_active_set > 100);
     }
 }
 
@@ -615,6 +657,7 @@ fn rate_bounds_hold_along_the_plan_and_the_applied_inputs() {
             formulation,
             du_max: Some(du),
             polish: false,
+            active_set: false,
             tol: 1e-11,
             ..MpcSettings::default()
         })
@@ -750,8 +793,13 @@ fn infeasible_rate_bound_gives_the_shifted_plan_with_status_infeasible() {
 #[test]
 fn iteration_limit_is_reported_and_the_polish_can_rescue_it() {
     let x = Vector3::new(0.8, -0.6, 0.4);
-    let mut raw =
-        LinearMpc::new(MpcSettings { max_iter: 1, polish: false, ..MpcSettings::default() }).unwrap();
+    let mut raw = LinearMpc::new(MpcSettings {
+        max_iter: 1,
+        polish: false,
+        active_set: false,
+        ..MpcSettings::default()
+    })
+    .unwrap();
     let s = raw.solve(&x).clone();
     assert_eq!(s.status, QpStatus::MaxIterations);
     assert!(s.u.iter().all(|v| v.is_finite()));
@@ -767,7 +815,8 @@ fn iteration_limit_is_reported_and_the_polish_can_rescue_it() {
     let exact = box_qp_gauss_seidel(&qp, &x, &lo, &hi);
     let mut rescued = 0;
     for max_iter in 1..8 {
-        let mut pol = LinearMpc::new(MpcSettings { max_iter, ..MpcSettings::default() }).unwrap();
+        let mut pol =
+            LinearMpc::new(MpcSettings { max_iter, active_set: false, ..MpcSettings::default() }).unwrap();
         let s = pol.solve(&x).clone();
         if s.status != QpStatus::MaxIterations {
             continue;
@@ -977,12 +1026,22 @@ fn bare_clarabel_allocations_per_solve() -> usize {
 
 #[test]
 fn solve_info_reports_time_iterations_and_polish() {
+    // The default path: the exact active-set step answers a cold point, the hot start the
+    // same point again; clarabel alone reports its iterations.
     let mut m = mpc(Formulation::Condensed);
-    m.solve(&Vector3::new(0.5, -0.2, 0.1));
+    let x = Vector3::new(0.5, -0.2, 0.1);
+    m.solve(&x);
     let info = m.last_solve();
     assert_eq!(info.status, QpStatus::Solved);
+    assert_eq!((info.method, info.iterations), (SolveMethod::ActiveSet, 0));
+    assert!(info.solve_time_ns > 0 && info.polished);
+    m.solve(&x);
+    assert_eq!(m.last_solve().method, SolveMethod::HotStart);
+    let mut c = LinearMpc::new(MpcSettings { active_set: false, ..MpcSettings::default() }).unwrap();
+    c.solve(&x);
+    let info = c.last_solve();
+    assert_eq!(info.method, SolveMethod::Clarabel);
     assert!(info.iterations > 0 && info.iterations < 50);
-    assert!(info.solve_time_ns > 0);
     assert!(info.polished);
     let _ = MODE_QP;
 }

@@ -85,10 +85,17 @@ impl PyMpcSolution {
         status_name(self.inner.status)
     }
 
-    /// clarabel iterations (0 when the hot start verified the previous active set).
+    /// clarabel iterations (0 when the hot start or the active-set step answered).
     #[getter]
     fn iterations(&self) -> u32 {
         self.inner.iterations
+    }
+
+    /// The path that answered: ``"hot_start"`` (the previous active set, verified),
+    /// ``"active_set"`` (the exact dual active-set step), ``"clarabel"`` or ``"none"``.
+    #[getter]
+    fn method(&self) -> &'static str {
+        self.inner.method.name()
     }
 
     /// ``u`` is the polished, KKT-verified exact optimum.
@@ -146,6 +153,12 @@ impl PySolveInfo {
         self.inner.iterations
     }
 
+    /// The path that answered (see ``MpcSolution.method``).
+    #[getter]
+    fn method(&self) -> &'static str {
+        self.inner.method.name()
+    }
+
     /// Wall time of the step in seconds (update + solve + polish; in ``control`` also the
     /// linearisation), measured in Rust.
     #[getter]
@@ -198,7 +211,7 @@ impl PySolveInfo {
 /// (``"condensed"`` / ``"sparse"``), ``linearization`` (``"at_time"``, ``"fixed"``,
 /// ``"along_horizon"``), ``discretization`` (``"euler"`` / ``"zoh"``), ``nominal``
 /// ((0.45, -0.3)), ``input_bounds`` (``"fixed"`` / ``"from_limits"``), ``limits``
-/// (``{"v_min": 0, "v_max": 0.6, "omega_max": 1.2}``), ``polish``, ``hot_start``, ``max_iter``
+/// (``{"v_min": 0, "v_max": 0.6, "omega_max": 1.2}``), ``polish``, ``hot_start``, ``active_set`` (the exact dual active-set step between the hot start and clarabel, default True), ``max_iter``
 /// (100), ``tol`` (1e-8), ``time_limit`` (inf); the same names as in scenario files.
 ///
 /// ``solve(e)`` answers the QP for one error; ``control(x, t, reference)`` is one closed-loop

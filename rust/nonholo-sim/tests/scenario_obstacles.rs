@@ -112,3 +112,18 @@ fn the_builtin_obstacle_course_is_collision_free() {
         assert!(run.metrics["final_error"] < 1e-3);
     }
 }
+
+/// The NMPC benchmark course as a scenario (`unicycle-nmpc-course`): the NMPC and its
+/// real-time iteration keep the disc's 0.1 m margin from every start, no fallback step.
+#[test]
+fn the_nmpc_course_scenario_keeps_the_margin_from_every_start() {
+    let res = Scenario::builtin("unicycle-nmpc-course").unwrap().run().unwrap();
+    for r in res.runs.iter().filter(|r| r.controller.starts_with("NMPC")) {
+        let m = &r.metrics;
+        assert_eq!(m["collisions"], 0.0, "{}/{}", r.controller, r.robot);
+        assert!(m["min_clearance"] >= 0.1 - 1e-3, "{}/{}: {}", r.controller, r.robot, m["min_clearance"]);
+    }
+    for (label, traj) in res.trajectories.iter().filter(|(l, _)| l.starts_with("NMPC")) {
+        assert!(traj.status.iter().all(|&s| s <= 1), "{label}: a fallback or softened step");
+    }
+}
