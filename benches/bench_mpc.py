@@ -32,9 +32,9 @@ receive) is solved by
   ``update(q=…)`` per point.
 
 Agreement: every solver's answers against DAQP's (an independent exact active-set solver), max
-|ΔU| printed, the run fails above 1e-5. Times: median and p99 wall time per solve (µs, Python
-call included; the peers' ``q`` is precomputed outside the timing), interleaved passes. The
-target line compares the default path with DAQP (median and p99, N = 10 and 30).
+|ΔU| printed, the run fails above 1e-5 (1e-4 for clarabel-python, an interior point). Times:
+median and p99 wall time per solve (µs, Python call included; the peers' ``q`` is precomputed
+outside the timing), interleaved passes. The target line compares the default path with DAQP (median and p99, N = 10 and 30).
 
 Peers: ``pip install osqp daqp scipy clarabel`` (the ``bench`` extra); without them the script
 says so and exits 0.
@@ -71,6 +71,9 @@ except ImportError as exc:  # pragma: no cover - depends on the environment
 
 REFERENCE = nonholo.Circle(1.5, -0.3, center=(0.0, 0.0), phase=math.pi / 2)
 TOL = 1e-5
+#: clarabel-python stops an interior point short of the vertex (1.6e-5 seen at N = 30 with its
+#: tolerances at 1e-10): its answers are held to this looser bound, the exact solvers to TOL.
+IPM_TOL = 1e-4
 SCENARIO = "mpc-apf-circle"
 
 
@@ -87,7 +90,9 @@ def episode_points(n: int) -> tuple[np.ndarray, list[str]]:
     c, s = np.cos(x[:, 2]), np.sin(x[:, 2])
     e3 = (th_r - x[:, 2] + np.pi) % (2 * np.pi) - np.pi
     modes = sorted({int(m) for m in np.asarray(traj.mode)[:n].ravel()})
-    return np.ascontiguousarray(np.column_stack([c * dx + s * dy, -s * dx + c * dy, e3])), [str(m) for m in modes]
+    return np.ascontiguousarray(np.column_stack([c * dx + s * dy, -s * dx + c * dy, e3])), [
+        str(m) for m in modes
+    ]
 
 
 def csc(t: tuple[Any, Any, Any, tuple[int, int]]) -> Any:
@@ -219,13 +224,20 @@ def bench(horizon: int, points: np.ndarray, order: str, passes: int) -> tuple[fl
         f"N = {horizon}, {order} ({len(points)} points, {active} with an active bound, {passes} passes): "
         f"the default path answered by {counts}"
     )
-    print(f"  {'solver':<26} {'median µs':>10} {'p99 µs':>9} {'max |U - U_DAQP|':>17} {'median / default':>17} {'p99 / default':>14}")
+    print(
+        f"  {'solver':<26} {'median µs':>10} {'p99 µs':>9} {'max |U - U_DAQP|':>17}"
+        f" {'median / default':>17} {'p99 / default':>14}"
+    )
     for name, (times, answers) in results.items():
-        diff = max(float(np.abs(np.asarray(a).ravel()[:n_u] - r).max()) for a, r in zip(answers, daqp_answers, strict=True))
+        diff = max(
+            float(np.abs(np.asarray(a).ravel()[:n_u] - r).max())
+            for a, r in zip(answers, daqp_answers, strict=True)
+        )
         med, p99 = stats(times)
         print(f"  {name:<26} {med:10.2f} {p99:9.2f} {diff:17.1e} {med / d_med:16.2f}x {p99 / d_p99:13.2f}x")
-        if diff > TOL:
-            raise SystemExit(f"N = {horizon} {order}: {name} differs from DAQP by {diff:.3e} > {TOL}")
+        tol = IPM_TOL if name == "clarabel-python" else TOL
+        if diff > tol:
+            raise SystemExit(f"N = {horizon} {order}: {name} differs from DAQP by {diff:.3e} > {tol}")
     q_med, q_p99 = stats(results["DAQP (warm)"][0])
     return d_med, d_p99, q_med, q_p99
 
@@ -246,10 +258,14 @@ def bench_explicit(points: np.ndarray, passes: int, online_med: float) -> None:
         batch.append((time.perf_counter_ns() - t0) / len(pts))
     med, p99 = stats(single)
     print(
-        f"explicit MPC (N = 10, {law.n_regions} regions) from Python, {len(pts)} of the points inside its box: "
+        f"explicit MPC (N = 10, {law.n_regions} regions) from Python, "
+        f"{len(pts)} of the points inside its box: "
         f"max |u_explicit - u_QP| = {diff:.1e}"
     )
-    print(f"  single evaluate(e)   median {med:8.3f} µs   p99 {p99:8.3f} µs   (online default / this: {online_med / med:.1f}x)")
+    print(
+        f"  single evaluate(e)   median {med:8.3f} µs   p99 {p99:8.3f} µs"
+        f"   (online default / this: {online_med / med:.1f}x)"
+    )
     print(f"  batch evaluate(E)    {np.median(batch) * 1e-3:8.3f} µs per point ({len(pts)} points per call)")
     if diff > TOL:
         raise SystemExit(f"explicit law differs from the QP by {diff:.3e}")
@@ -264,7 +280,9 @@ def main() -> None:
     points, modes = episode_points(args.points)
     rng = np.random.default_rng(args.seed)
     shuffled = np.ascontiguousarray(points[rng.permutation(len(points))])
-    random = np.ascontiguousarray(rng.uniform(-1.0, 1.0, (len(points), 3)) * np.array([1.5, 1.5, math.pi / 2]))
+    random = np.ascontiguousarray(
+        rng.uniform(-1.0, 1.0, (len(points), 3)) * np.array([1.5, 1.5, math.pi / 2])
+    )
     print(
         f"MPC QP along the {SCENARIO} closed loop (MPC + APF, obstacle episode; supervisor modes {modes}): "
         f"{len(points)} points, max |e| = ({', '.join(f'{v:.3f}' for v in np.abs(points).max(axis=0))}); "

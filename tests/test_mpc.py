@@ -571,3 +571,24 @@ def test_hot_start_never_returns_nan_or_an_input_outside_the_box(kwargs: dict, f
         assert np.isfinite(u).all(), (e, sol.status, u)
         assert (u[:, 0] >= -0.15 - 1e-6).all() and (u[:, 0] <= 0.45 + 1e-6).all(), (e, u)
         assert (u[:, 1] >= -1.5 - 1e-6).all() and (u[:, 1] <= 0.9 + 1e-6).all(), (e, u)
+
+
+def test_the_default_path_answers_random_points_exactly_without_clarabel() -> None:
+    """The exact dual active-set step (docs/mpc.md): on errors drawn across the explicit law's
+    box, in random order, the default path reports "hot_start" or "active_set" (never clarabel)
+    and gives clarabel + polish's answers; ``active_set=False`` falls back to clarabel."""
+    rng = np.random.default_rng(5)
+    points = rng.uniform(-1.0, 1.0, (200, 3)) * np.array([1.5, 1.5, np.pi / 2])
+    for horizon in (10, 30):
+        default = nonholo.LinearMpc(horizon=horizon)
+        clarabel = nonholo.LinearMpc(horizon=horizon, hot_start=False, active_set=False)
+        assert default.active_set and not clarabel.active_set
+        methods = set()
+        for e in points:
+            got, want = default.solve(e), clarabel.solve(e)
+            assert want.method == "clarabel" and want.iterations > 0
+            assert got.polished and got.iterations == 0
+            methods.add(got.method)
+            np.testing.assert_allclose(got.u, want.u, atol=1e-9)
+        assert methods == {"hot_start", "active_set"}
+        assert default.last_solve.method in ("hot_start", "active_set")

@@ -9,13 +9,22 @@
 //! each as SQP to convergence (the default, at most 5 iterations) and as a real-time iteration
 //! (one QP per step).
 //!
+//! Then the CBF safety filter (`nonholo_mpc::safety`) around feedback linearisation on the same
+//! course (Δt = 0.02 s, 2000 steps × `REPEATS`): the step time of the bare law and of the
+//! filtered one (inner law + filter: a QP only when a barrier binds), the share of filtered
+//! steps, collisions and the minimum clearance.
+//!
 //! `cargo bench -p nonholo-benches --bench nmpc` (release). Timing is printed, never asserted.
 
+use nonholo::control::{Context, Controller, FeedbackLinearization, FlSettings};
 use nonholo::math::{wrap_angle, Vector2, Vector3};
-use nonholo::models::{Dynamics, Unicycle};
-use nonholo::reference::Reference;
+use nonholo::models::{Dynamics, Unicycle, UnicycleBounds};
+use nonholo::obstacles::ObstacleField;
+use nonholo::reference::{Diamond, Reference};
 use nonholo_mpc::nmpc::course::{benchmark_course, START, STEPS};
 use nonholo_mpc::nmpc::{Nmpc, NmpcSettings, QpSolver};
+use nonholo_mpc::safety::{SafetyFilter, SafetySettings, MODE_FILTERED};
+use std::time::Instant;
 
 const REPEATS: usize = 5;
 
@@ -68,5 +77,59 @@ fn main() {
                 rms
             );
         }
+    }
+    safety_filter(&diamond, &field);
+}
+
+/// FL alone and inside the safety filter on the course: per-step time, filtered share,
+/// collisions, minimum clearance.
+fn safety_filter(diamond: &Diamond<f64>, field: &ObstacleField) {
+    const DT: f64 = 0.02;
+    const FL_STEPS: usize = 2000;
+    let plant = Unicycle { bounds: UnicycleBounds { v_min: -1.0, v_max: 1.0, omega_max: 2.0 } };
+    let fl = || FeedbackLinearization::new(plant, FlSettings::default()).expect("valid settings");
+    println!();
+    println!("CBF safety filter around FL on the course: {FL_STEPS} steps of {DT} s x {REPEATS} repeats");
+    println!(
+        "{:<28} {:>10} {:>10} {:>10} {:>10} {:>12}",
+        "controller", "median us", "p99 us", "filtered", "collisions", "min clear m"
+    );
+    for filtered in [false, true] {
+        let (mut times, mut changed, mut collisions, mut clearance) =
+            (Vec::with_capacity(FL_STEPS * REPEATS), 0usize, 0usize, f64::INFINITY);
+        for _ in 0..REPEATS {
+            let mut bare = fl();
+            let Ok(mut filter) = SafetyFilter::new(fl(), SafetySettings::default()) else {
+                panic!("settings")
+            };
+            let mut x = Vector3::from(START);
+            for k in 0..FL_STEPS {
+                let t = k as f64 * DT;
+                let ctx = Context::new(t, &x, diamond).with_dt(DT).with_obstacles(Some(field));
+                let start = Instant::now();
+                let cmd = if filtered { filter.control(&ctx) } else { bare.control(&ctx) };
+                times.push(start.elapsed().as_nanos() as f64 / 1e3);
+                let Ok(cmd) = cmd else { panic!("control failed") };
+                changed += usize::from(filtered && filter.mode() == MODE_FILTERED);
+                x = plant.rk4_step(t, &x, &plant.saturate(&cmd.u).0, DT);
+                x[2] = wrap_angle(x[2]);
+                let c = field.signed_distance(&Vector2::new(x[0], x[1]), 0.2, t + DT);
+                collisions += usize::from(c < 0.0);
+                clearance = clearance.min(c);
+            }
+        }
+        times.sort_by(f64::total_cmp);
+        let at = |q: f64| times[((times.len() - 1) as f64 * q).round() as usize];
+        let name = if filtered { "FL + safety filter" } else { "FL (bare)" };
+        let share = changed as f64 / (FL_STEPS * REPEATS) as f64;
+        println!(
+            "{:<28} {:>10.2} {:>10.2} {:>9.1}% {:>10} {:>12.4}",
+            name,
+            at(0.5),
+            at(0.99),
+            100.0 * share,
+            collisions,
+            clearance
+        );
     }
 }

@@ -87,6 +87,7 @@ __all__ = [
     "Scenario",
     "SolveInfo",
     "SphericalFl",
+    "SphericalNmpc",
     "SphericalRobot",
     "Spiral",
     "System",

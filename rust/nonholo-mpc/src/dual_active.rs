@@ -19,8 +19,8 @@
 //! infeasibility (`g_pᵀz = 0` and no `r_j > 0`). `M`'s Cholesky factor grows by one row per added
 //! constraint (`O(|𝒜|²)`) and is rebuilt when one leaves.
 //!
-//! The start is the previous step's active set (the closed loop's warm start), reduced until its
-//! multipliers are non-negative. The method only identifies the active set: the caller solves
+//! The start is any set of rows (`warm`), reduced until its multipliers are non-negative; the
+//! online MPC starts it empty (from the unconstrained minimiser) once its hot start has failed. The method only identifies the active set: the caller solves
 //! its KKT system exactly and verifies it ([`crate::polish::Polisher`]), so the answer is the
 //! same exact, checked optimum as every other path of [`crate::online::LinearMpc`]. No
 //! allocation after [`DualActiveSet::new`].
@@ -32,6 +32,12 @@ use crate::polish::Row;
 const DEPENDENT_TOL: f64 = 1e-12;
 /// Relative violation above which a row is added.
 const VIOLATION_TOL: f64 = 1e-11;
+
+/// True when the pivot `x` (of a row whose `g H⁻¹ g` is `scale`) is clearly positive: the row
+/// is independent of the working rows. False for NaN.
+fn clear_pivot(x: f64, scale: f64) -> bool {
+    x > DEPENDENT_TOL * scale.max(f64::MIN_POSITIVE)
+}
 
 /// How [`DualActiveSet::solve`] ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -153,7 +159,7 @@ impl DualActiveSet {
                     return DualOutcome::Failed;
                 }
                 let (gz, dp) = self.direction(h_inv, rows, p);
-                let dependent = !(gz > DEPENDENT_TOL * dp.max(f64::MIN_POSITIVE));
+                let dependent = !clear_pivot(gz, dp);
                 // Partial step: the first working multiplier to reach zero.
                 let ma = self.active.len();
                 let (mut t1, mut leave) = (f64::INFINITY, None);
@@ -309,7 +315,7 @@ impl DualActiveSet {
                 if a == b {
                     let scale =
                         rows[self.active[a]].entries().map(|(k, v)| v * self.hg[a * n + k]).sum::<f64>();
-                    if !(s > DEPENDENT_TOL * scale.max(f64::MIN_POSITIVE)) {
+                    if !clear_pivot(s, scale) {
                         return false;
                     }
                     self.l[a * n + a] = s.sqrt();

@@ -91,8 +91,8 @@ pub struct MpcSettings {
     /// active set rarely changes between steps). `false` runs clarabel every step.
     pub hot_start: bool,
     /// Exact dual active-set step (default `true`): when the hot start fails (or is off), the
-    /// Goldfarb–Idnani dual active-set method ([`crate::dual_active`]), warm-started from the
-    /// previous active set, finds the optimal active set, whose KKT solve is verified as the
+    /// Goldfarb–Idnani dual active-set method ([`crate::dual_active`]), from the unconstrained
+    /// minimiser, finds the optimal active set, whose KKT solve is verified as the
     /// polish's; clarabel runs only when that fails (never observed on the MPC's box and rate
     /// rows). Needs the condensed prediction (any formulation keeps it with this on).
     pub active_set: bool,
@@ -657,9 +657,11 @@ impl LinearMpc {
             }
         }
         if self.settings.active_set && pred_current {
-            let (mask, warm) = (&self.hot_mask, self.hot_valid);
+            // Cold, from the unconstrained minimiser: once the hot start (the previous set and
+            // one correction) has failed, that set is a worse start than none (measured: 1.7×
+            // slower at N = 30 on random points, its negative multipliers dropped in rounds).
             let h_inv = self.pred.h_inv.as_slice();
-            let out = self.dual.solve(h_inv, &self.c, &self.rows, &self.w, |i| warm && mask[i]);
+            let out = self.dual.solve(h_inv, &self.c, &self.rows, &self.w, |_| false);
             if let DualOutcome::Optimal { .. } = out {
                 let set = self.dual.active_set();
                 let out = self.polisher.polish_with(
