@@ -15,8 +15,10 @@ radius 0.3–0.5 m whose centres sit 0.40–0.50 m off the path; the robot disc 
 - CasADi (multiple shooting, ``nlpsol`` on SX; every disc at every stage with its exact
   distance; the terminal stage's disc rows hard, the layout fatrop needs, which changes nothing
   here since no slack is ever used): IPOPT warm-started from the shifted previous primal and
-  dual solution (``warm_start_init_point``), and fatrop (structure detected from the stage-wise
-  ordering, warm-started the same way).
+  dual solution (``warm_start_init_point``), and fatrop (its structure detected from the
+  stage-wise ordering: per stage the gap-closing rows ``x_{k+1} − F(x_k, u_k)`` first, then the
+  stage's path constraints, as CasADi's fatrop interface reads the Jacobian; warm-started the
+  same way).
 
 Prints, per configuration: median and p99 step time, collisions (steps with a negative disc
 clearance), the minimum clearance, the position RMS, and the ratios against nonholo's default.
@@ -140,10 +142,11 @@ def casadi_step(solver_name: str) -> Callable[[float, np.ndarray], np.ndarray]:
     k4 = f(x_s + DT * k3, u_s)
     step_fn = ca.Function("F", [x_s, u_s], [x_s + DT / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
     # Stage-wise variables and constraints, the layout fatrop's structure detection reads:
-    # stage k holds x_k and (u_k, s_k); its path constraints involve only them (x_0 = x_meas at
-    # stage 0, the soft disc rows of x_k with their slacks s_k at stages 1 … N−1), then the
-    # dynamics x_{k+1} = F(x_k, u_k); the terminal stage holds x_N and its disc rows, hard (it
-    # has no slack variables; in this run every slack is 0, so the soft and hard forms agree).
+    # stage k holds x_k and (u_k, s_k); its rows are the dynamics x_{k+1} = F(x_k, u_k) first
+    # (the Jacobian must start with a gap-closing row), then its path constraints on x_k, u_k,
+    # s_k only (x_0 = x_meas at stage 0, the soft disc rows of x_k with their slacks at stages
+    # 1 … N−1); the terminal stage holds x_N and its disc rows, hard (it has no slack variables;
+    # in this run every slack is 0, so the soft and hard forms agree).
     xs = [ca.SX.sym(f"x{k}", 3) for k in range(N + 1)]
     us = [ca.SX.sym(f"u{k}", 2) for k in range(N)]
     ss = [ca.SX.sym(f"s{k}", m) for k in range(N)]
@@ -162,6 +165,10 @@ def casadi_step(solver_name: str) -> Callable[[float, np.ndarray], np.ndarray]:
         lbw += [-np.inf] * 3 + [-V_MAX, -W_MAX] + [0.0] * m
         # Stage 0's slacks are unused (x_0 is measured): fixed at 0.
         ubw += [np.inf] * 3 + [V_MAX, W_MAX] + ([0.0] * m if k == 0 else [np.inf] * m)
+        # fatrop's order: the gap-closing rows of stage k first, then its path constraints.
+        g.append(xs[k + 1] - step_fn(xs[k], us[k]))
+        lbg += [0.0] * 3
+        ubg += [0.0] * 3
         if k == 0:
             g.append(xs[0] - par[:3])
             lbg += [0.0] * 3
@@ -173,9 +180,6 @@ def casadi_step(solver_name: str) -> Callable[[float, np.ndarray], np.ndarray]:
         du = us[k] - ur
         e = xs[k + 1] - xr
         cost += ca.dot(R * du, du) + ca.dot(Q * e, e)
-        g.append(xs[k + 1] - step_fn(xs[k], us[k]))
-        lbg += [0.0] * 3
-        ubg += [0.0] * 3
     w.append(xs[N])
     lbw += [-np.inf] * 3
     ubw += [np.inf] * 3

@@ -220,7 +220,10 @@ def _check_demo(out_dir: Path, names: list[str], formations: Sequence[str] = ())
     partition = len(studies.EXPLICIT_SLICES) if "mpc-apf-circle" in names else 0
     if partition:
         assert "## Explicit MPC partition" in text and "**66 regions**" in text
-    assert len(pngs) == 3 * len(names) + len(modes) + len(study) + partition
+    horizon = 1 if studies.NMPC_COURSE in names else 0
+    if horizon:
+        assert "## NMPC horizon" in text and (out_dir / "nmpc_horizon.gif").read_bytes()[:3] == b"GIF"
+    assert len(pngs) == 3 * len(names) + len(modes) + len(study) + partition + horizon
     assert modes <= set(names)
     if "mpc-apf-circle" in names:
         assert "mpc-apf-circle" in modes, "the supervisor switches TRACK -> AVOID -> TRACK"

@@ -20,12 +20,15 @@
 //! constraint (`O(|𝒜|²)`) and is rebuilt when one leaves.
 //!
 //! The start is any set of rows (`warm`), reduced until its multipliers are non-negative; the
-//! online MPC starts it empty (from the unconstrained minimiser) once its hot start has failed. The method only identifies the active set: the caller solves
-//! its KKT system exactly and verifies it ([`crate::polish::Polisher`]), so the answer is the
-//! same exact, checked optimum as every other path of [`crate::online::LinearMpc`]. No
-//! allocation after [`DualActiveSet::new`].
+//! online MPC starts it empty (from the unconstrained minimiser) once its hot start has failed.
+//! At the end the final active set's KKT system is solved exactly with the maintained factor
+//! (`λ = M⁻¹(G_𝒜U_∅ − w_𝒜)`, `U = U_∅ − H⁻¹G_𝒜ᵀλ`, not the accumulated updates) and checked with
+//! the polish's acceptance test ([`crate::polish`]: every row primal feasible, every multiplier
+//! non-negative, within its tolerances, in a form NaN fails), so the answer is the same exact,
+//! verified optimum as every other path of [`crate::online::LinearMpc`]. No allocation after
+//! [`DualActiveSet::new`].
 
-use crate::polish::Row;
+use crate::polish::{Row, POLISH_DUAL_TOL, POLISH_PRIMAL_TOL};
 
 /// Relative size under which `g_pᵀ z` counts as zero (`g_p` depends linearly on the working
 /// rows).
@@ -53,6 +56,9 @@ pub enum DualOutcome {
     /// The iteration cap (`4 m + 20` steps) was reached or a quantity stopped being finite
     /// (never observed on well-posed data).
     Failed,
+    /// The final active set's exact KKT solve failed the acceptance test (the polish's
+    /// tolerances); nothing is returned.
+    NotVerified,
     /// The data do not match the workspace; nothing was computed.
     InvalidInput,
 }
@@ -72,6 +78,8 @@ pub struct DualActiveSet {
     /// Lower Cholesky factor of `M`, row `a` at `a · n` (stride `n`).
     l: Vec<f64>,
     u: Vec<f64>,
+    /// `U_∅ = −H⁻¹ c`.
+    u_free: Vec<f64>,
     z: Vec<f64>,
     /// `H⁻¹ g_p` of the row being added.
     hp: Vec<f64>,
@@ -93,6 +101,7 @@ impl DualActiveSet {
             hg: vec![0.0; n * n],
             l: vec![0.0; n * n],
             u: vec![0.0; n],
+            u_free: vec![0.0; n],
             z: vec![0.0; n],
             hp: vec![0.0; n],
             y: vec![0.0; n],
@@ -106,9 +115,10 @@ impl DualActiveSet {
         &self.sorted
     }
 
-    /// The last iterate `U` (the optimum after [`DualOutcome::Optimal`], to the rounding of its
-    /// updates; the caller re-solves the active set exactly).
-    pub fn iterate(&self) -> &[f64] {
+    /// The minimiser after [`DualOutcome::Optimal`]: the exact KKT solve of the final active
+    /// set (`λ = M⁻¹(G_𝒜 U_∅ − w_𝒜)`, `U = U_∅ − H⁻¹G_𝒜ᵀλ` with the maintained factor of `M`),
+    /// verified primal and dual feasible with the polish's tolerances.
+    pub fn solution(&self) -> &[f64] {
         &self.u
     }
 
@@ -147,6 +157,10 @@ impl DualActiveSet {
                 }
             }
             let Some(p) = p else {
+                // The answer: the exact KKT solve of the final set, verified.
+                if !(self.kkt_solve(rows, w) && self.verified(rows, w, c)) {
+                    return DualOutcome::NotVerified;
+                }
                 self.sorted.clear();
                 self.sorted.extend_from_slice(&self.active);
                 self.sorted.sort_unstable();
@@ -327,6 +341,49 @@ impl DualActiveSet {
         true
     }
 
+    /// `λ_𝒜 = M⁻¹ (G_𝒜 U_∅ − w_𝒜)` and `U = U_∅ − Σ λ_a H⁻¹ g_a` from the factor and the stored
+    /// columns; `false` when a value is not finite.
+    fn kkt_solve(&mut self, rows: &[Row], w: &[f64]) -> bool {
+        let n = self.n;
+        let ma = self.active.len();
+        self.lambda.clear();
+        for a in 0..ma {
+            let i = self.active[a];
+            let mut s = rows[i].dot(&self.u_free) - w[i];
+            for b in 0..a {
+                s -= self.l[a * n + b] * self.lambda[b];
+            }
+            self.lambda.push(s / self.l[a * n + a]);
+        }
+        for a in (0..ma).rev() {
+            let mut s = self.lambda[a];
+            for b in a + 1..ma {
+                s -= self.l[b * n + a] * self.lambda[b];
+            }
+            self.lambda[a] = s / self.l[a * n + a];
+        }
+        self.u.copy_from_slice(&self.u_free);
+        for a in 0..ma {
+            let la = self.lambda[a];
+            for (ui, h) in self.u.iter_mut().zip(&self.hg[a * n..(a + 1) * n]) {
+                *ui -= la * h;
+            }
+        }
+        self.lambda.iter().chain(&self.u).all(|v| v.is_finite())
+    }
+
+    /// The polish's acceptance test ([`crate::polish`]): every row within
+    /// [`POLISH_PRIMAL_TOL`] (relative), every multiplier `≥ −`[`POLISH_DUAL_TOL`]`·(1 + ‖c‖∞)`,
+    /// in a form NaN fails.
+    fn verified(&self, rows: &[Row], w: &[f64], c: &[f64]) -> bool {
+        let c_scale = 1.0 + c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        self.lambda.iter().all(|&l| l >= -POLISH_DUAL_TOL * c_scale)
+            && rows
+                .iter()
+                .zip(w)
+                .all(|(row, &wi)| (row.dot(&self.u) - wi) / (1.0 + wi.abs()) <= POLISH_PRIMAL_TOL)
+    }
+
     /// The start: the `warm` rows, reduced until the multipliers of the equality-constrained
     /// minimiser are non-negative (every negative one dropped, then re-solved); the empty set
     /// when that fails. Leaves `u`, `lambda`, the factor and `hg` consistent.
@@ -348,6 +405,13 @@ impl DualActiveSet {
                 self.is_active[i] = true;
             }
         }
+        // U_∅ = −H⁻¹ c (columns of H⁻¹, contiguous).
+        self.u_free.fill(0.0);
+        for (k, &ck) in c.iter().enumerate() {
+            for (ui, h) in self.u_free.iter_mut().zip(&h_inv[k * n..(k + 1) * n]) {
+                *ui -= ck * h;
+            }
+        }
         loop {
             let ma = self.active.len();
             for a in 0..ma {
@@ -359,13 +423,6 @@ impl DualActiveSet {
                     }
                 }
             }
-            // u_free = −H⁻¹ c (columns of H⁻¹, contiguous).
-            self.u.fill(0.0);
-            for (k, &ck) in c.iter().enumerate() {
-                for (ui, h) in self.u.iter_mut().zip(&h_inv[k * n..(k + 1) * n]) {
-                    *ui -= ck * h;
-                }
-            }
             if !self.refactor(rows) {
                 if ma == 0 {
                     return false;
@@ -374,34 +431,11 @@ impl DualActiveSet {
                 self.is_active.fill(false);
                 continue;
             }
-            // λ = M⁻¹ (G_𝒜 u_free − w_𝒜), u = u_free − Σ λ_a H⁻¹ g_a.
-            self.lambda.clear();
-            for a in 0..ma {
-                let i = self.active[a];
-                let mut s = rows[i].dot(&self.u) - w[i];
-                for b in 0..a {
-                    s -= self.l[a * n + b] * self.lambda[b];
-                }
-                self.lambda.push(s / self.l[a * n + a]);
-            }
-            for a in (0..ma).rev() {
-                let mut s = self.lambda[a];
-                for b in a + 1..ma {
-                    s -= self.l[b * n + a] * self.lambda[b];
-                }
-                self.lambda[a] = s / self.l[a * n + a];
-            }
-            if !self.lambda.iter().all(|v| v.is_finite()) {
+            if !self.kkt_solve(rows, w) {
                 return false;
             }
             if self.lambda.iter().all(|&v| v >= 0.0) {
-                for a in 0..ma {
-                    let la = self.lambda[a];
-                    for (ui, h) in self.u.iter_mut().zip(&self.hg[a * n..(a + 1) * n]) {
-                        *ui -= la * h;
-                    }
-                }
-                return self.u.iter().all(|v| v.is_finite());
+                return true;
             }
             // Drop every negative multiplier and solve again (ends: the set shrinks).
             let mut keep = 0;
@@ -492,7 +526,7 @@ mod tests {
                 for (a, b) in polish.solution().iter().zip(&want) {
                     assert!((a - b).abs() < 1e-9, "trial {trial}: {a} vs {b}");
                 }
-                for (a, b) in gi.iterate().iter().zip(polish.solution()) {
+                for (a, b) in gi.solution().iter().zip(polish.solution()) {
                     assert!((a - b).abs() < 1e-9, "trial {trial}: iterate {a} vs {b}");
                 }
             }

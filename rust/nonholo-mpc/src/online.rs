@@ -15,6 +15,9 @@ use crate::error_model::{aux_bounds, discretize, tracking_error, Discretization}
 use crate::polish::{PolishOutcome, Polisher, Row, POLISH_MAX_CORRECTIONS};
 
 /// Active-set corrections the hot start tries before the exact active-set step takes over.
+/// One: in closed loop a set that changed by one row is fixed without the step (which starts
+/// cold); on random points none would save 11 % of the instructions, measured, but the closed
+/// loop's p99 at N = 30 rose to DAQP's.
 const HOT_START_CORRECTIONS: usize = 1;
 use crate::prediction::{Prediction, StageModel};
 use crate::qp::{standard_qp, ClarabelQp, Formulation, QpStatus, SolverOptions, StandardQp};
@@ -639,8 +642,7 @@ impl LinearMpc {
         }
         if self.settings.hot_start && pred_current && self.hot_valid {
             let mask = &self.hot_mask;
-            // With the active-set step behind it, the hot start tries one correction at most:
-            // the dual active-set method, warm-started from the same set, is cheaper than more.
+            // With the active-set step behind it, the hot start tries one correction at most.
             let corrections =
                 if self.settings.active_set { HOT_START_CORRECTIONS } else { POLISH_MAX_CORRECTIONS };
             let out = self.polisher.polish_with(
@@ -657,25 +659,15 @@ impl LinearMpc {
             }
         }
         if self.settings.active_set && pred_current {
-            // Cold, from the unconstrained minimiser: once the hot start (the previous set and
-            // one correction) has failed, that set is a worse start than none (measured: 1.7×
-            // slower at N = 30 on random points, its negative multipliers dropped in rounds).
+            // Cold, from the unconstrained minimiser: once the hot start has failed, the previous
+            // set is a worse start than none (measured: 1.7× slower at N = 30 on random points,
+            // its negative multipliers dropped in rounds).
             let h_inv = self.pred.h_inv.as_slice();
             let out = self.dual.solve(h_inv, &self.c, &self.rows, &self.w, |_| false);
+            // Optimal: its final set's exact KKT solve passed the polish's acceptance test.
             if let DualOutcome::Optimal { .. } = out {
-                let set = self.dual.active_set();
-                let out = self.polisher.polish_with(
-                    &self.pred.h_inv,
-                    &self.c,
-                    &self.rows,
-                    &self.w,
-                    |i| set.binary_search(&i).is_ok(),
-                    0,
-                );
-                if let PolishOutcome::Exact { .. } = out {
-                    self.accept_exact(x, SolveMethod::ActiveSet);
-                    return;
-                }
+                self.accept_exact(x, SolveMethod::ActiveSet);
+                return;
             }
         }
         let sol = &mut self.solution;
@@ -717,11 +709,16 @@ impl LinearMpc {
         self.remember_active_set();
     }
 
-    /// Takes the polisher's verified exact optimum as the answer (found by `method`).
+    /// Takes the verified exact optimum as the answer: the polisher's (hot start) or the dual
+    /// active-set method's.
     fn accept_exact(&mut self, x: &Vector3<f64>, method: SolveMethod) {
         let sol = &mut self.solution;
-        sol.u.copy_from_slice(self.polisher.solution());
-        sol.active.extend_from_slice(self.polisher.active_set());
+        let (u, active) = match method {
+            SolveMethod::ActiveSet => (self.dual.solution(), self.dual.active_set()),
+            _ => (self.polisher.solution(), self.polisher.active_set()),
+        };
+        sol.u.copy_from_slice(u);
+        sol.active.extend_from_slice(active);
         sol.polished = true;
         sol.status = QpStatus::Solved;
         sol.iterations = 0;
