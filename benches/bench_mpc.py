@@ -34,7 +34,8 @@ receive) is solved by
 Agreement: every solver's answers against DAQP's (an independent exact active-set solver), max
 |ΔU| printed, the run fails above 1e-5 (1e-4 for clarabel-python, an interior point). Times:
 median and p99 wall time per solve (µs, Python call included; the peers' ``q`` is precomputed
-outside the timing), interleaved passes. The target line compares the default path with DAQP (median and p99, N = 10 and 30).
+outside the timing), interleaved passes. The target line compares the default path with DAQP
+(median and p99, N = 10 and 30).
 
 Peers: ``pip install osqp daqp scipy clarabel`` (the ``bench`` extra); without them the script
 says so and exits 0.
