@@ -201,7 +201,7 @@ def test_unsupported_combinations() -> None:
     assert TaylorPredictive(lean, tracking_point="lean_aware").tracking_point["kind"] == "lean_aware"
     with raises_exactly(UnsupportedError, "`robot`", "SphericalRobot", "Unicycle"):
         TaylorPredictive(nonholo.Unicycle())  # type: ignore[arg-type]
-    with raises_exactly(UnsupportedError, "`law`", "TaylorPredictive or a SphericalFl"):
+    with raises_exactly(UnsupportedError, "`law`", "TaylorPredictive, a SphericalFl or a SphericalNmpc"):
         TorqueCascade(TorqueCascade(SphericalFl(level)))  # type: ignore[arg-type]
     # Controllers must fit the plant's inputs.
     with raises_exactly(UnsupportedError, 'inputs = "velocity"', "torque_cascade"):
