@@ -16,6 +16,9 @@ cargo clippy --workspace --all-targets -- -D warnings
 step "Rust tests (core, mpc, sim, benches crate)"
 cargo test
 
+step "Rust API docs (every intra-doc link resolves)"
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace
+
 step "no_std build of the core"
 cargo build -p nonholo --no-default-features
 cargo build -p nonholo --no-default-features --features alloc

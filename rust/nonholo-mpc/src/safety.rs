@@ -116,7 +116,7 @@ pub struct SafetyInfo {
     pub intervened: bool,
     /// Barrier rows in the QP.
     pub barriers: usize,
-    /// The smallest barrier value `h_i` at the step [m] (`∞` without obstacles).
+    /// The smallest barrier value `h_i` at the step \[m\] (`∞` without obstacles).
     pub min_barrier: f64,
     /// The QP's slack (> 0: no input in the box keeps every barrier).
     pub slack: f64,

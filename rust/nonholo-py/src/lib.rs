@@ -1,9 +1,9 @@
 //! Python bindings of nonholo: the private extension module `nonholo._native`.
 //!
 //! Thin by design: every Python class is a builder of a system-layer spec
-//! ([`nonholo_sim::system`]), converted by [`spec`] (keyword arguments, `to_dict`/`from_dict`,
+//! ([`nonholo_sim::system`]), converted by `spec.rs` (keyword arguments, `to_dict`/`from_dict`,
 //! pickling and attribute access all read and write the same spec a scenario file holds);
-//! [`convert`] checks arrays, [`errors`] maps errors. Every batch call validates and copies its
+//! `convert.rs` checks arrays, `errors.rs` maps errors. Every batch call validates and copies its
 //! input, computes with the GIL released, and hands its output buffer to NumPy without another
 //! copy. The typed Python package `nonholo` wraps this module.
 

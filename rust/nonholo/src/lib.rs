@@ -12,7 +12,7 @@
 //!   [`models::SphericalRobot`] as [`models::SphericalKinematic`] / [`models::SphericalDynamic`])
 //!   behind [`models::Dynamics`];
 //! - [`integrate`]: Euler, RK4 and exact unicycle arcs;
-//! - [`reference`]: time-parameterised trajectories with analytic derivatives;
+//! - [`reference`](mod@reference): time-parameterised trajectories with analytic derivatives;
 //! - [`control`]: controllers behind [`control::Controller`], returning a [`control::Command`]
 //!   whose [`control::ControlStatus`] carries solver outcomes as data;
 //! - [`error`]: the small `Copy` error type of the core.

@@ -23,7 +23,7 @@ pub enum ObstaclePrediction {
     /// `p(t) + v̂ (t_k − t)` and widens its margin by `growth · (t_k − t)` (the prediction's
     /// uncertainty). One observation gives `v̂ = 0`.
     ConstantVelocity {
-        /// Length of the fit's window [s] (> 0).
+        /// Length of the fit's window \[s\] (> 0).
         window: f64,
         /// Margin growth along the horizon [m/s] (≥ 0).
         growth: f64,

@@ -7,7 +7,7 @@
 //! prediction at the iterate ([`rk4_linearized`], multiple shooting) and every stage's nearest
 //! obstacles at the stage's predicted position and time (signed distance and outward normal
 //! from [`ObstacleField::contact`], so circles, boxes, capsules and polygons, static or moving
-//! along their known motion), updates the one QP ([`ocp`]) in place and solves it. The obstacle
+//! along their known motion), updates the one QP (`ocp.rs`) in place and solves it. The obstacle
 //! constraints are soft with an exact L1 penalty, so every QP is feasible.
 
 mod cascade;
@@ -38,7 +38,7 @@ use ocp::{Layout, OcpQp};
 use riccati::{Fixed, ObstacleRow, RiccatiIpm, Stage};
 use std::time::Instant;
 
-/// A slack above this [m] means the plan violates an obstacle constraint (reported as
+/// A slack above this \[m\] means the plan violates an obstacle constraint (reported as
 /// [`NmpcStatus::Softened`]).
 pub const SLACK_TOL: f64 = 1e-4;
 
@@ -105,11 +105,11 @@ pub struct NmpcInfo {
     pub sqp_iterations: u32,
     /// clarabel iterations, summed over the QPs.
     pub qp_iterations: u32,
-    /// The largest slack of the plan [m] (0 when every constraint holds).
+    /// The largest slack of the plan \[m\] (0 when every constraint holds).
     pub max_slack: f64,
     /// The largest input change of the last SQP iteration.
     pub step: f64,
-    /// Wall time of the step [ns].
+    /// Wall time of the step \[ns\].
     pub solve_time_ns: u64,
     /// The SQP started from a detour ([`NmpcSettings::escape`]).
     pub detour: bool,

@@ -15,7 +15,7 @@ pub struct CollisionEvent {
     pub agent: usize,
     /// Simulation step of the first sample in contact.
     pub step: usize,
-    /// Time of that sample [s].
+    /// Time of that sample \[s\].
     pub time: f64,
     /// What it touched.
     pub other: Collider,
@@ -33,7 +33,7 @@ pub enum Collider {
 /// Per-robot contact bookkeeping, updated once per sample.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContactLog {
-    /// Smallest clearance seen so far [m] (`+∞` without obstacles).
+    /// Smallest clearance seen so far \[m\] (`+∞` without obstacles).
     pub min_clearance: f64,
     /// Number of contact onsets (a contact lasting several steps counts once).
     pub collisions: u32,
@@ -41,7 +41,7 @@ pub struct ContactLog {
     pub samples_in_contact: u32,
     /// Contact onsets, in time order.
     pub events: Vec<CollisionEvent>,
-    /// The clearance of the latest sample [m] (`+∞` before the first).
+    /// The clearance of the latest sample \[m\] (`+∞` before the first).
     pub last_clearance: f64,
     in_contact: bool,
 }

@@ -35,12 +35,12 @@ impl ControlApplication {
 /// environment of a simulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimSettings {
-    /// Step `dt` [s] (> 0); the integration step, and the control period when the control is
+    /// Step `dt` \[s\] (> 0); the integration step, and the control period when the control is
     /// held.
     pub dt: f64,
     /// Integration method of the plant.
     pub integrator: Integrator,
-    /// Start time [s].
+    /// Start time \[s\].
     pub t0: f64,
     /// Run environments in parallel (rayon). Results are identical either way.
     pub parallel: bool,

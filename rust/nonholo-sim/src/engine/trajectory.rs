@@ -22,7 +22,7 @@ pub struct Trajectory {
     pub nx: usize,
     /// Input dimension.
     pub nu: usize,
-    /// Sample period between recorded entries [s] (`dt · stride`).
+    /// Sample period between recorded entries \[s\] (`dt · stride`).
     pub dt: f64,
     /// Times, `T + 1` entries.
     pub t: Vec<f64>,

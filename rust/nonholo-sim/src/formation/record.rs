@@ -19,9 +19,9 @@ pub enum Record {
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FormationMetricSettings {
-    /// Start of the settled window [s] (10).
+    /// Start of the settled window \[s\] (10).
     pub settle_time: f64,
-    /// Start of the control-noise window [s] (5).
+    /// Start of the control-noise window \[s\] (5).
     pub noise_time: f64,
 }
 
@@ -34,19 +34,19 @@ impl Default for FormationMetricSettings {
 /// One robot's metrics over a run (formation §15, §17, §18).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RobotMetrics {
-    /// Mean of `e_x² + e_y²` over every step (the report's "average tracking error") [m²].
+    /// Mean of `e_x² + e_y²` over every step (the report's "average tracking error") \[m²\].
     pub mse: f64,
-    /// Mean of `e_x²` [m²].
+    /// Mean of `e_x²` \[m²\].
     pub mse_x: f64,
-    /// Mean of `e_y²` [m²].
+    /// Mean of `e_y²` \[m²\].
     pub mse_y: f64,
-    /// The same mean over `t ≥ settle_time` [m²] (NaN when the run is shorter).
+    /// The same mean over `t ≥ settle_time` \[m²\] (NaN when the run is shorter).
     pub mse_settled: f64,
-    /// Max `‖e‖` over `t ≥ settle_time` [m].
+    /// Max `‖e‖` over `t ≥ settle_time` \[m\].
     pub max_error_settled: f64,
-    /// Minimum clearance to another robot, `‖p_i − p_j‖ − 2b` [m] (`∞` alone).
+    /// Minimum clearance to another robot, `‖p_i − p_j‖ − 2b` \[m\] (`∞` alone).
     pub min_robot_clearance: f64,
-    /// Minimum clearance to an enlarged obstacle (signed distance of the robot disc) [m]
+    /// Minimum clearance to an enlarged obstacle (signed distance of the robot disc) \[m\]
     /// (`∞` without obstacles).
     pub min_obstacle_clearance: f64,
     /// Max `|ω|` of the saturated command [rad/s].
@@ -57,7 +57,7 @@ pub struct RobotMetrics {
     pub noise: f64,
     /// Steps stopped by the priority rule.
     pub stopped_steps: u64,
-    /// Longest stop [s].
+    /// Longest stop \[s\].
     pub longest_stop: f64,
     /// Steps with a saturated wheel.
     pub saturated_steps: u64,
@@ -160,14 +160,14 @@ impl MetricSums {
 }
 
 /// A follower's convoy window: when `|q| < |q⁰|` began and ended, and the part with
-/// `|q| ≤ 0.01` [s] (`end` is the last step inside; `None` while never).
+/// `|q| ≤ 0.01` \[s\] (`end` is the last step inside; `None` while never).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ConvoyWindow {
     /// First and last time with `|q| < |q⁰|`.
     pub narrowed: Option<(f64, f64)>,
     /// First and last time with `|q| ≤ 0.01`.
     pub closed: Option<(f64, f64)>,
-    /// The largest `p` [m].
+    /// The largest `p` \[m\].
     pub max_p: f64,
     /// Steps in the convoy mode.
     pub convoy_steps: u64,
@@ -200,7 +200,7 @@ pub struct FormationTrajectory {
     pub n: usize,
     /// Robots per formation `K`.
     pub k: usize,
-    /// The period [s].
+    /// The period \[s\].
     pub dt: f64,
     /// Spherical robots: then `command` holds the torques `[τ_β, τ_φ]`, `wheels` the rolling
     /// rates `[β̇, φ̇]`, `weights` `(1, |F_O|/η_O, |F_V|/η_V)` and the poses' θ is the

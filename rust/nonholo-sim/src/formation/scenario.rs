@@ -40,7 +40,7 @@ pub struct FormationScenario {
     pub name: String,
     /// One-line description.
     pub description: String,
-    /// Simulated time [s]; the run has `round(duration / dt)` steps.
+    /// Simulated time \[s\]; the run has `round(duration / dt)` steps.
     pub duration: f64,
     /// The base formation ([`FormationSpec`] fields).
     pub formation: toml::Table,

@@ -76,7 +76,7 @@ impl PlanSpec {
 pub struct SphericalFormationSpec {
     /// The robot's parameters (spec `spherical.md` §9; `radius` is the collision radius).
     pub robot: SphericalParams<f64>,
-    /// Taylor horizon `h` [s] (0.5).
+    /// Taylor horizon `h` \[s\] (0.5).
     pub horizon: f64,
     /// Taylor input weight `w_u` (0).
     pub control_weight: f64,
@@ -90,7 +90,7 @@ pub struct SphericalFormationSpec {
     pub obstacle_repulsion: TanhRepulsion<f64>,
     /// The other robots' repulsion on a follower (`η = 0.6 m`, `σ = 8 1/m`).
     pub vehicle_repulsion: TanhRepulsion<f64>,
-    /// The reference governor [m] (0.25).
+    /// The reference governor \[m\] (0.25).
     pub max_error: f64,
 }
 
@@ -163,25 +163,25 @@ pub struct FormationSpec {
     /// Every robot's gains (leader first), replacing the `ttc`'s §13 gains; `K` entries.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub robots: Vec<RobotGains>,
-    /// The followers' nominal `(p, q)` [m]. Default `[[0.8, -0.4], [0.8, 0.4]]`.
+    /// The followers' nominal `(p, q)` \[m\]. Default `[[0.8, -0.4], [0.8, 0.4]]`.
     #[serde(default = "default_followers")]
     pub followers: Vec<[f64; 2]>,
     /// The start poses, leader first (`K` rows). Default the spec's §14 starts.
     #[serde(default = "default_starts")]
     pub starts: Vec<[f64; 3]>,
-    /// Wheel radius [m] (default 0.025).
+    /// Wheel radius \[m\] (default 0.025).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wheel_radius: Option<f64>,
-    /// Half-width and collision radius [m] (default 0.06).
+    /// Half-width and collision radius \[m\] (default 0.06).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub half_width: Option<f64>,
-    /// Period [s] (default 0.01).
+    /// Period \[s\] (default 0.01).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dt: Option<f64>,
-    /// Output filter time constant [s] (default 0.2).
+    /// Output filter time constant \[s\] (default 0.2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub filter_tau: Option<f64>,
-    /// The OAC tie-break width [rad] (spec preset 0.1, report 0).
+    /// The OAC tie-break width \[rad\] (spec preset 0.1, report 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tie_break: Option<f64>,
     /// The crossing-traffic rule for moving obstacles (default on; the report preset: off).

@@ -6,7 +6,7 @@
 //! the lane kernel of a system explicitly.
 //!
 //! A new law costs its own file in the core, a variant of [`ControllerSpec`], an entry here
-//! (its [`ControllerKind`] and its arm of [`factory`]) and its tests.
+//! (its [`ControllerKind`] and its arm of `factory`) and its tests.
 
 use std::sync::Arc;
 

@@ -17,7 +17,7 @@ use crate::models::{Dynamics, Unicycle};
     )
 )]
 pub struct FlSettings<T> {
-    /// Distance `ℓ` [m] of the controlled point ahead of the axle (> 0). Default 0.1 m.
+    /// Distance `ℓ` \[m\] of the controlled point ahead of the axle (> 0). Default 0.1 m.
     pub lookahead: T,
     /// Per-axis gains `[k₁, k₂]` [1/s] of `ė + k e = 0` (> 0). Default `[2, 2]`
     /// (spec `spherical.md` §9).

@@ -83,13 +83,13 @@ pub struct Command<T: Real, const NU: usize> {
 /// all plants advance: the order is synchronous, so no agent sees another's next state.
 #[derive(Clone, Copy)]
 pub struct Context<'a, T: Real, const NX: usize> {
-    /// Time [s].
+    /// Time \[s\].
     pub t: T,
     /// Measured state.
     pub x: &'a SVector<T, NX>,
     /// The reference to track (controllers may sample it at other times, e.g. over a horizon).
     pub reference: &'a dyn Reference<T>,
-    /// The control period [s] (used by discrete laws such as the PID integral).
+    /// The control period \[s\] (used by discrete laws such as the PID integral).
     pub dt: T,
     /// This agent's index in its environment (`agents[agent]` is `x`); 0 alone.
     pub agent: usize,

@@ -57,7 +57,7 @@ impl<T: Real> PidSettings<T> {
 pub struct PidState<T> {
     /// Clamped integral of the heading error [rad·s].
     pub integral: T,
-    /// Heading error at the previous sample [rad].
+    /// Heading error at the previous sample \[rad\].
     pub prev_error: T,
     /// False until the first sample (the derivative term is zero there).
     pub has_prev: bool,

@@ -25,11 +25,11 @@ use crate::error::{check_finite, Error, Result};
 pub struct CrossingParams {
     /// Apply the rule (default on; the report preset turns it off).
     pub enabled: bool,
-    /// Only obstacles arriving within this time are considered [s] (3).
+    /// Only obstacles arriving within this time are considered \[s\] (3).
     pub horizon: f64,
-    /// Extra half-width of the swept band [m] (0.05).
+    /// Extra half-width of the swept band \[m\] (0.05).
     pub margin: f64,
-    /// A robot yields when its heading enters the band within this distance [m] (0.3).
+    /// A robot yields when its heading enters the band within this distance \[m\] (0.3).
     pub reach: f64,
     /// Escape speed as a fraction of the wheel limit (0.8).
     pub escape: f64,

@@ -19,13 +19,13 @@ pub trait FormationDynamics {
     /// Robots per formation `K`.
     fn robots(&self) -> usize;
 
-    /// The period `T_s` [s].
+    /// The period `T_s` \[s\].
     fn dt(&self) -> f64;
 
-    /// The robots' collision radius [m].
+    /// The robots' collision radius \[m\].
     fn radius(&self) -> f64;
 
-    /// The time of step `k` [s].
+    /// The time of step `k` \[s\].
     #[inline]
     fn time(&self, k: u64) -> f64 {
         k as f64 * self.dt()
@@ -34,8 +34,8 @@ pub trait FormationDynamics {
     /// A formation at the start poses `starts` (leader first) with room for `steps` steps.
     ///
     /// # Errors
-    /// [`crate::Error::InvalidParameter`] for the wrong number of poses,
-    /// [`crate::Error::NonFinite`] for a non-finite one.
+    /// [`crate::error::Error::InvalidParameter`] for the wrong number of poses,
+    /// [`crate::error::Error::NonFinite`] for a non-finite one.
     fn start(&self, starts: &[[f64; 3]], steps: usize) -> Result<Self::State>;
 
     /// The step index `k` of `state` (the steps it has taken).

@@ -42,7 +42,7 @@ impl PathHistory {
         Self { knots, first: 0, origin, origin_sin_cos: origin[2].sincos(), keep }
     }
 
-    /// The arc length driven so far `s_L` [m].
+    /// The arc length driven so far `s_L` \[m\].
     pub fn arc_length(&self) -> f64 {
         self.knots[self.knots.len() - 1].s
     }

@@ -29,15 +29,15 @@ pub const MAX_ROBOTS: usize = 64;
 pub struct FormationParams {
     /// Each robot's controller, leader first (`K ≥ 1`).
     pub robots: Vec<RobotGains>,
-    /// Each follower's nominal `(p⁰, q⁰)` [m] (`K − 1` entries; `p⁰ ≥ 0`, `q⁰ > 0` = left).
+    /// Each follower's nominal `(p⁰, q⁰)` \[m\] (`K − 1` entries; `p⁰ ≥ 0`, `q⁰ > 0` = left).
     pub followers: Vec<[f64; 2]>,
-    /// Wheel radius `r_w` [m] (0.025, §2 \[R\]).
+    /// Wheel radius `r_w` \[m\] (0.025, §2 \[R\]).
     pub wheel_radius: f64,
-    /// Half-width `b` [m], also the collision radius (0.06, §2 \[S*\]).
+    /// Half-width `b` \[m\], also the collision radius (0.06, §2 \[S*\]).
     pub half_width: f64,
-    /// Control and simulation period `T_s` [s] (0.01).
+    /// Control and simulation period `T_s` \[s\] (0.01).
     pub dt: f64,
-    /// Output filter time constant [s] (0.2, §12; 0 = no filter).
+    /// Output filter time constant \[s\] (0.2, §12; 0 = no filter).
     pub filter_tau: f64,
     /// The convoy supervisor (§5).
     pub supervisor: SupervisorParams,
@@ -45,7 +45,7 @@ pub struct FormationParams {
     pub priority: PriorityParams,
     /// Run the followers' VAC (default on; off only for the §18 item 9 sanity check).
     pub vac: bool,
-    /// Break the OAC's dead-ahead tie (§8 \[N\]): bearings within this width of 0 [rad] are
+    /// Break the OAC's dead-ahead tie (§8 \[N\]): bearings within this width of 0 \[rad\] are
     /// moved to the side the TTC turns to; 0 = off (the report). Default 0.1.
     pub tie_break: f64,
     /// The crossing-traffic rule for moving obstacles (\[N\], [`CrossingParams`]; the report
@@ -205,9 +205,9 @@ pub struct RobotStep {
     pub wheels: [f64; 2],
     /// The combined controller's weights `(K_1, K_2, K_3)`.
     pub weights: [f64; 3],
-    /// Clearance to the nearest obstacle `d_TO` [m] (`∞`: none sensed).
+    /// Clearance to the nearest obstacle `d_TO` \[m\] (`∞`: none sensed).
     pub d_to: f64,
-    /// Clearance to the nearest robot `d_TV` [m] (`∞`: alone).
+    /// Clearance to the nearest robot `d_TV` \[m\] (`∞`: alone).
     pub d_tv: f64,
     /// The priority rule stopped it.
     pub stopped: bool,
@@ -217,7 +217,7 @@ pub struct RobotStep {
     pub crossing: bool,
 }
 
-/// The sensing range [m]: nothing farther changes any output (the fuzzy distance universes end
+/// The sensing range \[m\]: nothing farther changes any output (the fuzzy distance universes end
 /// at 1 m, the weights saturate at `d_kO`, `d_kV`, the nPI gain at `d_c2`).
 fn sensing_range(params: &FormationParams) -> f64 {
     params.robots.iter().fold(1.0f64, |r, g| {
@@ -272,7 +272,7 @@ impl<R: Reference<f64>> FormationModel<R> {
         &self.plan
     }
 
-    /// The time of step `k` [s].
+    /// The time of step `k` \[s\].
     pub fn time(&self, k: u64) -> f64 {
         k as f64 * self.params.dt
     }

@@ -60,11 +60,11 @@ pub enum Ttc {
         kp: f64,
         /// Eq. (16) `(d_c1, d_c2)`: `K_p = (d_c2 − d_c1)/sat(d_min)`; `None`: constant `kp`.
         variable_kp: Option<[f64; 2]>,
-        /// Integral time `T_i` [s].
+        /// Integral time `T_i` \[s\].
         ti: f64,
         /// Dead-zone slope `k` [1/s]: `d = d_0 − min(d_0, v*/k)`.
         k: f64,
-        /// Dead-zone size at rest `d_0` [m].
+        /// Dead-zone size at rest `d_0` \[m\].
         d0: f64,
         /// Speed weight `a_v` [rad/m].
         a_v: f64,
@@ -89,7 +89,7 @@ pub enum Ttc {
         a_v: f64,
         /// Turn weight `a_ω`.
         a_w: f64,
-        /// Lead angle `δ` [rad] (0: pure pursuit; DP: π/24).
+        /// Lead angle `δ` \[rad\] (0: pure pursuit; DP: π/24).
         delta: f64,
         /// Lead on the side of the line of sight's rotation, `δ·sign(λ̇)` (\[N\]; default off).
         delta_follows_los: bool,
@@ -126,9 +126,9 @@ pub struct Blend {
     pub k2_max: f64,
     /// `K_3^max`: the VAC's weight at contact (0 for the leader).
     pub k3_max: f64,
-    /// `d_kO` [m]: the OAC acts below this clearance.
+    /// `d_kO` \[m\]: the OAC acts below this clearance.
     pub d_ko: f64,
-    /// `d_kV` [m]: the VAC acts below this clearance.
+    /// `d_kV` \[m\]: the VAC acts below this clearance.
     pub d_kv: f64,
     /// `K_OAC` [rad/s].
     pub k_oac: f64,
@@ -355,13 +355,13 @@ pub enum SupervisorMode {
 pub struct SupervisorParams {
     /// Report or improved mode.
     pub mode: SupervisorMode,
-    /// Entry margin `m_in` [m] (0.02).
+    /// Entry margin `m_in` \[m\] (0.02).
     pub margin_in: f64,
-    /// Exit margin `m_out` [m] (0.08).
+    /// Exit margin `m_out` \[m\] (0.08).
     pub margin_out: f64,
-    /// Convoy spacing `Δp` [m] (0.8).
+    /// Convoy spacing `Δp` \[m\] (0.8).
     pub spacing: f64,
-    /// Entry look-ahead `L_in` [m] (0.5, improved mode).
+    /// Entry look-ahead `L_in` \[m\] (0.5, improved mode).
     pub lookahead: f64,
     /// Samples of the entry look-ahead (6).
     pub entry_samples: usize,
@@ -419,11 +419,11 @@ impl SupervisorParams {
 pub struct PriorityParams {
     /// Apply the rule (default on; off only for the §18 item 9 sanity check).
     pub enabled: bool,
-    /// Act below this clearance `d_prio` [m] (0.4).
+    /// Act below this clearance `d_prio` \[m\] (0.4).
     pub distance: f64,
-    /// The farthest collision point `s_max` [m] (1.5).
+    /// The farthest collision point `s_max` \[m\] (1.5).
     pub reach: f64,
-    /// Release hysteresis [m] (\[N\]; 0 = off, default): a stopped follower moves again only
+    /// Release hysteresis \[m\] (\[N\]; 0 = off, default): a stopped follower moves again only
     /// above `d_prio` + this.
     pub hysteresis: f64,
 }

@@ -37,10 +37,10 @@ pub struct SphericalFormationParams {
     pub law: TaylorSettings<f64>,
     /// The torque layer (`K = diag(10, 10)`, no torque limit: spec `spherical.md` §4).
     pub torque: TorqueSettings<f64>,
-    /// Each follower's nominal `(p⁰, q⁰)` [m]. Default `[[0.8, −0.6], [0.8, 0.6]]` (the spec's
+    /// Each follower's nominal `(p⁰, q⁰)` \[m\]. Default `[[0.8, −0.6], [0.8, 0.6]]` (the spec's
     /// formation, widened by 0.2 m for the spheres' 0.3 m diameter).
     pub followers: Vec<[f64; 2]>,
-    /// Control and simulation period [s] (0.01; the torque is held over the period and the
+    /// Control and simulation period \[s\] (0.01; the torque is held over the period and the
     /// plant integrated by RK4).
     pub dt: f64,
     /// The convoy supervisor (formation §5, probed with the robot radius).
@@ -58,7 +58,7 @@ pub struct SphericalFormationParams {
     pub vehicle_repulsion: TanhRepulsion<f64>,
     /// Run the followers' vehicle avoidance (default on; off only for sanity checks).
     pub vac: bool,
-    /// The reference governor [m]: each robot's local reference is moved to at most this far
+    /// The reference governor \[m\]: each robot's local reference is moved to at most this far
     /// from its centre (before the repulsions are added), so the Taylor law's demand
     /// `ė = −e/h` stays below `max_error/h + |ṙ|` (default 0.25 m: 0.5 m/s above the
     /// reference speed). Without it a follower 1.4 m from its slot at start-up is sent at
@@ -95,7 +95,7 @@ impl SphericalFormationParams {
         false
     }
 
-    /// The robots' radius `R` [m].
+    /// The robots' radius `R` \[m\].
     pub fn radius(&self) -> f64 {
         self.robot.params().radius
     }
@@ -171,7 +171,7 @@ fn govern(p: Vector2<f64>, target: Vector2<f64>, max: f64) -> Vector2<f64> {
 pub struct SphericalRobotState {
     /// `z = [x, y, ψ, β, φ, β̇, φ̇]` (spec `spherical.md` §2).
     pub z: [f64; 7],
-    /// The direction of travel θ [rad] (of the centre's velocity; kept while at rest).
+    /// The direction of travel θ \[rad\] (of the centre's velocity; kept while at rest).
     pub heading: f64,
     /// Where a yielding follower holds (`None` while it moves).
     pub hold: Option<[f64; 2]>,

@@ -10,13 +10,13 @@ use crate::obstacles::ObstacleField;
 /// A follower's formation slot: its nominal offsets, its current ones, and its mode.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Slot {
-    /// Nominal `p⁰` [m] (≥ 0: behind the leader along its path).
+    /// Nominal `p⁰` \[m\] (≥ 0: behind the leader along its path).
     pub p0: f64,
-    /// Nominal `q⁰` [m] (> 0: left of the path).
+    /// Nominal `q⁰` \[m\] (> 0: left of the path).
     pub q0: f64,
-    /// Current `p` [m].
+    /// Current `p` \[m\].
     pub p: f64,
-    /// Current `q` [m].
+    /// Current `q` \[m\].
     pub q: f64,
     /// In the convoy (`true`) or the formation.
     pub convoy: bool,

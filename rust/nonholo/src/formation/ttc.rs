@@ -19,9 +19,9 @@ pub struct TrackInput {
     pub target_vel: [f64; 2],
     /// The robot's own speed from its filtered wheels [m/s] (PN's `V_c`).
     pub speed: f64,
-    /// The clearance to the closest obstacle or robot `d_min` [m] (≥ 0; `∞` when none).
+    /// The clearance to the closest obstacle or robot `d_min` \[m\] (≥ 0; `∞` when none).
     pub d_min: f64,
-    /// The control period `T_s` [s].
+    /// The control period `T_s` \[s\].
     pub dt: f64,
 }
 

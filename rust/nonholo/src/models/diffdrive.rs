@@ -31,9 +31,9 @@ use crate::models::{Dynamics, Linearize, ModelInfo, SaturateLanes, Unicycle, Uni
     )
 )]
 pub struct DiffDrive<T> {
-    /// Wheel radius `r_w` [m].
+    /// Wheel radius `r_w` \[m\].
     pub wheel_radius: T,
-    /// Half the distance between the wheels `b` [m].
+    /// Half the distance between the wheels `b` \[m\].
     pub half_width: T,
     /// Per-wheel speed limit [rad/s] (may be infinite).
     pub wheel_speed_max: T,

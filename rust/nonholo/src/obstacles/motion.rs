@@ -7,12 +7,12 @@ use crate::error::{check_finite, Error, Result};
 use crate::math::{sin_cos_f64, Vector2};
 use crate::reference::{AnyReference, Reference};
 
-/// An obstacle's pose: position of its frame origin [m] and orientation [rad].
+/// An obstacle's pose: position of its frame origin \[m\] and orientation \[rad\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pose {
-    /// Position [m].
+    /// Position \[m\].
     pub position: Vector2<f64>,
-    /// Orientation [rad] (rotates boxes, polygons and capsules).
+    /// Orientation \[rad\] (rotates boxes, polygons and capsules).
     pub angle: f64,
 }
 
@@ -24,22 +24,22 @@ pub struct Pose {
 pub enum Motion {
     /// Fixed at `position`.
     Static {
-        /// Position [m].
+        /// Position \[m\].
         position: [f64; 2],
-        /// Orientation [rad].
+        /// Orientation \[rad\].
         #[cfg_attr(feature = "serde", serde(default))]
         angle: f64,
     },
     /// `p(t) = origin + velocity · (t − t0)`.
     ConstantVelocity {
-        /// Position at `t0` [m].
+        /// Position at `t0` \[m\].
         origin: [f64; 2],
         /// Velocity [m/s].
         velocity: [f64; 2],
-        /// Time at which the obstacle is at `origin` [s].
+        /// Time at which the obstacle is at `origin` \[s\].
         #[cfg_attr(feature = "serde", serde(default))]
         t0: f64,
-        /// Orientation [rad].
+        /// Orientation \[rad\].
         #[cfg_attr(feature = "serde", serde(default))]
         angle: f64,
     },
@@ -48,44 +48,44 @@ pub enum Motion {
     /// — it repeats with period `times[last] − times[0]` (it jumps back if the path is open:
     /// close the loop by repeating the first point).
     Waypoints {
-        /// Knot times [s], strictly increasing, at least 2.
+        /// Knot times \[s\], strictly increasing, at least 2.
         times: Vec<f64>,
-        /// Positions at the knots [m].
+        /// Positions at the knots \[m\].
         positions: Vec<[f64; 2]>,
         /// Repeat forever.
         #[cfg_attr(feature = "serde", serde(default))]
         looping: bool,
-        /// Orientation [rad].
+        /// Orientation \[rad\].
         #[cfg_attr(feature = "serde", serde(default))]
         angle: f64,
     },
     /// Uniform circular motion `p(t) = center + radius·[cos(ωt + φ), sin(ωt + φ)]`.
     Circular {
-        /// Centre [m].
+        /// Centre \[m\].
         center: [f64; 2],
-        /// Radius [m], > 0.
+        /// Radius \[m\], > 0.
         radius: f64,
         /// Angular rate [rad/s].
         omega: f64,
-        /// Phase at `t = 0` [rad].
+        /// Phase at `t = 0` \[rad\].
         #[cfg_attr(feature = "serde", serde(default))]
         phase: f64,
-        /// Orientation [rad].
+        /// Orientation \[rad\].
         #[cfg_attr(feature = "serde", serde(default))]
         angle: f64,
     },
     /// Harmonic oscillation `p(t) = center + amplitude · sin(ωt + φ)` (amplitude is a vector).
     Sinusoid {
-        /// Centre of the oscillation [m].
+        /// Centre of the oscillation \[m\].
         center: [f64; 2],
-        /// Amplitude vector [m].
+        /// Amplitude vector \[m\].
         amplitude: [f64; 2],
         /// Angular frequency [rad/s].
         omega: f64,
-        /// Phase at `t = 0` [rad].
+        /// Phase at `t = 0` \[rad\].
         #[cfg_attr(feature = "serde", serde(default))]
         phase: f64,
-        /// Orientation [rad].
+        /// Orientation \[rad\].
         #[cfg_attr(feature = "serde", serde(default))]
         angle: f64,
     },
@@ -95,16 +95,16 @@ pub enum Motion {
     AlongReference {
         /// The path (boxed: a waypoint reference is large).
         reference: Box<AnyReference<f64>>,
-        /// Reference time at `t = 0` [s].
+        /// Reference time at `t = 0` \[s\].
         #[cfg_attr(feature = "serde", serde(default))]
         time_offset: f64,
         /// Reference seconds per second (negative: backwards).
         #[cfg_attr(feature = "serde", serde(default = "crate::math::one_f64"))]
         time_scale: f64,
-        /// Constant offset added to the reference position [m].
+        /// Constant offset added to the reference position \[m\].
         #[cfg_attr(feature = "serde", serde(default))]
         offset: [f64; 2],
-        /// Orientation [rad].
+        /// Orientation \[rad\].
         #[cfg_attr(feature = "serde", serde(default))]
         angle: f64,
     },

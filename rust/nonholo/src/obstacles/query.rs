@@ -14,10 +14,10 @@ use crate::math::Vector2;
 /// Where a robot disc stands relative to one obstacle.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Contact {
-    /// Signed distance between the disc and the obstacle [m]: gap when apart, minus the
+    /// Signed distance between the disc and the obstacle \[m\]: gap when apart, minus the
     /// penetration depth when overlapping.
     pub distance: f64,
-    /// The nearest point of the obstacle's boundary to the disc centre [m].
+    /// The nearest point of the obstacle's boundary to the disc centre \[m\].
     pub point: Vector2<f64>,
     /// Unit outward normal of the obstacle at `point` (the gradient of `distance` with respect
     /// to the disc centre, away from the medial axis).

@@ -15,28 +15,28 @@ use crate::error::{check_finite, check_positive, Error, Result};
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields))]
 pub enum Shape {
-    /// A disc of `radius` [m].
+    /// A disc of `radius` \[m\].
     Circle {
-        /// Radius [m], > 0.
+        /// Radius \[m\], > 0.
         radius: f64,
     },
-    /// A box with half extents `[hx, hy]` [m] along its own axes (oriented by the pose angle).
+    /// A box with half extents `[hx, hy]` \[m\] along its own axes (oriented by the pose angle).
     Box {
-        /// Half extents [m], each > 0.
+        /// Half extents \[m\], each > 0.
         half_extents: [f64; 2],
     },
     /// A convex polygon; vertices in either orientation (stored counter-clockwise).
     /// Non-convex outlines are refused: decompose them into convex parts.
     #[cfg_attr(feature = "serde", serde(rename = "polygon"))]
     ConvexPolygon {
-        /// Vertices [m], at least 3, convex, no three consecutive collinear.
+        /// Vertices \[m\], at least 3, convex, no three consecutive collinear.
         vertices: Vec<[f64; 2]>,
     },
     /// A segment of length `2·half_length` along the local x axis, inflated by `radius`.
     Capsule {
-        /// Half the segment length [m], ≥ 0.
+        /// Half the segment length \[m\], ≥ 0.
         half_length: f64,
-        /// Radius [m], > 0.
+        /// Radius \[m\], > 0.
         radius: f64,
     },
 }

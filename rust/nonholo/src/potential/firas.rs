@@ -40,9 +40,9 @@ use crate::obstacles::ObstacleField;
 pub struct Firas<T> {
     /// Gain `η` (`>= 0`). Default 0.5 (the value of spec `mpc-apf.md` §5.1, NEW here).
     pub eta: T,
-    /// Influence distance `ρ₀` [m] (`> 0`): no force beyond it. Default 1.0 m (NEW).
+    /// Influence distance `ρ₀` \[m\] (`> 0`): no force beyond it. Default 1.0 m (NEW).
     pub rho0: T,
-    /// Guard `ρ_min` [m] (`0 < ρ_min < ρ₀`) on the clearance. Default 10⁻³ m (as spec
+    /// Guard `ρ_min` \[m\] (`0 < ρ_min < ρ₀`) on the clearance. Default 10⁻³ m (as spec
     /// `mpc-apf.md` §5.1).
     pub rho_min: T,
 }

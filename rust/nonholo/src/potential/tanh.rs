@@ -54,7 +54,7 @@ pub const TANH_CUTOFF_FRACTION: f64 = 1e-12;
     )
 )]
 pub struct TanhRepulsion<T> {
-    /// Gain `η` [m] (`>= 0`): the largest force, reached deep inside. Default 4.0 m
+    /// Gain `η` \[m\] (`>= 0`): the largest force, reached deep inside. Default 4.0 m
     /// (spec `spherical.md` §9, RECONSTRUCTED).
     pub eta: T,
     /// Steepness `σ` [1/m] (`> 0`): the field decays as `e^{−2σs}`. Default 2.0 1/m

@@ -27,14 +27,14 @@ use crate::reference::{RefSample, Reference};
 )]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Circle<T> {
-    /// Radius `ρ` [m], > 0.
+    /// Radius `ρ` \[m\], > 0.
     pub radius: T,
     /// Angular rate `Ω` [rad/s] (sign = direction).
     pub omega: T,
-    /// Centre `c` [m].
+    /// Centre `c` \[m\].
     #[cfg_attr(feature = "serde", serde(with = "crate::math::serde_vec2", default = "crate::math::zero2"))]
     pub center: Vector2<T>,
-    /// Phase `φ₀` at `t = 0` [rad].
+    /// Phase `φ₀` at `t = 0` \[rad\].
     #[cfg_attr(feature = "serde", serde(default = "crate::math::zero"))]
     pub phase: T,
 }

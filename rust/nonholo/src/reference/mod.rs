@@ -20,7 +20,7 @@ use crate::math::{Real, Vector2};
 /// The reference at one instant: position, velocity and acceleration (world frame, SI).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RefSample<T> {
-    /// Position `r(t)` [m].
+    /// Position `r(t)` \[m\].
     pub pos: Vector2<T>,
     /// Velocity `ṙ(t)` [m/s].
     pub vel: Vector2<T>,
@@ -56,7 +56,7 @@ impl<T: Real> RefSample<T> {
 
 /// A trajectory `t ↦ (r, ṙ, r̈)`. Implementations are pure functions of `t`.
 pub trait Reference<T: Real> {
-    /// Samples the reference at time `t` [s].
+    /// Samples the reference at time `t` \[s\].
     fn sample(&self, t: T) -> RefSample<T>;
 }
 
