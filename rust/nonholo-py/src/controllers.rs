@@ -334,7 +334,7 @@ planar_law!(PyPidHeading, "PidHeading", "pid_heading", &[], &[], {
         array(py, v, &[n])
     }
 
-    /// Heading error at the previous call per row \[rad\], ``(n_rows,)`` (a copy).
+    /// Heading error at the previous call per row [rad], ``(n_rows,)`` (a copy).
     #[getter]
     fn prev_error<'py>(&self, py: Python<'py>) -> PyResult<F64Array<'py>> {
         let v: Vec<f64> = self.memory.iter().map(|c| c.state().prev_error).collect();
@@ -652,7 +652,7 @@ planar_law!(
 
         /// What the last step of row ``row`` did: a dict with ``status`` (``"solved"``,
         /// ``"budget"``, ``"softened"``, ``"fallback_plan"``, ``"braking"``), ``sqp_iterations``,
-        /// ``qp_iterations``, ``max_slack`` \[m\], ``step`` and ``solve_time`` \[s\].
+        /// ``qp_iterations``, ``max_slack`` [m], ``step`` and ``solve_time`` [s].
         #[pyo3(signature = (row = 0))]
         fn info<'py>(&self, py: Python<'py>, row: usize) -> PyResult<Bound<'py, PyDict>> {
             let PlanarController::Nmpc(c) = self.rows.row(row)? else {

@@ -414,7 +414,7 @@ impl PyExplicitMpc {
         self.buf.view().operating_point()
     }
 
-    /// Sampling period ``T`` \[s\].
+    /// Sampling period ``T`` [s].
     #[getter]
     fn period(&self) -> f64 {
         self.buf.view().period()

@@ -6,6 +6,9 @@
 //! `convert.rs` checks arrays, `errors.rs` maps errors. Every batch call validates and copies its
 //! input, computes with the GIL released, and hands its output buffer to NumPy without another
 //! copy. The typed Python package `nonholo` wraps this module.
+// The doc comments of the classes and methods are Python docstrings (reST, units in plain
+// brackets such as `[m]`): rustdoc's link syntax does not apply to them.
+#![allow(rustdoc::broken_intra_doc_links)]
 
 use pyo3::prelude::*;
 

@@ -59,7 +59,7 @@ pub(crate) fn point_list(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f6
 
 /// One obstacle: a convex shape in its own frame and how that frame moves. Build one with
 /// :meth:`circle`, :meth:`box`, :meth:`polygon` or :meth:`capsule`; give ``position`` (static,
-/// default the origin) or ``motion`` (a :class:`Motion`), not both. ``angle`` \[rad\] is the
+/// default the origin) or ``motion`` (a :class:`Motion`), not both. ``angle`` [rad] is the
 /// constant orientation of boxes, polygons and capsules (wrapped to ``(-π, π]``).
 ///
 /// Shapes are validated: radii and half extents must be ``> 0``, a capsule's ``half_length``
@@ -167,7 +167,7 @@ impl PyObstacle {
         Ok((slf.get_type().getattr("from_dict")?, (crate::spec::dict_of(py, &slf.get().inner)?,)))
     }
 
-    /// A disc of ``radius`` \[m\] centred at ``position`` (or moving with ``motion``).
+    /// A disc of ``radius`` [m] centred at ``position`` (or moving with ``motion``).
     #[staticmethod]
     #[pyo3(signature = (radius, position = None, *, motion = None))]
     fn circle(
@@ -178,7 +178,7 @@ impl PyObstacle {
         Self::build(Shape::Circle { radius }, position, 0.0, motion)
     }
 
-    /// A box with ``half_extents`` ``(hx, hy)`` \[m\] along its axes, centred at ``position`` and
+    /// A box with ``half_extents`` ``(hx, hy)`` [m] along its axes, centred at ``position`` and
     /// rotated by ``angle``.
     #[staticmethod]
     #[pyo3(name = "box", signature = (half_extents, position = None, angle = 0.0, *, motion = None))]
@@ -192,7 +192,7 @@ impl PyObstacle {
         Self::build(Shape::Box { half_extents }, position, angle, motion)
     }
 
-    /// A convex polygon with ``vertices`` ``(K, 2)`` \[m\] in its own frame (either orientation),
+    /// A convex polygon with ``vertices`` ``(K, 2)`` [m] in its own frame (either orientation),
     /// placed at ``position`` (default: the origin, so the vertices are world coordinates) and
     /// rotated by ``angle`` about that point.
     #[staticmethod]
@@ -232,7 +232,7 @@ impl PyObstacle {
         }
     }
 
-    /// Orientation \[rad\] (constant).
+    /// Orientation [rad] (constant).
     #[getter]
     fn angle(&self) -> f64 {
         Self::angle_of(&self.inner.motion)
@@ -250,7 +250,7 @@ impl PyObstacle {
         self.inner.motion.is_static()
     }
 
-    /// Radius of the smallest disc about the obstacle's frame origin that contains it \[m\].
+    /// Radius of the smallest disc about the obstacle's frame origin that contains it [m].
     #[getter]
     fn bounding_radius(&self) -> f64 {
         self.inner.shape.bounding_radius()
@@ -451,7 +451,7 @@ impl PyObstacleField {
 
     /// First contact of discs starting at ``points`` with constant ``velocities`` over
     /// ``[t, t + horizon]``, each obstacle moving with its velocity at ``t``: ``(toi, index)``,
-    /// the time from ``t`` \[s\] (``inf`` when free) and the obstacle hit (int64, ``-1`` when
+    /// the time from ``t`` [s] (``inf`` when free) and the obstacle hit (int64, ``-1`` when
     /// free). ``0`` means already in contact. ``(N,)`` arrays for ``points`` ``(N, 2)``
     /// (``velocities`` batched alike), a float and an int for ``(2,)``.
     #[pyo3(signature = (points, velocities, radius = 0.0, t = 0.0, *, horizon))]

@@ -158,8 +158,8 @@ macro_rules! reference_class {
 ///
 ///     r(t) = center + radius * [cos(omega t + phase), sin(omega t + phase)]
 ///
-/// Parameters (positional in this order, or keywords): ``radius`` \[m\], ``omega`` [rad/s],
-/// ``center`` (default ``(0, 0)``), ``phase`` (default 0) \[rad\].
+/// Parameters (positional in this order, or keywords): ``radius`` [m], ``omega`` [rad/s],
+/// ``center`` (default ``(0, 0)``), ``phase`` (default 0) [rad].
 #[pyclass(module = "nonholo._native", name = "Circle", frozen, skip_from_py_object)]
 #[derive(Debug, Clone, PartialEq)]
 pub struct PyCircle {
@@ -173,7 +173,7 @@ reference_class!(PyCircle, "Circle", "circle", &["radius", "omega", "center", "p
 ///
 /// ``timing="smooth"`` (spec Eq. 52: ``x = a cos φ |cos φ|``, ``y = a sin φ |sin φ|``, at rest at
 /// the vertices; the default) or ``"constant_speed"`` (straight edges at constant speed; the
-/// velocity jumps at the vertices). Parameters: ``a`` \[m\], ``omega`` [rad/s], ``center``,
+/// velocity jumps at the vertices). Parameters: ``a`` [m], ``omega`` [rad/s], ``center``,
 /// ``timing``.
 #[pyclass(module = "nonholo._native", name = "Diamond", frozen, skip_from_py_object)]
 #[derive(Debug, Clone, PartialEq)]
@@ -182,7 +182,7 @@ pub struct PyDiamond {
 }
 
 reference_class!(PyDiamond, "Diamond", "diamond", &["a", "omega", "center", "timing"], CENTER, {
-    /// Lap period ``2π/|omega|`` \[s\].
+    /// Lap period ``2π/|omega|`` [s].
     #[getter]
     fn period(&self) -> f64 {
         let AnyReference::Diamond(d) = &self.spec else { return f64::NAN };
@@ -194,7 +194,7 @@ reference_class!(PyDiamond, "Diamond", "diamond", &["a", "omega", "center", "tim
 ///
 ///     r(t) = center + (r0 + c t) [cos(omega t), sin(omega t)]
 ///
-/// ``r0 >= 0`` \[m\], radial rate ``c`` [m/s] (``> 0`` when ``r0 = 0``), angular rate ``omega``
+/// ``r0 >= 0`` [m], radial rate ``c`` [m/s] (``> 0`` when ``r0 = 0``), angular rate ``omega``
 /// [rad/s], ``center``.
 #[pyclass(module = "nonholo._native", name = "Spiral", frozen, skip_from_py_object)]
 #[derive(Debug, Clone, PartialEq)]
@@ -208,7 +208,7 @@ reference_class!(PySpiral, "Spiral", "spiral", &["r0", "c", "omega", "center"], 
 ///
 ///     r(t) = center + [a sin(omega t), (a / 2) sin(2 omega t)]
 ///
-/// half-width ``a > 0`` \[m\], one lap per ``2π/|omega|`` (``omega != 0``).
+/// half-width ``a > 0`` [m], one lap per ``2π/|omega|`` (``omega != 0``).
 #[pyclass(module = "nonholo._native", name = "Lemniscate", frozen, skip_from_py_object)]
 #[derive(Debug, Clone, PartialEq)]
 pub struct PyLemniscate {
@@ -216,7 +216,7 @@ pub struct PyLemniscate {
 }
 
 reference_class!(PyLemniscate, "Lemniscate", "lemniscate", &["a", "omega", "center"], CENTER, {
-    /// Lap period ``2π/|omega|`` \[s\].
+    /// Lap period ``2π/|omega|`` [s].
     #[getter]
     fn period(&self) -> f64 {
         let AnyReference::Lemniscate(l) = &self.spec else { return f64::NAN };

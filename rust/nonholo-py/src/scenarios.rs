@@ -167,13 +167,13 @@ spec_class!(PyScenario, {
         &self.inner.description
     }
 
-    /// Step \[s\].
+    /// Step [s].
     #[getter]
     fn dt(&self) -> f64 {
         self.inner.dt
     }
 
-    /// Simulated time \[s\].
+    /// Simulated time [s].
     #[getter]
     fn duration(&self) -> f64 {
         self.inner.duration

@@ -223,7 +223,7 @@ macro_rules! kinematic_law {
                 command_out(py, &xs, u, s)
             }
 
-            /// The repulsive force ``F`` \[m\] (Eq. 35–36) of ``obstacles`` on the robot disc
+            /// The repulsive force ``F`` [m] (Eq. 35–36) of ``obstacles`` on the robot disc
             /// (``robot_radius``) at each configuration's centre at time ``t``: ``(2,)`` or
             /// ``(N, 2)``; zero without obstacles or with ``avoid_obstacles=False``.
             #[pyo3(signature = (q, t = 0.0, obstacles = None, robot_radius = 0.0))]

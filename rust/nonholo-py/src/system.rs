@@ -421,13 +421,13 @@ impl PySystem {
         self.spec.agents.len()
     }
 
-    /// Robot disc radius \[m\].
+    /// Robot disc radius [m].
     #[getter]
     fn robot_radius(&self) -> f64 {
         self.spec.robot_radius
     }
 
-    /// Step \[s\].
+    /// Step [s].
     #[getter]
     fn dt(&self) -> f64 {
         self.spec.dt
@@ -560,7 +560,7 @@ impl PyBatchSim {
         trajectory_to_py(py, traj)
     }
 
-    /// Current simulation time \[s\].
+    /// Current simulation time [s].
     #[getter]
     fn time(&self) -> f64 {
         self.inner.time()
@@ -578,7 +578,7 @@ impl PyBatchSim {
         self.inner.n_agents()
     }
 
-    /// Time step \[s\].
+    /// Time step [s].
     #[getter]
     fn dt(&self) -> f64 {
         self.inner.settings().dt
