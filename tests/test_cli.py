@@ -297,3 +297,23 @@ def test_fake_run_plot_without_matplotlib(
     code, _, err = run_cli(capsys, "run", "circle", "--plot", str(tmp_path))
     assert code == 2
     assert err == "nonholo: error: plotting needs matplotlib: install it with `pip install nonholo[plot]`\n"
+
+
+def test_bad_output_paths_fail_before_the_run(
+    capsys: pytest.CaptureFixture[str], fake_api: dict, tmp_path: Path
+) -> None:
+    """An output path that cannot be written is an error (exit 2, one line naming the flag and
+    the path) before any scenario runs."""
+    blocker = tmp_path / "a-file"
+    blocker.write_text("x")
+    for argv in (
+        ("run", "circle", "--json", str(blocker / "r.json")),
+        ("run", "circle", "--plot", str(blocker / "plots")),
+        ("run", "circle", "--json", str(tmp_path)),
+        ("demo", "--out", str(blocker / "report")),
+    ):
+        code, _, err = run_cli(capsys, *argv)
+        assert code == 2, argv
+        assert err.startswith("nonholo: error: --") and err.count("\n") == 1, err
+        assert str(blocker) in err or str(tmp_path) in err
+    assert fake_api["calls"] == [], "a scenario ran before its output path was checked"

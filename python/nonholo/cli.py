@@ -10,6 +10,7 @@ of ``run`` has one row per robot ``env·K + agent``, with its ``env`` and ``agen
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
 from collections.abc import Sequence
@@ -100,6 +101,31 @@ def _one_line(exc: BaseException) -> str:
     return ": ".join(prose) or type(exc).__name__
 
 
+def _writable_dir(path: Path, what: str) -> None:
+    """Makes ``path`` a directory (creating its parents) and checks it can be written, so a bad
+    output path fails before a run, not after (``CliError`` naming ``what``)."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CliError(f"{what} {str(path)!r}: cannot create the directory ({exc.strerror or exc})") from exc
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise CliError(f"{what} {str(path)!r}: the directory is not writable")
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """Checks every output path of ``args`` (``--json``, ``--plot``, ``--out``) before any run."""
+    json_path = getattr(args, "json", None)
+    if json_path is not None:
+        path = Path(json_path)
+        if path.is_dir():
+            raise CliError(f"--json {json_path!r}: is a directory (give a file name)")
+        _writable_dir(path.parent if path.parent != Path() else Path("."), "--json")
+    for flag in ("plot", "out"):
+        value = getattr(args, flag, None)
+        if value is not None:
+            _writable_dir(Path(value), f"--{flag}")
+
+
 # --- subcommands --------------------------------------------------------------------------
 
 
@@ -114,6 +140,7 @@ def cmd_list(args: argparse.Namespace, out: TextIO) -> int:
 def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
     from . import report
 
+    _check_outputs(args)
     api = _api()
     ran = _run_one(api, args.scenario)
     if isinstance(ran, list):
@@ -170,6 +197,7 @@ def _report_formation_run(api: Any, args: argparse.Namespace, runs: list[Any], o
 def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
     from . import report
 
+    _check_outputs(args)
     api = _api()
     known = [n for n, _ in _known(api)]
     names = known
