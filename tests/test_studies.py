@@ -76,7 +76,9 @@ def test_the_paper_laws_go_singular_on_model_l_as_halts(paper_runs: list[object]
     for control in studies.CONTROL_MODES:
         mine = [r for r in table.rows if r[1] == control]
         k = sum(str(r[4]).startswith("singular") for r in mine)
-        assert f"{control}: {k} of 12 runs went singular" in summary
+        spec_k = sum(str(r[4]).startswith("singular") for r in mine if r[3] in (0, 1))
+        assert f"{control}: {k} of 12 runs went singular, {spec_k} of the 8 runs the spec counts" in summary
+    assert summary.count("the spec reports 5 of 8") == len(studies.CONTROL_MODES)
 
 
 def test_the_lean_aware_builtins_complete(paper_runs: list[object]) -> None:

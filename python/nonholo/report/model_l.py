@@ -60,8 +60,9 @@ def singularity_table(results: Iterable[Any]) -> Table:
 
 
 def singularity_summary(results: Iterable[Any]) -> str:
-    """Per control application: ``"held: k of n runs went singular; of the spec's 8 runs (its
-    two starts per case, robots 0 and 1) m (the spec reports 5 of 8)"``, joined by ``"; "``."""
+    """Per control application: ``"held: k of n runs went singular, m of the 8 runs the spec
+    counts (its two starts per case, robots 0 and 1; the spec reports 5 of 8)"``, joined by
+    ``"; "``."""
     rows = singularity_table(results).rows
     parts = []
     for control in dict.fromkeys(str(r[1]) for r in rows):
@@ -70,10 +71,10 @@ def singularity_summary(results: Iterable[Any]) -> str:
         spec_rows = [r for r in mine if r[3] in (0, 1)]
         spec_singular = [r for r in spec_rows if str(r[4]).startswith("singular")]
         parts.append(
-            f"{control}: {len(singular)} of {len(mine)} runs went singular, of the spec's "
-            f"{len(spec_rows)} runs (its two starts per case) {len(spec_singular)}"
+            f"{control}: {len(singular)} of {len(mine)} runs went singular, {len(spec_singular)} of "
+            f"the {len(spec_rows)} runs the spec counts (its two starts per case; the spec reports 5 of 8)"
         )
-    return "; ".join(parts) + " (the spec reports 5 of 8)"
+    return "; ".join(parts)
 
 
 def model_l_markdown(studies: Sequence[Any], images: Mapping[str, Mapping[str, str]] | None = None) -> str:
