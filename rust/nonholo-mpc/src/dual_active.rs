@@ -17,7 +17,8 @@
 //! `t₁ = min_{r_j > 0} λ_j / r_j` (row `j` leaves). The cost rises strictly with every step, so the
 //! method ends after finitely many steps: at the optimum (no row violated), or with a proof of
 //! infeasibility (`g_pᵀz = 0` and no `r_j > 0`). `M`'s Cholesky factor grows by one row per added
-//! constraint (`O(|𝒜|²)`) and is rebuilt when one leaves.
+//! constraint and loses one, with a rank-one update of the rows below, when one leaves (both
+//! `O(|𝒜|²)`).
 //!
 //! The start is any set of rows (`warm`), reduced until its multipliers are non-negative; the
 //! online MPC starts it empty (from the unconstrained minimiser) once its hot start has failed.
