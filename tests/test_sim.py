@@ -297,38 +297,49 @@ def test_package_docstring_example() -> None:
 
 @pytest.mark.parametrize("parallel", [True, False])
 def test_rollouts_release_the_gil(parallel: bool) -> None:
-    """While a long rollout runs in a thread, this thread keeps running Python code."""
+    """While a long rollout runs in a thread, this thread keeps running Python code. The rollout
+    grows until it lasts long enough to observe (a fast machine finishes 1000 steps of 4000
+    robots in under 50 ms)."""
     import threading
     import time
 
     m = Unicycle()
-    done = threading.Event()
-    took: list[float] = []
-    started: list[float] = []
+    for steps in (1000, 4000, 16000):
+        done = threading.Event()
+        took: list[float] = []
+        started: list[float] = []
 
-    def work() -> None:
-        t0 = time.perf_counter()
-        started.append(t0)
-        simulate(
-            m,
-            FeedbackLinearization(m),
-            CIRCLE,
-            np.zeros((4000, 3)),
-            steps=1000,
-            stride=100,
-            parallel=parallel,
-        )
-        took.append(time.perf_counter() - t0)
-        done.set()
+        def work(
+            steps: int = steps,
+            done: threading.Event = done,
+            took: list[float] = took,
+            started: list[float] = started,
+        ) -> None:
+            t0 = time.perf_counter()
+            started.append(t0)
+            simulate(
+                m,
+                FeedbackLinearization(m),
+                CIRCLE,
+                np.zeros((4000, 3)),
+                steps=steps,
+                stride=100,
+                parallel=parallel,
+            )
+            took.append(time.perf_counter() - t0)
+            done.set()
 
-    worker = threading.Thread(target=work)
-    stamps = [time.perf_counter()]
-    worker.start()
-    while not done.is_set():
-        stamps.append(time.perf_counter())
-    worker.join()
+        worker = threading.Thread(target=work)
+        stamps = [time.perf_counter()]
+        worker.start()
+        while not done.is_set():
+            stamps.append(time.perf_counter())
+        worker.join()
+        assert took, "the rollout did not finish"
+        if took[0] > 0.05:
+            break
     # Holding the GIL would freeze this loop for the whole call.
-    assert took and took[0] > 0.05
+    assert took[0] > 0.05, f"even {steps} steps took only {took[0]:.3f} s"
     assert _ran_during(stamps, started[0], took[0])
 
 
