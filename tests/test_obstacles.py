@@ -335,29 +335,41 @@ def test_batch_equals_loop_bit_for_bit(field: ObstacleField, rng: np.random.Gene
 
 
 def test_batch_releases_the_gil(field: ObstacleField) -> None:
+    """While a large batch query runs in a thread, this thread keeps running Python code. The
+    batch grows until the call lasts long enough to observe (fast machines)."""
     import threading
     import time
 
-    p = np.random.default_rng(0).uniform(-8, 8, size=(1_500_000, 2))
-    done = threading.Event()
-    took: list[float] = []
-    started: list[float] = []
+    rng = np.random.default_rng(0)
+    for n in (1_500_000, 4_000_000):
+        p = rng.uniform(-8, 8, size=(n, 2))
+        done = threading.Event()
+        took: list[float] = []
+        started: list[float] = []
 
-    def work() -> None:
-        t0 = time.perf_counter()
-        started.append(t0)
-        field.signed_distance(p, 0.1, 1.0)
-        took.append(time.perf_counter() - t0)
-        done.set()
+        def work(
+            p: np.ndarray = p,
+            done: threading.Event = done,
+            took: list[float] = took,
+            started: list[float] = started,
+        ) -> None:
+            t0 = time.perf_counter()
+            started.append(t0)
+            field.signed_distance(p, 0.1, 1.0)
+            took.append(time.perf_counter() - t0)
+            done.set()
 
-    worker = threading.Thread(target=work)
-    stamps = [time.perf_counter()]
-    worker.start()
-    while not done.is_set():
-        stamps.append(time.perf_counter())
-    worker.join()
+        worker = threading.Thread(target=work)
+        stamps = [time.perf_counter()]
+        worker.start()
+        while not done.is_set():
+            stamps.append(time.perf_counter())
+        worker.join()
+        assert took, "the query did not finish"
+        if took[0] > 0.05:
+            break
     # Holding the GIL would freeze this loop for the whole call.
-    assert took and took[0] > 0.05
+    assert took[0] > 0.05, f"even {n} points took only {took[0]:.3f} s"
     assert _ran_during(stamps, started[0], took[0])
 
 
