@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 import re
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any
 
@@ -82,3 +82,43 @@ def raises_exactly(cls: type[BaseException], *words: str) -> Iterator[pytest.Exc
     msg = str(info.value)
     for w in words:
         assert re.search(re.escape(w), msg), f"{w!r} not in message {msg!r}"
+
+
+def assert_releases_the_gil(call: Any, sizes: Sequence[Any]) -> None:
+    """Runs ``call(size)`` in a thread for each of ``sizes`` in turn until one call lasts over
+    50 ms (fast machines finish small work sooner), while this thread keeps stamping the clock;
+    then checks this thread ran Python in the middle 60 % of that call: impossible if the call
+    held the GIL, and robust to a loaded machine (only a 60 % starvation would fail it)."""
+    import threading
+    import time
+
+    took: list[float] = []
+    for size in sizes:
+        done = threading.Event()
+        took, started = [], []
+
+        def work(
+            size: Any = size,
+            done: threading.Event = done,
+            took: list[float] = took,
+            started: list[float] = started,
+        ) -> None:
+            t0 = time.perf_counter()
+            started.append(t0)
+            call(size)
+            took.append(time.perf_counter() - t0)
+            done.set()
+
+        worker = threading.Thread(target=work)
+        stamps = [time.perf_counter()]
+        worker.start()
+        while not done.is_set():
+            stamps.append(time.perf_counter())
+        worker.join()
+        assert took, "the call did not finish"
+        if took[0] > 0.05:
+            break
+    # Holding the GIL would freeze this loop for the whole call.
+    assert took[0] > 0.05, f"even the largest work took only {took[0]:.3f} s"
+    lo, hi = started[0] + 0.2 * took[0], started[0] + 0.8 * took[0]
+    assert any(lo <= s <= hi for s in stamps), "this thread did not run during the call"

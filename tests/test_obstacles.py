@@ -12,7 +12,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import nonholo
-from conftest import raises_exactly
+from conftest import assert_releases_the_gil, raises_exactly
 from nonholo import Motion, Obstacle, ObstacleField, ParameterError, ShapeError, UnsupportedError
 
 TRIANGLE = [[0.0, 0.0], [2.0, 0.0], [0.5, 1.5]]
@@ -335,42 +335,11 @@ def test_batch_equals_loop_bit_for_bit(field: ObstacleField, rng: np.random.Gene
 
 
 def test_batch_releases_the_gil(field: ObstacleField) -> None:
-    """While a large batch query runs in a thread, this thread keeps running Python code. The
-    batch grows until the call lasts long enough to observe (fast machines)."""
-    import threading
-    import time
-
+    """While a large batch query runs in a thread, this thread keeps running Python code (the
+    batch grows until the call lasts long enough to observe)."""
     rng = np.random.default_rng(0)
-    for n in (1_500_000, 4_000_000):
-        p = rng.uniform(-8, 8, size=(n, 2))
-        done = threading.Event()
-        took: list[float] = []
-        started: list[float] = []
-
-        def work(
-            p: np.ndarray = p,
-            done: threading.Event = done,
-            took: list[float] = took,
-            started: list[float] = started,
-        ) -> None:
-            t0 = time.perf_counter()
-            started.append(t0)
-            field.signed_distance(p, 0.1, 1.0)
-            took.append(time.perf_counter() - t0)
-            done.set()
-
-        worker = threading.Thread(target=work)
-        stamps = [time.perf_counter()]
-        worker.start()
-        while not done.is_set():
-            stamps.append(time.perf_counter())
-        worker.join()
-        assert took, "the query did not finish"
-        if took[0] > 0.05:
-            break
-    # Holding the GIL would freeze this loop for the whole call.
-    assert took[0] > 0.05, f"even {n} points took only {took[0]:.3f} s"
-    assert _ran_during(stamps, started[0], took[0])
+    batches = [rng.uniform(-8, 8, size=(n, 2)) for n in (1_500_000, 4_000_000)]
+    assert_releases_the_gil(lambda p: field.signed_distance(p, 0.1, 1.0), batches)
 
 
 # ---- within ----
@@ -657,11 +626,3 @@ def test_objects_are_unchanged_after_a_failed_call(field: ObstacleField, rng: np
     with pytest.raises(ParameterError):
         Obstacle.polygon(verts)
     np.testing.assert_array_equal(verts, [[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]])
-
-
-def _ran_during(stamps: list[float], start: float, took: float) -> bool:
-    """True when this thread ran Python (took a stamp) in the middle 60 % of a native call that
-    started at ``start`` and lasted ``took``: impossible if the call held the GIL, and robust
-    to a loaded machine (only a 60 % starvation of this thread would fail it)."""
-    lo, hi = start + 0.2 * took, start + 0.8 * took
-    return any(lo <= s <= hi for s in stamps)

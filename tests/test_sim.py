@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import nonholo
-from conftest import raises_exactly, random_states
+from conftest import assert_releases_the_gil, raises_exactly, random_states
 from nonholo import (
     BatchSim,
     Circle,
@@ -297,55 +297,19 @@ def test_package_docstring_example() -> None:
 
 @pytest.mark.parametrize("parallel", [True, False])
 def test_rollouts_release_the_gil(parallel: bool) -> None:
-    """While a long rollout runs in a thread, this thread keeps running Python code. The rollout
-    grows until it lasts long enough to observe (a fast machine finishes 1000 steps of 4000
-    robots in under 50 ms)."""
-    import threading
-    import time
-
+    """While a long rollout runs in a thread, this thread keeps running Python code (the rollout
+    grows until it lasts long enough to observe)."""
     m = Unicycle()
-    for steps in (1000, 4000, 16000):
-        done = threading.Event()
-        took: list[float] = []
-        started: list[float] = []
 
-        def work(
-            steps: int = steps,
-            done: threading.Event = done,
-            took: list[float] = took,
-            started: list[float] = started,
-        ) -> None:
-            t0 = time.perf_counter()
-            started.append(t0)
-            simulate(
-                m,
-                FeedbackLinearization(m),
-                CIRCLE,
-                np.zeros((4000, 3)),
-                steps=steps,
-                stride=100,
-                parallel=parallel,
-            )
-            took.append(time.perf_counter() - t0)
-            done.set()
+    def rollout(steps: int) -> None:
+        simulate(
+            m,
+            FeedbackLinearization(m),
+            CIRCLE,
+            np.zeros((4000, 3)),
+            steps=steps,
+            stride=100,
+            parallel=parallel,
+        )
 
-        worker = threading.Thread(target=work)
-        stamps = [time.perf_counter()]
-        worker.start()
-        while not done.is_set():
-            stamps.append(time.perf_counter())
-        worker.join()
-        assert took, "the rollout did not finish"
-        if took[0] > 0.05:
-            break
-    # Holding the GIL would freeze this loop for the whole call.
-    assert took[0] > 0.05, f"even {steps} steps took only {took[0]:.3f} s"
-    assert _ran_during(stamps, started[0], took[0])
-
-
-def _ran_during(stamps: list[float], start: float, took: float) -> bool:
-    """True when this thread ran Python (took a stamp) in the middle 60 % of a native call that
-    started at ``start`` and lasted ``took``: impossible if the call held the GIL, and robust
-    to a loaded machine (only a 60 % starvation of this thread would fail it)."""
-    lo, hi = start + 0.2 * took, start + 0.8 * took
-    return any(lo <= s <= hi for s in stamps)
+    assert_releases_the_gil(rollout, (1000, 4000, 16000))

@@ -43,6 +43,27 @@ fn clear_pivot(x: f64, scale: f64) -> bool {
     x > DEPENDENT_TOL * scale.max(f64::MIN_POSITIVE)
 }
 
+/// Solves `Lᵀ x = b` in place (`x` holds `b`), `L` lower triangular with row stride `n`.
+fn back_substitute(l: &[f64], n: usize, x: &mut [f64]) {
+    for a in (0..x.len()).rev() {
+        let mut s = x[a];
+        for b in a + 1..x.len() {
+            s -= l[b * n + a] * x[b];
+        }
+        x[a] = s / l[a * n + a];
+    }
+}
+
+/// `out = base − Σ_a coef_a · col_a` with the columns of `cols` at `a · n`.
+fn minus_columns(out: &mut [f64], base: &[f64], coef: &[f64], cols: &[f64], n: usize) {
+    out.copy_from_slice(base);
+    for (a, &ca) in coef.iter().enumerate() {
+        for (o, h) in out.iter_mut().zip(&cols[a * n..(a + 1) * n]) {
+            *o -= ca * h;
+        }
+    }
+}
+
 /// How [`DualActiveSet::solve`] ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DualOutcome {
@@ -238,20 +259,9 @@ impl DualActiveSet {
             self.y[a] = s / self.l[a * n + a];
         }
         let yy: f64 = self.y[..ma].iter().map(|v| v * v).sum();
-        for a in (0..ma).rev() {
-            let mut s = self.y[a];
-            for b in a + 1..ma {
-                s -= self.l[b * n + a] * self.r[b];
-            }
-            self.r[a] = s / self.l[a * n + a];
-        }
-        self.z.copy_from_slice(&self.hp);
-        for a in 0..ma {
-            let ra = self.r[a];
-            for (zi, h) in self.z.iter_mut().zip(&self.hg[a * n..(a + 1) * n]) {
-                *zi -= ra * h;
-            }
-        }
+        self.r[..ma].copy_from_slice(&self.y[..ma]);
+        back_substitute(&self.l, n, &mut self.r[..ma]);
+        minus_columns(&mut self.z, &self.hp, &self.r[..ma], &self.hg, n);
         let dp: f64 = rows[p].entries().map(|(k, v)| v * self.hp[k]).sum();
         (dp - yy, dp)
     }
@@ -356,20 +366,8 @@ impl DualActiveSet {
             }
             self.lambda.push(s / self.l[a * n + a]);
         }
-        for a in (0..ma).rev() {
-            let mut s = self.lambda[a];
-            for b in a + 1..ma {
-                s -= self.l[b * n + a] * self.lambda[b];
-            }
-            self.lambda[a] = s / self.l[a * n + a];
-        }
-        self.u.copy_from_slice(&self.u_free);
-        for a in 0..ma {
-            let la = self.lambda[a];
-            for (ui, h) in self.u.iter_mut().zip(&self.hg[a * n..(a + 1) * n]) {
-                *ui -= la * h;
-            }
-        }
+        back_substitute(&self.l, n, &mut self.lambda[..ma]);
+        minus_columns(&mut self.u, &self.u_free, &self.lambda[..ma], &self.hg, n);
         self.lambda.iter().chain(&self.u).all(|v| v.is_finite())
     }
 

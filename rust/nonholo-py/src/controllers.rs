@@ -427,6 +427,28 @@ impl<C: nonholo::control::Controller<f64, NX, 2> + Send, const NX: usize> RowMem
     }
 }
 
+impl RowMemory {
+    /// [`RowMemory::control`] with each row's controller the registry's planar controller of
+    /// `spec`.
+    #[allow(clippy::too_many_arguments)]
+    fn control_planar<'py>(
+        &mut self,
+        py: Python<'py>,
+        spec: &ControllerSpec,
+        class: &str,
+        x: &Bound<'py, PyAny>,
+        t: f64,
+        reference: &Bound<'py, PyAny>,
+        dt: f64,
+        obstacles: Option<&Bound<'py, PyAny>>,
+        robot_radius: f64,
+    ) -> PyResult<(F64Array<'py>, Bound<'py, PyAny>)> {
+        self.control(py, class, x, t, reference, dt, obstacles, robot_radius, |w, r, dt| {
+            planar(spec, w, Some(r), dt, class)
+        })
+    }
+}
+
 /// An NMPC's last plan as arrays: predicted states `(horizon + 1, NX)` and inputs
 /// `(horizon, 2)`.
 pub(crate) fn plan_arrays<'py, M: nonholo_mpc::nmpc::NmpcModel<NX, 2>, const NX: usize>(
@@ -522,20 +544,17 @@ planar_law!(
             obstacles: Option<&Bound<'py, PyAny>>,
             robot_radius: f64,
         ) -> PyResult<(F64Array<'py>, Bound<'py, PyAny>)> {
-            {
-                let spec = &self.spec;
-                self.rows.control(
-                    py,
-                    Self::CLASS,
-                    x,
-                    t,
-                    reference,
-                    dt,
-                    obstacles,
-                    robot_radius,
-                    |w, r, dt| planar(spec, w, Some(r), dt, Self::CLASS),
-                )
-            }
+            self.rows.control_planar(
+                py,
+                &self.spec,
+                Self::CLASS,
+                x,
+                t,
+                reference,
+                dt,
+                obstacles,
+                robot_radius,
+            )
         }
 
         /// Forgets every row's supervisor (and the reference, period and obstacles they were
@@ -624,20 +643,17 @@ planar_law!(
             obstacles: Option<&Bound<'py, PyAny>>,
             robot_radius: f64,
         ) -> PyResult<(F64Array<'py>, Bound<'py, PyAny>)> {
-            {
-                let spec = &self.spec;
-                self.rows.control(
-                    py,
-                    Self::CLASS,
-                    x,
-                    t,
-                    reference,
-                    dt,
-                    obstacles,
-                    robot_radius,
-                    |w, r, dt| planar(spec, w, Some(r), dt, Self::CLASS),
-                )
-            }
+            self.rows.control_planar(
+                py,
+                &self.spec,
+                Self::CLASS,
+                x,
+                t,
+                reference,
+                dt,
+                obstacles,
+                robot_radius,
+            )
         }
 
         /// The last plan of row ``row``: predicted states ``(horizon + 1, 3)`` (from the
@@ -755,10 +771,17 @@ spec_class!(PySafetyFilter, {
         robot_radius: f64,
     ) -> PyResult<(F64Array<'py>, Bound<'py, PyAny>)> {
         {
-            let spec = &self.spec;
-            self.rows.control(py, Self::CLASS, x, t, reference, dt, obstacles, robot_radius, |w, r, dt| {
-                planar(spec, w, Some(r), dt, Self::CLASS)
-            })
+            self.rows.control_planar(
+                py,
+                &self.spec,
+                Self::CLASS,
+                x,
+                t,
+                reference,
+                dt,
+                obstacles,
+                robot_radius,
+            )
         }
     }
 
