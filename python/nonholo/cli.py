@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from ._trajectory import folded
-from .errors import NonholoError
+from .errors import NonholoError, ParameterError
 
 __all__ = ["build_parser", "main"]
 
@@ -137,11 +137,39 @@ def cmd_list(args: argparse.Namespace, out: TextIO) -> int:
     return 0
 
 
+def _check_run_options(api: Any, args: argparse.Namespace) -> None:
+    """The options of ``run`` that go together (``--series`` with ``--json``, ``--frames`` with
+    ``--animate``, neither for a formation scenario) and the ``--animate`` file, before the run."""
+    if args.series and args.json is None:
+        raise CliError("--series needs --json OUT (it adds the time series to that JSON)")
+    if args.frames is not None and args.animate is None:
+        raise CliError("--frames needs --animate OUT")
+    if args.frames is not None and args.frames < 1:
+        raise CliError(f"--frames {args.frames}: must be >= 1")
+    if args.animate is None:
+        if args.series and _is_formation(api, _resolve(api, args.scenario)):
+            raise CliError("--series is not available for formation scenarios")
+        return
+    from .animation import check_animation_path
+
+    path = Path(args.animate)
+    if path.is_dir():
+        raise CliError(f"--animate {args.animate!r}: is a directory (give a file name, e.g. run.gif)")
+    try:
+        check_animation_path(path)
+    except ParameterError as exc:
+        raise CliError(f"--animate {_one_line(exc)}") from exc
+    _writable_dir(path.parent if path.parent != Path() else Path("."), "--animate")
+    if _is_formation(api, _resolve(api, args.scenario)):
+        raise CliError("--series and --animate are not available for formation scenarios")
+
+
 def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
     from . import report
 
     _check_outputs(args)
     api = _api()
+    _check_run_options(api, args)
     ran = _run_one(api, args.scenario)
     if isinstance(ran, list):
         return _report_formation_run(api, args, ran, out)
@@ -154,13 +182,22 @@ def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
         path = Path(args.json)
         if path.parent != Path():
             path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(result.to_json(), encoding="utf-8")
+        # the series in the scenario layer's layout, like the runs (robot = environment, agent)
+        path.write_text(ran.to_json(series=True) if args.series else result.to_json(), encoding="utf-8")
         out.write(f"\nJSON written to {path}\n")
     if args.plot is not None:
         from . import plotting
 
         files = plotting.save_scenario_plots(result, args.plot)
         out.write(f"\nplots written to {Path(args.plot)}: {', '.join(p.name for p in files.values())}\n")
+    if args.animate is not None:
+        from .animation import animate
+
+        # the scenario's own obstacles: exact at every frame (the result keeps outlines only)
+        obstacles = api.load_scenario(_resolve(api, args.scenario)).obstacles
+        frames = 200 if args.frames is None else args.frames
+        written = animate(ran, args.animate, obstacles=obstacles, max_frames=frames)
+        out.write(f"\nanimation written to {written}\n")
     return 0
 
 
@@ -282,6 +319,17 @@ def build_parser() -> argparse.ArgumentParser:
         "--json", metavar="OUT", help="also write the result as JSON (ScenarioResult.to_json) to OUT"
     )
     p.add_argument("--plot", metavar="DIR", help="also write PNG plots (paths, errors, inputs) into DIR")
+    p.add_argument(
+        "--series",
+        action="store_true",
+        help="with --json: add every trajectory's time series (t, x, u, err, clearance) to the JSON",
+    )
+    p.add_argument(
+        "--animate",
+        metavar="OUT",
+        help="also write an animation of every controller's robots to OUT (.gif, or .mp4 with ffmpeg)",
+    )
+    p.add_argument("--frames", metavar="N", type=int, help="with --animate: at most N frames (default 200)")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser(
