@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any, TypeVar, cast
 
 import numpy as np
@@ -234,6 +235,45 @@ class Trajectory:
             robot_contacts=_fold_contacts(self.robot_contacts, n, k, robots=True),
         )
 
+    def save(self, path: str | Path) -> Path:
+        """Writes the trajectory, every attribute of it, to ``path`` (one compressed NumPy
+        ``.npz`` archive, written under exactly that name) and returns the path.
+
+        :meth:`load` reads it back bit for bit; the layout (format version, entries) is described
+        in ``nonholo._results_io``. Raises :class:`UnsupportedError` for a collision record entry
+        that cannot be stored without pickling (an object array, say)."""
+        from ._results_io import save_trajectory
+
+        return save_trajectory(self, path)
+
+    @classmethod
+    def load(cls, path: str | Path) -> Trajectory:
+        """The trajectory of a file written by :meth:`save` (read with ``allow_pickle=False``,
+        checked by ``__init__``).
+
+        Raises ``FileNotFoundError`` for a missing file, :class:`ParameterError` for a file that is
+        not a nonholo trajectory (another kind of file, a missing entry, another format version)
+        and :class:`ShapeError` for arrays of the wrong shape or dtype."""
+        from ._results_io import load_trajectory
+
+        return load_trajectory(path)
+
+    def to_pandas(self) -> Any:
+        """The trajectory as a tidy (long) ``pandas.DataFrame``: one row per (sample, environment
+        [, agent]), rows in sample order, then environment, then agent.
+
+        Columns: ``t``, ``env``, ``agent`` (only with ``n_agents > 1``), one per state name
+        (``x``, ``y``, ``theta``, ...), one per input name (``v``, ``omega``, ...; ``NaN`` on the
+        last sample, which has no input; a name already taken by a state gets a ``u_`` prefix),
+        ``err_x``, ``err_y`` (``r - p``), ``ref_x``, ``ref_y`` (the robot's reference), ``status``
+        and ``mode`` (nullable ``UInt8``, ``<NA>`` on the last sample), and ``clearance`` /
+        ``robot_clearance`` when the trajectory has a ``contacts`` / ``robot_contacts`` record.
+
+        Raises ``ImportError`` naming ``pandas`` when it is not installed."""
+        from ._results_io import trajectory_frame
+
+        return trajectory_frame(self)
+
     def __len__(self) -> int:
         return int(self.t.shape[0])
 
@@ -341,8 +381,28 @@ class ScenarioResult:
             return self
         return replace(self, runs=runs, trajectories=trajectories)
 
-    def to_json(self) -> str:
+    def to_json(self, series: bool = False) -> str:
         """The result as JSON, as written by the Rust scenario layer: ``{"scenario", "description",
         "seed", "runs": [{"controller", "kind", ["wrappers",] "robot", ["agent",] "metrics"}]}``
-        (non-finite metrics are ``null``; trajectories are not included)."""
-        return self.json
+        (non-finite metrics are ``null``; trajectories are not included).
+
+        With ``series=True`` the same keys plus ``"series"``: controller label -> ``{"state_names",
+        "input_names", "t", "x", "u", "err"[, "clearance"][, "robot_clearance"]}``, each array as
+        nested lists in the trajectory's layout (``x (T+1, N[, K], nx)``, ``clearance (T+1, N[,
+        K])`` when there are obstacles, ``robot_clearance`` with several agents), non-finite
+        values ``null``; written compact (no indentation)."""
+        if not series:
+            return self.json
+        from ._results_io import series_json
+
+        return series_json(self)
+
+    def to_pandas(self) -> Any:
+        """Every trajectory's :meth:`Trajectory.to_pandas` frame in one ``pandas.DataFrame``, with a
+        ``controller`` column (the label) first; controllers in result order. ``env`` (and
+        ``agent``) match ``RunResult.robot`` (and ``RunResult.agent``) of :attr:`runs`.
+
+        Raises ``ImportError`` naming ``pandas`` when it is not installed."""
+        from ._results_io import result_frame
+
+        return result_frame(self)

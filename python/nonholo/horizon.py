@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from .animation import save_animation
 from .plotting import _matplotlib, _new_figure, _save, draw_obstacles
 
 __all__ = ["HorizonRecord", "animate_horizon", "plot_horizon", "record_horizon"]
@@ -185,11 +186,10 @@ def animate_horizon(
     fps: int = 12,
     dpi: int = 80,
 ) -> Path:
-    """The run as an animated GIF (``path``): every ``stride``-th step, the path so far and that
-    step's predicted horizon. Needs matplotlib (and Pillow, which it installs)."""
+    """The run as an animated GIF (``path``; an MP4 for a ``.mp4`` path, with ffmpeg): every
+    ``stride``-th step, the path so far and that step's predicted horizon. Needs matplotlib (and
+    Pillow, which it installs); written by :func:`nonholo.animation.save_animation`."""
     _matplotlib()
-    from matplotlib.animation import FuncAnimation, PillowWriter
-
     if stride < 1:
         raise ValueError(f"`stride` must be >= 1, got {stride}")
     fig, (ax,) = _new_figure(1, 1, figsize=(5.0, 5.0))
@@ -206,8 +206,4 @@ def animate_horizon(
         ax.set_title(f"t = {rec.t[k]:5.2f} s   {rec.outcome[k]}")
         return []
 
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    FuncAnimation(fig, draw, frames=frames, blit=False).save(path, writer=PillowWriter(fps=fps), dpi=dpi)
-    fig.clear()
-    return path
+    return save_animation(fig, draw, frames, path, fps=fps, dpi=dpi)

@@ -25,12 +25,15 @@ import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ._trajectory import folded
 from .errors import NonholoError, ParameterError, ShapeError
+
+if TYPE_CHECKING:
+    from .animation import animate
 
 __all__ = [
     "ERROR_AXES",
@@ -40,6 +43,7 @@ __all__ = [
     "STATE_UNITS",
     "MissingPlotDependency",
     "Series",
+    "animate",
     "draw_mode_spans",
     "draw_obstacles",
     "draw_reference",
@@ -64,6 +68,16 @@ __all__ = [
 
 class MissingPlotDependency(NonholoError, ImportError):
     """matplotlib is not installed; plots need the ``plot`` extra."""
+
+
+def __getattr__(name: str) -> Any:
+    """``animate`` is :func:`nonholo.animation.animate` (imported on use: that module builds on
+    this one)."""
+    if name == "animate":
+        from . import animation
+
+        return animation.animate
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 #: Units of common input names, used when a trajectory does not carry its own ``input_units``.
