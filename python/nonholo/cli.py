@@ -19,6 +19,7 @@ from typing import Any, TextIO
 
 from ._trajectory import folded
 from .errors import NonholoError, ParameterError
+from .sweep.cli import add_sweep_parser
 
 __all__ = ["build_parser", "main"]
 
@@ -347,6 +348,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures (tables only)")
     p.add_argument("-q", "--quiet", action="store_true", help="do not print progress on stderr")
     p.set_defaults(func=cmd_demo)
+
+    add_sweep_parser(sub)
     return parser
 
 
