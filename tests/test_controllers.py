@@ -165,7 +165,7 @@ def test_pid_row_count_is_fixed_until_reset() -> None:
         lambda c: c.control(np.zeros((2, 3)), 0.1, CIRCLE, dt=np.inf),
         lambda c: c.control(np.zeros((2, 3)), 0.1, "circle"),
         lambda c: c.control(np.zeros((2, 2)), 0.1, CIRCLE),
-        lambda c: c.control(np.zeros((2, 3), dtype=np.float32), 0.1, CIRCLE),
+        lambda c: c.control(np.zeros((2, 3), dtype=np.complex64), 0.1, CIRCLE),
         lambda c: c.control(np.zeros((5, 3)), 0.1, CIRCLE),
     ],
 )
@@ -191,8 +191,8 @@ def test_pid_failed_call_leaves_memory_unchanged(bad_call: Any) -> None:
 def test_control_rejects_bad_inputs(controller: Any) -> None:
     with raises_exactly(ShapeError, "`x`", "(3,) or (N, 3)", "(2,)"):
         controller.control(np.zeros(2), 0.0, CIRCLE)
-    with raises_exactly(ShapeError, "`x`", "int64"):
-        controller.control(np.zeros(3, dtype=np.int64), 0.0, CIRCLE)
+    with raises_exactly(ShapeError, "`x`", "bool"):
+        controller.control(np.zeros(3, dtype=bool), 0.0, CIRCLE)
     with raises_exactly(ParameterError, "`x`", "NaN"):
         controller.control(np.array([np.inf, 0.0, 0.0]), 0.0, CIRCLE)
     with raises_exactly(ParameterError, "`t`"):

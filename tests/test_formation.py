@@ -75,8 +75,8 @@ def test_bad_starts_and_steps() -> None:
     f = nonholo.Formation("flc")
     with pytest.raises(nonholo.ShapeError, match="starts"):
         nonholo.simulate_formation(f, starts=np.zeros((2, 3)))
-    with pytest.raises(nonholo.ShapeError, match="float64"):
-        nonholo.simulate_formation(f, starts=np.zeros((3, 3), dtype=np.float32))
+    with pytest.raises(nonholo.ShapeError, match="complex"):
+        nonholo.simulate_formation(f, starts=np.zeros((3, 3), dtype=np.complex128))
     bad = STARTS.copy()
     bad[1, 0] = np.nan
     with pytest.raises(nonholo.ParameterError, match=r"starts\[0\]\[1\]\[0\]"):

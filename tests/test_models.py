@@ -163,7 +163,7 @@ def test_input_batch_must_match_state(model: Any, method: str) -> None:
         f(np.zeros(3), np.zeros(3))
 
 
-@pytest.mark.parametrize("dtype", [np.float32, np.int64, np.complex128, np.bool_, object])
+@pytest.mark.parametrize("dtype", [np.complex128, np.bool_, object])
 @pytest.mark.parametrize("method", ["step", "derivative", "jacobians"])
 def test_wrong_dtype(model: Any, method: str, dtype: Any) -> None:
     f = _entry_points(model)[method]
@@ -195,15 +195,15 @@ def test_saturate_and_wheel_maps_validate() -> None:
     for m in (Unicycle(), DiffDrive()):
         with raises_exactly(ShapeError, "`u`", "(2,) or (N, 2)", "(3,)"):
             m.saturate(np.zeros(3))
-        with raises_exactly(ShapeError, "`u`", "int64"):
-            m.saturate(np.zeros(2, dtype=np.int64))
+        with raises_exactly(ShapeError, "`u`", "complex128"):
+            m.saturate(np.zeros(2, dtype=np.complex128))
         with raises_exactly(ParameterError, "`u`"):
             m.saturate(np.array([np.nan, 0.0]))
     d = DiffDrive()
     with raises_exactly(ShapeError, "`u`", "(2, 3)"):
         d.wheel_speeds(np.zeros((2, 3)))
-    with raises_exactly(ShapeError, "`w`", "float32"):
-        d.body_velocity(np.zeros(2, dtype=np.float32))
+    with raises_exactly(ShapeError, "`w`", "bool"):
+        d.body_velocity(np.zeros(2, dtype=bool))
     with raises_exactly(ParameterError, "`w[0]`"):
         d.body_velocity(np.array([[np.inf, 0.0]]))
 

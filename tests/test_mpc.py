@@ -133,7 +133,7 @@ def test_linear_mpc_defaults_are_the_spec() -> None:
         ({"p": (1.0, math.inf, 1.0)}, ParameterError, ["p"]),
         ({"N": 10}, ParameterError, ["N", "unknown field", "horizon"]),
         ({"u_min": (1.0, -1.5)}, ParameterError, ["u_min"]),
-        ({"u_max": np.array([1, 2])}, ShapeError, ["u_max", "float64"]),
+        ({"u_max": np.array([True, False])}, ShapeError, ["u_max", "float64", "bool"]),
         ({"du_max": (0.0, 1.0)}, ParameterError, ["du_max"]),
         ({"formulation": "dense"}, ParameterError, ["formulation", "condensed", "sparse"]),
         ({"linearization": "ltv"}, ParameterError, ["linearization", "along_horizon"]),
@@ -163,7 +163,7 @@ def test_solve_bad_inputs_leave_the_controller_usable() -> None:
     with raises_exactly(ParameterError, "e", "NaN"):
         m.solve([0.1, math.nan, 0.0])
     with raises_exactly(ShapeError, "float64"):
-        m.solve(np.array([0, 0, 0], dtype=np.int64))
+        m.solve(np.array([0, 0, 0], dtype=np.complex128))
     with raises_exactly(ParameterError, "formulation"):
         m.qp_matrices([0.0, 0.0, 0.0], formulation="qp")
     with raises_exactly(ParameterError, "v_r"):

@@ -562,7 +562,7 @@ def test_bad_parameters_name_the_field(make: Any, field_name: str, why: str) -> 
 SHAPE_ERRORS = [
     (lambda: Obstacle.polygon(np.zeros((3, 3))), "vertices", "(K, 2)"),
     (lambda: Obstacle.polygon(np.zeros(6)), "vertices", "(6,)"),
-    (lambda: Obstacle.polygon(np.array([[0, 0], [1, 0], [0, 1]])), "vertices", "float64"),
+    (lambda: Obstacle.polygon(np.array([[0, 0], [1, 0], [0, 1]], dtype=bool)), "vertices", "bool"),
     (lambda: Obstacle.box((1.0, 1.0, 1.0)), "half_extents", "(3,)"),
     (lambda: Obstacle.circle(1.0, [[0.0, 0.0]]), "position", "(1, 2)"),
     (lambda: Motion.waypoints([0.0, 1.0, 2.0], [[0, 0], [1, 0]]), "times", "(2,)"),
@@ -570,8 +570,8 @@ SHAPE_ERRORS = [
     (lambda: _field().signed_distance(np.zeros(3)), "points", "(3,)"),
     (lambda: _field().signed_distance(np.zeros((4, 3))), "points", "(4, 3)"),
     (lambda: _field().signed_distance(np.zeros((2, 2, 2))), "points", "(2, 2, 2)"),
-    (lambda: _field().signed_distance(np.zeros((4, 2), dtype=np.float32)), "points", "float32"),
-    (lambda: _field().nearest(np.zeros((4, 2), dtype=np.int64)), "points", "int64"),
+    (lambda: _field().signed_distance(np.zeros((4, 2), dtype=np.complex64)), "points", "complex64"),
+    (lambda: _field().nearest(np.zeros((4, 2), dtype=bool)), "points", "bool"),
     (lambda: _field().signed_distance("points"), "points", "str"),
     (lambda: _field().within(np.zeros((2, 2)), max_distance=1.0), "point", "(2, 2)"),
     (

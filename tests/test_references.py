@@ -148,15 +148,17 @@ def test_non_finite_time(reference: Any, t: float) -> None:
 def test_bad_time_shapes_and_dtypes(reference: Any) -> None:
     with raises_exactly(ShapeError, "`t`", "(2, 2)"):
         reference.sample(np.zeros((2, 2)))
-    with raises_exactly(ShapeError, "`t`", "float32"):
-        reference.sample(np.zeros(3, dtype=np.float32))
-    with raises_exactly(ShapeError, "`t`", "int64"):
-        reference.sample(np.arange(3))
+    with raises_exactly(ShapeError, "`t`", "complex64"):
+        reference.sample(np.zeros(3, dtype=np.complex64))
+    with raises_exactly(ShapeError, "`t`", "bool"):
+        reference.sample(np.zeros(3, dtype=bool))
     with raises_exactly(ShapeError, "`t`", "str"):
         reference.sample("now")
 
 
-@pytest.mark.parametrize("center", [(1.0,), (1.0, 2.0, 3.0), [[1.0, 2.0]], "xy", np.zeros(2, dtype=np.int32)])
+@pytest.mark.parametrize(
+    "center", [(1.0,), (1.0, 2.0, 3.0), [[1.0, 2.0]], "xy", np.zeros(2, dtype=np.complex64)]
+)
 def test_bad_center(center: Any) -> None:
     for make in (
         lambda c: Circle(1.0, 1.0, center=c),
@@ -173,8 +175,8 @@ def test_waypoints_validation() -> None:
         Waypoints(np.zeros(3), np.zeros(3))
     with raises_exactly(ShapeError, "`times`", "(2,)", "(3,)"):
         Waypoints(np.zeros((2, 2)), np.arange(3.0))
-    with raises_exactly(ShapeError, "`times`", "int64"):
-        Waypoints(np.zeros((2, 2)), np.arange(2))
+    with raises_exactly(ShapeError, "`times`", "bool"):
+        Waypoints(np.zeros((2, 2)), np.array([False, True]))
     with raises_exactly(ParameterError, "`times`"):
         Waypoints([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]], [0.0, 2.0, 1.0])
     with raises_exactly(ParameterError, "`points`"):

@@ -179,8 +179,8 @@ def test_simulate_validates_objects_and_x0() -> None:
         simulate(m, c, m, np.zeros(3), steps=1)
     with raises_exactly(ShapeError, "`x0`", "(3,) or (N, 3)", "(2, 2)"):
         simulate(m, c, CIRCLE, np.zeros((2, 2)), steps=1)
-    with raises_exactly(ShapeError, "`x0`", "float32"):
-        simulate(m, c, CIRCLE, np.zeros(3, dtype=np.float32), steps=1)
+    with raises_exactly(ShapeError, "`x0`", "complex64"):
+        simulate(m, c, CIRCLE, np.zeros(3, dtype=np.complex64), steps=1)
     with raises_exactly(ParameterError, "`x0[1]`"):
         simulate(m, c, CIRCLE, np.array([[0.0, 0.0, 0.0], [np.nan, 0.0, 0.0]]), steps=1)
 

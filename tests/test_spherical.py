@@ -129,8 +129,8 @@ def test_shape_errors_name_expected_and_received() -> None:
         r.s_matrix(np.zeros(7))
     with raises_exactly(ShapeError, "`v`", "(2,)"):
         r.reduced_bias(np.zeros(5), np.zeros(3))
-    with raises_exactly(ShapeError, "float64", "int64"):
-        r.position_map(np.zeros(5, dtype=np.int64))
+    with raises_exactly(ShapeError, "float64", "bool"):
+        r.position_map(np.zeros(5, dtype=bool))
     law = TaylorPredictive(r)
     with raises_exactly(ShapeError, "`x`", "(5,) or (N, 5)", "(7,)"):
         law.control(np.zeros(7), 0.0, SPIRAL)

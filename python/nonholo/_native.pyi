@@ -1752,6 +1752,20 @@ class BatchSim:
     def n_envs(self) -> int:
         """Number of environments ``N``."""
     @property
+    def num_envs(self) -> int:
+        """Number of environments ``N`` (Gymnasium's name)."""
+    def reset(
+        self, seed: int | None = None, *, states: _States | None = None, noise: _Vec | None = None
+    ) -> tuple[_F64, dict[str, Any]]:
+        """Back to the start states (``noise``: ``(nx,)`` deviations, seeded); ``(obs, info)``."""
+    def step(self, actions: _States) -> tuple[_F64, dict[str, Any]]:
+        """One step with ``actions`` ``(N, nu)`` / ``(N, K, nu)`` held in place of the controllers."""
+    @property
+    def max_steps(self) -> int | None:
+        """Steps after a reset at which ``step`` reports ``truncated`` (``None``: never)."""
+    @max_steps.setter
+    def max_steps(self, value: int | None) -> None: ...
+    @property
     def n_agents(self) -> int:
         """Agents per environment ``K``."""
     @property
@@ -1771,7 +1785,12 @@ class BatchSim:
         """True when rollouts run the registry's lane kernel (same bits either way)."""
     @property
     def states(self) -> _F64:
-        """Current states ``(N, nx)`` (``(N, K, nx)`` with several agents; a copy)."""
+        """Current states ``(N, nx)`` (``(N, K, nx)`` with several agents; a copy); settable."""
+    @states.setter
+    def states(self, value: _States) -> None: ...
+    @property
+    def start_states(self) -> _F64:
+        """The start states :meth:`reset` returns to (shaped as :attr:`states`)."""
     @property
     def system(self) -> System:
         """The system the batch runs."""

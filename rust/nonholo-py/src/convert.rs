@@ -1,9 +1,11 @@
 //! Conversions between Python objects and the core's fixed-size vectors, in one place.
 //!
 //! Rules, the same for every entry point:
-//! - an array argument is a NumPy array of dtype float64 (any strides; it is copied in), or a
-//!   Python list/tuple of numbers (converted to float64). A NumPy array of any other dtype is
-//!   refused with a [`ShapeError`] naming the dtype: nothing is converted silently;
+//! - an array argument is a NumPy array (any strides; it is copied in) or a Python list/tuple
+//!   of numbers, converted to float64 only where that is exact ([`f64_array`]): float64 as is,
+//!   float16/float32 widened, integers of magnitude below 2^53 (every one exactly a float64).
+//!   Larger integers are a [`ParameterError`]; booleans, complex numbers, strings, objects and
+//!   `longdouble` a [`ShapeError`] naming the dtype: nothing is rounded or truncated silently;
 //! - a single row `(n,)` gives a 1-D result, a batch `(N, n)` a 2-D one; any other shape is a
 //!   [`ShapeError`] naming the expected and the received shape;
 //! - NaN or infinity in an array or a scalar is a [`ParameterError`] naming the argument;
@@ -42,10 +44,21 @@ fn np_asarray<'py>(py: Python<'py>) -> PyResult<&'py Bound<'py, PyAny>> {
     ASARRAY.import(py, "numpy", "asarray")
 }
 
-/// `obj` as a float64 NumPy array (lists/tuples converted, other dtypes refused).
+/// Integers convert to float64 exactly only below this magnitude (`2^53`).
+const EXACT_INTEGERS: f64 = 9_007_199_254_740_992.0;
+
+/// `obj` as a float64 NumPy array, converted only where the conversion is exact:
+///
+/// - float64 arrays are used as they are; float16 / float32 arrays are widened (exact);
+/// - integer arrays (signed or unsigned, any width) are converted when every value has a
+///   magnitude below `2^53` (then each is exactly a float64), else refused;
+/// - lists and tuples go through `numpy.asarray` first and follow the same rules (a list of
+///   Python floats is float64, of Python ints an integer array);
+/// - booleans, complex numbers, strings, objects and `longdouble` are refused.
 ///
 /// # Errors
-/// [`ShapeError`] for a non-float64 array or an object that is not array-like.
+/// [`ShapeError`] for a refused dtype or an object that is not array-like, [`ParameterError`]
+/// for an integer of magnitude `2^53` or more.
 pub(crate) fn f64_array<'py>(
     obj: &Bound<'py, PyAny>,
     name: &str,
@@ -55,7 +68,7 @@ pub(crate) fn f64_array<'py>(
     let arr: Bound<'py, PyAny> = if obj.cast::<PyUntypedArray>().is_ok() {
         obj.clone()
     } else if obj.cast::<PyList>().is_ok() || obj.cast::<PyTuple>().is_ok() {
-        np_asarray(py)?.call1((obj, "float64")).map_err(|e| {
+        np_asarray(py)?.call1((obj,)).map_err(|e| {
             ShapeError::new_err(format!(
                 "`{name}`: expected a float64 array of shape {expected}, got a {} that NumPy cannot \
                  convert ({})",
@@ -71,14 +84,34 @@ pub(crate) fn f64_array<'py>(
     };
     let untyped = arr.cast::<PyUntypedArray>()?;
     let dt = untyped.dtype();
-    if !dt.is_equiv_to(&dtype::<f64>(py)) {
-        return Err(ShapeError::new_err(format!(
-            "`{name}`: expected dtype float64, got {} (shape {}); convert with .astype(numpy.float64)",
+    if dt.is_equiv_to(&dtype::<f64>(py)) {
+        return Ok(arr.cast_into::<PyArrayDyn<f64>>()?);
+    }
+    let (kind, size) = (dt.kind(), dt.itemsize());
+    let widened = || -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        Ok(arr.call_method1("astype", ("float64",))?.cast_into::<PyArrayDyn<f64>>()?)
+    };
+    match kind {
+        b'f' if size < 8 => widened(),
+        b'i' | b'u' => {
+            let out = widened()?;
+            let ro = out.try_readonly().map_err(|e| ShapeError::new_err(format!("`{name}`: {e}")))?;
+            if let Some(v) = ro.as_array().iter().find(|v| v.abs() >= EXACT_INTEGERS) {
+                return Err(ParameterError::new_err(format!(
+                    "`{name}`: the integer {v:.0} has no exact float64 value (integer arrays convert \
+                     only below 2^53 in magnitude); pass float64"
+                )));
+            }
+            drop(ro);
+            Ok(out)
+        }
+        _ => Err(ShapeError::new_err(format!(
+            "`{name}`: expected a float64 array (float16/32 and integer arrays convert), got dtype {} \
+             (shape {}); convert with .astype(numpy.float64)",
             dt.str().map(|s| s.to_string()).unwrap_or_else(|_| "?".into()),
             fmt_shape(untyped.shape())
-        )));
+        ))),
     }
-    Ok(arr.cast_into::<PyArrayDyn<f64>>()?)
 }
 
 /// Rows of an `(n,)` or `(N, n)` float64 array argument.

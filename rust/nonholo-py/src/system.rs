@@ -325,7 +325,7 @@ impl PySystem {
         shifts: Option<&Bound<'_, PyAny>>,
         parallel: bool,
     ) -> PyResult<PyBatchSim> {
-        Ok(PyBatchSim { inner: batch_of(&self.spec, x0, shifts, parallel)?, spec: self.spec.clone() })
+        Ok(PyBatchSim::of(batch_of(&self.spec, x0, shifts, parallel)?, self.spec.clone()))
     }
 
     /// Simulates the system from ``x0`` (see :meth:`batch`) for ``steps`` steps or
@@ -498,7 +498,7 @@ fn simulate<'py>(
         integrator,
         control,
     )?;
-    let mut sim = PyBatchSim { inner: batch_of(&spec, x0, shifts, parallel)?, spec };
+    let mut sim = PyBatchSim::of(batch_of(&spec, x0, shifts, parallel)?, spec);
     sim.rollout(py, steps as i64, stride)
 }
 
@@ -510,6 +510,80 @@ fn simulate<'py>(
 pub struct PyBatchSim {
     inner: BuiltSystem,
     spec: SystemSpec,
+    /// The step-by-step loop's episode bookkeeping ([`Episodes`]).
+    episodes: Episodes,
+}
+
+/// The step-by-step loop's state beside the engine: the seed of the start-state noise, the
+/// resets since it was set, the optional step limit and the steps since the last reset.
+#[derive(Debug, Clone, Copy, Default)]
+struct Episodes {
+    seed: u64,
+    resets: u64,
+    max_steps: Option<usize>,
+    steps: usize,
+}
+
+impl PyBatchSim {
+    fn of(inner: BuiltSystem, spec: SystemSpec) -> Self {
+        Self { inner, spec, episodes: Episodes::default() }
+    }
+
+    /// The shape of an `(N·K, width)` per-robot array as Python sees it: `(N, width)` with one
+    /// agent, `(N, K, width)` with several (`width` 0: no last axis).
+    fn robot_shape(&self, width: usize) -> Vec<usize> {
+        let (n, k) = (self.inner.n_envs(), self.inner.n_agents());
+        let mut shape = if k == 1 { vec![n] } else { vec![n, k] };
+        if width > 0 {
+            shape.push(width);
+        }
+        shape
+    }
+
+    /// A per-robot argument (`states`, `actions`) of `width` components, as flat numbers.
+    fn robot_rows(&self, obj: &Bound<'_, PyAny>, name: &str, width: usize) -> PyResult<Vec<f64>> {
+        let shape = self.robot_shape(width);
+        let expected = fmt_shape(&shape);
+        let arr = f64_array(obj, name, &expected)?;
+        if arr.shape() != shape.as_slice() {
+            return Err(ShapeError::new_err(format!(
+                "`{name}`: expected shape {expected}, got {}",
+                fmt_shape(arr.shape())
+            )));
+        }
+        let v: Vec<f64> = arr.to_owned_array().iter().copied().collect();
+        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+            return Err(ParameterError::new_err(format!(
+                "`{name}[{}]` contains NaN or infinity",
+                i / (width * self.inner.n_agents())
+            )));
+        }
+        Ok(v)
+    }
+
+    /// The observation: the current states, shaped like [`PyBatchSim::states`].
+    fn observation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        array(py, self.inner.states(), &self.robot_shape(self.inner.nx()))
+    }
+
+    /// `info["clearance"]` (with obstacles) and `info["robot_clearance"]` (with agents) at the
+    /// current states.
+    fn clearance_items(&self, py: Python<'_>, info: &Bound<'_, PyDict>) -> PyResult<()> {
+        let robots = self.inner.n_envs() * self.inner.n_agents();
+        let (obstacle, robot): (Vec<f64>, Vec<f64>) = (0..robots).map(|r| self.inner.clearances(r)).unzip();
+        if !self.spec.obstacles.is_empty() {
+            info.set_item("clearance", array(py, obstacle, &self.robot_shape(0))?)?;
+        }
+        if self.inner.n_agents() > 1 {
+            info.set_item("robot_clearance", array(py, robot, &self.robot_shape(0))?)?;
+        }
+        Ok(())
+    }
+
+    /// Per-environment `any` of a per-robot flag.
+    fn per_env(&self, flags: &[bool]) -> Vec<bool> {
+        flags.chunks(self.inner.n_agents()).map(|c| c.iter().any(|&f| f)).collect()
+    }
 }
 
 #[pymethods]
@@ -545,7 +619,7 @@ impl PyBatchSim {
             integrator,
             control,
         )?;
-        Ok(Self { inner: batch_of(&spec, x0, shifts, parallel)?, spec })
+        Ok(Self::of(batch_of(&spec, x0, shifts, parallel)?, spec))
     }
 
     /// Advances every environment ``steps`` steps and returns the recorded ``Trajectory``
@@ -570,6 +644,136 @@ impl PyBatchSim {
     #[getter]
     fn n_envs(&self) -> usize {
         self.inner.n_envs()
+    }
+
+    /// Number of environments ``N`` (Gymnasium's name for :attr:`n_envs`).
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.inner.n_envs()
+    }
+
+    /// Back to ``t0``: every robot at its start state (the ``x0`` the batch was built with), fresh
+    /// controller memory, no halt, fresh collision monitors, the step count of :attr:`max_steps`
+    /// at 0. Returns ``(obs, info)``: ``obs`` the states (as :attr:`states`), ``info`` ``{"t",
+    /// "seed", "clearance" (with obstacles), "robot_clearance" (with agents)}``.
+    ///
+    /// ``noise`` (``(nx,)`` standard deviations, one per state component, 0 keeps a component)
+    /// perturbs each robot's start state by a normal draw (angles wrapped) from the SplitMix64
+    /// stream of robot ``r`` of the episode seed. ``seed`` sets the base seed (as Gymnasium's
+    /// ``reset(seed=...)``); later resets without a seed continue with new, reproducible
+    /// episode seeds (the base seed is 0 until one is given). ``states`` (shaped as
+    /// :attr:`states`) starts the episode from those states instead (after the noise-free
+    /// reset). Bad arguments raise ``ParameterError`` / ``ShapeError`` and change nothing.
+    #[pyo3(signature = (seed = None, *, states = None, noise = None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<u64>,
+        states: Option<&Bound<'py, PyAny>>,
+        noise: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyDict>)> {
+        let nx = self.inner.nx();
+        let sigma = match noise.filter(|n| !n.is_none()) {
+            Some(n) => {
+                let arr = f64_array(n, "noise", &format!("({nx},)"))?;
+                if arr.shape() != [nx] {
+                    return Err(ShapeError::new_err(format!(
+                        "`noise`: expected shape ({nx},), got {}",
+                        fmt_shape(arr.shape())
+                    )));
+                }
+                Some(arr.to_owned_array().iter().copied().collect::<Vec<f64>>())
+            }
+            None => None,
+        };
+        let start = match states.filter(|s| !s.is_none()) {
+            Some(s) => Some(self.robot_rows(s, "states", nx)?),
+            None => None,
+        };
+        let mut ep = self.episodes;
+        if let Some(s) = seed {
+            ep.seed = s;
+            ep.resets = 0;
+        }
+        let episode_seed = nonholo::math::SplitMix64::stream(ep.seed, ep.resets).next_u64();
+        if start.is_some() && sigma.is_some() {
+            return Err(ParameterError::new_err("`reset`: give `states` or `noise`, not both"));
+        }
+        // Every check before anything changes.
+        if let Some(x) = &start {
+            self.inner.check_states(x).py()?;
+        }
+        let inner = &mut self.inner;
+        detached(py, || inner.reset(episode_seed, sigma.as_deref()))?.py()?;
+        if let Some(x) = start {
+            self.inner.set_states(&x).py()?;
+        }
+        ep.resets += 1;
+        ep.steps = 0;
+        self.episodes = ep;
+        let info = PyDict::new(py);
+        info.set_item("t", self.inner.time())?;
+        info.set_item("seed", episode_seed)?;
+        self.clearance_items(py, &info)?;
+        Ok((self.observation(py)?, info))
+    }
+
+    /// Advances every environment one step with ``actions`` held over it in place of the
+    /// controllers (``(N, nu)``, ``(N, K, nu)`` with agents; float32 and integer arrays convert
+    /// exactly, as every array argument): the plant's saturation, the integrator, the halting
+    /// rule and the collision monitors are those of :meth:`rollout`, so the inputs a controller
+    /// would choose give the rollout's states bit for bit. The controllers are not called.
+    ///
+    /// Returns ``(obs, info)``: ``obs`` the new states; ``info`` ``{"t", "u" (the applied inputs
+    /// after saturation), "status" (uint8 codes, ``nonholo.STATUS_NAMES``), "halted" (per
+    /// robot), "terminated" ``(N,)`` (a robot of the environment is halted or touches an
+    /// obstacle or another agent), "truncated" ``(N,)`` (:attr:`max_steps` steps since the last
+    /// reset, not terminated), "halts" (``(env, agent, reason)`` of robots halted at this
+    /// step), "clearance" (with obstacles), "robot_clearance" (with agents)}``. Environments are
+    /// not reset automatically: halted robots stay where they stopped until :meth:`reset` or
+    /// :attr:`states` moves them.
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyDict>)> {
+        let u = self.robot_rows(actions, "actions", self.inner.nu())?;
+        let inner = &mut self.inner;
+        let report = detached(py, || inner.step_inputs(&u))?.py()?;
+        self.episodes.steps += 1;
+        let k = self.inner.n_agents();
+        let terminated = self.per_env(
+            &report.halted.iter().zip(&report.in_contact).map(|(&h, &c)| h || c).collect::<Vec<_>>(),
+        );
+        let limit = self.episodes.max_steps.is_some_and(|m| self.episodes.steps >= m);
+        let truncated: Vec<bool> = terminated.iter().map(|&t| limit && !t).collect();
+        let info = PyDict::new(py);
+        info.set_item("t", self.inner.time())?;
+        info.set_item("u", array(py, report.u, &self.robot_shape(self.inner.nu()))?)?;
+        info.set_item("status", array(py, report.status, &self.robot_shape(0))?)?;
+        info.set_item("halted", array(py, report.halted, &self.robot_shape(0))?)?;
+        info.set_item("terminated", array(py, terminated, &[self.inner.n_envs()])?)?;
+        info.set_item("truncated", array(py, truncated, &[self.inner.n_envs()])?)?;
+        let halts = PyList::empty(py);
+        for (robot, reason) in report.halts {
+            halts.append((robot / k, robot % k, reason))?;
+        }
+        info.set_item("halts", halts)?;
+        self.clearance_items(py, &info)?;
+        Ok((self.observation(py)?, info))
+    }
+
+    /// The step limit of :meth:`step`'s ``truncated`` flags (steps since the last
+    /// :meth:`reset`; ``None``, the default, never truncates).
+    #[getter]
+    fn max_steps(&self) -> Option<usize> {
+        self.episodes.max_steps
+    }
+
+    #[setter]
+    fn set_max_steps(&mut self, value: Option<i64>) -> PyResult<()> {
+        self.episodes.max_steps = value.map(|v| count("max_steps", v, 1)).transpose()?;
+        Ok(())
     }
 
     /// Agents per environment ``K``.
@@ -611,12 +815,25 @@ impl PyBatchSim {
         self.inner.uses_lanes()
     }
 
-    /// Current states, ``(N, nx)`` (``(N, K, nx)`` with several agents; a copy).
+    /// Current states, ``(N, nx)`` (``(N, K, nx)`` with several agents; a copy). Settable:
+    /// assigning an array of that shape moves every robot there (and clears halts; time,
+    /// controller memory and the monitors' statistics are kept). Bad values raise
+    /// ``ShapeError`` / ``ParameterError`` and change nothing.
     #[getter]
     fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let (n, k, nx) = (self.inner.n_envs(), self.inner.n_agents(), self.inner.nx());
-        let shape = if k == 1 { vec![n, nx] } else { vec![n, k, nx] };
-        array(py, self.inner.states(), &shape)
+        self.observation(py)
+    }
+
+    #[setter]
+    fn set_states(&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        let x = self.robot_rows(value, "states", self.inner.nx())?;
+        self.inner.set_states(&x).py()
+    }
+
+    /// The start states (the ``x0`` :meth:`reset` returns to), shaped as :attr:`states`.
+    #[getter]
+    fn start_states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        array(py, self.inner.start_states(), &self.robot_shape(self.inner.nx()))
     }
 
     /// The system the batch runs.

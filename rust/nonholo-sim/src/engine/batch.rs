@@ -28,6 +28,9 @@ use super::settings::{ControlApplication, SimSettings};
 use super::step::{step_env, EnvRefs, Frame, Scratch};
 use super::trajectory::{Contacts, Halt, Trajectory};
 
+mod stepping;
+pub use stepping::InputStep;
+
 /// Robots per rayon task (whole environments): large enough to amortise scheduling, small
 /// enough to balance (and to keep a lane kernel's structure-of-arrays copy of the chunk in L1).
 pub(crate) const CHUNK: usize = 256;
@@ -53,6 +56,8 @@ pub struct BatchSim<P, C, R, const NX: usize, const NU: usize> {
     k: usize,
     /// `N · K` agents, environment-major.
     agents: Vec<Agent<C, NX>>,
+    /// The start states (`N · K`), for [`BatchSim::reset`].
+    initial: Vec<SVector<f64, NX>>,
     step: usize,
     /// The lane kernel chosen by the registry, when the system has one.
     lanes: Option<LaneKernel>,
@@ -128,6 +133,7 @@ where
                 what: "control = \"every_stage\" with a controller that keeps memory (PID, MPC, supervisor)",
             });
         }
+        let initial = x0.clone();
         let agents = controllers.into_iter().zip(x0).map(|(c, x)| Agent::new(c, x)).collect();
         Ok(Self {
             plant,
@@ -136,6 +142,7 @@ where
             settings,
             k,
             agents,
+            initial,
             step: 0,
             lanes: None,
             obstacles: None,

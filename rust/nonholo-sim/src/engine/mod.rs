@@ -18,7 +18,7 @@ mod step;
 mod trajectory;
 
 pub use agent::StepOut;
-pub use batch::{BatchSim, MAX_RECORDED, MAX_ROBOTS};
+pub use batch::{BatchSim, InputStep, MAX_RECORDED, MAX_ROBOTS};
 pub(crate) use kernels::{LaneKernel, PlanarLanes, SphericalLanes};
 pub use references::{Shift, Shifted};
 pub use settings::{ControlApplication, SimSettings};

@@ -156,7 +156,7 @@ fn halt<C, const NX: usize, const NU: usize>(
 /// Commits `next` as the agent's state, or halts it (keeping the last valid state) when
 /// `next` is not finite or leaves the plant's valid domain.
 #[inline]
-fn finish<P, C, const NX: usize, const NU: usize>(
+pub(crate) fn finish<P, C, const NX: usize, const NU: usize>(
     plant: &P,
     agent: &mut Agent<C, NX>,
     next: SVector<f64, NX>,

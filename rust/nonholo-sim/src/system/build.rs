@@ -103,6 +103,116 @@ impl BuiltSystem {
     }
 }
 
+/// What [`BuiltSystem::step_inputs`] reports, flat over the `N · K` robots (robot-major).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StepReport {
+    /// The inputs applied after the plant's saturation (`N · K · nu`; zero for halted robots).
+    pub u: Vec<f64>,
+    /// Status codes ([`nonholo::control::ControlStatus::code`]) per robot.
+    pub status: Vec<u8>,
+    /// Whether each robot is halted after the step.
+    pub halted: Vec<bool>,
+    /// Whether each robot touches an obstacle or another agent after the step.
+    pub in_contact: Vec<bool>,
+    /// Clearance to the nearest obstacle per robot \[m\] (`+∞` without obstacles).
+    pub clearance: Vec<f64>,
+    /// Clearance to the nearest other agent per robot \[m\] (`+∞` with one agent).
+    pub robot_clearance: Vec<f64>,
+    /// Robots halted at this step and why.
+    pub halts: Vec<(usize, String)>,
+}
+
+/// `flat` (a multiple of `N`) as fixed-size vectors.
+fn vectors<const N: usize>(
+    flat: &[f64],
+    field: &'static str,
+) -> nonholo::error::Result<Vec<SVector<f64, N>>> {
+    if !flat.len().is_multiple_of(N) {
+        return Err(nonholo::error::Error::InvalidParameter { field, reason: "wrong number of components" });
+    }
+    Ok(flat.chunks_exact(N).map(SVector::<f64, N>::from_column_slice).collect())
+}
+
+impl BuiltSystem {
+    /// Input dimension.
+    pub fn nu(&self) -> usize {
+        2
+    }
+
+    /// The start states, `N · K · nx` numbers (robot-major).
+    pub fn start_states(&self) -> Vec<f64> {
+        with_sim!(self, |s| s.start_states().iter().flat_map(|x| x.iter().copied()).collect())
+    }
+
+    /// See [`BatchSim::reset`]; `noise` holds `nx` deviations.
+    ///
+    /// # Errors
+    /// As [`BatchSim::reset`], and for a `noise` of the wrong length.
+    pub fn reset(&mut self, seed: u64, noise: Option<&[f64]>) -> nonholo::error::Result<()> {
+        let nx = self.nx();
+        if noise.is_some_and(|n| n.len() != nx) {
+            return Err(nonholo::error::Error::InvalidParameter {
+                field: "noise",
+                reason: "need one deviation per state component",
+            });
+        }
+        with_sim!(self, |s| {
+            let sigma = noise.map(|n| vectors(n, "noise")).transpose()?;
+            s.reset(seed, sigma.as_ref().and_then(|v| v.first()))
+        })
+    }
+
+    /// See [`BatchSim::set_states`]; `states` holds `N · K · nx` numbers.
+    ///
+    /// # Errors
+    /// As [`BatchSim::set_states`].
+    pub fn set_states(&mut self, states: &[f64]) -> nonholo::error::Result<()> {
+        with_sim!(self, |s| s.set_states(&vectors(states, "states")?))
+    }
+
+    /// See [`BatchSim::check_states`]; `states` holds `N · K · nx` numbers.
+    ///
+    /// # Errors
+    /// As [`BatchSim::set_states`].
+    pub fn check_states(&self, states: &[f64]) -> nonholo::error::Result<()> {
+        with_sim!(self, |s| s.check_states(&vectors(states, "states")?))
+    }
+
+    /// See [`BatchSim::step_inputs`]; `inputs` holds `N · K · nu` numbers.
+    ///
+    /// # Errors
+    /// As [`BatchSim::step_inputs`].
+    pub fn step_inputs(&mut self, inputs: &[f64]) -> nonholo::error::Result<StepReport> {
+        with_sim!(self, |s| {
+            let steps = s.step_inputs(&vectors(inputs, "actions")?)?;
+            let mut r = StepReport::default();
+            for (robot, st) in steps.iter().enumerate() {
+                r.u.extend(st.out.u.iter().copied());
+                r.status.push(st.out.status.code());
+                r.halted.push(s.is_halted(robot));
+                r.in_contact.push(s.in_contact(robot));
+                r.clearance.push(st.clearance);
+                r.robot_clearance.push(st.robot_clearance);
+                if let Some(e) = &st.out.halt {
+                    r.halts.push((robot, e.to_string()));
+                }
+            }
+            Ok(r)
+        })
+    }
+
+    /// Robot `robot`'s clearances to the nearest obstacle and the nearest other agent at its
+    /// last observed state ([`BatchSim::clearances`]).
+    pub fn clearances(&self, robot: usize) -> (f64, f64) {
+        with_sim!(self, |s| s.clearances(robot))
+    }
+
+    /// Whether robot `robot` is halted / touches something at its current state.
+    pub fn robot_flags(&self, robot: usize) -> (bool, bool) {
+        with_sim!(self, |s| (s.is_halted(robot), s.in_contact(robot)))
+    }
+}
+
 /// A controller built from a system, by plant family ([`SystemSpec::build_controller`]).
 #[derive(Debug)]
 #[allow(

@@ -18,7 +18,7 @@ pub mod registry;
 mod spec;
 
 pub(crate) use build::build_field;
-pub use build::{BuiltController, BuiltSystem, KinematicSim, Paths, PlanarSim, TorqueSim};
+pub use build::{BuiltController, BuiltSystem, KinematicSim, Paths, PlanarSim, StepReport, TorqueSim};
 pub use controller::{
     ControllerSpec, Planar, PlanarController, SafetyFilterSpec, SphericalLawSpec, SphericalNmpcSpec,
     SphericalTorqueController, SphericalVelocityController, TorqueCascadeSpec,
