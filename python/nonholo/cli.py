@@ -274,8 +274,8 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
         extra.append(formation_markdown(formations, args.out, plots=not args.no_plots))
     path = report.write_report(results, args.out, plots=not args.no_plots, extra_sections=extra)
     out.write(
-        f"report written to {path} ({len(results) + len(formations)} scenario(s); "
-        f"results in {path.parent / 'results.json'})\n"
+        f"report written to {path} and {path.parent / 'report.html'} "
+        f"({len(results) + len(formations)} scenario(s); results in {path.parent / 'results.json'})\n"
     )
     return 0
 
@@ -335,9 +335,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "demo",
-        help="run every built-in scenario and write a Markdown report",
-        description="Run every built-in scenario and write DIR/report.md, DIR/results.json and "
-        "PNG figures (paths, tracking errors, inputs) per scenario.",
+        help="run every built-in scenario and write a Markdown and an HTML report",
+        description="Run every built-in scenario and write DIR/report.md, DIR/results.json, PNG "
+        "figures (paths, tracking errors, inputs) per scenario, and DIR/report.html: the same report "
+        "as one self-contained page (figures embedded, no external files) to open or send.",
     )
     p.add_argument(
         "--out", metavar="DIR", default="nonholo-report", help="output directory (default: ./nonholo-report)"

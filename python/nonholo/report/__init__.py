@@ -3,7 +3,9 @@
 Data apart from rendering: ``*_table`` functions turn results into :class:`Table` values (headers
 and raw cells), ``render_markdown`` / ``render_text`` format them (numbers to 4 significant
 digits), and :func:`write_report` writes ``report.md``, ``results.json`` and the figures of
-:mod:`nonholo.plotting`. Everything works on any object with the ``ScenarioResult`` attributes
+:mod:`nonholo.plotting`, and beside them ``report.html``: the same report as one self-contained
+page (:func:`render_html`: figures embedded as ``data:`` URIs, inline CSS, a table of contents),
+the file to open and send. Everything works on any object with the ``ScenarioResult`` attributes
 (``name``, ``description``, ``runs``, ``trajectories``, ``to_json``).
 
 Spherical-robot scenarios (``spherical-*``, controllers labelled ``"FLC"`` and ``"MPC"``) get
@@ -30,7 +32,10 @@ The modules:
 - :mod:`~nonholo.report.claims`: the paper's claims tested on the measured numbers;
 - :mod:`~nonholo.report.model_l`: the section of the Model L study (:mod:`nonholo.studies`);
 - :mod:`~nonholo.report.sections`: one scenario's section and the whole report as Markdown;
-- :mod:`~nonholo.report.files`: ``report.md``, its figures and ``results.json`` on disk.
+- :mod:`~nonholo.report.blocks`: the report's Markdown read into blocks (headings, tables, ...);
+- :mod:`~nonholo.report.html`: those blocks as one self-contained HTML page;
+- :mod:`~nonholo.report.files`: ``report.md``, ``report.html``, the figures and ``results.json``
+  on disk.
 """
 
 from __future__ import annotations
@@ -38,6 +43,7 @@ from __future__ import annotations
 from .claims import CLAIMS, ClaimCheck, check_claims, claims_markdown, claims_summary, claims_table
 from .claims import CLAIMS_HEADING as CLAIMS_HEADING
 from .files import write_report, write_results_json
+from .html import render_html, write_html
 from .model_l import MODEL_L_HEADING as MODEL_L_HEADING
 from .model_l import model_l_markdown
 from .paper_layout import PAPER_CELLS as PAPER_CELLS
@@ -71,6 +77,7 @@ __all__ = [
     "paper_run",
     "paper_table",
     "reference_table",
+    "render_html",
     "render_markdown",
     "render_report",
     "render_text",
@@ -79,6 +86,7 @@ __all__ = [
     "run_table",
     "scenario_markdown",
     "summary_table",
+    "write_html",
     "write_report",
     "write_results_json",
 ]

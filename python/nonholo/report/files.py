@@ -1,5 +1,5 @@
-"""The report on disk: ``report.md`` with its figures (:func:`write_report`) and ``results.json``
-(:func:`write_results_json`)."""
+"""The report on disk: ``report.md`` with its figures and the self-contained ``report.html``
+(:func:`write_report`), and ``results.json`` (:func:`write_results_json`)."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ from typing import Any
 
 from .. import plotting
 from ..model_l_cases import is_paper_law_result
+from .html import write_html
 from .sections import render_report
 
 __all__ = ["write_report", "write_results_json"]
@@ -32,7 +33,9 @@ def write_report(
     title: str = "nonholo demo report",
     extra_sections: Sequence[str] = (),
 ) -> Path:
-    """Writes ``report.md``, ``results.json`` and (if ``plots``) the PNGs into ``out_dir``.
+    """Writes ``report.md``, ``results.json`` and (if ``plots``) the PNGs into ``out_dir``, and
+    ``report.html`` beside ``report.md``: the same report as one page with the figures embedded
+    (:func:`~nonholo.report.html.render_html`).
 
     Returns the path of ``report.md``.
     """
@@ -54,5 +57,7 @@ def write_report(
             images[res.name] = {k: p.name for k, p in files.items()}
     write_results_json(results, out / "results.json")
     report = out / "report.md"
-    report.write_text(render_report(results, images, title, extra_sections), encoding="utf-8")
+    markdown = render_report(results, images, title, extra_sections)
+    report.write_text(markdown, encoding="utf-8")
+    write_html(markdown, out / "report.html", title=title)
     return report
