@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from ._trajectory import folded
 from .errors import NonholoError, ParameterError
-from .plotting import LEGEND_MAX_SERIES, Series, _matplotlib, _new_figure, series
+from .plotting import FIGURES, LEGEND_MAX_SERIES, Series, _matplotlib, _new_figure, series
 
 __all__ = [
     "DEFAULT_ROBOT_RADIUS",
@@ -104,6 +104,7 @@ def save_animation(
                     fig.set_layout_engine("none")  # keep the first frame's layout
     finally:
         fig.clear()
+    FIGURES.finished(fig, path)
     return path
 
 

@@ -13,6 +13,7 @@ import argparse
 import os
 import re
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TextIO
@@ -245,6 +246,12 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
             listing = ", ".join(known) or "(none)"
             raise CliError(f"unknown scenario {unknown[0]!r}; known scenarios: {listing}")
         names = [n for n in known if n in args.only]
+    from . import plotting
+
+    started = time.perf_counter()
+    plotting.FIGURES.reset()
+    if not args.quiet:
+        plotting.FIGURES.progress = lambda line: print(line, file=sys.stderr)
     results = []
     formations: list[tuple[str, list[Any]]] = []
     for name in names:
@@ -273,9 +280,17 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
         Path(args.out).mkdir(parents=True, exist_ok=True)
         extra.append(formation_markdown(formations, args.out, plots=not args.no_plots))
     path = report.write_report(results, args.out, plots=not args.no_plots, extra_sections=extra)
+    plotting.FIGURES.progress = None
     out.write(
         f"report written to {path} and {path.parent / 'report.html'} "
         f"({len(results) + len(formations)} scenario(s); results in {path.parent / 'results.json'})\n"
+    )
+    total, figures = time.perf_counter() - started, plotting.FIGURES.seconds
+    rest = total - figures
+    out.write(
+        f"demo took {total:.1f} s: figures and animations {figures:.1f} s ({plotting.FIGURES.files} "
+        f"files), simulation, tables and report {rest:.1f} s"
+        + (f" (the whole demo is {total / rest:.1f}x the time without figures)\n" if rest > 0 else "\n")
     )
     return 0
 

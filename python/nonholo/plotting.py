@@ -22,6 +22,7 @@ of spec mpc-apf.md §12: 0 = TRACK with the explicit law, 1 = TRACK with the onl
 from __future__ import annotations
 
 import re
+import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,6 +32,7 @@ import numpy as np
 
 from ._trajectory import folded
 from .errors import NonholoError, ParameterError, ShapeError
+from .plot_data import robust_limits, staircase
 
 if TYPE_CHECKING:
     from .animation import animate
@@ -169,11 +171,48 @@ def _matplotlib() -> tuple[Any, Any]:
     return Figure, FigureCanvasAgg
 
 
+class FigureClock:
+    """The time spent on figures and animations, from their figure's creation
+    (:func:`_new_figure`) to the written file, and the number of files; with ``progress`` set
+    (a callable taking one line), one line per file. ``nonholo demo`` prints the total beside
+    the rest of its time."""
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self.files = 0
+        self.progress: Any = None
+
+    def reset(self) -> None:
+        """Zero the totals (the progress callback is kept)."""
+        self.seconds, self.files = 0.0, 0
+
+    def started(self, fig: Any) -> None:
+        """Marks the start of ``fig``'s work."""
+        fig._nonholo_started = time.perf_counter()
+
+    def finished(self, fig: Any, path: Path) -> None:
+        """Adds ``fig``'s time since :meth:`started` (nothing if it was not started here)."""
+        t0 = getattr(fig, "_nonholo_started", None)
+        if t0 is None:
+            return
+        elapsed = time.perf_counter() - t0
+        fig._nonholo_started = None
+        self.seconds += elapsed
+        self.files += 1
+        if self.progress is not None:
+            self.progress(f"figure {path.name} ({elapsed:.1f} s)")
+
+
+#: The process-wide :class:`FigureClock`.
+FIGURES = FigureClock()
+
+
 def _new_figure(
     nrows: int = 1, ncols: int = 1, *, figsize: tuple[float, float], sharex: bool = False
 ) -> tuple[Any, list[Any]]:
     Figure, FigureCanvasAgg = _matplotlib()
     fig = Figure(figsize=figsize, layout="constrained")
+    FIGURES.started(fig)
     FigureCanvasAgg(fig)
     axes = fig.subplots(nrows, ncols, sharex=sharex, squeeze=False)
     return fig, [ax for row in axes for ax in row]
@@ -184,6 +223,7 @@ def _save(fig: Any, path: str | Path, dpi: int) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi)
     fig.clear()  # release the artists now; the Figure is not registered with pyplot
+    FIGURES.finished(fig, path)
     return path
 
 
@@ -223,6 +263,25 @@ class Series:
     color: str
     linestyle: str
     label: str
+    #: The controller's marker when several controllers are compared ("" for none): their
+    #: curves often coincide (MPC and FLC tracking the same reference), and staggered hollow
+    #: markers keep each one visible under the others.
+    marker: str = ""
+    #: The controller's position among the compared ones (staggers the markers).
+    slot: int = 0
+
+    def marks(self, n: int, per_line: int = 14) -> dict[str, Any]:
+        """Matplotlib keywords for this series' markers on a line of ``n`` points: about
+        ``per_line`` hollow markers, offset by the controller's slot so they do not overlap."""
+        if not self.marker or n < 2:
+            return {}
+        every = max(n // per_line, 1)
+        return {
+            "marker": self.marker,
+            "markevery": (min(self.slot * every // 3, n - 1), every),
+            "markersize": 4.5,
+            "markerfacecolor": "none",
+        }
 
     @property
     def xy(self) -> np.ndarray:
@@ -261,8 +320,13 @@ def series(result: Any) -> list[Series]:
                 name = f"{label} · robot {r}"
             else:
                 name = f"{label} · robots 0–{n - 1}" if r == 0 else f"_{label} · robot {r}"
-            out.append(Series(label, r, traj, color, ls, name))
+            marker = "" if single else _MARKERS[ci % len(_MARKERS)]
+            out.append(Series(label, r, traj, color, ls, name, marker, ci))
     return out
+
+
+#: One marker per compared controller (see :attr:`Series.marker`).
+_MARKERS = ("o", "s", "^", "D", "v", "P")
 
 
 def _reference(result: Any) -> np.ndarray | None:
@@ -299,7 +363,14 @@ def draw_robot_paths(ax: Any, items: Iterable[Series]) -> None:
     for s in items:
         xy = s.xy
         ax.plot(
-            xy[:, 0], xy[:, 1], color=s.color, linestyle=s.linestyle, linewidth=1.5, label=s.label, zorder=3
+            xy[:, 0],
+            xy[:, 1],
+            color=s.color,
+            linestyle=s.linestyle,
+            linewidth=1.5,
+            label=s.label,
+            zorder=3,
+            **s.marks(len(xy)),
         )
         ax.plot(
             xy[-1, 0],
@@ -501,7 +572,9 @@ def plot_errors(result: Any, path: str | Path, *, dpi: int = 120) -> Path:
         for s in items:
             t = np.asarray(s.traj.t)
             e = np.asarray(s.traj.err)[:, s.robot, axis]
-            ax.plot(t, e, color=s.color, linestyle=s.linestyle, linewidth=1.3, label=s.label)
+            ax.plot(
+                t, e, color=s.color, linestyle=s.linestyle, linewidth=1.3, label=s.label, **s.marks(len(t))
+            )
         ax.axhline(0.0, color="k", linewidth=0.6, alpha=0.5)
         ax.set_ylabel(f"{name} [m]")
         ax.grid(True, alpha=0.3)
@@ -521,6 +594,32 @@ def _input_names(items: Sequence[Series]) -> list[str]:
     return names
 
 
+def _clip_spikes(ax: Any, drawn: Sequence[tuple[np.ndarray, np.ndarray]], unit: str) -> None:
+    """Robust y-limits for the signals ``(t, u)`` of a panel (:func:`robust_limits`): a rare
+    spike (a start-up torque) no longer flattens the rest; the panel says what it clipped."""
+    if not drawn:
+        return
+    values = np.concatenate([u for _, u in drawn])
+    limits, clipped = robust_limits(values)
+    if limits is None:
+        return
+    ax.set_ylim(*limits)
+    t_all = np.concatenate([t for t, _ in drawn])
+    finite = np.where(np.isfinite(values), np.abs(values), -np.inf)
+    k = int(np.argmax(finite))
+    ax.text(
+        0.99,
+        0.97,
+        f"{clipped} sample(s) beyond the axes; peak {values[k]:.4g}{' ' + unit if unit else ''} "
+        f"at t = {t_all[k]:.4g} s",
+        transform=ax.transAxes,
+        ha="right",
+        va="top",
+        fontsize="x-small",
+        bbox={"boxstyle": "round", "facecolor": "white", "alpha": 0.8, "linewidth": 0},
+    )
+
+
 def plot_inputs(result: Any, path: str | Path, *, dpi: int = 120) -> Path:
     """Inputs against time, one panel per input name (zero-order hold, as applied), with units
     (:func:`input_unit`); controller modes shaded."""
@@ -530,6 +629,7 @@ def plot_inputs(result: Any, path: str | Path, *, dpi: int = 120) -> Path:
     for i, (ax, name) in enumerate(zip(axes, names)):
         _shade_modes(ax, items, label=i == 0, names=mode_names(result))
         unit = ""
+        drawn: list[tuple[np.ndarray, np.ndarray]] = []
         for s in items:
             traj_names = list(getattr(s.traj, "input_names", None) or [])
             if traj_names and name not in traj_names:
@@ -538,16 +638,13 @@ def plot_inputs(result: Any, path: str | Path, *, dpi: int = 120) -> Path:
             u = np.asarray(s.traj.u)[:, s.robot, j]
             t = np.asarray(s.traj.t)
             # u[k] holds over [t[k], t[k+1]): a staircase with the time stamps as edges
-            ax.stairs(
-                u,
-                t[: len(u) + 1],
-                baseline=None,
-                color=s.color,
-                linestyle=s.linestyle,
-                linewidth=1.2,
-                label=s.label,
+            x, y = staircase(t[: len(u) + 1], u)
+            ax.plot(
+                x, y, color=s.color, linestyle=s.linestyle, linewidth=1.2, label=s.label, **s.marks(len(x))
             )
+            drawn.append((t[: len(u)], u))
             unit = unit or input_unit(name, s.traj)
+        _clip_spikes(ax, drawn, unit)
         ax.set_ylabel(_with_unit(name, unit))
         ax.grid(True, alpha=0.3)
     axes[-1].set_xlabel("t [s]")
@@ -573,15 +670,8 @@ def plot_modes(
         codes.update(int(c) for c in np.unique(mode))
         # overlapping staircases stay distinguishable, and inside their mode's band (±0.35)
         offset = spread * (j - (len(items) - 1) / 2)
-        ax.stairs(
-            mode + offset,
-            t[: len(mode) + 1],
-            baseline=None,
-            color=s.color,
-            linestyle=s.linestyle,
-            linewidth=1.4,
-            label=s.label,
-        )
+        x, y = staircase(t[: len(mode) + 1], mode + offset)
+        ax.plot(x, y, color=s.color, linestyle=s.linestyle, linewidth=1.4, label=s.label)
     for code in sorted(codes):
         ax.axhspan(code - 0.4, code + 0.4, color=_mode_color(code), alpha=0.12, linewidth=0, zorder=0)
     ax.set_yticks(sorted(codes), [_mode_name(c, names) for c in sorted(codes)])
