@@ -349,6 +349,18 @@ def test_tls_options_make_a_security_requiring_encryption(tmp_path: Path) -> Non
         dask_security("tls://sched:8786", ca, str(tmp_path / "none.pem"), key)
 
 
+def test_a_pool_whose_workers_cannot_start_is_a_worker_error(tmp_path: Path) -> None:
+    # a script read from stdin: `spawn` cannot import the parent's main module in the workers
+    _write(tmp_path, CIRCLE)
+    script = "from nonholo.sweep import run_sweep\nrun_sweep('sweep.toml', 'out', workers=1)\n"
+    done = subprocess.run(
+        [sys.executable, "-"], input=script.encode(), cwd=tmp_path, capture_output=True, timeout=300
+    )
+    assert done.returncode != 0
+    assert b"WorkerError: a worker process of the sweep died" in done.stderr
+    assert b'`if __name__ == "__main__":` guard' in done.stderr
+
+
 # --- resuming -----------------------------------------------------------------------------
 
 # NMPC runs of about a tenth of a second each: a subprocess is killed in the middle of them.

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from .cli import add_sweep_parser
 from .core import SweepResult, run_sweep
-from .runner import BACKENDS
+from .runner import BACKENDS, WorkerError
 from .spec import DEFAULT_MAX_RUNS, Run, SpecError, SweepSpec, load_sweep, parse_sweep
 from .storage import ResumeError
 
@@ -34,6 +34,7 @@ __all__ = [
     "SpecError",
     "SweepResult",
     "SweepSpec",
+    "WorkerError",
     "add_sweep_parser",
     "load_sweep",
     "parse_sweep",

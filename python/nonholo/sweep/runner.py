@@ -20,16 +20,23 @@ import os
 from collections.abc import Iterable, Iterator, Mapping
 from typing import Any
 
-from ..errors import ParameterError
+from ..errors import NonholoError, ParameterError
 from .spec import apply_values
 
-__all__ = ["BACKENDS", "dask_security", "execute", "iter_records"]
+__all__ = ["BACKENDS", "WorkerError", "dask_security", "execute", "iter_records"]
 
 BACKENDS = ("process", "dask", "serial")
 
 Task = tuple[str, dict[str, Any], "int | None"]
 
 _BASE: dict[str, Any] | None = None  # the base document of a process-pool worker
+
+
+class WorkerError(NonholoError, RuntimeError):
+    """A worker process of the local pool died (killed, out of memory, or it could not start: a
+    script that calls :func:`~nonholo.sweep.run_sweep` needs an ``if __name__ == "__main__":``
+    guard, and cannot be read from stdin, since workers are started with ``spawn``). The runs
+    finished before are journalled: rerunning the sweep resumes."""
 
 
 def _one_line(exc: BaseException) -> str:
@@ -100,6 +107,7 @@ def iter_records(
 def _process_records(base: dict[str, Any], tasks: Iterable[Task], workers: int) -> Iterator[dict[str, Any]]:
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
 
     pool = ProcessPoolExecutor(
         max_workers=workers,
@@ -118,7 +126,15 @@ def _process_records(base: dict[str, Any], tasks: Iterable[Task], workers: int) 
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for future in done:
-                yield future.result()
+                try:
+                    record = future.result()
+                except BrokenProcessPool as exc:
+                    raise WorkerError(
+                        "a worker process of the sweep died (killed, out of memory, or it could not "
+                        'start: a script calling run_sweep needs an `if __name__ == "__main__":` '
+                        "guard); the finished runs are journalled, rerun to resume"
+                    ) from exc
+                yield record
             for task in todo:
                 pending.add(pool.submit(_execute_in_worker, task))
                 if len(pending) >= window:
