@@ -15,14 +15,17 @@ matplotlib.use("Agg")
 Image = pytest.importorskip("PIL.Image")
 
 import nonholo  # noqa: E402
-from nonholo import animation, cli  # noqa: E402
+from nonholo import cli, plotting  # noqa: E402
 from nonholo.animation import (  # noqa: E402
+    DEFAULT_ROBOT_RADIUS,
     MissingAnimationWriter,
-    animate,
+    drawn_radius,
     frame_indices,
+    heading,
     obstacle_outlines,
 )
 from nonholo.errors import ParameterError  # noqa: E402
+from nonholo.plotting import animate  # noqa: E402
 
 SMALL = {"dpi": 40, "figsize": (3.0, 3.0)}
 
@@ -190,12 +193,28 @@ def test_a_moving_obstacle_moves_between_frames(tmp_path: Path) -> None:
 def test_the_robot_radius_comes_from_the_collision_record() -> None:
     field = moving_field()
     with_record = circle_run(steps=10, obstacles=field, robot_radius=0.3)
-    assert animation._radius(with_record, [with_record], 0.05) == 0.3
+    assert drawn_radius([with_record], 0.05) == 0.3
     bare = circle_run(steps=10)
-    assert animation._radius(bare, [bare], 0.05) == 0.05
-    assert animation._radius(bare, [bare], None) == animation.DEFAULT_ROBOT_RADIUS
+    assert drawn_radius([bare], 0.05, fallback=0.2) == 0.05
+    assert drawn_radius([bare], None, fallback=0.2) == 0.2
+    assert drawn_radius([bare]) == DEFAULT_ROBOT_RADIUS
     with pytest.raises(ParameterError, match="robot_radius"):
-        animation._radius(bare, [bare], -1.0)
+        drawn_radius([bare], -1.0)
+
+
+def test_heading_is_theta_or_psi_else_the_direction_of_travel() -> None:
+    traj = circle_run(steps=10)
+    np.testing.assert_array_equal(heading(traj, 1), traj.x[:, 1, 2])
+    t = np.arange(3.0)
+    x = np.zeros((3, 1, 2))
+    x[:, 0, 1] = [0.0, 1.0, 2.0]  # moving along +y
+    u, status, err = np.zeros((2, 1, 1)), np.zeros((2, 1), np.uint8), np.zeros((3, 1, 2))
+    walker = nonholo.Trajectory(t, x, u, status, err, np.zeros((3, 2)), 1.0, ["x", "y"], ["u"])
+    np.testing.assert_allclose(heading(walker, 0)[:2], np.pi / 2)
+
+
+def test_animate_is_the_plotting_function() -> None:
+    assert plotting.animate is animate and "animate" in plotting.__all__
 
 
 # --- errors -------------------------------------------------------------------------------

@@ -20,17 +20,14 @@ from __future__ import annotations
 import importlib
 import json
 import zipfile
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .errors import ParameterError, ShapeError, UnsupportedError
-
-if TYPE_CHECKING:
-    from ._trajectory import ScenarioResult, Trajectory
 
 __all__ = [
     "FORMAT",
@@ -49,6 +46,11 @@ FORMAT = "nonholo.trajectory"
 FORMAT_VERSION = 1
 
 _ARRAYS = ("t", "x", "u", "status", "mode", "err", "reference")
+_T = TypeVar("_T")
+
+# The functions take the trajectory / result as ``Any`` (they are ``nonholo.Trajectory`` and
+# ``nonholo.ScenarioResult``, whose methods call them): this module does not import
+# ``_trajectory``, so the package keeps its import graph free of cycles.
 _RECORDS = ("contacts", "robot_contacts")
 
 
@@ -82,7 +84,7 @@ def _decode(value: Any) -> Any:
     return value
 
 
-def save_trajectory(traj: Trajectory, path: str | Path) -> Path:
+def save_trajectory(traj: Any, path: str | Path) -> Path:
     """Writes ``traj`` to ``path`` (exactly that name: no suffix is added) and returns the path."""
     arrays: dict[str, NDArray[Any]] = {
         "format": np.array(FORMAT),
@@ -127,14 +129,13 @@ def _not_ours(path: Path, why: str) -> ParameterError:
     return ParameterError(f"{str(path)!r} is not a nonholo trajectory file ({why})")
 
 
-def load_trajectory(path: str | Path) -> Trajectory:
-    """The trajectory of a file written by :func:`save_trajectory`, validated by
-    ``Trajectory.__init__`` (:class:`ShapeError` for a wrong shape or dtype).
+def load_trajectory(path: str | Path, cls: Callable[..., _T]) -> _T:
+    """The trajectory of a file written by :func:`save_trajectory`, built by ``cls`` (the
+    ``Trajectory`` class, whose ``__init__`` validates it: :class:`ShapeError` for a wrong shape
+    or dtype).
 
     Raises ``FileNotFoundError`` for a missing file and :class:`ParameterError` for a file that is
     not a nonholo trajectory (another kind of file, a missing entry, another format version)."""
-    from ._trajectory import Trajectory
-
     path = Path(path)
     if path.is_dir():
         raise ParameterError(f"{str(path)!r} is a directory, not a nonholo trajectory file")
@@ -148,7 +149,7 @@ def load_trajectory(path: str | Path) -> Trajectory:
         raise _not_ours(path, "a single NumPy array, not an .npz archive")
     with npz:
         try:
-            return _from_npz(npz, path, Trajectory)
+            return _from_npz(npz, path, cls)
         except (KeyError, TypeError, ValueError, json.JSONDecodeError, zipfile.BadZipFile) as exc:
             if isinstance(exc, (ShapeError, ParameterError)):
                 raise
@@ -162,7 +163,7 @@ def _scalar_string(npz: Any, key: str, path: Path) -> str:
     return str(value)
 
 
-def _from_npz(npz: Any, path: Path, cls: type[Trajectory]) -> Trajectory:
+def _from_npz(npz: Any, path: Path, cls: Callable[..., _T]) -> _T:
     files = set(npz.files)
     if "format" not in files or _scalar_string(npz, "format", path) != FORMAT:
         raise _not_ours(path, f"no `format` entry {FORMAT!r}")
@@ -225,11 +226,11 @@ def _strings(meta: dict[str, Any], key: str, path: Path) -> list[str]:
     return value
 
 
-def _robots(traj: Trajectory) -> tuple[int, ...]:
+def _robots(traj: Any) -> tuple[int, ...]:
     return tuple(traj.status.shape[1:])
 
 
-def _check_records(traj: Trajectory) -> None:
+def _check_records(traj: Any) -> None:
     """The collision records' arrays have the trajectory's shapes: ``clearance (T+1, *robots)``,
     the per-robot totals ``robots``, float64 (:class:`ShapeError` otherwise)."""
     robots = _robots(traj)
@@ -256,7 +257,7 @@ def _pandas() -> Any:
         raise ImportError("to_pandas needs pandas: install it with `pip install pandas`") from exc
 
 
-def trajectory_frame(traj: Trajectory) -> Any:
+def trajectory_frame(traj: Any) -> Any:
     """The tidy frame of :meth:`Trajectory.to_pandas` (see there for the layout)."""
     pd = _pandas()
     robots = _robots(traj)
@@ -294,7 +295,7 @@ def trajectory_frame(traj: Trajectory) -> Any:
     return pd.DataFrame(columns)
 
 
-def result_frame(result: ScenarioResult) -> Any:
+def result_frame(result: Any) -> Any:
     """The frame of :meth:`ScenarioResult.to_pandas`: every trajectory's frame with a
     ``controller`` column first, controllers in result order."""
     pd = _pandas()
@@ -321,7 +322,7 @@ def _listed(a: Any) -> Any:
     return out.tolist()
 
 
-def trajectory_series(traj: Trajectory) -> dict[str, Any]:
+def trajectory_series(traj: Any) -> dict[str, Any]:
     """The time series of one trajectory as JSON-able lists: ``state_names``, ``input_names``,
     ``t``, ``x``, ``u``, ``err`` and, with a collision record, ``clearance`` (and
     ``robot_clearance`` with several agents), in the trajectory's own layout."""
@@ -340,7 +341,7 @@ def trajectory_series(traj: Trajectory) -> dict[str, Any]:
     return out
 
 
-def series_json(result: ScenarioResult) -> str:
+def series_json(result: Any) -> str:
     """``result.to_json()`` with a ``"series"`` entry: controller label -> :func:`trajectory_series`
     of its trajectory (compact JSON: the series are long)."""
     doc = json.loads(result.json) if result.json else {}

@@ -256,7 +256,7 @@ class Trajectory:
         and :class:`ShapeError` for arrays of the wrong shape or dtype."""
         from ._results_io import load_trajectory
 
-        return load_trajectory(path)
+        return load_trajectory(path, cls)
 
     def to_pandas(self) -> Any:
         """The trajectory as a tidy (long) ``pandas.DataFrame``: one row per (sample, environment

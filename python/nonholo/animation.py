@@ -1,11 +1,12 @@
-"""Animations of recorded runs: :func:`animate` draws a :class:`~nonholo.Trajectory` or a
-:class:`~nonholo.ScenarioResult` frame by frame (robots to scale as discs with a heading tick,
-their trails, the reference, the obstacles where they are at each frame's time, a time label)
-and writes a GIF (Pillow) or an MP4 (ffmpeg); :func:`save_animation` is the writer it shares with
-:func:`nonholo.horizon.animate_horizon`. Also importable as ``nonholo.plotting.animate``.
+"""Writing animations, and the pieces of a run's animation that need no figure:
+:func:`save_animation` (GIF through Pillow, MP4 through ffmpeg; the writer of
+:func:`nonholo.plotting.animate` and :func:`nonholo.horizon.animate_horizon`),
+:func:`check_animation_path`, :func:`frame_indices` (the frames spread over the samples),
+:func:`obstacle_outlines` (obstacles where they are at a time), :func:`drawn_radius` and
+:func:`heading`.
 
-Like :mod:`nonholo.plotting`, it needs matplotlib (``pip install nonholo[plot]``), uses the Agg
-canvas and never touches pyplot's global state.
+The animation of a run itself is :func:`nonholo.plotting.animate` (a figure like the others of
+:mod:`nonholo.plotting`, which builds on this module). matplotlib is imported on use.
 """
 
 from __future__ import annotations
@@ -17,17 +18,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._trajectory import folded
 from .errors import NonholoError, ParameterError
-from .plotting import FIGURES, LEGEND_MAX_SERIES, Series, _matplotlib, _new_figure, series
 
 __all__ = [
     "DEFAULT_ROBOT_RADIUS",
     "FORMATS",
     "MissingAnimationWriter",
-    "animate",
     "check_animation_path",
+    "drawn_radius",
     "frame_indices",
+    "heading",
     "obstacle_outlines",
     "save_animation",
 ]
@@ -43,7 +43,8 @@ _CIRCLE_POINTS = 64
 
 
 class MissingAnimationWriter(NonholoError, ImportError):
-    """The program a format needs is not installed (ffmpeg for ``.mp4``)."""
+    """What writing an animation needs is not installed: matplotlib (the ``plot`` extra), or
+    ffmpeg for an ``.mp4``."""
 
 
 # --- writing ------------------------------------------------------------------------------
@@ -52,8 +53,13 @@ class MissingAnimationWriter(NonholoError, ImportError):
 def check_animation_path(path: str | Path) -> Path:
     """``path`` as a ``Path`` if :func:`save_animation` can write it: matplotlib importable, the
     suffix one of :data:`FORMATS` (:class:`ParameterError` otherwise) and, for ``.mp4``, ffmpeg
-    on the ``PATH`` (:class:`MissingAnimationWriter` otherwise)."""
-    _matplotlib()
+    on the ``PATH`` (:class:`MissingAnimationWriter` otherwise, as for a missing matplotlib)."""
+    try:
+        from matplotlib.animation import writers
+    except ImportError as exc:
+        raise MissingAnimationWriter(
+            "animations need matplotlib: install it with `pip install nonholo[plot]`"
+        ) from exc
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in FORMATS:
@@ -61,8 +67,6 @@ def check_animation_path(path: str | Path) -> Path:
             f"{str(path)!r}: an animation is written as {' or '.join(FORMATS)} (by its suffix)"
         )
     if FORMATS[suffix] == "ffmpeg":
-        from matplotlib.animation import writers
-
         if not writers.is_available("ffmpeg"):
             raise MissingAnimationWriter(
                 f"writing {str(path)!r} (MP4) needs ffmpeg on the PATH, which was not found: install "
@@ -104,7 +108,6 @@ def save_animation(
                     fig.set_layout_engine("none")  # keep the first frame's layout
     finally:
         fig.clear()
-    FIGURES.finished(fig, path)
     return path
 
 
@@ -209,37 +212,28 @@ def obstacle_outlines(obstacles: Any, t: float) -> list[NDArray[np.float64]]:
     return out
 
 
-# --- the animation ------------------------------------------------------------------------
+# --- robots ---------------------------------------------------------------------------
 
 
-def _items(subject: Any) -> list[Series]:
-    """The drawn robots: :func:`nonholo.plotting.series` of a result (colour per controller);
-    for a trajectory one colour per robot ``env·K + agent``."""
-    if hasattr(subject, "trajectories"):
-        return series(subject)
-    traj = folded(subject)
-    n = int(traj.x.shape[1])
-    labels = ["robot"] if n == 1 else [f"robot {r}" for r in range(n)]
-    if n > LEGEND_MAX_SERIES:
-        labels = [f"robots 0–{n - 1}" if r == 0 else f"_robot {r}" for r in range(n)]
-    return [Series("", r, traj, f"C{r % 10}", "-", labels[r]) for r in range(n)]
-
-
-def _heading(traj: Any, robot: int) -> NDArray[np.float64]:
-    """Heading per sample ``(T+1,)``: the state ``theta`` (or ``psi``), else the direction of
-    travel."""
+def heading(traj: Any, robot: int) -> NDArray[np.float64]:
+    """Heading per sample ``(T+1,)`` of robot ``robot`` (of a trajectory with one robot axis):
+    the state ``theta`` (or ``psi``, the spherical robot's), else the direction of travel."""
     names = list(traj.state_names)
     for name in ("theta", "psi"):
         if name in names:
             return np.asarray(traj.x[:, robot, names.index(name)], dtype=float)
-    names_xy = [names.index(n) if n in names else i for i, n in enumerate(("x", "y"))]
-    xy = np.asarray(traj.x[:, robot][:, names_xy], dtype=float)
+    columns = [names.index(n) if n in names else i for i, n in enumerate(("x", "y"))]
+    xy = np.asarray(traj.x[:, robot][:, columns], dtype=float)
     step = np.diff(xy, axis=0, append=xy[-1:])
-    return np.arctan2(step[:, 1], step[:, 0])
+    return np.asarray(np.arctan2(step[:, 1], step[:, 0]), dtype=float)
 
 
-def _radius(subject: Any, trajectories: Iterable[Any], robot_radius: float | None) -> float:
-    """The collision record's radius, else ``robot_radius``, else the result's, else the default."""
+def drawn_radius(
+    trajectories: Iterable[Any], robot_radius: float | None = None, fallback: float = 0.0
+) -> float:
+    """The radius robots are drawn with: the first collision record's ``robot_radius`` (the
+    simulated one) when positive, else ``robot_radius`` (:class:`ParameterError` unless finite
+    and > 0), else ``fallback`` when positive, else :data:`DEFAULT_ROBOT_RADIUS`."""
     for traj in trajectories:
         contacts = getattr(traj, "contacts", None)
         if contacts and float(contacts.get("robot_radius", 0.0)) > 0.0:
@@ -248,134 +242,4 @@ def _radius(subject: Any, trajectories: Iterable[Any], robot_radius: float | Non
         if not (np.isfinite(robot_radius) and robot_radius > 0.0):
             raise ParameterError(f"`robot_radius`: must be finite and > 0, got {robot_radius!r}")
         return float(robot_radius)
-    own = float(getattr(subject, "robot_radius", 0.0) or 0.0)
-    return own if own > 0.0 else DEFAULT_ROBOT_RADIUS
-
-
-def _index(t: NDArray[np.float64], time: float) -> int:
-    """The last sample of ``t`` at or before ``time`` (the first one before it starts)."""
-    return int(np.clip(np.searchsorted(t, time + 1e-12, side="right") - 1, 0, len(t) - 1))
-
-
-def animate(
-    subject: Any,
-    path: str | Path | None = None,
-    *,
-    obstacles: Any = None,
-    robot_radius: float | None = None,
-    fps: int = 20,
-    max_frames: int = 200,
-    trail: bool = True,
-    dpi: int = 80,
-    figsize: tuple[float, float] = (5.0, 5.0),
-    title: str | None = None,
-) -> Any:
-    """The run of ``subject`` (a :class:`~nonholo.Trajectory` or a
-    :class:`~nonholo.ScenarioResult`) as an animation written to ``path`` (``.gif``, or ``.mp4``
-    with ffmpeg; see :func:`save_animation`); returns the path, or the matplotlib
-    ``FuncAnimation`` when ``path`` is None (e.g. for ``to_jshtml()`` in a notebook).
-
-    Every robot of every environment and agent is drawn (folded, robot ``env·K + agent``; every
-    controller of a result, one colour each as in :func:`nonholo.plotting.series`), to scale as a
-    disc of the robot radius (the trajectory's ``contacts["robot_radius"]`` when it has one, else
-    ``robot_radius``, else the result's, else :data:`DEFAULT_ROBOT_RADIUS`) with a tick along its
-    heading, over its trail (``trail``), the reference path (dashed) with a cross at each robot's
-    current reference point, the obstacles at the frame's time (``obstacles``, see
-    :func:`obstacle_outlines`; default a result's ``obstacles`` record) and a time label.
-    ``max_frames`` frames are spread evenly over the samples (:func:`frame_indices`, first and
-    last included); a result's frames are timed on its longest trajectory."""
-    if path is not None:
-        path = check_animation_path(path)
-    items = _items(subject)
-    if not items:
-        raise ParameterError("`subject`: nothing to animate (no trajectory)")
-    trajectories = list({id(s.traj): s.traj for s in items}.values())
-    radius = _radius(subject, trajectories, robot_radius)
-    if obstacles is None:
-        obstacles = getattr(subject, "obstacles", None)
-    timeline = np.asarray(max(trajectories, key=len).t, dtype=float)
-    frames = frame_indices(len(timeline), max_frames)
-    frame_times = timeline[frames]
-
-    xy = [s.xy for s in items]
-    heading = [_heading(s.traj, s.robot) for s in items]
-    refs = [_robot_reference(s) for s in items]
-    shapes = [obstacle_outlines(obstacles, float(t)) for t in frame_times]
-
-    fig, (ax,) = _new_figure(1, 1, figsize=figsize)
-    points = [p for p in xy] + [r for r in refs if r is not None] + [o for f in shapes for o in f]
-    everything = np.concatenate(points)
-    everything = everything[np.isfinite(everything).all(axis=1)]
-    lo, hi = everything.min(axis=0) - 2.5 * radius, everything.max(axis=0) + 2.5 * radius
-    pad = 0.04 * float(max(hi - lo))
-    ax.set_xlim(lo[0] - pad, hi[0] + pad)
-    ax.set_ylim(lo[1] - pad, hi[1] + pad)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.grid(True, alpha=0.3)
-    ax.set_title(title if title is not None else str(getattr(subject, "name", "") or "trajectory"))
-
-    from matplotlib.patches import Circle, Polygon
-
-    drawn_refs = {r.tobytes(): r for r in refs if r is not None}  # a shared reference once
-    for j, ref in enumerate(drawn_refs.values()):
-        ax.plot(
-            ref[:, 0],
-            ref[:, 1],
-            color="k",
-            ls="--",
-            lw=0.8,
-            alpha=0.6,
-            zorder=4,
-            label="reference" if j == 0 else None,
-        )
-    obstacle_patches = [
-        Polygon(o, closed=True, facecolor="0.55", edgecolor="0.25", alpha=0.6) for o in shapes[0]
-    ]
-    for patch in obstacle_patches:
-        ax.add_patch(patch)
-    trails, discs, ticks, targets = [], [], [], []
-    for s in items:
-        trails.append(ax.plot([], [], color=s.color, ls=s.linestyle, lw=1.2, label=s.label)[0])
-        disc = Circle((0.0, 0.0), radius, facecolor=s.color, edgecolor="k", lw=0.6, alpha=0.75, zorder=5)
-        ax.add_patch(disc)
-        discs.append(disc)
-        ticks.append(ax.plot([], [], color="k", lw=1.2, zorder=6)[0])
-        targets.append(ax.plot([], [], marker="x", color=s.color, ms=5, ls="none", zorder=6)[0])
-    label = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", ha="left", fontsize="small")
-    if sum(not s.label.startswith("_") for s in items) <= LEGEND_MAX_SERIES:
-        ax.legend(loc="upper right", fontsize="x-small")
-
-    def draw(frame: int) -> list[Any]:
-        time = float(frame_times[frame])
-        for patch, outline in zip(obstacle_patches, shapes[frame]):
-            patch.set_xy(outline)
-        for i, s in enumerate(items):
-            k = _index(np.asarray(s.traj.t, dtype=float), time)
-            p = xy[i][k]
-            discs[i].center = (float(p[0]), float(p[1]))
-            tip = p + 1.6 * radius * np.array([np.cos(heading[i][k]), np.sin(heading[i][k])])
-            ticks[i].set_data([p[0], tip[0]], [p[1], tip[1]])
-            if trail:
-                trails[i].set_data(xy[i][: k + 1, 0], xy[i][: k + 1, 1])
-            ref = refs[i]
-            if ref is not None:
-                targets[i].set_data([ref[k, 0]], [ref[k, 1]])
-        label.set_text(f"t = {time:.2f} s")
-        return []
-
-    if path is None:
-        from matplotlib.animation import FuncAnimation
-
-        return FuncAnimation(fig, draw, frames=range(len(frames)), blit=False, interval=1000.0 / fps)
-    return save_animation(fig, draw, range(len(frames)), path, fps=fps, dpi=dpi)
-
-
-def _robot_reference(s: Series) -> NDArray[np.float64] | None:
-    """Robot ``s.robot``'s reference ``(T+1, 2)`` (the shared array itself when it is shared)."""
-    ref = getattr(s.traj, "reference", None)
-    if ref is None:
-        return None
-    ref = np.asarray(ref, dtype=float)
-    return ref if ref.ndim == 2 else ref[:, s.robot]
+    return float(fallback) if fallback > 0.0 else DEFAULT_ROBOT_RADIUS

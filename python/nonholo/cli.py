@@ -193,7 +193,7 @@ def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
         files = plotting.save_scenario_plots(result, args.plot)
         out.write(f"\nplots written to {Path(args.plot)}: {', '.join(p.name for p in files.values())}\n")
     if args.animate is not None:
-        from .animation import animate
+        from .plotting import animate
 
         # the scenario's own obstacles: exact at every frame (the result keeps outlines only)
         obstacles = api.load_scenario(_resolve(api, args.scenario)).obstacles

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from .animation import save_animation
-from .plotting import _matplotlib, _new_figure, _save, draw_obstacles
+from .plotting import FIGURES, _matplotlib, _new_figure, _save, draw_obstacles
 
 __all__ = ["HorizonRecord", "animate_horizon", "plot_horizon", "record_horizon"]
 
@@ -206,4 +206,6 @@ def animate_horizon(
         ax.set_title(f"t = {rec.t[k]:5.2f} s   {rec.outcome[k]}")
         return []
 
-    return save_animation(fig, draw, frames, path, fps=fps, dpi=dpi)
+    written = save_animation(fig, draw, frames, path, fps=fps, dpi=dpi)
+    FIGURES.finished(fig, written)
+    return written

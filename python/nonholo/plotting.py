@@ -17,6 +17,10 @@ Trajectories whose controller switches modes (``Trajectory.mode``, e.g. the MPC 
 of spec mpc-apf.md §12: 0 = TRACK with the explicit law, 1 = TRACK with the online-QP fallback,
 2 = AVOID) get the mode intervals shaded on the error and input plots and a mode timeline
 (:func:`plot_modes`).
+
+:func:`animate` draws a run frame by frame (robots to scale, trails, the reference, obstacles at
+each frame's time) into a GIF or an MP4, with the writer and the obstacle geometry of
+:mod:`nonholo.animation`.
 """
 
 from __future__ import annotations
@@ -26,16 +30,21 @@ import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from ._trajectory import folded
+from .animation import (
+    check_animation_path,
+    drawn_radius,
+    frame_indices,
+    heading,
+    obstacle_outlines,
+    save_animation,
+)
 from .errors import NonholoError, ParameterError, ShapeError
 from .plot_data import robust_limits, staircase
-
-if TYPE_CHECKING:
-    from .animation import animate
 
 __all__ = [
     "ERROR_AXES",
@@ -70,16 +79,6 @@ __all__ = [
 
 class MissingPlotDependency(NonholoError, ImportError):
     """matplotlib is not installed; plots need the ``plot`` extra."""
-
-
-def __getattr__(name: str) -> Any:
-    """``animate`` is :func:`nonholo.animation.animate` (imported on use: that module builds on
-    this one)."""
-    if name == "animate":
-        from . import animation
-
-        return animation.animate
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 #: Units of common input names, used when a trajectory does not carry its own ``input_units``.
@@ -684,6 +683,37 @@ def plot_modes(
     return _save(fig, path, dpi)
 
 
+def plot_lean(result: Any, path: str | Path, *, dpi: int = 120, margin: float = 0.05) -> Path:
+    """The pendulum lean ``φ`` (the state named ``phi``) of every (controller, robot) against
+    time, with the singular band ``|cos φ| ≤ margin`` of Model L shaded (where the simulator
+    halts a run) and each halt marked; the figure behind the Model L finding."""
+    items = series(result)
+    fig, (ax,) = _new_figure(figsize=(7.0, 3.6))
+    edge = float(np.degrees(np.arccos(margin)))
+    for s in items:
+        names = list(getattr(s.traj, "state_names", None) or [])
+        if "phi" not in names:
+            continue
+        t = np.asarray(s.traj.t)
+        phi = np.degrees(np.asarray(s.traj.x)[:, s.robot, names.index("phi")])
+        ax.plot(t, phi, color=s.color, linestyle=s.linestyle, linewidth=1.2, label=s.label, **s.marks(len(t)))
+        for h in getattr(s.traj, "halts", None) or []:
+            if h[0] == s.robot:
+                k = min(int(h[1]), len(t) - 1)
+                ax.plot(t[k], phi[k], "x", color=s.color, markersize=8)
+    for sign in (1, -1):
+        ax.axhspan(sign * edge, sign * 180.0, color="C3", alpha=0.1, linewidth=0)
+    ax.axhline(edge, color="C3", linewidth=0.6, linestyle="--", label=f"|cos φ| = {margin:g}")
+    ax.axhline(-edge, color="C3", linewidth=0.6, linestyle="--")
+    ax.set_ylim(-100.0, 100.0)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("φ [deg]")
+    ax.set_title(f"{result.name}: pendulum lean (halts marked ×)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+    return _save(fig, path, dpi)
+
+
 def save_scenario_plots(
     result: Any, out_dir: str | Path, *, stem: str | None = None, dpi: int = 120
 ) -> dict[str, Path]:
@@ -703,6 +733,146 @@ def save_scenario_plots(
     if modes_vary(result):
         files["modes"] = plot_modes(result, out / f"{stem}_modes.png", dpi=dpi)
     return files
+
+
+# --- animations ---------------------------------------------------------------------------
+
+
+def _animated(subject: Any) -> list[Series]:
+    """The robots :func:`animate` draws: :func:`series` of a result (a colour per controller); for
+    a trajectory a colour per robot ``env·K + agent``."""
+    if hasattr(subject, "trajectories"):
+        return series(subject)
+    traj = folded(subject)
+    n = int(traj.x.shape[1])
+    labels = ["robot"] if n == 1 else [f"robot {r}" for r in range(n)]
+    if n > LEGEND_MAX_SERIES:
+        labels = [f"robots 0–{n - 1}" if r == 0 else f"_robot {r}" for r in range(n)]
+    return [Series("", r, traj, f"C{r % 10}", "-", labels[r]) for r in range(n)]
+
+
+def _robot_reference(s: Series) -> np.ndarray | None:
+    """Robot ``s.robot``'s reference ``(T+1, 2)`` (the shared array itself when it is shared)."""
+    ref = getattr(s.traj, "reference", None)
+    if ref is None:
+        return None
+    ref = np.asarray(ref, dtype=float)
+    return ref if ref.ndim == 2 else ref[:, s.robot]
+
+
+def animate(
+    subject: Any,
+    path: str | Path | None = None,
+    *,
+    obstacles: Any = None,
+    robot_radius: float | None = None,
+    fps: int = 20,
+    max_frames: int = 200,
+    trail: bool = True,
+    dpi: int = 80,
+    figsize: tuple[float, float] = (5.0, 5.0),
+    title: str | None = None,
+) -> Any:
+    """The run of ``subject`` (a :class:`~nonholo.Trajectory` or a
+    :class:`~nonholo.ScenarioResult`) as an animation written to ``path`` (``.gif``, or ``.mp4``
+    with ffmpeg: :func:`nonholo.animation.save_animation`); returns the path, or the matplotlib
+    ``FuncAnimation`` when ``path`` is None (e.g. for ``to_jshtml()`` in a notebook).
+
+    Every robot of every environment and agent is drawn (folded, robot ``env·K + agent``; every
+    controller of a result, a colour each as in :func:`series`), to scale as a disc of the robot
+    radius (:func:`~nonholo.animation.drawn_radius`: the trajectory's ``contacts["robot_radius"]``
+    when it has one, else ``robot_radius``, else the result's, else a small default) with a tick
+    along its heading, over its trail (``trail``), the reference path (dashed) with a cross at
+    each robot's current reference point, the obstacles at the frame's time (``obstacles``, any
+    form :func:`~nonholo.animation.obstacle_outlines` takes; default a result's ``obstacles``
+    record, whose outlines at a few instants are interpolated: pass the scenario's obstacles for
+    their exact motion) and a time label. ``max_frames`` frames are spread evenly over the
+    samples (:func:`~nonholo.animation.frame_indices`, first and last included); a result's
+    frames are timed on its longest trajectory, each robot shown at its last sample up to then.
+    """
+    _matplotlib()
+    if path is not None:
+        path = check_animation_path(path)
+    items = _animated(subject)
+    if not items:
+        raise ParameterError("`subject`: nothing to animate (no trajectory)")
+    trajectories = list({id(s.traj): s.traj for s in items}.values())
+    radius = drawn_radius(trajectories, robot_radius, float(getattr(subject, "robot_radius", 0.0) or 0.0))
+    if obstacles is None:
+        obstacles = getattr(subject, "obstacles", None)
+    timeline = np.asarray(max(trajectories, key=len).t, dtype=float)
+    frame_times = timeline[frame_indices(len(timeline), max_frames)]
+
+    xy = [s.xy for s in items]
+    headings = [heading(s.traj, s.robot) for s in items]
+    refs = [_robot_reference(s) for s in items]
+    shapes = [obstacle_outlines(obstacles, float(t)) for t in frame_times]
+    samples = [
+        np.clip(
+            np.searchsorted(np.asarray(s.traj.t), frame_times + 1e-12, side="right") - 1, 0, len(s.traj.t) - 1
+        )
+        for s in items
+    ]
+
+    fig, (ax,) = _new_figure(1, 1, figsize=figsize)
+    everything = np.concatenate([*xy, *[r for r in refs if r is not None], *[o for f in shapes for o in f]])
+    everything = everything[np.isfinite(everything).all(axis=1)]
+    lo, hi = everything.min(axis=0) - 2.5 * radius, everything.max(axis=0) + 2.5 * radius
+    pad = 0.04 * float(max(hi - lo))
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, alpha=0.3)
+    ax.set_title(title if title is not None else str(getattr(subject, "name", "") or "trajectory"))
+
+    from matplotlib.patches import Circle, Polygon
+
+    drawn_refs = {r.tobytes(): r for r in refs if r is not None}  # a shared reference once
+    for j, ref in enumerate(drawn_refs.values()):
+        label = "reference" if j == 0 else None
+        ax.plot(ref[:, 0], ref[:, 1], color="k", ls="--", lw=0.8, alpha=0.6, zorder=4, label=label)
+    patches = [Polygon(o, closed=True, facecolor="0.55", edgecolor="0.25", alpha=0.6) for o in shapes[0]]
+    for patch in patches:
+        ax.add_patch(patch)
+    trails, discs, ticks, targets = [], [], [], []
+    for s in items:
+        trails.append(ax.plot([], [], color=s.color, ls=s.linestyle, lw=1.2, label=s.label)[0])
+        disc = Circle((0.0, 0.0), radius, facecolor=s.color, edgecolor="k", lw=0.6, alpha=0.75, zorder=5)
+        ax.add_patch(disc)
+        discs.append(disc)
+        ticks.append(ax.plot([], [], color="k", lw=1.2, zorder=6)[0])
+        targets.append(ax.plot([], [], marker="x", color=s.color, ms=5, ls="none", zorder=6)[0])
+    clock = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", ha="left", fontsize="small")
+    if sum(not s.label.startswith("_") for s in items) <= LEGEND_MAX_SERIES:
+        ax.legend(loc="upper right", fontsize="x-small")
+
+    def draw(frame: int) -> list[Any]:
+        for patch, outline in zip(patches, shapes[frame]):
+            patch.set_xy(outline)
+        for i in range(len(items)):
+            k = int(samples[i][frame])
+            p = xy[i][k]
+            discs[i].center = (float(p[0]), float(p[1]))
+            tip = p + 1.6 * radius * np.array([np.cos(headings[i][k]), np.sin(headings[i][k])])
+            ticks[i].set_data([p[0], tip[0]], [p[1], tip[1]])
+            if trail:
+                trails[i].set_data(xy[i][: k + 1, 0], xy[i][: k + 1, 1])
+            ref = refs[i]
+            if ref is not None:
+                targets[i].set_data([ref[k, 0]], [ref[k, 1]])
+        clock.set_text(f"t = {frame_times[frame]:.2f} s")
+        return []
+
+    frames = range(len(frame_times))
+    if path is None:
+        from matplotlib.animation import FuncAnimation
+
+        return FuncAnimation(fig, draw, frames=frames, blit=False, interval=1000.0 / fps)
+    written = save_animation(fig, draw, frames, path, fps=fps, dpi=dpi)
+    FIGURES.finished(fig, written)
+    return written
 
 
 # --- explicit-MPC partitions (spec mpc-apf.md §10) ---------------------------------------
