@@ -50,7 +50,7 @@ def test_nan_gaps_stay_and_bad_shapes_are_refused() -> None:
     u = np.ones(5000)
     u[100:200] = np.nan
     u[3000] = 4.0
-    x, y = staircase(t, u, max_steps=500)
+    _, y = staircase(t, u, max_steps=500)
     assert np.isnan(y).any() and np.nanmax(y) == 4.0
     with pytest.raises(ValueError, match="edges"):
         staircase(np.arange(3.0), np.arange(3.0))

@@ -163,12 +163,20 @@ def test_summary_adds_obstacle_columns_and_unsettled() -> None:
 
 
 def test_run_table_text_is_aligned() -> None:
-    text = report.render_text(report.run_table(fake_result()))
+    text = report.render_text(report.run_table(fake_result(), wide=True))
     lines = text.splitlines()
     assert lines[0].split()[:5] == ["controller", "kind", "robot", "rms_ex", "rms_ey"]
     assert set(lines[1]) <= {"-", " "}
     assert lines[2].split()[:5] == ["fl", "kind_fl", "0", "0.1", "0.01"]
     assert len({len(line) for line in lines[:2]}) == 1
+
+
+def test_the_default_run_table_is_narrow() -> None:
+    wide = report.run_table(fake_result(), wide=True)
+    narrow = report.run_table(fake_result())
+    assert narrow.headers[:3] == ["controller", "robot", "rms_ex"]
+    assert set(narrow.headers) < set(wide.headers) and "control_effort" not in narrow.headers
+    assert all(len(line) <= 110 for line in report.render_text(narrow).splitlines())
 
 
 def test_overview_has_one_row_per_scenario() -> None:

@@ -708,6 +708,8 @@ class MpcApf:
     @property
     def n_rows(self) -> int:
         """Rows with a supervisor (0 before the first call / after ``reset()``)."""
+    def episodes(self, row: int = 0) -> list[dict[str, Any]]:
+        """Row ``row``'s AVOID episodes (t_detect, p_detect, heading, obstacle, goal, t_end, ...)."""
     @property
     def model(self) -> _PlanarModel:
         """The model whose input bounds the law respects (a copy)."""

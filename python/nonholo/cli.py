@@ -179,7 +179,7 @@ def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
     # keeps the scenario layer's record)
     result = folded(ran)
     header = f"{result.name}: {result.description}" if result.description else str(result.name)
-    out.write(header + "\n\n" + report.render_text(report.run_table(result)))
+    out.write(header + "\n\n" + report.render_text(report.run_table(result, wide=args.wide)))
     if args.json is not None:
         path = Path(args.json)
         if path.parent != Path():
@@ -271,6 +271,9 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
             print("ran the paper's laws on Model L", file=sys.stderr)
     extra = []
     if "mpc-apf-circle" in names:
+        from . import mpc_apf_study
+
+        extra.append(mpc_apf_study.episode_markdown(args.out, plots=not args.no_plots))
         extra.append(studies.explicit_partition_markdown(args.out, plots=not args.no_plots))
     if studies.NMPC_COURSE in names:
         extra.append(studies.nmpc_horizon_markdown(args.out, plots=not args.no_plots))
@@ -335,6 +338,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--json", metavar="OUT", help="also write the result as JSON (ScenarioResult.to_json) to OUT"
     )
     p.add_argument("--plot", metavar="DIR", help="also write PNG plots (paths, errors, inputs) into DIR")
+    p.add_argument(
+        "--wide",
+        action="store_true",
+        help="print every metric column (default: the main ones, about 110 characters wide)",
+    )
     p.add_argument(
         "--series",
         action="store_true",

@@ -410,11 +410,18 @@ def draw_obstacles(ax: Any, obstacles: Iterable[Any] | None, times: Sequence[flo
         outlines = get(ob, "outlines")
         if outlines is not None:
             n = len(outlines)
+            stamps = get(ob, "times")
+            labels: list[tuple[np.ndarray, float, list[float]]] = []
             for j, outline in enumerate(outlines):
                 alpha = 0.45 if n == 1 else 0.12 + 0.43 * (j + 1) / n
-                poly = Polygon(np.asarray(outline, dtype=float), closed=True)
+                pts = np.asarray(outline, dtype=float)
+                poly = Polygon(pts, closed=True)
                 poly.set(facecolor="0.5", edgecolor="0.25", alpha=alpha, zorder=1)
                 ax.add_patch(poly)
+                if n > 1 and stamps is not None and j < len(stamps):
+                    _stamp(labels, pts, float(stamps[j]))
+            for centre, top, ts in labels:
+                _time_label(ax, np.array([centre[0], top]), ts)
             continue
         center = get(ob, "center")
         if center is None:
@@ -435,6 +442,37 @@ def draw_obstacles(ax: Any, obstacles: Iterable[Any] | None, times: Sequence[flo
                 continue
             patch.set(facecolor="0.5", edgecolor="0.25", alpha=alpha, zorder=1)
             ax.add_patch(patch)
+            if t is not None and len(instants) > 1:
+                c = np.asarray(center if center is not None else np.mean(verts, axis=0), dtype=float)
+                r = float(get(ob, "radius") or 0.0)
+                _time_label(ax, c[:2] + np.array([dx, dy + r]), [float(t)])
+
+
+def _stamp(labels: list[tuple[np.ndarray, float, list[float]]], outline: np.ndarray, t: float) -> None:
+    """Adds instant ``t`` of an obstacle outline to ``labels`` (centre, top, times): instants
+    drawn at the same place share one label."""
+    centre, top = outline.mean(axis=0), float(outline[:, 1].max())
+    size = float(np.ptp(outline, axis=0).max()) or 1.0
+    for c, _top, ts in labels:
+        if np.hypot(*(c - centre)) < 0.25 * size:
+            ts.append(t)
+            return
+    labels.append((centre, top, [t]))
+
+
+def _time_label(ax: Any, at: np.ndarray, times: Sequence[float]) -> None:
+    """A small ``t = …, … s`` label just above a moving obstacle's drawn instant(s)."""
+    ax.annotate(
+        "t = " + ", ".join(f"{t:.3g}" for t in times) + " s",
+        at,
+        xytext=(0, 3),
+        textcoords="offset points",
+        ha="center",
+        va="bottom",
+        fontsize="x-small",
+        color="0.15",
+        zorder=2,
+    )
 
 
 def mode_intervals(t: np.ndarray, mode: np.ndarray) -> list[tuple[float, float, int]]:

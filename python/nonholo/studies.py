@@ -80,10 +80,12 @@ def paper_laws_on_model_l(
 
 
 #: The partition slices drawn by :func:`explicit_partition_markdown`: ``(file stem, fixed axis,
-#: fixed value)`` (axes e₁, e₂, e₃ = 0, 1, 2).
+#: fixed value)`` (axes e₁, e₂, e₃ = 0, 1, 2). The e₃ = 0 and e₂ = 0 slices cut 30 and 20 of
+#: the 66 regions; an e₁ = 0 slice lies wholly in the unconstrained region (one colour), so it
+#: is not drawn.
 EXPLICIT_SLICES: tuple[tuple[str, int, float], ...] = (
     ("explicit-mpc_slice_e3-0", 2, 0.0),
-    ("explicit-mpc_slice_e1-0", 0, 0.0),
+    ("explicit-mpc_slice_e2-0", 1, 0.0),
 )
 
 

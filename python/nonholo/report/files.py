@@ -51,7 +51,10 @@ def write_report(
             stems.add(stem)
             if is_paper_law_result(res):  # the Model L study shows its paths only
                 obstacles = getattr(res, "obstacles", None)
-                files = {"paths": plotting.plot_paths(res, out / f"{stem}_paths.png", obstacles=obstacles)}
+                files = {
+                    "paths": plotting.plot_paths(res, out / f"{stem}_paths.png", obstacles=obstacles),
+                    "lean": plotting.plot_lean(res, out / f"{stem}_lean.png"),
+                }
             else:
                 files = plotting.save_scenario_plots(res, out, stem=stem)
             images[res.name] = {k: p.name for k, p in files.items()}

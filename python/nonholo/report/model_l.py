@@ -99,4 +99,6 @@ def model_l_markdown(studies: Sequence[Any], images: Mapping[str, Mapping[str, s
         files = images.get(res.name, {})
         if "paths" in files:
             parts += [f"![{res.name}: paths]({files['paths']})", ""]
+        if "lean" in files:
+            parts += [f"![{res.name}: lean angle]({files['lean']})", ""]
     return "\n".join(parts)

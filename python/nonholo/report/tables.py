@@ -29,6 +29,7 @@ from .results import (
 from .table import Cell, Table
 
 __all__ = [
+    "NARROW_COLUMNS",
     "RUN_COLUMNS",
     "STATISTICS",
     "error_table",
@@ -163,13 +164,33 @@ RUN_COLUMNS = (
 )
 
 
-def run_table(result: Any) -> Table:
-    """The compact controller × robot metric table of ``nonholo run``."""
+#: The columns of the default (narrow, ~110 characters) ``nonholo run`` table; ``--wide`` shows
+#: every :data:`RUN_COLUMNS` entry (the JSON always holds every metric).
+NARROW_COLUMNS = (
+    "rms_ex",
+    "rms_ey",
+    "max_error",
+    "final_error",
+    "settling_time",
+    "halted",
+    "collisions",
+    "min_clearance",
+    "robot_collisions",
+    "min_robot_clearance",
+)
+
+
+def run_table(result: Any, *, wide: bool = False) -> Table:
+    """The controller × robot metric table of ``nonholo run``: :data:`NARROW_COLUMNS` (a
+    ``halted`` column only when a run was halted), or the controller kind and every
+    :data:`RUN_COLUMNS` with ``wide``."""
     result = folded(result)
-    keys = [k for k in RUN_COLUMNS if _has(result, k)]
+    keys = [k for k in (RUN_COLUMNS if wide else NARROW_COLUMNS) if _has(result, k)]
+    if not wide and all(not _metric(run, "halted") for run in result.runs):
+        keys = [k for k in keys if k != "halted"]
     rows: list[list[Cell]] = []
     for run in result.runs:
-        row: list[Cell] = [str(run.controller), str(run.kind), int(run.robot)]
+        row: list[Cell] = [str(run.controller), *([str(run.kind)] if wide else []), int(run.robot)]
         row += agent_cells(result, run.robot)
         for k in keys:
             v = _metric(run, k)
@@ -180,8 +201,9 @@ def run_table(result: Any) -> Table:
             else:
                 row.append(v)
         rows.append(row)
-    headers = ["controller", "kind", "robot", *agent_headers(result), *keys]
-    return Table(headers, rows, align=["l", "l"] + ["r"] * (len(headers) - 2))
+    headers = ["controller", *(["kind"] if wide else []), "robot", *agent_headers(result), *keys]
+    left = 2 if wide else 1
+    return Table(headers, rows, align=["l"] * left + ["r"] * (len(headers) - left))
 
 
 def _rms_position(run: Any) -> float | None:

@@ -3,7 +3,7 @@
 //! is the law's internal model; `control()` evaluates the registry's controller.
 
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyDict, PyList, PyTuple};
 
 use nonholo::control::{ControlStatus, PidHeading};
 use nonholo_sim::system::{BuiltController, ControllerSpec, PlanarController, PlanarPlant, PlantSpec};
@@ -567,6 +567,48 @@ planar_law!(
         #[getter]
         fn n_rows(&self) -> usize {
             self.rows.memory.len()
+        }
+
+        /// The AVOID episodes of row ``row``'s supervisor so far (``docs/mpc.md``, episode log),
+        /// one dict each: ``t_detect``, ``p_detect`` (robot position), ``heading`` (the frozen
+        /// ellipse angle φ*), ``obstacle_index``, ``obstacle`` (its frozen position), ``goal``
+        /// (the virtual goal), ``goal_rho``, ``t_end`` / ``ended_by`` (``"arrival"`` or
+        /// ``"timeout"``; ``None`` while running), ``e_handover`` (the error at the hand-over),
+        /// ``path_length``, ``samples``, ``min_distance`` (to the obstacle centre). ``ShapeError``
+        /// for a row that has no supervisor.
+        #[pyo3(signature = (row = 0))]
+        fn episodes<'py>(&self, py: Python<'py>, row: usize) -> PyResult<Bound<'py, PyList>> {
+            let n = self.rows.memory.len();
+            let Some(PlanarController::MpcApf(sup)) = self.rows.memory.get(row) else {
+                return Err(ShapeError::new_err(format!(
+                    "`row`: {row} has no supervisor ({n} row(s); call control first)"
+                )));
+            };
+            let out = PyList::empty(py);
+            for e in sup.episodes() {
+                let d = PyDict::new(py);
+                d.set_item("t_detect", e.t_detect)?;
+                d.set_item("p_detect", (e.p_detect[0], e.p_detect[1]))?;
+                d.set_item("heading", e.heading)?;
+                d.set_item("obstacle_index", e.obstacle_index)?;
+                d.set_item("obstacle", (e.obstacle[0], e.obstacle[1]))?;
+                d.set_item("goal", (e.goal[0], e.goal[1]))?;
+                d.set_item("goal_rho", e.goal_rho)?;
+                d.set_item("t_end", e.t_end)?;
+                d.set_item(
+                    "ended_by",
+                    e.ended_by.map(|b| match b {
+                        nonholo_mpc::supervisor::EpisodeEnd::Arrival => "arrival",
+                        nonholo_mpc::supervisor::EpisodeEnd::Timeout => "timeout",
+                    }),
+                )?;
+                d.set_item("e_handover", e.e_handover.map(|v| (v[0], v[1], v[2])))?;
+                d.set_item("path_length", e.path_length)?;
+                d.set_item("samples", e.samples)?;
+                d.set_item("min_distance", e.min_distance)?;
+                out.append(d)?;
+            }
+            Ok(out)
         }
     }
 );
