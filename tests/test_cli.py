@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 import nonholo
-from nonholo import cli, studies
+from nonholo import cli, report, studies
 from nonholo.errors import ParameterError
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -78,9 +78,13 @@ def test_fake_run_prints_table_and_writes_json(
     assert code == 0
     lines = out.splitlines()
     assert lines[0] == "formation: formation reference, test fixture"
+    assert lines[2].split()[:4] == ["controller", "robot", "rms_ex", "rms_ey"]
+    assert [line.split()[:2] for line in lines[4:6]] == [["lf", "0"], ["lf", "1"]]
+    assert json.loads(out_json.read_text())["scenario"] == "formation"
+    code, out, _ = run_cli(capsys, "run", "formation", "--wide")
+    lines = out.splitlines()
     assert lines[2].split()[:5] == ["controller", "kind", "robot", "rms_ex", "rms_ey"]
     assert [line.split()[:3] for line in lines[4:6]] == [["lf", "kind_lf", "0"], ["lf", "kind_lf", "1"]]
-    assert json.loads(out_json.read_text())["scenario"] == "formation"
 
 
 def test_fake_unknown_name_lists_known(capsys: pytest.CaptureFixture[str], fake_api: dict) -> None:
@@ -223,7 +227,14 @@ def _check_demo(out_dir: Path, names: list[str], formations: Sequence[str] = ())
     horizon = 1 if studies.NMPC_COURSE in names else 0
     if horizon:
         assert "## NMPC horizon" in text and (out_dir / "nmpc_horizon.gif").read_bytes()[:3] == b"GIF"
-    assert len(pngs) == 3 * len(names) + len(modes) + len(study) + partition + horizon
+    episode = 2 if "mpc-apf-circle" in names else 0  # the paper's episode and robot-frame errors
+    if episode:
+        assert "## The MPC + APF obstacle episode" in text and "| detection t_det [s] |" in text
+    for name in set(names) & set(report.files.ANIMATED):
+        gif = out_dir / f"{name}_animation.gif"
+        assert gif.read_bytes()[:3] == b"GIF" and f"]({gif.name})" in text
+    # the Model L study: paths and the lean angle per run
+    assert len(pngs) == 3 * len(names) + len(modes) + 2 * len(study) + partition + horizon + episode
     assert modes <= set(names)
     if "mpc-apf-circle" in names:
         assert "mpc-apf-circle" in modes, "the supervisor switches TRACK -> AVOID -> TRACK"

@@ -247,11 +247,13 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
             raise CliError(f"unknown scenario {unknown[0]!r}; known scenarios: {listing}")
         names = [n for n in known if n in args.only]
     from . import plotting
+    from .progress import Progress
 
     started = time.perf_counter()
     plotting.FIGURES.reset()
+    bar = Progress(len(names), desc="demo", unit="scenario", quiet=args.quiet, lines="each")
     if not args.quiet:
-        plotting.FIGURES.progress = lambda line: print(line, file=sys.stderr)
+        plotting.FIGURES.progress = bar.write
     results = []
     formations: list[tuple[str, list[Any]]] = []
     for name in names:
@@ -259,8 +261,8 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
             formations.append((name, api.run_formation_scenario(name)))
         else:
             results.append(folded(api.run_scenario(name)))
-        if not args.quiet:
-            print(f"ran {name}", file=sys.stderr)
+        bar.update(f"ran {name}")
+    bar.close()
     from . import studies
 
     # The Model L study reruns the lean static scenarios with the paper's laws (spec §10.3).

@@ -25,6 +25,28 @@ def write_results_json(results: Sequence[Any], path: str | Path) -> Path:
     return path
 
 
+#: The scenarios whose run ``write_report`` also animates (a GIF beside the figures, embedded in
+#: ``report.html``): one per method family, each with moving or static obstacles.
+ANIMATED: tuple[str, ...] = ("mpc-apf-circle", "unicycle-fleet-circle", "spherical-spiral-moving")
+
+#: Frames of each report animation.
+ANIMATION_FRAMES = 60
+
+
+def _animation(res: Any, path: Path) -> Path:
+    """The GIF of a built-in scenario's result, with the scenario's own obstacles (their exact
+    motion; the result keeps outlines at a few instants only)."""
+    import nonholo
+
+    obstacles = None
+    try:
+        _label, system = nonholo.load_scenario(res.name).systems()[0]
+        obstacles = system.obstacles
+    except nonholo.NonholoError:  # not a built-in: the result's outlines
+        obstacles = None
+    return plotting.animate(res, path, obstacles=obstacles, max_frames=ANIMATION_FRAMES)
+
+
 def write_report(
     results: Sequence[Any],
     out_dir: str | Path,
@@ -33,9 +55,9 @@ def write_report(
     title: str = "nonholo demo report",
     extra_sections: Sequence[str] = (),
 ) -> Path:
-    """Writes ``report.md``, ``results.json`` and (if ``plots``) the PNGs into ``out_dir``, and
-    ``report.html`` beside ``report.md``: the same report as one page with the figures embedded
-    (:func:`~nonholo.report.html.render_html`).
+    """Writes ``report.md``, ``results.json`` and (if ``plots``) the PNGs — and a GIF for the
+    :data:`ANIMATED` scenarios — into ``out_dir``, and ``report.html`` beside ``report.md``: the
+    same report as one page with the figures embedded (:func:`~nonholo.report.html.render_html`).
 
     Returns the path of ``report.md``.
     """
@@ -57,6 +79,8 @@ def write_report(
                 }
             else:
                 files = plotting.save_scenario_plots(res, out, stem=stem)
+                if res.name in ANIMATED:
+                    files["animation"] = _animation(res, out / f"{stem}_animation.gif")
             images[res.name] = {k: p.name for k, p in files.items()}
     write_results_json(results, out / "results.json")
     report = out / "report.md"

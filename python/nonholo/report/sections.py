@@ -75,6 +75,8 @@ def scenario_markdown(result: Any, images: Mapping[str, str] | None = None) -> s
     parts += ["; ".join(facts) + ".", ""]
     if "paths" in images:
         parts += [f"![{result.name}: paths]({images['paths']})", ""]
+    if "animation" in images:
+        parts += [f"![{result.name}: animation]({images['animation']})", ""]
     paper = has_paper_layout(result)
     # one table per robot when there are several: columns stay one group per controller
     per_robot: list[int | None] = list(robots(result)) if _multi_robot(result) else [None]

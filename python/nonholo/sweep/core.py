@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import os
-import sys
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO, Union
 
+from ..progress import Progress
 from .runner import dask_security, iter_records
 from .spec import Run, SweepSpec, load_sweep, parse_sweep
 from .storage import JOURNAL, Journal, prepare_dir, write_table
@@ -56,41 +56,6 @@ class SweepResult:
         if plots:
             text += f"; {len(plots)} plot(s) in {self.out_dir}"
         return text
-
-
-class _Progress:
-    """A tqdm bar on a TTY, plain lines every tenth of the sweep elsewhere, nothing when quiet."""
-
-    def __init__(self, total: int, initial: int, quiet: bool, stream: TextIO | None) -> None:
-        self.total, self.count, self.failed = total, initial, 0
-        self.stream = stream if stream is not None else sys.stderr
-        self.quiet = quiet
-        self.bar: Any = None
-        self.step = max(1, -(-total // 10))  # a line every tenth of the sweep
-        if quiet:
-            return
-        isatty = getattr(self.stream, "isatty", None)
-        if callable(isatty) and isatty():
-            try:
-                from tqdm import tqdm  # type: ignore[import-untyped, unused-ignore]
-            except ImportError:
-                pass
-            else:
-                self.bar = tqdm(total=total, initial=initial, file=self.stream, unit="run", desc="sweep")
-
-    def update(self, failed: bool) -> None:
-        self.count += 1
-        self.failed += int(failed)
-        if self.quiet:
-            return
-        if self.bar is not None:
-            self.bar.update(1)
-        elif self.count % self.step == 0 or self.count == self.total:
-            print(f"sweep: {self.count}/{self.total} runs ({self.failed} failed)", file=self.stream)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
 
 
 def _as_spec(spec_or_path: SpecLike, max_runs: int | None) -> SweepSpec:
@@ -148,7 +113,7 @@ def run_sweep(
     skipped = len(wanted & records.keys())
     todo: Iterator[Run] = (run for run in spec.runs() if run.run_id not in records)
     tasks = ((run.run_id, run.params, run.seed) for run in todo)
-    bar = _Progress(spec.n_runs, skipped, quiet, progress)
+    bar = Progress(spec.n_runs, desc="sweep", unit="run", quiet=quiet, stream=progress, initial=skipped)
     executed = 0
     try:
         if skipped < spec.n_runs:
@@ -158,7 +123,7 @@ def run_sweep(
                 ):
                     records.setdefault(record["run_id"], journal.append(record))
                     executed += 1
-                    bar.update("error" in record)
+                    bar.update(failed="error" in record)
     finally:
         bar.close()
 
