@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import plotting
+from .._trajectory import Trajectory
 from ..model_l_cases import is_paper_law_result
 from .html import write_html
 from .sections import render_report
@@ -79,7 +80,7 @@ def write_report(
                 }
             else:
                 files = plotting.save_scenario_plots(res, out, stem=stem)
-                if res.name in ANIMATED:
+                if res.name in ANIMATED and all(isinstance(t, Trajectory) for t in res.trajectories.values()):
                     files["animation"] = _animation(res, out / f"{stem}_animation.gif")
             images[res.name] = {k: p.name for k, p in files.items()}
     write_results_json(results, out / "results.json")

@@ -11,7 +11,7 @@ from typing import Any
 from .._trajectory import folded
 from ..model_l_cases import is_paper_law_result
 from .claims import claims_markdown
-from .model_l import model_l_markdown
+from .model_l import MODEL_L_HEADING, model_l_markdown
 from .paper_layout import has_paper_layout, paper_table, reference_table
 from .results import _multi_robot, n_agents, robots
 from .table import fmt, render_markdown
@@ -124,7 +124,9 @@ def render_report(
         "Every built-in scenario, run by `nonholo demo`. Errors are e = r − p (reference minus "
         "tracked point), in the world frame; statistics over the whole run.",
         "",
-        render_markdown(overview_table(results)),
+        render_markdown(
+            overview_table(results, {r.name: MODEL_L_HEADING for r in results if is_paper_law_result(r)})
+        ),
     ]
     studies = [r for r in results if is_paper_law_result(r)]
     scenarios = [r for r in results if not is_paper_law_result(r)]

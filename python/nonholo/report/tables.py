@@ -211,8 +211,11 @@ def _rms_position(run: Any) -> float | None:
     return None if ex is None or ey is None else math.hypot(ex, ey)
 
 
-def overview_table(results: Iterable[Any]) -> Table:
-    """One row per scenario: description, controllers, robots and the lowest RMS ‖e‖."""
+def overview_table(results: Iterable[Any], sections: Mapping[str, str] | None = None) -> Table:
+    """One row per scenario: description, controllers, robots and the lowest RMS ‖e‖. Each name
+    links to its section: the heading ``sections[name]`` when given (a result shown inside
+    another section), else the heading named after the scenario."""
+    sections = sections or {}
     rows: list[list[Cell]] = []
     for res in map(folded, results):
         scored = [(e, run) for run in res.runs if (e := _rms_position(run)) is not None and math.isfinite(e)]
@@ -220,7 +223,7 @@ def overview_table(results: Iterable[Any]) -> Table:
         controllers = list(dict.fromkeys(str(run.controller) for run in res.runs))
         rows.append(
             [
-                f"[{res.name}](#{_anchor(res.name)})",
+                f"[{res.name}](#{_anchor(sections.get(res.name, res.name))})",
                 str(res.description),
                 ", ".join(controllers),
                 len({run.robot for run in res.runs}),
