@@ -284,7 +284,11 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
 
         Path(args.out).mkdir(parents=True, exist_ok=True)
         extra.append(formation_markdown(formations, args.out, plots=not args.no_plots))
-    path = report.write_report(results, args.out, plots=not args.no_plots, extra_sections=extra)
+    from .report.methods import methods_markdown
+
+    path = report.write_report(
+        results, args.out, plots=not args.no_plots, extra_sections=extra, appendix=[methods_markdown()]
+    )
     plotting.FIGURES.progress = None
     out.write(
         f"report written to {path} and {path.parent / 'report.html'} "

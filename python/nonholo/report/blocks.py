@@ -172,8 +172,23 @@ def _is_table(lines: list[str], i: int) -> bool:
     return "|" in lines[i] and i + 1 < len(lines) and _alignment(lines[i + 1]) is not None
 
 
-#: How each block starts and how it is read, tried in this order; any other line opens a paragraph.
-_BLOCK_RULES: tuple[tuple[_Starts, _Parse], ...] = (
+def _is_indented(lines: list[str], i: int) -> bool:
+    return lines[i].startswith(("    ", "\t")) and bool(lines[i].strip())
+
+
+def _parse_indented(lines: list[str], i: int) -> tuple[Block, int]:
+    """An indented code block (four spaces or a tab), through blank lines inside it."""
+    body: list[str] = []
+    while i < len(lines) and (_is_indented(lines, i) or not lines[i].strip()):
+        body.append(lines[i][4:] if lines[i].startswith("    ") else lines[i][1:])
+        i += 1
+    while body and not body[-1].strip():
+        body.pop()
+    return Code("", "\n".join(body)), i
+
+
+#: The blocks that may interrupt a paragraph, tried in this order.
+_INTERRUPTING: tuple[tuple[_Starts, _Parse], ...] = (
     (_matches(_FENCE), _parse_fence),
     (_matches(_HEADING), _parse_heading),
     (_is_table, _parse_table),
@@ -182,11 +197,15 @@ _BLOCK_RULES: tuple[tuple[_Starts, _Parse], ...] = (
     (_matches(_ITEM), _parse_list),
 )
 
+#: How each block starts and how it is read, tried in this order; any other line opens a
+#: paragraph. An indented code block cannot interrupt a paragraph (as in CommonMark).
+_BLOCK_RULES: tuple[tuple[_Starts, _Parse], ...] = (*_INTERRUPTING, (_is_indented, _parse_indented))
+
 
 def _parse_paragraph(lines: list[str], i: int) -> tuple[Block, int]:
     para = [lines[i]]
     i += 1
-    while i < len(lines) and lines[i].strip() and not any(starts(lines, i) for starts, _ in _BLOCK_RULES):
+    while i < len(lines) and lines[i].strip() and not any(starts(lines, i) for starts, _ in _INTERRUPTING):
         para.append(lines[i])
         i += 1
     return Paragraph(para), i

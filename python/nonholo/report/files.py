@@ -55,6 +55,7 @@ def write_report(
     plots: bool = True,
     title: str = "nonholo demo report",
     extra_sections: Sequence[str] = (),
+    appendix: Sequence[str] = (),
 ) -> Path:
     """Writes ``report.md``, ``results.json`` and (if ``plots``) the PNGs — and a GIF for the
     :data:`ANIMATED` scenarios — into ``out_dir``, and ``report.html`` beside ``report.md``: the
@@ -85,7 +86,7 @@ def write_report(
             images[res.name] = {k: p.name for k, p in files.items()}
     write_results_json(results, out / "results.json")
     report = out / "report.md"
-    markdown = render_report(results, images, title, extra_sections)
+    markdown = render_report(results, images, title, extra_sections, appendix)
     report.write_text(markdown, encoding="utf-8")
     write_html(markdown, out / "report.html", title=title)
     return report

@@ -110,10 +110,11 @@ def render_report(
     images: Mapping[str, Mapping[str, str]] | None = None,
     title: str = "nonholo demo report",
     extra_sections: Sequence[str] = (),
+    appendix: Sequence[str] = (),
 ) -> str:
     """The whole report: an overview table with one row per scenario, the section testing the
-    paper's claims (:func:`claims_markdown`, when there are spherical results), then one section
-    per scenario.
+    paper's claims (:func:`claims_markdown`, when there are spherical results), the
+    ``extra_sections``, then one section per scenario, then the ``appendix`` sections.
 
     ``images`` maps a scenario name to its ``scenario_markdown`` images.
     """
@@ -138,4 +139,5 @@ def render_report(
     parts += [section for section in extra_sections if section]
     for res in scenarios:
         parts.append(scenario_markdown(res, images.get(res.name)))
+    parts += [section for section in appendix if section]
     return "\n".join(parts)
