@@ -13,6 +13,7 @@ is the demo's section: both figures and the episode table beside the spec's prot
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -63,6 +64,9 @@ class EpisodeRecord:
     robot_radius: float
     safety_radius: float
     repulsion: dict[str, float]
+    #: Wall time of each ``MpcApf.control`` call from Python [s] (the explicit law's evaluation,
+    #: the supervisor and the call's conversion overhead).
+    control_seconds: np.ndarray
 
     @property
     def d_min(self) -> float:
@@ -96,10 +100,13 @@ def record_episode(name: str = "mpc-apf-circle") -> EpisodeRecord:
     obs, _ = sim.reset()
     xs, us, ts = [obs[0]], [], [sim.time]
     field_ = system.obstacles
+    seconds = []
     for _ in range(steps):
+        t0 = time.perf_counter()
         u, _status = mpc.control(
             obs, sim.time, system.reference, sim.dt, obstacles=field_, robot_radius=system.robot_radius
         )
+        seconds.append(time.perf_counter() - t0)
         obs, _info = sim.step(u)
         xs.append(obs[0])
         us.append(u[0])
@@ -118,6 +125,7 @@ def record_episode(name: str = "mpc-apf-circle") -> EpisodeRecord:
         robot_radius=system.robot_radius,
         safety_radius=float(mpc.safety_radius),
         repulsion=dict(mpc.repulsion),
+        control_seconds=np.asarray(seconds),
     )
 
 
@@ -265,10 +273,14 @@ def episode_markdown(out_dir: str | Path, *, plots: bool = True, name: str = "mp
     ]
     lines += [f"| {a} | {b} | {c} |" for a, b, c in episode_table_rows(rec)]
     clear = rec.d_min - rec.safety_radius
+    us = rec.control_seconds * 1e6
     lines += [
         "",
         f"The closest approach keeps {clear:.4g} m beyond the safety circle "
-        f"({'kept' if clear > 0 else 'violated'}).",
+        f"({'kept' if clear > 0 else 'violated'}). One supervisor step (explicit MPC or the APF "
+        f"heading loop) from Python took {np.median(us):.1f} µs median and "
+        f"{np.percentile(us, 99):.1f} µs p99 over the {len(us)} steps, call overhead included "
+        "(one run, wall clock).",
         "",
     ]
     return "\n".join(lines)
