@@ -15,6 +15,7 @@ cargo clippy --workspace --all-targets -- -D warnings
 
 step "Rust tests (core, mpc, sim, benches crate)"
 cargo test
+cargo run -q -p nonholo-sim --example batch_rollout
 
 step "Rust API docs (every intra-doc link resolves)"
 RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace
@@ -28,8 +29,8 @@ python3 -m pip install --quiet maturin
 python3 -m pip install --quiet --no-build-isolation -e ".[test]"
 
 step "Python lints"
-python3 -m ruff check python tests benches
-python3 -m ruff format --check python tests benches
+python3 -m ruff check python tests benches examples
+python3 -m ruff format --check python tests benches examples
 
 step "Type stubs of the native module"
 allow=(); [ -f tests/stubtest_allowlist.txt ] && allow=(--allowlist tests/stubtest_allowlist.txt)
