@@ -95,7 +95,7 @@ def record_horizon(
         clearance = np.array(
             [
                 float(obstacles.signed_distance(p[:2], robot_radius, t))
-                for p, t in zip(x_all, t_all, strict=True)
+                for p, t in zip(x_all, t_all)
             ]
         )
     else:

@@ -45,11 +45,18 @@ impl Default for MpcWeights {
     }
 }
 
+/// The longest horizon a condensed QP is built for: `S_u` alone holds `6N²` numbers (48 MB at
+/// `N = 1000`); every linear-MPC entry point (Python, scenarios, the explicit builder) is
+/// refused above it before anything is allocated.
+pub const MAX_HORIZON: usize = 1000;
+
 /// Why [`CondensedQp::new`] refused its inputs.
 #[derive(Debug, Clone, PartialEq)]
 pub enum CondensedError {
     /// Horizon 0.
     ZeroHorizon,
+    /// Horizon above [`MAX_HORIZON`].
+    HorizonTooLong,
     /// A weight is negative or non-finite (`R` must be positive).
     BadWeight(&'static str),
     /// `u_min > u_max` for some input, or a bound is NaN.
@@ -60,6 +67,7 @@ impl core::fmt::Display for CondensedError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             Self::ZeroHorizon => write!(f, "horizon: must be >= 1"),
+            Self::HorizonTooLong => write!(f, "horizon: must be at most {MAX_HORIZON}"),
             Self::BadWeight(w) => write!(f, "{w}: weights must be finite, Q and P >= 0, R > 0"),
             Self::BadBounds => write!(f, "u_min/u_max: bounds must satisfy u_min <= u_max"),
         }
@@ -75,6 +83,9 @@ impl From<CondensedError> for nonholo::error::Error {
         match e {
             CondensedError::ZeroHorizon => {
                 Error::InvalidParameter { field: "horizon", reason: "must be >= 1" }
+            }
+            CondensedError::HorizonTooLong => {
+                Error::InvalidParameter { field: "horizon", reason: "must be at most 1000" }
             }
             CondensedError::BadWeight(field) => {
                 Error::InvalidParameter { field, reason: "weights must be finite, Q and P >= 0, R > 0" }
@@ -120,6 +131,9 @@ impl CondensedQp {
         let n = weights.horizon;
         if n == 0 {
             return Err(CondensedError::ZeroHorizon);
+        }
+        if n > MAX_HORIZON {
+            return Err(CondensedError::HorizonTooLong);
         }
         let nonneg = |v: &[f64]| v.iter().all(|x| x.is_finite() && *x >= 0.0);
         if !nonneg(&weights.q) {
@@ -260,6 +274,8 @@ mod tests {
         let (a, b) = discretize(0.45, -0.3, 0.02, Discretization::Euler);
         let w = MpcWeights { horizon: 0, ..MpcWeights::default() };
         assert_eq!(CondensedQp::new(&a, &b, &w), Err(CondensedError::ZeroHorizon));
+        let long = MpcWeights { horizon: MAX_HORIZON + 1, ..w.clone() };
+        assert_eq!(CondensedQp::new(&a, &b, &long), Err(CondensedError::HorizonTooLong));
         let w = MpcWeights { r: [0.0, 1.0], ..MpcWeights::default() };
         assert_eq!(CondensedQp::new(&a, &b, &w), Err(CondensedError::BadWeight("r")));
         let w = MpcWeights { q: [f64::NAN, 1.0, 1.0], ..MpcWeights::default() };

@@ -134,7 +134,8 @@ impl MpcSettings {
     /// Checks every field.
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`] / [`Error::NonFinite`] naming the field: `horizon` (0),
+    /// [`Error::InvalidParameter`] / [`Error::NonFinite`] naming the field: `horizon` (0 or above
+    /// [`crate::condensed::MAX_HORIZON`]),
     /// `q`/`p` (negative), `r` (not positive), `u_min` (above `u_max`), `period`, `nominal`,
     /// `du_max` (not positive), `limits` (invalid, or infinite with `InputBounds::FromLimits`),
     /// `max_iter` (0), `tol`, `time_limit`.
@@ -142,6 +143,9 @@ impl MpcSettings {
         let w = &self.weights;
         if w.horizon == 0 {
             return Err(Error::InvalidParameter { field: "horizon", reason: "must be >= 1" });
+        }
+        if w.horizon > crate::condensed::MAX_HORIZON {
+            return Err(Error::InvalidParameter { field: "horizon", reason: "must be at most 1000" });
         }
         for (field, vals) in [("q", &w.q[..]), ("p", &w.p[..]), ("r", &w.r[..])] {
             for &v in vals {

@@ -297,7 +297,7 @@ pub(crate) fn limits_as_table(kw: &Bound<'_, PyDict>) -> PyResult<()> {
 }
 
 /// The largest horizon the bindings accept (a larger one would allocate without bound).
-pub(crate) const MAX_HORIZON: usize = 1000;
+pub(crate) use nonholo_mpc::condensed::MAX_HORIZON;
 
 spec_class!(PyLinearMpc, {
     #[new]

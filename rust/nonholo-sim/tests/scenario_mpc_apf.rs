@@ -180,3 +180,21 @@ fn zoh_and_the_plain_unconstrained_law_run_too() {
         assert!(m["collisions"] == 0.0 && m["min_clearance"] >= 0.05 && m["final_error"] <= 0.05, "{extra}");
     }
 }
+
+/// Horizons beyond the condensed QP's bound are refused before anything is allocated, for
+/// every TRACK law (they used to abort the process: a 480 GB allocation at N = 100000, a
+/// capacity overflow at N = 2^63 - 1).
+#[test]
+fn huge_horizons_are_a_named_error_not_an_abort() {
+    for law in ["explicit", "online", "unconstrained"] {
+        for horizon in ["1001", "100000", "4294967296", "9223372036854775807"] {
+            let src = MINIMAL.replace(
+                "kind = \"mpc_apf\"",
+                &format!("kind = \"mpc_apf\"\ntrack_law = \"{law}\"\nhorizon = {horizon}"),
+            );
+            let outcome = Scenario::from_toml_str(&src).and_then(|sc| sc.run().map(|_| ()));
+            let e = outcome.expect_err(&format!("{law} N = {horizon}"));
+            assert!(e.to_string().contains("horizon"), "{law} N = {horizon}: {e}");
+        }
+    }
+}
