@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds nonholo and runs its main job: every built-in paper scenario, with a report
-# (Markdown + PNG plots + metric tables) written to ${1:-nonholo-report}/.
+# (report.html with every figure and animation embedded, report.md, results.json, PNG/GIF)
+# written to ${1:-nonholo-report}/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 python3 -m pip install --quiet maturin
