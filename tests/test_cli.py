@@ -14,6 +14,7 @@ import pytest
 import nonholo
 from nonholo import cli, report, studies
 from nonholo.errors import ParameterError
+from nonholo.report.methods import METHODS_HEADING
 
 sys.path.insert(0, str(Path(__file__).parent))
 from test_report import fake_result  # the shared hand-made ScenarioResult
@@ -111,7 +112,9 @@ def test_fake_demo_only_subset(capsys: pytest.CaptureFixture[str], fake_api: dic
     assert code == 0 and fake_api["calls"] == ["circle"]
     assert str(tmp_path / "report.md") in out
     text = (tmp_path / "report.md").read_text()
-    assert "| [circle](#circle) |" in text and "formation" not in text
+    body, appendix = text.split(f"## {METHODS_HEADING}")
+    assert "| [circle](#circle) |" in body and "formation" not in body  # the methods appendix follows
+    assert "### Leader–follower formations" in appendix
     code, _, err = run_cli(capsys, "demo", "--out", str(tmp_path), "--only", "bogus")
     assert code == 2 and "unknown scenario 'bogus'" in err
 

@@ -158,7 +158,8 @@ def test_fleet_scenario_markdown(fleet: nonholo.ScenarioResult) -> None:
 
 
 def test_fleet_run_table_matches_the_runs(fleet: nonholo.ScenarioResult) -> None:
-    table = report.run_table(fleet)
+    assert report.run_table(fleet).headers[:4] == ["controller", "robot", "env", "agent"]
+    table = report.run_table(fleet, wide=True)
     head = table.headers
     assert head[:5] == ["controller", "kind", "robot", "env", "agent"]
     assert len(table.rows) == len(fleet.runs) == 30

@@ -157,3 +157,16 @@ def test_obstacle_scenario_carries_contacts_and_outlines() -> None:
     assert (m["min_clearance"] > 0).all() and (m["collisions"] == 0).all()
     for run in result.runs:
         assert run.metrics["min_clearance"] == m["min_clearance"][run.robot]
+
+
+@pytest.mark.parametrize("horizon", [1001, 100_000, 2**32, 2**63 - 1])
+@pytest.mark.parametrize("law", ["explicit", "online", "unconstrained"])
+def test_a_huge_mpc_horizon_in_a_scenario_is_an_error_not_an_abort(law: str, horizon: int) -> None:
+    # These used to abort the process (a 480 GB allocation, a capacity overflow in a worker).
+    src = nonholo.builtin_source("mpc-apf-circle")
+    assert "horizon = 10" in src and 'track_law = "explicit"' in src
+    src = src.replace("horizon = 10", f"horizon = {horizon}").replace(
+        'track_law = "explicit"', f'track_law = "{law}"'
+    )
+    with pytest.raises(nonholo.NonholoError, match="horizon"):
+        Scenario.from_toml(src).run()
