@@ -93,10 +93,7 @@ def record_horizon(
     if obstacles is not None and len(obstacles) > 0:
         t_all = np.arange(steps + 1) * dt
         clearance = np.array(
-            [
-                float(obstacles.signed_distance(p[:2], robot_radius, t))
-                for p, t in zip(x_all, t_all)
-            ]
+            [float(obstacles.signed_distance(p[:2], robot_radius, t)) for p, t in zip(x_all, t_all)]
         )
     else:
         clearance = np.full(steps + 1, np.inf)
