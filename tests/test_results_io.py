@@ -68,8 +68,12 @@ def fleet() -> Trajectory:
 
 
 def halted() -> Trajectory:
+    # A start at 1.5e308 m overflows the tracking error: robot 0 is halted, the others run.
     m = nonholo.Unicycle()
-    return nonholo.simulate(m, nonholo.FeedbackLinearization(m), nonholo.Circle(1e308, 10.0), STARTS, steps=4)
+    starts = np.array([[1.5e308, 0.0, 0.0], *STARTS[1:]])
+    traj = nonholo.simulate(m, nonholo.FeedbackLinearization(m), nonholo.Circle(1.0, 10.0), starts, steps=4)
+    assert traj.halts and traj.halts[0][0] == 0
+    return traj
 
 
 KINDS = {"plain": plain, "obstacles": with_obstacles, "fleet": fleet, "halted": halted}

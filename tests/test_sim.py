@@ -186,15 +186,16 @@ def test_simulate_validates_objects_and_x0() -> None:
 
 
 def test_halted_environment_is_reported_not_raised() -> None:
-    # A reference so fast that its velocity overflows: the law cannot be evaluated.
-    huge = Circle(1e308, 10.0)
+    # Starts so far out that the tracking error overflows: the law cannot be evaluated. (A
+    # reference that fast, Circle(1e308, 10), is now refused by the world bound.)
     m = Unicycle()
-    tr = simulate(m, FeedbackLinearization(m), huge, np.zeros((2, 3)), steps=5)
+    x0 = np.array([[1.5e308, 0.0, 0.0], [-1.5e308, 0.0, 0.0]])
+    tr = simulate(m, FeedbackLinearization(m), Circle(1.0, 10.0), x0, steps=5)
     assert [h[:2] for h in tr.halts] == [(0, 0), (1, 0)]
     assert "NaN or infinity" in tr.halts[0][2]
     assert (tr.status == 5).all()
     assert (tr.u == 0).all()
-    np.testing.assert_array_equal(tr.x[-1], np.zeros((2, 3)))
+    np.testing.assert_array_equal(tr.x[-1], x0)
     np.testing.assert_array_equal(tr.metrics()["halted"], [1.0, 1.0])
 
 

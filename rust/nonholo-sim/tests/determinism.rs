@@ -215,13 +215,14 @@ fn lane_kernel_equals_scalar_for_unbounded_unicycle_diffdrive_and_model_mismatch
 
 #[test]
 fn lane_kernel_halts_like_the_scalar_step() {
-    // Unbounded inputs and a step so large that states overflow while the law is still
-    // finite: halts on a non-finite next state, headings far outside the sin/cos kernel's
-    // range on the way.
+    // Unbounded inputs and a step so large (60 steps of 1.6e7 s, inside the world bound of
+    // 1e9 s) that the error grows ~1e7-fold a step and the states overflow while the law is
+    // still finite: halts on a non-finite next state, headings far outside the sin/cos
+    // kernel's range on the way.
     let free =
-        planar(PlantSpec::Unicycle(UnicycleBounds::default()), fl(0.1, [2.0, 2.0]), Integrator::Rk4, 1e150);
+        planar(PlantSpec::Unicycle(UnicycleBounds::default()), fl(0.1, [2.0, 2.0]), Integrator::Rk4, 1.6e7);
     let x0 = edgy_starts(37);
-    let t = check_lanes_equal_scalar(&free, &x0, 8, true);
+    let t = check_lanes_equal_scalar(&free, &x0, 60, true);
     assert!(t.halts.iter().any(|h| h.reason.contains("next state")), "{:?}", t.halts);
     assert_eq!(t.halts.len(), 37);
 }

@@ -61,6 +61,27 @@ pub fn check_finite<T: crate::math::Real>(field: &'static str, v: T) -> Result<T
     }
 }
 
+/// The largest magnitude of a world quantity — a position, a length, a speed \[SI\], a time or
+/// a time span \[s\] — the geometry accepts: `10⁹` (a million kilometres, thirty years). Every
+/// quantity the geometry forms from such values (squared distances, speed × time, their sums)
+/// stays far inside `f64`'s range, so a distance, a normal or a contact time is never `inf` or
+/// NaN by overflow; beyond it a parameter is an [`Error::InvalidParameter`].
+pub const MAX_MAGNITUDE: f64 = 1e9;
+
+/// Checks that a world quantity is finite and at most [`MAX_MAGNITUDE`] in magnitude.
+///
+/// # Errors
+/// [`Error::NonFinite`] or [`Error::InvalidParameter`] naming `field`.
+pub fn check_magnitude(field: &'static str, v: f64) -> Result<f64> {
+    if !v.is_finite() {
+        return Err(Error::NonFinite { field });
+    }
+    if v.abs() > MAX_MAGNITUDE {
+        return Err(Error::InvalidParameter { field, reason: "magnitude above 1e9 (the world bound)" });
+    }
+    Ok(v)
+}
+
 /// Checks that a scalar parameter is finite and strictly positive.
 ///
 /// # Errors

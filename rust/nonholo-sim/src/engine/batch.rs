@@ -251,6 +251,20 @@ where
         self.agents[robot].halted
     }
 
+    /// Refuses a run whose end time `t0 + (step + steps)·dt` leaves the world bound
+    /// ([`nonholo::error::MAX_MAGNITUDE`] s): the recorded times would overflow.
+    fn check_end_time(&self, steps: usize) -> Result<()> {
+        let end = self.time_at(self.step.saturating_add(steps));
+        if end.is_finite() && end.abs() <= nonholo::error::MAX_MAGNITUDE {
+            Ok(())
+        } else {
+            Err(Error::InvalidParameter {
+                field: "dt",
+                reason: "t0 + steps x dt beyond 1e9 s (the world bound)",
+            })
+        }
+    }
+
     /// Time of step `k`, `t0 + k·dt` (no accumulated rounding).
     fn time_at(&self, k: usize) -> f64 {
         self.settings.t0 + k as f64 * self.settings.dt
@@ -267,6 +281,7 @@ where
         if stride == 0 {
             return Err(Error::InvalidParameter { field: "stride", reason: "must be >= 1" });
         }
+        self.check_end_time(steps)?;
         let n = self.agents.len();
         let recorded = steps / stride;
         if (recorded + 1).saturating_mul(n) > MAX_RECORDED {

@@ -8,7 +8,7 @@ use parry2d_f64::shape::SharedShape;
 use super::motion::{Motion, Pose};
 use super::query::{bounding_box, disc_contact, solid_distance, time_to_contact, BoxTree, Contact};
 use super::shape::{isometry, Shape};
-use crate::error::{check_finite, Error, Result};
+use crate::error::{check_magnitude, Error, Result};
 use crate::math::Vector2;
 
 /// One obstacle: a shape and how it moves.
@@ -245,7 +245,8 @@ impl ObstacleField {
     /// t, obstacle)`, `Some((0, i))` when already touching, `None` when free.
     ///
     /// # Errors
-    /// [`Error::NonFinite`] / [`Error::InvalidParameter`] for a bad `horizon` or velocity.
+    /// [`Error::NonFinite`] / [`Error::InvalidParameter`] for a bad `horizon`, velocity, point,
+    /// radius or time (each within [`crate::error::MAX_MAGNITUDE`]).
     pub fn time_to_contact(
         &self,
         p: &Vector2<f64>,
@@ -254,12 +255,16 @@ impl ObstacleField {
         t: f64,
         horizon: f64,
     ) -> Result<Option<(f64, usize)>> {
-        check_finite("horizon", horizon)?;
+        check_magnitude("horizon", horizon)?;
         if horizon < 0.0 {
             return Err(Error::InvalidParameter { field: "horizon", reason: "must be >= 0" });
         }
-        check_finite("velocity", v[0])?;
-        check_finite("velocity", v[1])?;
+        // Within the world bound, every swept position stays finite.
+        for (field, value) in [("velocity", v[0]), ("velocity", v[1]), ("point", p[0]), ("point", p[1])] {
+            check_magnitude(field, value)?;
+        }
+        check_magnitude("radius", r)?;
+        check_magnitude("t", t)?;
         let mut best: Option<(f64, usize)> = None;
         let mut consider = |i: usize, pose: &Isometry<f64>, vo: Vector2<f64>| {
             if let Some(toi) = time_to_contact(&self.shapes[i], pose, &vo, p, r, v, horizon) {

@@ -3,7 +3,7 @@
 use alloc::boxed::Box;
 use alloc::vec::Vec;
 
-use crate::error::{check_finite, Error, Result};
+use crate::error::{check_finite, check_magnitude, Error, Result};
 use crate::math::{sin_cos_f64, Vector2};
 use crate::reference::{AnyReference, Reference};
 
@@ -116,12 +116,15 @@ impl Motion {
         Motion::Static { position, angle: 0.0 }
     }
 
-    /// Checks every parameter (finite values, increasing waypoint times, positive radius).
+    /// Checks every parameter: finite angles and phases; positions, speeds, rates, radii and times
+    /// within [`crate::error::MAX_MAGNITUDE`]; increasing waypoint times; a positive radius.
     ///
     /// # Errors
     /// [`Error::NonFinite`] / [`Error::InvalidParameter`] naming the field.
     pub fn validate(&self) -> Result<()> {
-        let finite2 = |field, v: [f64; 2]| check_finite(field, v[0]).and_then(|_| check_finite(field, v[1]));
+        // Positions, speeds, rates and times within the world bound; angles and phases finite.
+        let finite2 =
+            |field, v: [f64; 2]| check_magnitude(field, v[0]).and_then(|_| check_magnitude(field, v[1]));
         match self {
             Motion::Static { position, angle } => {
                 finite2("position", *position)?;
@@ -130,7 +133,7 @@ impl Motion {
             Motion::ConstantVelocity { origin, velocity, t0, angle } => {
                 finite2("origin", *origin)?;
                 finite2("velocity", *velocity)?;
-                check_finite("t0", *t0)?;
+                check_magnitude("t0", *t0)?;
                 check_finite("angle", *angle)?;
             }
             Motion::Waypoints { times, positions, angle, .. } => {
@@ -147,7 +150,7 @@ impl Motion {
                     });
                 }
                 for t in times {
-                    check_finite("times", *t)?;
+                    check_magnitude("times", *t)?;
                 }
                 for p in positions {
                     finite2("positions", *p)?;
@@ -163,20 +166,21 @@ impl Motion {
             Motion::Circular { center, radius, omega, phase, angle } => {
                 finite2("center", *center)?;
                 crate::error::check_positive("radius", *radius)?;
-                check_finite("omega", *omega)?;
+                check_magnitude("radius", *radius)?;
+                check_magnitude("omega", *omega)?;
                 check_finite("phase", *phase)?;
                 check_finite("angle", *angle)?;
             }
             Motion::Sinusoid { center, amplitude, omega, phase, angle } => {
                 finite2("center", *center)?;
                 finite2("amplitude", *amplitude)?;
-                check_finite("omega", *omega)?;
+                check_magnitude("omega", *omega)?;
                 check_finite("phase", *phase)?;
                 check_finite("angle", *angle)?;
             }
             Motion::AlongReference { time_offset, time_scale, offset, angle, .. } => {
-                check_finite("time_offset", *time_offset)?;
-                check_finite("time_scale", *time_scale)?;
+                check_magnitude("time_offset", *time_offset)?;
+                check_magnitude("time_scale", *time_scale)?;
                 finite2("offset", *offset)?;
                 check_finite("angle", *angle)?;
             }

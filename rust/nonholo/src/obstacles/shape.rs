@@ -8,7 +8,7 @@ use alloc::vec::Vec;
 use parry2d_f64::math::{Isometry, Point, Vector};
 use parry2d_f64::shape::{Ball, Capsule, ConvexPolygon, Cuboid, SharedShape};
 
-use crate::error::{check_finite, check_positive, Error, Result};
+use crate::error::{check_magnitude, check_positive, Error, Result};
 
 /// The geometry of an obstacle, in its own frame (centred at the origin, angle 0).
 #[derive(Debug, Clone, PartialEq)]
@@ -52,19 +52,23 @@ impl Shape {
         match self {
             Shape::Circle { radius } => {
                 check_positive("radius", radius)?;
+                check_magnitude("radius", radius)?;
                 Ok(self)
             }
             Shape::Box { half_extents } => {
-                check_positive("half_extents", half_extents[0])?;
-                check_positive("half_extents", half_extents[1])?;
+                for h in half_extents {
+                    check_positive("half_extents", h)?;
+                    check_magnitude("half_extents", h)?;
+                }
                 Ok(self)
             }
             Shape::Capsule { half_length, radius } => {
-                check_finite("half_length", half_length)?;
+                check_magnitude("half_length", half_length)?;
                 if half_length < 0.0 {
                     return Err(Error::InvalidParameter { field: "half_length", reason: "must be >= 0" });
                 }
                 check_positive("radius", radius)?;
+                check_magnitude("radius", radius)?;
                 Ok(self)
             }
             Shape::ConvexPolygon { vertices } => {
@@ -150,8 +154,9 @@ fn canonical_polygon(mut v: Vec<[f64; 2]>) -> Result<Vec<[f64; 2]>> {
     if v.len() < 3 {
         return Err(Error::InvalidParameter { field: FIELD, reason: "a polygon needs at least 3 points" });
     }
-    if v.iter().any(|p| !p[0].is_finite() || !p[1].is_finite()) {
-        return Err(Error::NonFinite { field: FIELD });
+    for p in &v {
+        check_magnitude(FIELD, p[0])?;
+        check_magnitude(FIELD, p[1])?;
     }
     let n = v.len();
     let scale = v.iter().map(|p| p[0].abs().max(p[1].abs())).fold(0.0, f64::max).max(1e-300);

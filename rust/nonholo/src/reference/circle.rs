@@ -1,6 +1,6 @@
 //! Circle reference.
 
-use crate::error::{check_finite, Error, Result};
+use crate::error::{check_finite, check_magnitude, Error, Result};
 use crate::math::{Real, Vector2};
 use crate::reference::{RefSample, Reference};
 
@@ -43,12 +43,14 @@ impl<T: Real> Circle<T> {
     /// A circle reference.
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`] for a radius ≤ 0, [`Error::NonFinite`] for NaN/inf anywhere.
+    /// [`Error::InvalidParameter`] for a radius ≤ 0 or a radius, rate or centre beyond
+    /// [`crate::error::MAX_MAGNITUDE`], [`Error::NonFinite`] for NaN/inf anywhere.
     pub fn new(radius: T, omega: T, center: [T; 2], phase: T) -> Result<Self> {
-        check_finite("radius", radius)?;
-        check_finite("omega", omega)?;
-        check_finite("center", center[0])?;
-        check_finite("center", center[1])?;
+        // Within the world bound, r·ω² (the acceleration) stays finite.
+        check_magnitude("radius", radius.to_f64())?;
+        check_magnitude("omega", omega.to_f64())?;
+        check_magnitude("center", center[0].to_f64())?;
+        check_magnitude("center", center[1].to_f64())?;
         check_finite("phase", phase)?;
         if radius <= T::zero() {
             return Err(Error::InvalidParameter { field: "radius", reason: "must be > 0" });

@@ -152,6 +152,7 @@ where
         if inputs.iter().any(|u| !all_finite(u)) {
             return Err(Error::NonFinite { field: "actions" });
         }
+        self.check_end_time(1)?;
         let (k, t) = (self.step, self.time());
         let (plant, settings, kk) = (&self.plant, &self.settings, self.k);
         let (field, radius) = (self.obstacles.as_deref(), self.robot_radius);

@@ -1,0 +1,85 @@
+"""The world bound (``MAX_MAGNITUDE = 1e9`` in SI units): positions, lengths, speeds, rates and
+times beyond it are a ``ParameterError`` naming the argument, so no distance, contact time or
+sample time overflows to ``inf`` / NaN and passes for an answer; values inside it stay finite."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import nonholo
+from nonholo import Circle, FeedbackLinearization, Motion, Obstacle, ObstacleField, ParameterError, Unicycle
+
+BIG = [1e154, 1e200, 1e308]
+
+
+def _field() -> ObstacleField:
+    return ObstacleField([Obstacle.circle(1.0, (3.0, 0.0))])
+
+
+@pytest.mark.parametrize("big", BIG)
+def test_obstacle_parameters_beyond_the_bound_are_refused(big: float) -> None:
+    for make, field in [
+        (lambda: Obstacle.circle(big), "radius"),
+        (lambda: Obstacle.circle(1.0, (big, 0.0)), "position"),
+        (lambda: Obstacle.box((big, 1.0)), "half_extents"),
+        (lambda: Obstacle.polygon([[0.0, 0.0], [big, 0.0], [0.0, 1.0]]), "vertices"),
+        (lambda: Obstacle.circle(1.0, motion=Motion.constant_velocity((0.0, 0.0), (big, big))), "velocity"),
+    ]:
+        with pytest.raises(ParameterError, match=field):
+            make()
+
+
+@pytest.mark.parametrize("big", BIG)
+def test_queries_beyond_the_bound_are_refused(big: float) -> None:
+    f = _field()
+    for call, name in [
+        (lambda: f.signed_distance(np.array([[big, big]])), "points"),
+        (lambda: f.nearest(np.array([[0.0, big]])), "points"),
+        (lambda: f.signed_distance(np.zeros((1, 2)), 0.0, t=big), "`t`"),
+        (lambda: f.signed_distance(np.zeros((1, 2)), big), "radius"),
+        (lambda: f.time_to_contact(np.zeros((1, 2)), np.array([[big, 0.0]]), horizon=1.0), "velocity"),
+        (lambda: f.time_to_contact(np.zeros((1, 2)), np.zeros((1, 2)), horizon=big), "horizon"),
+    ]:
+        with pytest.raises(ParameterError, match=name):
+            call()
+
+
+def test_inside_the_bound_every_answer_is_finite() -> None:
+    f = ObstacleField([Obstacle.circle(1.0, (9e8, -9e8)), Obstacle.box((2.0, 1.0), (-9e8, 9e8))])
+    p = np.array([[1e9, 1e9], [-1e9, -1e9], [9e8, -9e8 + 3.0]])
+    d, idx, point, normal = f.nearest(p)
+    assert (
+        np.all(np.isfinite(d))
+        and np.all(idx >= 0)
+        and np.all(np.isfinite(point))
+        and np.all(np.isfinite(normal))
+    )
+    assert d[2] == pytest.approx(2.0)
+    toi, hit = f.time_to_contact(np.array([[9e8 - 1e3, -9e8]]), np.array([[1e9, 0.0]]), horizon=1.0)
+    assert np.isfinite(toi) and hit == 0
+
+
+def test_time_and_reference_beyond_the_bound_are_refused() -> None:
+    m = Unicycle()
+    law = FeedbackLinearization(m)
+    ref = Circle(radius=1.0, omega=0.5)
+    with pytest.raises(ParameterError, match="dt"):
+        nonholo.simulate(m, law, ref, np.zeros(3), dt=1e308, steps=5)
+    with pytest.raises(ParameterError, match="dt"):
+        nonholo.simulate(m, law, ref, np.zeros(3), dt=1e8, steps=11)
+    sim = nonholo.BatchSim(m, law, ref, np.zeros(3), dt=5e8)
+    sim.step(np.zeros((1, 2)))
+    sim.step(np.zeros((1, 2)))  # t = 1e9: on the bound
+    before = sim.states
+    with pytest.raises(ParameterError, match="dt"):
+        sim.step(np.zeros((1, 2)))  # t would be 1.5e9
+    assert np.array_equal(sim.states, before) and sim.time == 1e9
+    for kwargs, field in [
+        ({"radius": 1e308, "omega": 1.0}, "radius"),
+        ({"radius": 1.0, "omega": 1e308}, "omega"),
+    ]:
+        with pytest.raises(ParameterError, match=field):
+            Circle(**kwargs)
+    pos, vel, acc = Circle(radius=1e9, omega=1e9).sample(np.array([0.0, 1.0]))
+    assert np.all(np.isfinite(pos)) and np.all(np.isfinite(vel)) and np.all(np.isfinite(acc))
