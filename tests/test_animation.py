@@ -202,15 +202,23 @@ def test_the_robot_radius_comes_from_the_collision_record() -> None:
         drawn_radius([bare], -1.0)
 
 
-def test_heading_is_theta_or_psi_else_the_direction_of_travel() -> None:
+def test_heading_is_theta_else_the_direction_of_travel() -> None:
     traj = circle_run(steps=10)
     np.testing.assert_array_equal(heading(traj, 1), traj.x[:, 1, 2])
-    t = np.arange(3.0)
-    x = np.zeros((3, 1, 2))
-    x[:, 0, 1] = [0.0, 1.0, 2.0]  # moving along +y
-    u, status, err = np.zeros((2, 1, 1)), np.zeros((2, 1), np.uint8), np.zeros((3, 1, 2))
-    walker = nonholo.Trajectory(t, x, u, status, err, np.zeros((3, 2)), 1.0, ["x", "y"], ["u"])
-    np.testing.assert_allclose(heading(walker, 0)[:2], np.pi / 2)
+    t = np.arange(5.0)
+    x = np.zeros((5, 1, 2))
+    x[:, 0, 1] = [0.0, 0.0, 1.0, 2.0, 2.0]  # still, moving along +y, still again
+    u, status, err = np.zeros((4, 1, 1)), np.zeros((4, 1), np.uint8), np.zeros((5, 1, 2))
+    walker = nonholo.Trajectory(t, x, u, status, err, np.zeros((5, 2)), 1.0, ["x", "y"], ["u"])
+    # standing still keeps the direction of travel (the first one before moving)
+    np.testing.assert_allclose(heading(walker, 0), np.pi / 2)
+    # a spherical robot rolls where it goes, whatever its frame's yaw psi says
+    x = np.zeros((5, 1, 5))
+    x[:, 0, 0] = [0.0, 1.0, 2.0, 3.0, 4.0]  # rolling along +x
+    x[:, 0, 2] = 1.0  # psi
+    names = ["x", "y", "psi", "beta", "phi"]
+    ball = nonholo.Trajectory(t, x, u, status, err, np.zeros((5, 2)), 1.0, names, ["u"])
+    np.testing.assert_allclose(heading(ball, 0), 0.0)
 
 
 def test_animate_is_the_plotting_function() -> None:

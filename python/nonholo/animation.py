@@ -217,15 +217,22 @@ def obstacle_outlines(obstacles: Any, t: float) -> list[NDArray[np.float64]]:
 
 def heading(traj: Any, robot: int) -> NDArray[np.float64]:
     """Heading per sample ``(T+1,)`` of robot ``robot`` (of a trajectory with one robot axis):
-    the state ``theta`` (or ``psi``, the spherical robot's), else the direction of travel."""
+    the state ``theta`` of a planar robot, else the direction of travel — a spherical robot's
+    ``psi`` is its frame's yaw (constant for Model O), not where it rolls. While the robot stands
+    still the last direction of travel is kept (the first one before it moves)."""
     names = list(traj.state_names)
-    for name in ("theta", "psi"):
-        if name in names:
-            return np.asarray(traj.x[:, robot, names.index(name)], dtype=float)
+    if "theta" in names:
+        return np.asarray(traj.x[:, robot, names.index("theta")], dtype=float)
     columns = [names.index(n) if n in names else i for i, n in enumerate(("x", "y"))]
     xy = np.asarray(traj.x[:, robot][:, columns], dtype=float)
     step = np.diff(xy, axis=0, append=xy[-1:])
-    return np.asarray(np.arctan2(step[:, 1], step[:, 0]), dtype=float)
+    angle = np.arctan2(step[:, 1], step[:, 0])
+    moving = np.hypot(step[:, 0], step[:, 1]) > 0.0
+    if moving.any():
+        last = np.maximum.accumulate(np.where(moving, np.arange(len(angle)), -1))
+        last[last < 0] = int(np.argmax(moving))
+        angle = angle[last]
+    return np.asarray(angle, dtype=float)
 
 
 def drawn_radius(
