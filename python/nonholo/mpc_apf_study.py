@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from .animation import obstacle_outlines
-from .plotting import _new_figure, _save, draw_obstacles
+from .plotting import _new_figure, _save, draw_obstacles, finish_plane
 
 __all__ = [
     "SPEC_EPISODE",
@@ -170,12 +170,7 @@ def plot_episode(rec: EpisodeRecord, path: str | Path, *, dpi: int = 120) -> Pat
             ax.annotate(
                 f"t_arr = {ep['t_end']:.2f} s", rec.x[k, :2], textcoords="offset points", xytext=(6, -12)
             )
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_title(f"{rec.name}: obstacle episode")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper right", fontsize="small")
+    finish_plane(ax, f"{rec.name}: obstacle episode", legend="upper right")
     return _save(fig, path, dpi)
 
 

@@ -60,6 +60,7 @@ __all__ = [
     "draw_reference",
     "draw_robot_paths",
     "draw_start_markers",
+    "finish_plane",
     "input_unit",
     "mode_intervals",
     "mode_names",
@@ -591,13 +592,19 @@ def plot_paths(
     draw_reference(ax, _reference(result))
     draw_robot_paths(ax, items)
     draw_start_markers(ax, items)
+    finish_plane(ax, f"{result.name}: paths (● start, □ end)")
+    return _save(fig, path, dpi)
+
+
+def finish_plane(ax: Any, title: str, *, legend: str = "best") -> None:
+    """The finish of every figure of the plane: equal scales, x / y in metres, the title, a
+    light grid and the legend at ``legend``."""
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(f"{result.name}: paths (● start, □ end)")
+    ax.set_title(title)
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize="small")
-    return _save(fig, path, dpi)
+    ax.legend(loc=legend, fontsize="small")
 
 
 def plot_errors(result: Any, path: str | Path, *, dpi: int = 120) -> Path:
