@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from ._trajectory import folded
+from .campaign.cli import add_campaign_parser
 from .errors import NonholoError, ParameterError
 from .sweep.cli import add_sweep_parser
 
@@ -380,6 +381,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_demo)
 
     add_sweep_parser(sub)
+    add_campaign_parser(sub)
     return parser
 
 
