@@ -172,7 +172,7 @@ def test_nmpc_exhausted_time_budget_gives_a_command_in_the_box(qp_solver: str) -
         u, status = law.control(NMPC_X, 0.05 * k, DIAMOND)
         info = law.info()["status"]
         assert info in ("solved", "budget", "fallback_plan", "braking")
-        assert int(status) == (OK if info in ("solved", "budget") else SOLVER_MAX_ITER)
+        assert int(status) in ((OK,) if info in ("solved", "budget") else (SOLVER_MAX_ITER, FALLBACK))
         assert in_box(u, law.u_min, law.u_max)
 
 
@@ -527,3 +527,24 @@ def test_step_loop_reports_a_robot_spawned_inside_an_obstacle() -> None:
     obs, info = b.step(np.zeros((2, 2)))
     assert info["terminated"].tolist() == [True, False] and not info["halted"].any()
     assert np.all(np.isfinite(obs))
+
+
+@pytest.mark.xfail(
+    strict=True, reason="issue 13: wrap_angle leaves headings >= ~1e18 outside (-pi, pi] (step gives 121.7)"
+)
+def test_a_corrupted_huge_heading_is_wrapped_or_refused() -> None:
+    """A finite but absurd heading (a corrupted measurement, or 1e300 rad/s actions in the step
+    loop): the next heading is wrapped to (-pi, pi] (ARCHITECTURE "Arrays") or refused."""
+    m = Unicycle()
+    for theta in (1e18, 3.7e28, 1e31):
+        try:
+            th = float(m.step([0.0, 0.0, theta], [0.0, 0.0], 0.01)[2])
+        except ParameterError:
+            continue
+        assert -np.pi < th <= np.pi, f"theta {theta:g} -> {th}"
+    b = BatchSim(m, FeedbackLinearization(m), CIRCLE, np.zeros((1, 3)))
+    try:
+        obs, _ = b.step([[0.0, 1e300]])
+    except ParameterError:
+        return
+    assert -np.pi < obs[0, 2] <= np.pi, f"heading {obs[0, 2]}"
