@@ -285,6 +285,17 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
 
         Path(args.out).mkdir(parents=True, exist_ok=True)
         extra.append(formation_markdown(formations, args.out, plots=not args.no_plots))
+    campaign_scenes = args.campaign_scenes
+    if campaign_scenes is None:  # the full demo runs the smaller campaign; --only runs none
+        from .campaign import DEMO_SCENES
+
+        campaign_scenes = 0 if args.only else DEMO_SCENES
+    if campaign_scenes > 0:
+        from .campaign import campaign_markdown
+
+        extra.append(campaign_markdown(args.out, scenes=campaign_scenes))
+        if not args.quiet:
+            print(f"ran the safety campaign ({campaign_scenes} scenes)", file=sys.stderr)
     from .report.methods import methods_markdown
 
     path = report.write_report(
@@ -306,6 +317,17 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
 
 
 # --- parser -------------------------------------------------------------------------------
+
+
+def _count(text: str) -> int:
+    """An integer >= 0 (argparse type)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
+    return value
 
 
 def _version() -> str:
@@ -377,6 +399,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--only", metavar="NAME", action="append", help="run only this built-in scenario (repeatable)"
     )
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures (tables only)")
+    p.add_argument(
+        "--campaign-scenes",
+        metavar="N",
+        type=_count,
+        help="scenes of the report's safety campaign (default 100; 0 with --only; 0 = no campaign)",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="do not print progress on stderr")
     p.set_defaults(func=cmd_demo)
 

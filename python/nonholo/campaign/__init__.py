@@ -11,16 +11,19 @@ and solver failures.
 
 from __future__ import annotations
 
-from .core import CampaignResult, run_campaign
+from .core import DEMO_SCENES, FULL_SCENES, CampaignResult, campaign_markdown, run_campaign
 from .run import CONTROLLERS, Controller, controller_names, resolve_controllers, run_scene, scene_scenario
 from .scenes import FAMILIES, generate_scene, generate_scenes, safe_path, scene_rng
 from .table import read_csv, summarize, wilson
 
 __all__ = [
     "CONTROLLERS",
+    "DEMO_SCENES",
     "FAMILIES",
+    "FULL_SCENES",
     "CampaignResult",
     "Controller",
+    "campaign_markdown",
     "controller_names",
     "generate_scene",
     "generate_scenes",

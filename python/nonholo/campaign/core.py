@@ -13,7 +13,7 @@ from ..errors import ParameterError
 from .run import iter_scene_rows, resolve_controllers
 from .table import command, markdown, summarize, write_csv
 
-__all__ = ["CampaignResult", "run_campaign"]
+__all__ = ["DEMO_SCENES", "FULL_SCENES", "CampaignResult", "campaign_markdown", "run_campaign"]
 
 _MAX_SCENES = 10_000_000
 
@@ -112,3 +112,36 @@ def run_campaign(
         )
         result.files = [csv_path, md_path]
     return result
+
+
+#: Scenes of the campaign the demo runs (the full campaign is ``FULL_SCENES``).
+DEMO_SCENES = 100
+FULL_SCENES = 1000
+
+
+def campaign_markdown(
+    out_dir: str | Path, *, scenes: int = DEMO_SCENES, seed: int = 0, jobs: int | None = None
+) -> str:
+    """The report's "Safety campaign" section: runs a campaign of ``scenes`` scenes into
+    ``out_dir`` (``campaign.csv``, ``campaign.md``) and returns its tables under a ``##``
+    heading, with the scene count, the measured wall time and the command of the full campaign."""
+    result = run_campaign(scenes, seed, out_dir=out_dir, jobs=jobs)
+    body = result.markdown(heading="##")
+    full = command(FULL_SCENES, seed, None)
+    per_scene = result.seconds * result.jobs / max(1, scenes)
+    if scenes < FULL_SCENES:
+        note = (
+            f"The demo runs a smaller seeded campaign: **{scenes} scenes** per controller (scenes 0 to "
+            f"{scenes - 1} of seed {seed}, the first {scenes} of the full campaign's), in "
+            f"{result.seconds:.1f} s on {result.jobs} process(es) here (about {per_scene:.2f} s of one "
+            f"core per scene for all {len(result.controllers)} controllers, so the full campaign would add "
+            f"about {per_scene * FULL_SCENES / result.jobs:.0f} s to the demo). The full campaign of "
+            f"{FULL_SCENES} scenes per controller: `{full} --out DIR`. The rows are in `campaign.csv`."
+        )
+    else:
+        note = (
+            f"The full campaign, {scenes} scenes per controller, ran in {result.seconds:.1f} s on "
+            f"{result.jobs} process(es). The rows are in `campaign.csv`."
+        )
+    head, rest = body.split("\n\n", 1)
+    return f"{head}\n\n{note}\n\n{rest}"

@@ -18,7 +18,7 @@ from its own NumPy stream, ``SeedSequence(seed, spawn_key=(index,))`` (the ``ind
 
 ``safe_path(scene)`` is a conservative certificate: a holonomic disc of radius ``robot_radius +
 SAFE_MARGIN`` moving at most ``PLAN_SPEED`` (half the unicycle's speed limit) on a 5 cm grid can go
-from the start to the goal and stay there without touching an obstacle, over the scene's duration
+from the start to the goal without touching an obstacle and stay clear until the scene's end
 (a space-time reachability search for moving obstacles). ``True`` means a safe path exists;
 ``False`` means none was found (the scene may still be passable).
 """
@@ -358,7 +358,7 @@ def safe_path(scene: dict[str, Any]) -> bool:
     neighbouring centres then keeps the disc ``SAFE_MARGIN`` clear, at every time in between.
     Static scenes: the goal's cell reached from the start's by 8-connected moves between free cells.
     With moving obstacles: the cells reachable at each time step (one move or a wait per step,
-    free at every step), the goal reached and held safely until the end of the scene."""
+    free at every step): the goal reached, then a safe continuation to the end of the scene."""
     import nonholo
 
     r = float(scene["robot_radius"])
