@@ -295,3 +295,25 @@ def test_an_unwritable_out_dir_is_a_clear_error(capsys: pytest.CaptureFixture[st
     blocker.write_text("not a directory")
     code, _, err = run_cli(capsys, "campaign", "--scenes", "1", "--out", str(blocker / "sub"), "-q")
     assert code == 2 and err.startswith("nonholo: error:")
+
+
+def test_the_demo_report_has_the_campaign_section(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    name = nonholo.list_scenarios()[0][0]
+    argv = ["demo", "--out", str(tmp_path), "--only", name, "--no-plots", "--campaign-scenes", "2", "-q"]
+    code, _, err = run_cli(capsys, *argv)
+    assert code == 0, err
+    text = (tmp_path / "report.md").read_text(encoding="utf-8")
+    section = text.split("## Safety campaign", 1)[1]
+    assert "**2 scenes** per controller" in section
+    assert "regenerate with `nonholo campaign --scenes 2 --seed 0`" in section
+    assert "`nonholo campaign --scenes 1000 --seed 0 --out DIR`" in section  # the full campaign
+    rows = read_csv(tmp_path / "campaign.csv")
+    assert len(rows) == 2 * len(CONTROLLERS)
+    assert "Safety campaign" in (tmp_path / "report.html").read_text(encoding="utf-8")
+    # with --only and no --campaign-scenes: no campaign
+    out = tmp_path / "none"
+    code, _, err = run_cli(capsys, "demo", "--out", str(out), "--only", name, "--no-plots", "-q")
+    assert code == 0, err
+    assert "## Safety campaign" not in (out / "report.md").read_text(encoding="utf-8")
+    code, _, err = run_cli(capsys, "demo", "--out", str(out), "--campaign-scenes", "-1")
+    assert code == 2 and "expected an integer >= 0" in err

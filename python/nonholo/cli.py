@@ -403,7 +403,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--campaign-scenes",
         metavar="N",
         type=_count,
-        help="scenes of the report's safety campaign (default 100; 0 with --only; 0 = no campaign)",
+        help="scenes of the report's safety campaign (default 60; 0 with --only; 0 = no campaign)",
     )
     p.add_argument("-q", "--quiet", action="store_true", help="do not print progress on stderr")
     p.set_defaults(func=cmd_demo)

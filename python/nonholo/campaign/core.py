@@ -115,7 +115,7 @@ def run_campaign(
 
 
 #: Scenes of the campaign the demo runs (the full campaign is ``FULL_SCENES``).
-DEMO_SCENES = 100
+DEMO_SCENES = 60
 FULL_SCENES = 1000
 
 
