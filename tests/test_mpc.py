@@ -562,10 +562,14 @@ def test_plot_slice_written(law: ExplicitMpc, tmp_path: Path) -> None:
 )
 def test_hot_start_never_returns_nan_or_an_input_outside_the_box(kwargs: dict, far: list) -> None:
     # Once: u0 = (nan, nan) "solved" (tiny R), and u0 = -8.5e183 "solved" (N = 1): the hot
-    # start's check passed NaN comparisons. Whatever the status, the input is finite and boxed.
+    # start's check passed NaN comparisons. Errors beyond the world bound are refused now; up
+    # to it, whatever the status, the input is finite and boxed.
     mpc = nonholo.LinearMpc(**kwargs)
     mpc.solve([0.3, 0.3, 0.0])
-    for e in (far, [0.3, 0.3, 0.0], far):
+    with raises_exactly(ParameterError, "world bound"):
+        mpc.solve(far)
+    edge = [np.sign(far[0]) * 1e9, 0.0, 0.0]
+    for e in (edge, [0.3, 0.3, 0.0], edge, [-1e9, 1e9, 1e9]):
         sol = mpc.solve(e)
         u = np.asarray(sol.u)
         assert np.isfinite(u).all(), (e, sol.status, u)

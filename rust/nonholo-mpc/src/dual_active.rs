@@ -29,7 +29,7 @@
 //! verified optimum as every other path of [`crate::online::LinearMpc`]. No allocation after
 //! [`DualActiveSet::new`].
 
-use crate::polish::{Row, POLISH_DUAL_TOL, POLISH_PRIMAL_TOL};
+use crate::polish::{clip_to_box, rounding_slack, row_holds, Row, POLISH_DUAL_TOL};
 
 /// Relative size under which `g_pᵀ z` counts as zero (`g_p` depends linearly on the working
 /// rows).
@@ -164,13 +164,14 @@ impl DualActiveSet {
         }
         let cap = 4 * m + 20;
         let mut iterations = 0;
+        let slack = rounding_slack(&self.u_free);
         loop {
-            // The most violated row outside the working set.
+            // The most violated row outside the working set (beyond the rounding of `U`).
             let mut p = None;
             let mut worst = VIOLATION_TOL;
             for (i, row) in rows.iter().enumerate() {
                 if !self.is_active[i] {
-                    let excess = (row.dot(&self.u) - w[i]) / (1.0 + w[i].abs());
+                    let excess = (row.dot(&self.u) - w[i] - slack) / (1.0 + w[i].abs());
                     if excess > worst {
                         (worst, p) = (excess, Some(i));
                     } else if excess.is_nan() {
@@ -180,9 +181,10 @@ impl DualActiveSet {
             }
             let Some(p) = p else {
                 // The answer: the exact KKT solve of the final set, verified.
-                if !(self.kkt_solve(rows, w) && self.verified(rows, w, c)) {
+                if !(self.kkt_solve(rows, w) && self.verified(rows, w, c, slack)) {
                     return DualOutcome::NotVerified;
                 }
+                clip_to_box(rows, w, &mut self.u);
                 self.sorted.clear();
                 self.sorted.extend_from_slice(&self.active);
                 self.sorted.sort_unstable();
@@ -372,15 +374,12 @@ impl DualActiveSet {
     }
 
     /// The polish's acceptance test ([`crate::polish`]): every row within
-    /// [`POLISH_PRIMAL_TOL`] (relative), every multiplier `≥ −`[`POLISH_DUAL_TOL`]`·(1 + ‖c‖∞)`,
-    /// in a form NaN fails.
-    fn verified(&self, rows: &[Row], w: &[f64], c: &[f64]) -> bool {
+    /// [`crate::polish::POLISH_PRIMAL_TOL`] (relative) and the rounding `slack`, every multiplier
+    /// `≥ −`[`POLISH_DUAL_TOL`]`·(1 + ‖c‖∞)`, in a form NaN fails.
+    fn verified(&self, rows: &[Row], w: &[f64], c: &[f64], slack: f64) -> bool {
         let c_scale = 1.0 + c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         self.lambda.iter().all(|&l| l >= -POLISH_DUAL_TOL * c_scale)
-            && rows
-                .iter()
-                .zip(w)
-                .all(|(row, &wi)| (row.dot(&self.u) - wi) / (1.0 + wi.abs()) <= POLISH_PRIMAL_TOL)
+            && rows.iter().zip(w).all(|(row, &wi)| row_holds(row, &self.u, wi, slack))
     }
 
     /// The start: the `warm` rows, reduced until the multipliers of the equality-constrained

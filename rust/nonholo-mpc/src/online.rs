@@ -680,7 +680,11 @@ impl LinearMpc {
             self.qp.set_w(&self.w);
             self.w_dirty = false;
         }
-        let (status, iterations) = self.qp.solve();
+        let (mut status, iterations) = self.qp.solve();
+        if status == QpStatus::Infeasible && crate::polish::box_only_feasible(&self.rows, &self.w) {
+            // A non-empty input box is always feasible: the solver lost accuracy (issue 13).
+            status = QpStatus::Failed;
+        }
         sol.status = status;
         sol.iterations = iterations;
         sol.method = SolveMethod::Clarabel;

@@ -23,8 +23,57 @@
 
 use crate::linalg::DMatrix;
 
-/// Primal feasibility tolerance of the polish check: `G_i U − w_i ≤ tol · (1 + |w_i|)`.
+/// Primal feasibility tolerance of the polish check: `G_i U − w_i ≤ tol · (1 + |w_i|) + s`,
+/// `s` the [`rounding_slack`] of the candidate.
 pub const POLISH_PRIMAL_TOL: f64 = 1e-9;
+/// Rounding allowance per unit of `‖U_∅‖∞` ([`rounding_slack`]).
+pub const ROUNDING_PER_SCALE: f64 = 256.0 * f64::EPSILON;
+
+/// The rounding a row check of `U = U_∅ − H⁻¹G_𝒜ᵀλ` must allow: the sum cancels terms of the
+/// size of `U_∅ = −H⁻¹c`, so `G_i U` carries an error of a few `ε·‖U_∅‖∞` however exact the
+/// active set. With the relative tolerance alone, large errors (‖e‖ ≳ 10⁷, `U_∅ ~ 10¹⁰`) were
+/// never verified and fell to the interior-point solver, which called the box "infeasible"
+/// (issue 13). `ROUNDING_PER_SCALE · ‖u_free‖∞`.
+pub fn rounding_slack(u_free: &[f64]) -> f64 {
+    ROUNDING_PER_SCALE * u_free.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+}
+
+/// True when every row has one entry (an input box) and the box is not empty: such a QP is
+/// always feasible, whatever a solver reports.
+pub(crate) fn box_only_feasible(rows: &[Row], w: &[f64]) -> bool {
+    rows.iter().all(|r| r.len == 1 && r.val[0] != 0.0)
+        && rows.iter().zip(w).all(|(r, &wr)| {
+            // Every opposite row on the same entry leaves room: `lo ≤ hi`.
+            let (i, v) = (r.idx[0], r.val[0]);
+            rows.iter().zip(w).all(|(q, &wq)| {
+                q.idx[0] != i || q.val[0].signum() == v.signum() || {
+                    let (hi, lo) = if v > 0.0 { (wr / v, wq / q.val[0]) } else { (wq / q.val[0], wr / v) };
+                    lo <= hi
+                }
+            })
+        })
+}
+
+/// Whether row `row` holds at `u` within the primal tolerance and `slack`, in a form NaN fails.
+#[inline]
+pub(crate) fn row_holds(row: &Row, u: &[f64], wi: f64, slack: f64) -> bool {
+    (row.dot(u) - wi - slack) / (1.0 + wi.abs()) <= POLISH_PRIMAL_TOL
+}
+
+/// Moves each entry of `u` onto the bound of every single-entry row it exceeds (the input
+/// box): after a verified solve only rounding (within the [`rounding_slack`]) can put it
+/// there, and an answer exactly inside the box is what the caller applies.
+pub(crate) fn clip_to_box(rows: &[Row], w: &[f64], u: &mut [f64]) {
+    for (row, &wi) in rows.iter().zip(w) {
+        if row.len == 1 && row.val[0] != 0.0 {
+            let (i, v) = (row.idx[0], row.val[0]);
+            let bound = wi / v;
+            if v > 0.0 && u[i] > bound || v < 0.0 && u[i] < bound {
+                u[i] = bound;
+            }
+        }
+    }
+}
 /// Dual feasibility tolerance of the polish check: `λ_a ≥ −tol · (1 + ‖c‖_∞)`.
 pub const POLISH_DUAL_TOL: f64 = 1e-9;
 /// Active-set corrections tried after the first candidate fails its check.
@@ -183,6 +232,7 @@ impl Polisher {
             }
         }
         let c_scale = 1.0 + c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let slack = rounding_slack(&self.u_free);
         for corrections in 0..=max_corrections {
             if !self.solve_active(h, rows, w) {
                 return PolishOutcome::Degenerate;
@@ -197,7 +247,7 @@ impl Polisher {
             let (mut worst_primal, mut worst_primal_at) = (0.0, None);
             for (i, row) in rows.iter().enumerate() {
                 if !self.is_active[i] {
-                    let excess = (row.dot(&self.u) - w[i]) / (1.0 + w[i].abs());
+                    let excess = (row.dot(&self.u) - w[i] - slack) / (1.0 + w[i].abs());
                     if excess > POLISH_PRIMAL_TOL && excess > worst_primal {
                         (worst_primal, worst_primal_at) = (excess, Some(i));
                     }
@@ -205,7 +255,8 @@ impl Polisher {
             }
             match (worst_dual_at, worst_primal_at) {
                 (None, None) => {
-                    return if self.verified(rows, w, c_scale) {
+                    return if self.verified(rows, w, c_scale, slack) {
+                        clip_to_box(rows, w, &mut self.u);
                         PolishOutcome::Exact { corrections }
                     } else {
                         PolishOutcome::NotVerified
@@ -227,15 +278,12 @@ impl Polisher {
 
     /// The whole acceptance test in a form NaN fails: every entry of `u` and `λ_𝒜` finite,
     /// every multiplier `≥ −tol·c_scale` and every row (active ones included) within the
-    /// primal tolerance.
-    fn verified(&self, rows: &[Row], w: &[f64], c_scale: f64) -> bool {
+    /// primal tolerance and `slack`.
+    fn verified(&self, rows: &[Row], w: &[f64], c_scale: f64, slack: f64) -> bool {
         let ma = self.active.len();
         self.u.iter().all(|v| v.is_finite())
             && self.lambda[..ma].iter().all(|&l| l.is_finite() && l >= -POLISH_DUAL_TOL * c_scale)
-            && rows
-                .iter()
-                .zip(w)
-                .all(|(row, &wi)| (row.dot(&self.u) - wi) / (1.0 + wi.abs()) <= POLISH_PRIMAL_TOL)
+            && rows.iter().zip(w).all(|(row, &wi)| row_holds(row, &self.u, wi, slack))
     }
 
     /// Fills `u`, `lambda` for the current active set; `false` when degenerate.

@@ -1074,3 +1074,32 @@ fn the_hot_start_never_returns_non_finite_or_infeasible_inputs() {
         }
     }
 }
+
+/// Huge tracking errors (issue 13: `solve([1e10, 0, 0])` was "infeasible", a box-constrained
+/// QP cannot be): from 10³ to 10⁹ in random directions, cold and hot-started, the answer is
+/// solved and exact, inside the input box bit for bit, and equal to the independent box QP
+/// (projected Gauss–Seidel) to rounding relative to the data's scale.
+#[test]
+fn huge_errors_are_solved_inside_the_box() {
+    let qp = spec_condensed(10);
+    let (lo, hi) = spec_box(10);
+    let mut rng = Rng(SplitMix64::new(13));
+    let mut hot = mpc(Formulation::Condensed);
+    let mut worst = 0.0f64;
+    for k in 3..=9 {
+        for _ in 0..20 {
+            let dir = rng.in_box();
+            let x = dir * (10f64.powi(k) / dir.norm());
+            let mut cold = mpc(Formulation::Condensed);
+            for sol in [cold.solve(&x).clone(), hot.solve(&x).clone()] {
+                assert_eq!(sol.status, QpStatus::Solved, "at {x}");
+                assert!(sol.polished, "not exact at {x}");
+                assert!(sol.u.iter().zip(lo.iter().zip(&hi)).all(|(u, (l, h))| l <= u && u <= h), "{x}");
+                let exact = box_qp_gauss_seidel(&qp, &x, &lo, &hi);
+                worst = worst.max(max_abs_diff(&sol.u, &exact));
+            }
+        }
+    }
+    println!("max |U − U_exact| over ‖e‖ ∈ [1e3, 1e9]: {worst:.2e}");
+    assert!(worst <= 1e-6, "{worst}");
+}

@@ -82,6 +82,37 @@ pub fn check_magnitude(field: &'static str, v: f64) -> Result<f64> {
     Ok(v)
 }
 
+/// The smallest scale parameter (a wheel radius, a mass, an inertia) a model accepts: `10⁻⁹`
+/// in SI units. Divided into world quantities within [`MAX_MAGNITUDE`], it keeps every rate
+/// and acceleration finite.
+pub const MIN_SCALE: f64 = 1e-9;
+
+/// Checks a scale parameter: finite and in `[MIN_SCALE, MAX_MAGNITUDE]`.
+///
+/// # Errors
+/// [`Error::NonFinite`] or [`Error::InvalidParameter`] naming `field`.
+pub fn check_scale<T: crate::math::Real>(field: &'static str, v: T) -> Result<T> {
+    check_finite(field, v)?;
+    if (MIN_SCALE..=MAX_MAGNITUDE).contains(&v.to_f64()) {
+        Ok(v)
+    } else {
+        Err(Error::InvalidParameter { field, reason: "must be in [1e-9, 1e9]" })
+    }
+}
+
+/// Checks a non-negative world quantity: finite and in `[0, MAX_MAGNITUDE]`.
+///
+/// # Errors
+/// [`Error::NonFinite`] or [`Error::InvalidParameter`] naming `field`.
+pub fn check_bounded_non_negative<T: crate::math::Real>(field: &'static str, v: T) -> Result<T> {
+    check_finite(field, v)?;
+    if (0.0..=MAX_MAGNITUDE).contains(&v.to_f64()) {
+        Ok(v)
+    } else {
+        Err(Error::InvalidParameter { field, reason: "must be in [0, 1e9]" })
+    }
+}
+
 /// Checks that a scalar parameter is finite and strictly positive.
 ///
 /// # Errors

@@ -415,10 +415,13 @@ impl<R: Reference<f64>> FormationModel<R> {
             // A non-finite command (never expected: every input is bounded) stops the robot.
             let command = command.map(|w| if w.is_finite() { w.clamp(-limit, limit) } else { 0.0 });
             let wheels = [0, 1].map(|j| robot.wheels[j] + self.filter * (command[j] - robot.wheels[j]));
-            track_state.saturated = saturated;
-            track_state.stopped = stopped;
-            state.robots[i].track = track_state;
-            state.robots[i].prev_target = Some([target[0], target[1]]);
+            // Field by field: a whole-struct copy re-read the two flags just stored as bytes
+            // in one 8-byte load (a store-forwarding stall, 7 % of this function).
+            let memory = &mut state.robots[i];
+            memory.track.integral = track_state.integral;
+            memory.track.saturated = saturated;
+            memory.track.stopped = stopped;
+            memory.prev_target = Some([target[0], target[1]]);
             state.scratch[i] = wheels;
             let crossing = traffic != Crossing::Clear;
             out[i] = RobotStep { target, command, wheels, weights, d_to, d_tv, stopped, saturated, crossing };

@@ -1,7 +1,7 @@
 //! Differential-drive robot: a unicycle whose inputs are realised by two wheel speeds
 //! (spec `formation.md` §2).
 
-use crate::error::{check_positive, Error, Result};
+use crate::error::{check_scale, Error, Result};
 use crate::math::{Lane, Real, SMatrix, Vector2, Vector3};
 use crate::models::{Dynamics, Linearize, ModelInfo, SaturateLanes, Unicycle, UnicycleBounds};
 
@@ -50,11 +50,12 @@ impl<T: Real> DiffDrive<T> {
     /// A differential-drive robot.
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`] / [`Error::NonFinite`] when a radius or width is not a
-    /// positive finite number, or the speed limit is not positive (infinity is allowed).
+    /// [`Error::InvalidParameter`] / [`Error::NonFinite`] when a radius or width is not in
+    /// `[1e-9, 1e9]` ([`crate::error::check_scale`]), or the speed limit is not positive
+    /// (infinity is allowed).
     pub fn new(wheel_radius: T, half_width: T, wheel_speed_max: T) -> Result<Self> {
-        check_positive("wheel_radius", wheel_radius)?;
-        check_positive("half_width", half_width)?;
+        check_scale("wheel_radius", wheel_radius)?;
+        check_scale("half_width", half_width)?;
         if wheel_speed_max.is_nan() {
             return Err(Error::NonFinite { field: "wheel_speed_max" });
         }

@@ -1,6 +1,6 @@
 //! Diamond reference (spec `spherical.md` §6, Eq. 52).
 
-use crate::error::{check_finite, check_positive, Error, Result};
+use crate::error::{check_magnitude, check_positive, Error, Result};
 use crate::math::{Real, Vector2};
 use crate::reference::{RefSample, Reference};
 
@@ -95,12 +95,14 @@ impl<T: Real> Diamond<T> {
     ///
     /// # Errors
     /// [`Error::NonFinite`] for NaN/inf in `a`, `omega` or `center`; [`Error::InvalidParameter`]
-    /// for `a ≤ 0` (field `"a"`) or `omega = 0` (field `"omega"`: the period would be infinite).
+    /// for a value beyond [`crate::error::MAX_MAGNITUDE`], `a ≤ 0` (field `"a"`) or `omega = 0` (field `"omega"`: the period would be infinite).
     pub fn new(a: T, omega: T, center: [T; 2], timing: DiamondTiming) -> Result<Self> {
         check_positive("a", a)?;
-        check_finite("omega", omega)?;
-        check_finite("center", center[0])?;
-        check_finite("center", center[1])?;
+        // Within the world bound every sample (a·ω² at most) stays finite.
+        check_magnitude("a", a.to_f64())?;
+        check_magnitude("omega", omega.to_f64())?;
+        check_magnitude("center", center[0].to_f64())?;
+        check_magnitude("center", center[1].to_f64())?;
         if omega == T::zero() {
             return Err(Error::InvalidParameter { field: "omega", reason: "must be nonzero" });
         }

@@ -1,6 +1,6 @@
 //! Archimedean spiral reference (spec `spherical.md` §6, Eq. 54).
 
-use crate::error::{check_finite, Error, Result};
+use crate::error::{check_magnitude, Error, Result};
 use crate::math::{Real, Vector2};
 use crate::reference::{RefSample, Reference};
 
@@ -56,15 +56,16 @@ impl<T: Real> Spiral<T> {
     ///
     /// # Errors
     /// [`Error::NonFinite`] for NaN/inf in `r0`, `c`, `omega` or `center`;
-    /// [`Error::InvalidParameter`] for `r0 < 0` (field `"r0"`) or for `r0 = 0` with `c ≤ 0`
+    /// [`Error::InvalidParameter`] for a value beyond [`crate::error::MAX_MAGNITUDE`], `r0 < 0` (field `"r0"`) or for `r0 = 0` with `c ≤ 0`
     /// (field `"c"`: the reference would sit at the centre, or start there with a negative
     /// radius).
     pub fn new(r0: T, c: T, omega: T, center: [T; 2]) -> Result<Self> {
-        check_finite("r0", r0)?;
-        check_finite("c", c)?;
-        check_finite("omega", omega)?;
-        check_finite("center", center[0])?;
-        check_finite("center", center[1])?;
+        // Within the world bound every sample at a time within it stays finite.
+        check_magnitude("r0", r0.to_f64())?;
+        check_magnitude("c", c.to_f64())?;
+        check_magnitude("omega", omega.to_f64())?;
+        check_magnitude("center", center[0].to_f64())?;
+        check_magnitude("center", center[1].to_f64())?;
         if r0 < T::zero() {
             return Err(Error::InvalidParameter { field: "r0", reason: "must be >= 0" });
         }

@@ -1,6 +1,9 @@
 //! Timed-waypoint reference: piecewise linear or natural cubic spline, stored inline.
 
-use crate::error::{check_finite, Error, Result};
+use crate::error::{check_magnitude, Error, Result, MAX_MAGNITUDE};
+
+/// The least spacing of two waypoint times \[s\].
+pub const MIN_SPACING: f64 = 1e-9;
 use crate::math::{Real, Vector2};
 use crate::reference::{RefSample, Reference};
 
@@ -57,7 +60,9 @@ impl<T: Real> Waypoints<T> {
     /// # Errors
     /// [`Error::InvalidParameter`] for fewer than 2 or more than [`MAX_WAYPOINTS`] points (field
     /// `"points"`), for `times.len() != points.len()` or times not strictly increasing (field
-    /// `"times"`); [`Error::NonFinite`] for NaN/inf in `points` or `times`.
+    /// `"times"`), for a coordinate or time beyond [`MAX_MAGNITUDE`], a spacing below
+    /// [`MIN_SPACING`] or a segment faster than [`MAX_MAGNITUDE`] m/s; [`Error::NonFinite`] for
+    /// NaN/inf in `points` or `times`.
     pub fn new(points: &[[T; 2]], times: &[T], smooth: bool) -> Result<Self> {
         let n = points.len();
         if n < 2 {
@@ -76,11 +81,11 @@ impl<T: Real> Waypoints<T> {
             });
         }
         for p in points {
-            check_finite("points", p[0])?;
-            check_finite("points", p[1])?;
+            check_magnitude("points", p[0].to_f64())?;
+            check_magnitude("points", p[1].to_f64())?;
         }
         for &t in times {
-            check_finite("times", t)?;
+            check_magnitude("times", t.to_f64())?;
         }
         for w in times.windows(2) {
             if w[1] <= w[0] {
@@ -89,8 +94,21 @@ impl<T: Real> Waypoints<T> {
                     reason: "must be strictly increasing",
                 });
             }
-            if !(w[1] - w[0]).is_finite() {
-                return Err(Error::InvalidParameter { field: "times", reason: "spacing must be finite" });
+            // Speeds, and the smooth path's accelerations (~ speed / spacing), stay finite.
+            if (w[1] - w[0]).to_f64() < MIN_SPACING {
+                return Err(Error::InvalidParameter {
+                    field: "times",
+                    reason: "spacing must be at least 1e-9 s",
+                });
+            }
+        }
+        for (p, t) in points.windows(2).zip(times.windows(2)) {
+            let d = (p[1][0] - p[0][0]).hypot(p[1][1] - p[0][1]).to_f64();
+            if d / (t[1] - t[0]).to_f64() > MAX_MAGNITUDE {
+                return Err(Error::InvalidParameter {
+                    field: "times",
+                    reason: "a segment's speed is above 1e9 (the world bound)",
+                });
             }
         }
         let mut out = Self {

@@ -1,8 +1,7 @@
 //! Physical parameters of the pendulum-driven spherical robot (spec `spherical.md` §9).
 
-use crate::error::{check_finite, check_positive, Error, Result};
+use crate::error::{check_bounded_non_negative, check_finite, check_scale, Error, Result};
 use crate::math::Real;
-use crate::potential::check_non_negative;
 
 /// Physical parameters of the spherical robot (spec `spherical.md` §2.1.5, §2.2, §9). Defaults
 /// are the spec's §9 values; only `shell_inertia` (0.014) survives in the paper's Table 2, the
@@ -54,26 +53,27 @@ impl<T: Real> Default for SphericalParams<T> {
 }
 
 impl<T: Real> SphericalParams<T> {
-    /// Checks every parameter: `radius`, `shell_mass`, `shell_inertia` finite and > 0;
-    /// `pendulum_mass`, `frame_inertia`, `gravity` finite and ≥ 0; `0 ≤ pendulum_offset < radius`;
+    /// Checks every parameter: `radius`, `shell_mass`, `shell_inertia` in `[1e-9, 1e9]`;
+    /// `pendulum_mass`, `frame_inertia`, `gravity` in `[0, 1e9]` (the world bounds of
+    /// [`crate::error`]: every rate the model forms stays finite); `0 ≤ pendulum_offset < radius`;
     /// `platform_heading` finite.
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] / [`Error::NonFinite`] naming the first bad field.
     pub fn validate(&self) -> Result<()> {
-        check_positive("radius", self.radius)?;
-        check_positive("shell_mass", self.shell_mass)?;
-        check_positive("shell_inertia", self.shell_inertia)?;
-        check_non_negative("pendulum_mass", self.pendulum_mass)?;
-        check_non_negative("pendulum_offset", self.pendulum_offset)?;
+        check_scale("radius", self.radius)?;
+        check_scale("shell_mass", self.shell_mass)?;
+        check_scale("shell_inertia", self.shell_inertia)?;
+        check_bounded_non_negative("pendulum_mass", self.pendulum_mass)?;
+        check_bounded_non_negative("pendulum_offset", self.pendulum_offset)?;
         if self.pendulum_offset >= self.radius {
             return Err(Error::InvalidParameter {
                 field: "pendulum_offset",
                 reason: "must be < radius (the pendulum hangs inside the shell)",
             });
         }
-        check_non_negative("frame_inertia", self.frame_inertia)?;
-        check_non_negative("gravity", self.gravity)?;
+        check_bounded_non_negative("frame_inertia", self.frame_inertia)?;
+        check_bounded_non_negative("gravity", self.gravity)?;
         check_finite("platform_heading", self.platform_heading)?;
         Ok(())
     }
