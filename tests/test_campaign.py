@@ -240,8 +240,14 @@ def test_a_tiny_campaign_through_the_cli(capsys: pytest.CaptureFixture[str], tmp
         assert cells[9].endswith(f"({failures})")
     # every collision of a method that claims safety on a scene with a safe path is listed
     bad = [r for r in rows if r["claims_safety"] and r["safe_path"] and r["collided"]]
-    listed = re.findall(r"^- (\S+): scene (\d+) ", text, re.M)
-    assert listed == [(r["controller"], str(r["scene"])) for r in bad]
+    listed = {
+        name: re.findall(r"(\d+) \(\w+, -?[\d.]+ m\)", scenes)
+        for name, scenes in re.findall(r"^- (\S+), \d+ run\(s\): scenes (.*)$", text, re.M)
+    }
+    expected: dict[str, list[str]] = {}
+    for r in bad:
+        expected.setdefault(r["controller"], []).append(str(r["scene"]))
+    assert listed == expected
     # the rows are the library's metrics of the scene's scenario
     scene = generate_scene(2, 1)
     result = scene_scenario(scene, resolve_controllers(["FL+APF"]), "planar").run()

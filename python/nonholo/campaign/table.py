@@ -158,7 +158,7 @@ def markdown(
 ) -> str:
     """The campaign's Markdown: the summary table (its caption holds ``cmd``), the collision rate
     per scene family, and the collisions of the methods that claim safety on scenes with a safe
-    path (the first ``listed``; ``campaign.csv`` has them all)."""
+    path (the first ``listed`` per controller; ``campaign.csv`` has them all)."""
     summary = summarize(rows, controllers)
     n_safe = len({r["scene"] for r in rows if r["safe_path"]})
     lines = [
@@ -205,17 +205,19 @@ def markdown(
     lines.append("")
     if bad:
         lines.append(
-            f"Collisions of a method that claims safety on a scene with a safe path ({len(bad)}; "
-            "scene `k` of seed `s` is `nonholo.campaign.generate_scene(s, k)`):"
+            f"Collisions of a method that claims safety on a scene with a safe path ({len(bad)} runs; "
+            "scene `k` of seed `s` is `nonholo.campaign.generate_scene(s, k)`; scene, family, min clearance):"
         )
         lines.append("")
-        for r in bad[:listed]:
-            lines.append(
-                f"- {r['controller']}: scene {r['scene']} (seed {r['seed']}, {r['family']}), "
-                f"{r['collisions']} contact(s), min clearance {r['min_clearance']:.3f} m"
+        for name in controllers:
+            mine = [r for r in bad if r["controller"] == name]
+            if not mine:
+                continue
+            cells = ", ".join(
+                f"{r['scene']} ({r['family']}, {r['min_clearance']:.3f} m)" for r in mine[:listed]
             )
-        if len(bad) > listed:
-            lines.append(f"- … and {len(bad) - listed} more (campaign.csv)")
+            more = f", … and {len(mine) - listed} more (campaign.csv)" if len(mine) > listed else ""
+            lines.append(f"- {name}, {len(mine)} run(s): scenes {cells}{more}")
     else:
         lines.append("No method that claims safety collided on a scene with a safe path.")
     failed = [r for r in rows if r["error"]]
