@@ -213,11 +213,11 @@ def markdown(
             mine = [r for r in bad if r["controller"] == name]
             if not mine:
                 continue
-            cells = ", ".join(
+            listing = ", ".join(
                 f"{r['scene']} ({r['family']}, {r['min_clearance']:.3f} m)" for r in mine[:listed]
             )
             more = f", … and {len(mine) - listed} more (campaign.csv)" if len(mine) > listed else ""
-            lines.append(f"- {name}, {len(mine)} run(s): scenes {cells}{more}")
+            lines.append(f"- {name}, {len(mine)} run(s): scenes {listing}{more}")
     else:
         lines.append("No method that claims safety collided on a scene with a safe path.")
     failed = [r for r in rows if r["error"]]
