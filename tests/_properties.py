@@ -165,6 +165,12 @@ def check_call(
         out = fn(*args, **kwargs)
     except NonholoError:
         out = REFUSED
+    except (KeyboardInterrupt, SystemExit, GeneratorExit):
+        raise
+    except BaseException as e:
+        # pyo3_runtime.PanicException derives from BaseException, which hypothesis neither
+        # shrinks nor reports: turn every untyped outcome into a failure it can shrink.
+        raise AssertionError(f"untyped {type(e).__module__}.{type(e).__name__}: {e}") from e
     for a, c in zip(arrays, copies):
         assert a.dtype == c.dtype and a.shape == c.shape, "an input array changed shape or dtype"
         assert np.array_equal(a, c, equal_nan=a.dtype.kind in "fc"), (
