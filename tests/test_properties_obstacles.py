@@ -115,7 +115,8 @@ def test_field_queries_are_typed_or_finite(
 def test_query_points_follow_the_dtype_rule(arr: np.ndarray) -> None:
     field = ObstacleField([Obstacle.circle(0.5, (1.0, 0.0)), Obstacle.box((0.3, 0.2), (-1.0, 1.0), 0.3)])
     check_dtype_rule(field.signed_distance, arr)
-    check_dtype_rule(lambda p: Obstacle.polygon(p + np.array([[0, 0], [1, 0], [0, 1]])), arr)
+    check_dtype_rule(field.nearest, arr)
+    check_dtype_rule(Obstacle.polygon, arr)
 
 
 @settings(deadline=None)
