@@ -52,7 +52,8 @@ def _check_scenario(sc: Scenario) -> None:
     dt, duration = sc.dt, sc.duration
     assert math.isfinite(dt) and dt > 0.0, f"dt = {dt!r}"
     assert math.isfinite(duration) and duration >= 0.0, f"duration = {duration!r}"
-    assert sc.steps == round(duration / dt), (sc.steps, duration, dt)
+    # round(duration / dt), halves away from zero (Rust's f64::round, not Python's round).
+    assert abs(sc.steps - duration / dt) <= 0.5 + 1e-9 * max(1.0, duration / dt), (sc.steps, duration, dt)
     assert sc.controllers, "a scenario without controllers"
     assert sc.n_robots >= 1 and sc.n_agents >= 1, (sc.n_robots, sc.n_agents)
     assert sc.model in ("unicycle", "diffdrive", "spherical"), sc.model
@@ -200,6 +201,9 @@ def main(argv: list[str]) -> None:
     def test_one_input(data: bytes) -> None:
         check_bytes(data)
 
+    # Coverage guidance from the Python side (this harness, nonholo's Python package): the Rust
+    # extension is not instrumented.
+    atheris.instrument_all()
     atheris.Setup(argv, test_one_input)
     atheris.Fuzz()
 
