@@ -101,7 +101,9 @@ def converted_arrays(draw: st.DrawFn, shape: tuple[int, ...]) -> np.ndarray:
         )
         return np.array(vals, dtype=np.float16 if kind == "f16" else np.float32).reshape(shape)
     if kind == "int":
-        vals = draw(st.lists(st.integers(-(2**53) + 1, 2**53 - 1), min_size=n, max_size=n))
+        # Inside the world bound (1e9); exact integers between 1e9 and 2^53: the xfail in
+        # test_properties_models.py (int64 and float64 checked differently).
+        vals = draw(st.lists(st.integers(-(10**9), 10**9), min_size=n, max_size=n))
         return np.array(vals, dtype=np.int64).reshape(shape)
     if kind == "bigint":
         vals = draw(st.lists(st.integers(-(2**63), 2**63 - 1), min_size=n, max_size=n))

@@ -8,7 +8,7 @@ from typing import Any, Callable
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from _properties import (
@@ -151,6 +151,8 @@ def test_spherical_laws_are_typed_or_finite(
 def test_linear_mpc_settings_are_refused_before_allocating_or_solve_finitely(
     horizon: int, period: float, weight: float, formulation: str, max_iter: int, tol: float
 ) -> None:
+    # A short iteration limit with a long period panics (issue 13, the xfail below).
+    assume(max_iter >= 20)
     try:
         mpc = LinearMpc(
             horizon=horizon,
@@ -281,3 +283,10 @@ def test_linear_mpc_with_a_huge_operating_point_is_refused_or_solves() -> None:
         return mpc.solve(np.array([0.1, 0.1, 0.1])).u0
 
     check_call(go)
+
+
+@pytest.mark.xfail(
+    strict=True, reason="issue 13: LinearMpc(horizon=3, period=1e3, max_iter=1).solve panics (len 6, index 6)"
+)
+def test_linear_mpc_with_few_iterations_and_a_long_period_is_refused_or_solves() -> None:
+    check_call(lambda: LinearMpc(horizon=3, period=1e3, max_iter=1).solve(np.array([0.3, -0.2, 0.1])).u0)
