@@ -208,10 +208,6 @@ def test_nmpc_fallback_plan_lasts_a_horizon_then_brakes() -> None:
     np.testing.assert_array_equal(u, plan[1])
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 13: NMPC fallback re-shifts the already shifted plan: k-th fallback applies u_{k(k+1)/2}",
-)
 def test_nmpc_fallback_plan_is_the_plan_shifted_by_the_steps_since_it_was_made() -> None:
     """docs/nmpc.md: `FallbackPlan` = "the previous plan, shifted" by the steps since it was
     computed (nmpc/mod.rs): the k-th consecutive fallback applies the plan's input k."""
@@ -427,10 +423,6 @@ def test_explicit_law_out_of_region_and_a_limited_fallback() -> None:
     assert np.all(np.isfinite(u_lim))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 13: LinearMpc at clarabel's iteration limit uses an iterate outside its input box",
-)
 def test_linear_mpc_iteration_limit_answer_respects_the_input_box() -> None:
     """`usable` says "u is a minimiser": an answer at clarabel's limit used as the command (and
     as the explicit law's fallback) should at least satisfy the QP's box `u_min <= u <= u_max`."""
@@ -529,9 +521,6 @@ def test_step_loop_reports_a_robot_spawned_inside_an_obstacle() -> None:
     assert np.all(np.isfinite(obs))
 
 
-@pytest.mark.xfail(
-    strict=True, reason="issue 13: wrap_angle leaves headings >= ~1e18 outside (-pi, pi] (step gives 121.7)"
-)
 def test_a_corrupted_huge_heading_is_wrapped_or_refused() -> None:
     """A finite but absurd heading (a corrupted measurement, or 1e300 rad/s actions in the step
     loop): the next heading is wrapped to (-pi, pi] (ARCHITECTURE "Arrays") or refused."""

@@ -282,8 +282,10 @@ def test_unicycle_saturate() -> None:
     assert cb.dtype == np.bool_ and cb.shape == (3,)
     np.testing.assert_array_equal(cb, [False, True, True])
     np.testing.assert_array_equal(ub, [[0.5, 1.0], [1.0, -2.0], [-0.5, 0.0]])
-    u, clipped = Unicycle().saturate(np.array([1e300, -1e300]))
+    u, clipped = Unicycle().saturate(np.array([1e9, -1e9]))
     assert clipped is False
+    with pytest.raises(nonholo.ParameterError, match="world bound"):
+        Unicycle().saturate(np.array([1e300, -1e300]))
 
 
 @given(u=hnp.arrays(np.float64, st.tuples(st.integers(1, 10), st.just(2)), elements=st.floats(-100, 100)))

@@ -88,7 +88,6 @@ _BEYOND_THE_BOUND = {
 }
 
 
-@pytest.mark.xfail(strict=True, reason="issue 13: reference.sample(t) accepts |t| > 1e9 and returns NaN/inf")
 @pytest.mark.parametrize("case", sorted(_BEYOND_THE_BOUND))
 def test_sample_times_beyond_the_world_bound_are_refused_or_finite(case: str) -> None:
     check_call(_BEYOND_THE_BOUND[case])

@@ -164,10 +164,6 @@ def test_result_json_of_a_short_run_is_strict_json() -> None:
     json.loads(text, parse_constant=lambda c: (_ for _ in ()).throw(AssertionError(f"non-JSON constant {c}")))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 13: Trajectory.load of a corrupted .npz raises zlib.error/EOFError/OSError, untyped",
-)
 def test_loading_a_corrupted_trajectory_file_is_a_typed_error() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         path = _TRAJ.save(Path(tmp) / "t.npz")

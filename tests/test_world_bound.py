@@ -38,7 +38,7 @@ def test_queries_beyond_the_bound_are_refused(big: float) -> None:
         (lambda: f.nearest(np.array([[0.0, big]])), "points"),
         (lambda: f.signed_distance(np.zeros((1, 2)), 0.0, t=big), "`t`"),
         (lambda: f.signed_distance(np.zeros((1, 2)), big), "radius"),
-        (lambda: f.time_to_contact(np.zeros((1, 2)), np.array([[big, 0.0]]), horizon=1.0), "velocity"),
+        (lambda: f.time_to_contact(np.zeros((1, 2)), np.array([[big, 0.0]]), horizon=1.0), "velocit"),
         (lambda: f.time_to_contact(np.zeros((1, 2)), np.zeros((1, 2)), horizon=big), "horizon"),
     ]:
         with pytest.raises(ParameterError, match=name):

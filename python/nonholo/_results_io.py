@@ -20,6 +20,7 @@ from __future__ import annotations
 import importlib
 import json
 import zipfile
+import zlib
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, TypeVar
@@ -143,14 +144,25 @@ def load_trajectory(path: str | Path, cls: Callable[..., _T]) -> _T:
         raise FileNotFoundError(2, "No such file or directory", str(path))
     try:
         npz = np.load(path, allow_pickle=False)
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError) as exc:
         raise _not_ours(path, "not a NumPy .npz archive") from exc
     if not isinstance(npz, np.lib.npyio.NpzFile):
         raise _not_ours(path, "a single NumPy array, not an .npz archive")
     with npz:
         try:
             return _from_npz(npz, path, cls)
-        except (KeyError, TypeError, ValueError, json.JSONDecodeError, zipfile.BadZipFile) as exc:
+        # Entries are read (and decompressed) lazily: a corrupted member fails here.
+        except (
+            KeyError,
+            TypeError,
+            ValueError,
+            json.JSONDecodeError,
+            zipfile.BadZipFile,
+            zlib.error,
+            OSError,
+            EOFError,
+            NotImplementedError,  # zipfile: a corrupted header's "version"
+        ) as exc:
             if isinstance(exc, (ShapeError, ParameterError)):
                 raise
             raise _not_ours(path, f"{type(exc).__name__}: {exc}") from exc

@@ -19,10 +19,15 @@ use crate::polish::{PolishOutcome, Polisher, Row, POLISH_MAX_CORRECTIONS};
 /// cold); on random points none would save 11 % of the instructions, measured, but the closed
 /// loop's p99 at N = 30 rose to DAQP's.
 const HOT_START_CORRECTIONS: usize = 1;
+
+/// How far (relative, `(1 + |w_i|)`) an interior-point iterate may exceed a rate row and still
+/// be applied (after its projection onto the input box): clarabel's own feasibility tolerance
+/// scale.
+const ITERATE_TOL: f64 = 1e-6;
 use crate::prediction::{Prediction, StageModel};
 use crate::qp::{standard_qp, ClarabelQp, Formulation, QpStatus, SolverOptions, StandardQp};
 use nonholo::control::{Command, Context, ControlStatus, Controller};
-use nonholo::error::{check_finite, check_positive, Error, Result};
+use nonholo::error::{check_finite, check_magnitude, check_positive, Error, Result};
 use nonholo::math::{all_finite, Vector2, Vector3};
 use nonholo::models::UnicycleBounds;
 use nonholo::reference::{RefSample, Reference};
@@ -489,10 +494,11 @@ impl LinearMpc {
     /// [`Linearization::Fixed`].
     ///
     /// # Errors
-    /// [`Error::NonFinite`] (`"v_r"`, `"w_r"`); the object is unchanged.
+    /// [`Error::NonFinite`] / [`Error::InvalidParameter`] (`"v_r"`, `"w_r"`: beyond the world
+    /// bound, [`nonholo::error::MAX_MAGNITUDE`]); the object is unchanged.
     pub fn set_model(&mut self, v_r: f64, w_r: f64) -> Result<()> {
-        check_finite("v_r", v_r)?;
-        check_finite("w_r", w_r)?;
+        check_magnitude("v_r", v_r)?;
+        check_magnitude("w_r", w_r)?;
         self.next_refs.fill([v_r, w_r]);
         self.apply_next_refs(true, true);
         Ok(())
@@ -508,8 +514,8 @@ impl LinearMpc {
         if refs.len() != self.horizon {
             return Err(Error::InvalidParameter { field: "refs", reason: "needs one (v_r, w_r) per stage" });
         }
-        if !refs.iter().flatten().all(|v| v.is_finite()) {
-            return Err(Error::NonFinite { field: "refs" });
+        for &v in refs.iter().flatten() {
+            check_magnitude("refs", v)?;
         }
         self.next_refs.copy_from_slice(refs);
         self.apply_next_refs(true, true);
@@ -689,10 +695,19 @@ impl LinearMpc {
         sol.iterations = iterations;
         sol.method = SolveMethod::Clarabel;
         let finite_iterate = self.qp.inputs().iter().all(|v| v.is_finite());
-        let usable = status.has_iterate() && finite_iterate;
+        let mut usable = status.has_iterate() && finite_iterate;
         if usable {
             sol.u.copy_from_slice(self.qp.inputs());
-        } else {
+            // An iterate stopped early (an iteration or time limit) can lie outside the box:
+            // projected onto it, and refused when a rate row is still violated (issue 13).
+            crate::polish::clip_to_box(&self.rows, &self.w, &mut sol.u);
+            usable = self
+                .rows
+                .iter()
+                .zip(&self.w)
+                .all(|(r, &w)| r.dot(&sol.u) - w <= ITERATE_TOL * (1.0 + w.abs()));
+        }
+        if !usable {
             sol.u.fill(0.0);
         }
         if self.settings.polish && pred_current && status != QpStatus::Infeasible {
@@ -712,7 +727,7 @@ impl LinearMpc {
         } else if pred_current {
             self.pred.cost(x, &sol.u)
         } else {
-            sparse_cost(&self.settings.weights, x, self.qp.iterate(), self.horizon)
+            rollout_cost(&self.settings.weights, &self.models, x, &sol.u)
         };
         self.remember_active_set();
     }
@@ -814,14 +829,19 @@ fn fill_rhs(settings: &MpcSettings, bound_refs: &[[f64; 2]], u_prev: Option<[f64
     }
 }
 
-/// The cost `J` of the sparse iterate `z = (U, e_1, …, e_N)` from `e_0 = x`.
-fn sparse_cost(weights: &MpcWeights, x: &Vector3<f64>, z: &[f64], horizon: usize) -> f64 {
-    let nu = NU * horizon;
+/// The cost `J` of the inputs `u` from `e_0 = x`, the errors rolled out through the stage
+/// models (any formulation: the condensed iterate holds no errors, and reading them from it
+/// once indexed past its end, issue 13).
+fn rollout_cost(weights: &MpcWeights, models: &[StageModel], x: &Vector3<f64>, u: &[f64]) -> f64 {
     let mut j: f64 = (0..NX).map(|i| weights.q[i] * x[i] * x[i]).sum();
-    for k in 0..horizon {
-        j += (0..NU).map(|i| weights.r[i] * z[NU * k + i].powi(2)).sum::<f64>();
+    let mut e = *x;
+    let horizon = models.len();
+    for (k, m) in models.iter().enumerate() {
+        let uk = nalgebra::Vector2::new(u[NU * k], u[NU * k + 1]);
+        j += (0..NU).map(|i| weights.r[i] * uk[i].powi(2)).sum::<f64>();
+        e = m.a * e + m.b * uk;
         let d = if k + 1 == horizon { &weights.p } else { &weights.q };
-        j += (0..NX).map(|i| d[i] * z[nu + NX * k + i].powi(2)).sum::<f64>();
+        j += (0..NX).map(|i| d[i] * e[i].powi(2)).sum::<f64>();
     }
     j
 }

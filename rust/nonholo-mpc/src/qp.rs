@@ -427,11 +427,6 @@ impl ClarabelQp {
         &self.solver.solution.x[..NU * self.horizon]
     }
 
-    /// The whole iterate `z`.
-    pub(crate) fn iterate(&self) -> &[f64] {
-        &self.solver.solution.x
-    }
-
     /// Duals of the inequality rows.
     pub(crate) fn duals(&self) -> &[f64] {
         &self.solver.solution.z[self.n_eq..]

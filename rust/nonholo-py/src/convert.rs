@@ -139,10 +139,12 @@ impl<const N: usize> Rows<N> {
     }
 }
 
-/// Reads an `(n,)` / `(N, n)` argument, checking dtype, shape and finiteness.
+/// Reads an `(n,)` / `(N, n)` argument, checking dtype, shape, finiteness and the world bound
+/// ([`nonholo::error::MAX_MAGNITUDE`]).
 ///
 /// # Errors
-/// [`ShapeError`] (dtype, shape) or [`ParameterError`] (NaN/inf), naming `name`.
+/// [`ShapeError`] (dtype, shape) or [`ParameterError`] (NaN/inf, beyond the bound), naming
+/// `name`.
 pub(crate) fn rows<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Rows<N>> {
     let expected = format!("({N},) or (N, {N})");
     let arr = f64_array(obj, name, &expected)?;
@@ -171,6 +173,12 @@ pub(crate) fn rows<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResu
         if !v.iter().all(|c| c.is_finite()) {
             let at = if batched { format!("`{name}[{i}]`") } else { format!("`{name}`") };
             return Err(ParameterError::new_err(format!("{at} contains NaN or infinity")));
+        }
+        // States, inputs, errors and points are world quantities: within the world bound every
+        // map of them (derivatives, energies, wheel speeds) stays finite.
+        if v.iter().any(|c| c.abs() > nonholo::error::MAX_MAGNITUDE) {
+            let at = if batched { format!("`{name}[{i}]`") } else { format!("`{name}`") };
+            return Err(ParameterError::new_err(format!("{at}: magnitude above 1e9 (the world bound)")));
         }
         out.push(v);
     }

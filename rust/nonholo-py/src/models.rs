@@ -136,12 +136,12 @@ impl<'py> FlatRows<'py> {
             (&[3], &[2]) => (1, false),
             _ => return None,
         };
-        (xa.as_slice().is_ok() && ua.as_slice().is_ok()).then_some(Self::Borrowed {
-            x: xa,
-            u: ua,
-            n,
-            batched,
-        })
+        // Within the world bound (NaN fails too): anything else is read row by row, whose
+        // error names the argument and the row.
+        let bounded = |a: &PyReadonlyArrayDyn<'py, f64>| {
+            a.as_slice().is_ok_and(|s| s.iter().all(|v| v.abs() <= nonholo::error::MAX_MAGNITUDE))
+        };
+        (bounded(&xa) && bounded(&ua)).then_some(Self::Borrowed { x: xa, u: ua, n, batched })
     }
 
     /// The error of a batch call that failed on these rows: the row-by-row reading's when it

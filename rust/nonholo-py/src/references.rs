@@ -63,7 +63,11 @@ fn times(obj: &Bound<'_, PyAny>) -> PyResult<Times> {
                 type_name(obj)
             ))
         })?;
-        return Ok(Times::Scalar(finite("t", t)?));
+        let t = finite("t", t)?;
+        if t.abs() > nonholo::error::MAX_MAGNITUDE {
+            return Err(ParameterError::new_err("`t`: magnitude above 1e9 (the world bound)"));
+        }
+        return Ok(Times::Scalar(t));
     }
     let arr = f64_array(obj, "t", "() or (T,)")?;
     let v: Vec<f64> = arr.to_owned_array().iter().copied().collect();
@@ -84,6 +88,10 @@ fn times(obj: &Bound<'_, PyAny>) -> PyResult<Times> {
     if let Some(i) = all.iter().position(|t| !t.is_finite()) {
         let at = if matches!(out, Times::Array(_)) { format!("`t[{i}]`") } else { "`t`".into() };
         return Err(ParameterError::new_err(format!("{at} contains NaN or infinity")));
+    }
+    if let Some(i) = all.iter().position(|t| t.abs() > nonholo::error::MAX_MAGNITUDE) {
+        let at = if matches!(out, Times::Array(_)) { format!("`t[{i}]`") } else { "`t`".into() };
+        return Err(ParameterError::new_err(format!("{at}: magnitude above 1e9 (the world bound)")));
     }
     Ok(out)
 }

@@ -97,8 +97,12 @@ fn diffdrive_matches_spec_formulas() {
 fn bad_model_parameters_are_refused() {
     assert_eq!(
         DiffDrive::new(0.0, 0.06, 27.0),
-        Err(Error::InvalidParameter { field: "wheel_radius", reason: "must be > 0" })
+        Err(Error::InvalidParameter { field: "wheel_radius", reason: "must be in [1e-9, 1e9]" })
     );
+    assert!(matches!(
+        DiffDrive::new(0.02, 1e12, 27.0),
+        Err(Error::InvalidParameter { field: "half_width", .. })
+    ));
     assert_eq!(DiffDrive::new(0.02, f64::NAN, 27.0), Err(Error::NonFinite { field: "half_width" }));
     assert!(matches!(
         DiffDrive::new(0.02, 0.06, -1.0),

@@ -8,7 +8,7 @@
 use nonholo::error::MAX_MAGNITUDE;
 use nonholo::formation::{FormationModel, FormationParams, RobotStep, TtcKind};
 use nonholo::fuzzy::{FormationTable, TabulatedMamdani};
-use nonholo::math::{atan2_f64, sin_cos_f64, Vector2};
+use nonholo::math::{atan2_f64, sin_cos_f64, wrap_angle, Vector2};
 use nonholo::obstacles::{Obstacle, ObstacleField, Shape};
 use nonholo::reference::{Circle, Diamond, DiamondTiming, Lemniscate, Reference, Spiral, Waypoints};
 use proptest::prelude::*;
@@ -157,6 +157,17 @@ proptest! {
             let (s, c) = sin_cos_f64(x);
             prop_assert!((s - x.sin()).abs() <= 2e-16 && (c - x.cos()).abs() <= 2e-16, "sincos({})", x);
             prop_assert!((s * s + c * c - 1.0).abs() <= 4e-16);
+        }
+    }
+
+    /// Any finite angle wraps into (−π, π] and keeps its sine and cosine where the input still
+    /// resolves a turn (once 1e18 came back as 121.7).
+    #[test]
+    fn any_finite_angle_wraps_into_the_half_open_interval(a in magnitude(-6.0, 308.0)) {
+        let w = wrap_angle(a);
+        prop_assert!(-core::f64::consts::PI < w && w <= core::f64::consts::PI, "{} -> {}", a, w);
+        if a.abs() < 1e6 {
+            prop_assert!((w.sin() - a.sin()).abs() < 1e-9 && (w.cos() - a.cos()).abs() < 1e-9);
         }
     }
 

@@ -171,6 +171,10 @@ pub struct Nmpc<M, const NX: usize, const NU: usize> {
     /// Reference states at `t_1 … t_N` and inputs at `t_0 … t_{N−1}`.
     x_ref: Vec<SVector<f64, NX>>,
     u_ref: Vec<SVector<f64, NU>>,
+    /// The last solved plan `u_0 … u_{N−1}` (computed at `plan_time`): what the next warm start
+    /// and the fallback shift. Kept apart from the iterate, which a detour's guess or a failed
+    /// SQP overwrites.
+    plan: Vec<SVector<f64, NU>>,
     has_plan: bool,
     plan_time: f64,
     u_prev: Option<SVector<f64, NU>>,
@@ -238,6 +242,7 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
             us: vec![SVector::zeros(); n],
             x_ref: vec![SVector::zeros(); n],
             u_ref: vec![SVector::zeros(); n],
+            plan: vec![SVector::zeros(); n],
             has_plan: false,
             plan_time: 0.0,
             u_prev: None,
@@ -315,6 +320,7 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
         let u = match command {
             Some(u) => {
                 self.mode = MODE_PLAN;
+                self.plan.copy_from_slice(&self.us);
                 self.has_plan = true;
                 self.plan_time = t;
                 // A detour lasts one horizon of steps; a new deadlock starts another.
@@ -327,6 +333,10 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
             }
             None => {
                 self.mode = MODE_FALLBACK;
+                // A detour whose first SQP failed is tried on the other side next step (its
+                // guess may cut through another obstacle); the fallback meanwhile follows the
+                // last solved plan.
+                self.detour = self.detour.map(|(side, _)| (-side, self.settings.horizon));
                 self.fallback(t, x, ok, &mut info)
             }
         };
@@ -358,15 +368,8 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
     /// out from `x`.
     fn warm_start(&mut self, t: f64, x: &SVector<f64, NX>) {
         let n = self.settings.horizon;
-        let shift = self.plan_shift(t);
-        match shift {
-            Some(s) => {
-                self.us.rotate_left(s);
-                let last = self.us[n - 1 - s];
-                for u in &mut self.us[n - s..] {
-                    *u = last;
-                }
-            }
+        match self.plan_shift(t) {
+            Some(s) => self.load_plan(s),
             None => self.us.copy_from_slice(&self.u_ref),
         }
         for k in 0..n {
@@ -446,6 +449,17 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
     }
 
     /// Steps since the plan was made (`None`: no usable plan).
+    /// The iterate's inputs: the last solved plan shifted by `s` steps, its last input held.
+    fn load_plan(&mut self, s: usize) {
+        let n = self.settings.horizon;
+        self.us.copy_from_slice(&self.plan);
+        self.us.rotate_left(s);
+        let last = self.us[n - 1 - s];
+        for u in &mut self.us[n - s..] {
+            *u = last;
+        }
+    }
+
     fn plan_shift(&self, t: f64) -> Option<usize> {
         if !self.has_plan || t < self.plan_time {
             return None;
@@ -676,10 +690,17 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
         info: &mut NmpcInfo,
     ) -> SVector<f64, NU> {
         let shifted = if data_ok { self.plan_shift(t) } else { None };
-        if shifted.is_some() {
-            // `warm_start` already shifted and rolled out the previous plan into the iterate.
+        if let Some(s) = shifted {
+            // The last *solved* plan, shifted: the iterate may hold a detour's guess or a failed
+            // SQP's step, never checked against the obstacles (issue 13's campaign: a detour
+            // whose first QP hit its limit drove the guess's reference inputs into a box).
+            self.load_plan(s);
+            for k in 0..self.settings.horizon {
+                self.us[k] = self.clip(&self.us[k]);
+            }
+            self.rollout(t, x);
             info.status = NmpcStatus::FallbackPlan;
-            let u = self.clip(&self.us[0]);
+            let u = self.us[0];
             if all_finite(&u) {
                 return u;
             }

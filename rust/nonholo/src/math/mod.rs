@@ -157,6 +157,11 @@ pub fn wrap_angle<T: Real>(a: T) -> T {
     let pi = T::pi();
     let two_pi = T::two_pi();
     let mut w = a - two_pi * ((a - pi) / two_pi).ceil();
+    if !(w > -pi - two_pi && w <= pi + two_pi) {
+        // `|a| ≳ 10¹⁵`: the product lost the turn count (once 1e18 came back as 121.7). The
+        // exact floating remainder (`fmod`) is in (−2π, 2π) for every finite `a`.
+        w = T::c(a.to_f64() % core::f64::consts::TAU);
+    }
     // Guard the rounding at the ends of the interval.
     if w <= -pi {
         w += two_pi;

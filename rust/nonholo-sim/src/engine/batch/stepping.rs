@@ -9,7 +9,7 @@
 //! [`BatchSim::rollout`] bit for bit.
 
 use nonholo::control::{ControlStatus, Controller};
-use nonholo::error::{Error, Result};
+use nonholo::error::{Error, Result, MAX_MAGNITUDE};
 use nonholo::math::{all_finite, wrap_angle, SVector, SplitMix64, Vector2};
 use nonholo::models::Dynamics;
 use nonholo::reference::Reference;
@@ -140,8 +140,8 @@ where
     /// are not called (their memory is untouched).
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`] (field `actions`) for the wrong count, [`Error::NonFinite`]
-    /// for NaN or infinity; nothing changes.
+    /// [`Error::InvalidParameter`] (field `actions`) for the wrong count or a value beyond
+    /// [`MAX_MAGNITUDE`], [`Error::NonFinite`] for NaN or infinity; nothing changes.
     pub fn step_inputs(&mut self, inputs: &[SVector<f64, NU>]) -> Result<Vec<InputStep<NU>>> {
         if inputs.len() != self.agents.len() {
             return Err(Error::InvalidParameter {
@@ -151,6 +151,13 @@ where
         }
         if inputs.iter().any(|u| !all_finite(u)) {
             return Err(Error::NonFinite { field: "actions" });
+        }
+        // Actions are speeds, rates or torques: within the world bound a step stays finite.
+        if inputs.iter().any(|u| u.iter().any(|v| v.abs() > MAX_MAGNITUDE)) {
+            return Err(Error::InvalidParameter {
+                field: "actions",
+                reason: "magnitude above 1e9 (the world bound)",
+            });
         }
         self.check_end_time(1)?;
         let (k, t) = (self.step, self.time());
