@@ -271,10 +271,6 @@ def test_nmpc_plan_of_a_negative_row_is_a_typed_error() -> None:
     assert refused(Nmpc(BOUNDED).plan, -1)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 13: LinearMpc.set_model(-1e20, -1e10) then solve() panics (online.rs index out of bounds)",
-)
 def test_linear_mpc_with_a_huge_operating_point_is_refused_or_solves() -> None:
     mpc = LinearMpc(horizon=4)
 
@@ -285,8 +281,5 @@ def test_linear_mpc_with_a_huge_operating_point_is_refused_or_solves() -> None:
     check_call(go)
 
 
-@pytest.mark.xfail(
-    strict=True, reason="issue 13: LinearMpc(horizon=3, period=1e3, max_iter=1).solve panics (len 6, index 6)"
-)
 def test_linear_mpc_with_few_iterations_and_a_long_period_is_refused_or_solves() -> None:
     check_call(lambda: LinearMpc(horizon=3, period=1e3, max_iter=1).solve(np.array([0.3, -0.2, 0.1])).u0)

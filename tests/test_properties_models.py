@@ -257,10 +257,6 @@ def test_model_maps_of_huge_inputs_are_refused_or_finite(case: str) -> None:
     check_call(_OVERFLOWS[case])
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 13: Unicycle.derivative refuses int64 x = 2**40 (world bound) but accepts it as float64",
-)
 def test_integer_and_float_states_are_checked_alike() -> None:
     x = np.array([[2**40, 0, 0], [0, 0, 0]])
     u = np.full((2, 2), 0.5)
