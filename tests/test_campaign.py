@@ -28,6 +28,7 @@ from nonholo.campaign import (
     summarize,
     wilson,
 )
+from nonholo.campaign.run import run_scene
 from nonholo.campaign.table import command
 from nonholo.errors import ParameterError
 
@@ -323,3 +324,15 @@ def test_the_demo_report_has_the_campaign_section(capsys: pytest.CaptureFixture[
     assert "## Safety campaign" not in (out / "report.md").read_text(encoding="utf-8")
     code, _, err = run_cli(capsys, "demo", "--out", str(out), "--campaign-scenes", "-1")
     assert code == 2 and "expected an integer >= 0" in err
+
+
+@pytest.mark.parametrize("index", [8, 12, 16, 65])
+def test_the_nmpc_keeps_clear_in_the_scenes_where_it_once_collided(index: int) -> None:
+    """Issue 13 regressions, found by the campaign (seed 0): a detour's guess applied after its
+    first QP ran out of iterations (scenes 8, 16: through a box), a soft plan driving at full speed
+    into an obstacle the robot had stopped in front of (12), and QPs out of iterations at a third of
+    the steps until the fallback plan ran out and a moving obstacle hit the stopped robot (65)."""
+    (row,) = run_scene(0, index, resolve_controllers(["NMPC"]))
+    assert row["error"] == "" and row["safe_path"], row
+    assert not row["collided"], (index, row["min_clearance"])
+    assert row["min_clearance"] > 0.0

@@ -114,9 +114,6 @@ _INT64_SIZES = {
 }
 
 
-@pytest.mark.xfail(
-    strict=True, reason="issue 13: ints beyond u64/i64 (steps, seed, max_steps) raise builtin OverflowError"
-)
 @pytest.mark.parametrize("case", sorted(_INT64_SIZES))
 def test_sizes_beyond_the_integer_types_are_parameter_errors(case: str) -> None:
     assert refused(_INT64_SIZES[case])

@@ -264,9 +264,6 @@ def test_explicit_mpc_from_corrupted_bytes_and_json_is_typed(data: st.DataObject
     )
 
 
-@pytest.mark.xfail(
-    strict=True, reason="issue 13: Nmpc.plan(-1) raises a builtin OverflowError, not a typed error"
-)
 def test_nmpc_plan_of_a_negative_row_is_a_typed_error() -> None:
     assert refused(Nmpc(BOUNDED).plan, -1)
 

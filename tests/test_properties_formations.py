@@ -93,9 +93,6 @@ def test_simulate_formation_is_typed_or_finite(
     assert out["pose"].shape[-2:] == (f.n_robots, 3)
 
 
-@pytest.mark.xfail(
-    strict=True, reason="issue 13: simulate_formation(steps=2**63) raises builtin OverflowError"
-)
 def test_simulate_formation_refuses_int64_overflow_with_a_parameter_error() -> None:
     assert refused(nonholo.simulate_formation, Formation(), steps=2**63)
 
@@ -148,6 +145,5 @@ def test_fuzzy_inputs_follow_the_dtype_rule(table: str, data: st.DataObject) -> 
     check_dtype_rule(eng.infer, data.draw(converted_arrays((2, eng.n_inputs))))
 
 
-@pytest.mark.xfail(strict=True, reason="issue 13: FuzzyEngine(points=2**63) raises builtin OverflowError")
 def test_fuzzy_points_beyond_int64_are_a_parameter_error() -> None:
     assert refused(FuzzyEngine, "tracking", points=2**63)

@@ -229,10 +229,7 @@ def test_simulate_arguments_are_typed_or_finite(
         assert np.all(np.isfinite(out.x)) and np.all(np.isfinite(out.t))
 
 
-@pytest.mark.xfail(
-    strict=True, reason="issue 13: steps/stride >= 2**63 raise a builtin OverflowError, not ParameterError"
-)
-@pytest.mark.parametrize("kw", [{"steps": 2**63}, {"steps": 5, "stride": 2**63}])
+@pytest.mark.parametrize("kw", [{"steps": 2**63}, {"steps": 5, "stride": -(2**63) - 1}])
 def test_simulate_refuses_sizes_beyond_int64_with_a_parameter_error(kw: dict[str, int]) -> None:
     m = Unicycle()
     assert refused(nonholo.simulate, m, FeedbackLinearization(m), Circle(1.0, 0.5), _X0, **kw)

@@ -201,7 +201,9 @@ def test_float32_and_integer_arrays_convert_exactly_and_large_integers_are_refus
         sim.step(np.array([[2**53, 0], [0, 0]], dtype=np.int64))
     with pytest.raises(ParameterError, match="2\\^53"):
         sim.step(np.array([[2**64 - 1, 0], [0, 0]], dtype=np.uint64))
-    sim.step(np.array([[2**53 - 1, 0], [0, 0]], dtype=np.int64))  # exact: accepted (then saturated)
+    sim.step(np.array([[10**9, 0], [0, 0]], dtype=np.int64))  # exact: accepted (then saturated)
+    with pytest.raises(ParameterError, match="world bound"):  # exact, but beyond the world bound
+        sim.step(np.array([[2**53 - 1, 0], [0, 0]], dtype=np.int64))
     with pytest.raises(ShapeError, match="complex"):
         sim.step(np.zeros((2, 2), dtype=np.complex128))
     with pytest.raises(ShapeError, match="dtype"):

@@ -756,7 +756,7 @@ class Nmpc:
         max_sqp_iter: int = 5,
         sqp_tol: float = 1e-4,
         qp_solver: Literal["auto", "riccati", "clarabel"] | str = "auto",
-        qp_max_iter: int = 50,
+        qp_max_iter: int = 200,
         qp_tol: float = 1e-7,
         time_limit: float = ...,
     ) -> Self:
@@ -950,7 +950,7 @@ class SphericalNmpc:
         max_sqp_iter: int = 5,
         sqp_tol: float = 1e-4,
         qp_solver: Literal["auto", "riccati", "clarabel"] | str = "auto",
-        qp_max_iter: int = 50,
+        qp_max_iter: int = 200,
         qp_tol: float = 1e-7,
         time_limit: float = ...,
     ) -> Self:

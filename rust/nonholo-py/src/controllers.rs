@@ -577,7 +577,7 @@ planar_law!(
         /// ``path_length``, ``samples``, ``min_distance`` (to the obstacle centre). ``ShapeError``
         /// for a row that has no supervisor.
         #[pyo3(signature = (row = 0))]
-        fn episodes<'py>(&self, py: Python<'py>, row: usize) -> PyResult<Bound<'py, PyList>> {
+        fn episodes<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::row_index)] row: usize) -> PyResult<Bound<'py, PyList>> {
             let n = self.rows.memory.len();
             let Some(PlanarController::MpcApf(sup)) = self.rows.memory.get(row) else {
                 return Err(ShapeError::new_err(format!(
@@ -628,7 +628,7 @@ planar_law!(
 /// their observed positions only), ``max_obstacles`` (4 per stage), ``sensing_range``
 /// (2 m), ``escape`` (True: a detour past an obstacle centred on the path) and ``escape_offset``
 /// (0.5 m), ``slack_weight`` (1000), ``max_sqp_iter`` (5; 1 = real-time iteration), ``sqp_tol``
-/// (1e-4), ``qp_solver`` (``"auto"``, ``"riccati"`` or ``"clarabel"``), ``qp_max_iter`` (50),
+/// (1e-4), ``qp_solver`` (``"auto"``, ``"riccati"`` or ``"clarabel"``), ``qp_max_iter`` (200),
 /// ``qp_tol`` (1e-7), ``time_limit`` (inf s). Statuses: 0 ok, 3 infeasible (the soft plan
 /// violates a constraint, e.g. a start inside an obstacle's margin), 2 / 4 the fallback (the
 /// previous plan shifted, else braking). Mode codes: 0 plan, 1 fallback.
@@ -701,7 +701,7 @@ planar_law!(
         /// The last plan of row ``row``: predicted states ``(horizon + 1, 3)`` (from the
         /// measured state) and inputs ``(horizon, 2)``.
         #[pyo3(signature = (row = 0))]
-        fn plan<'py>(&self, py: Python<'py>, row: usize) -> PyResult<(F64Array<'py>, F64Array<'py>)> {
+        fn plan<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::row_index)] row: usize) -> PyResult<(F64Array<'py>, F64Array<'py>)> {
             let PlanarController::Nmpc(c) = self.rows.row(row)? else {
                 return Err(UnsupportedError::new_err("Nmpc: not this kind"));
             };
@@ -712,7 +712,7 @@ planar_law!(
         /// ``"budget"``, ``"softened"``, ``"fallback_plan"``, ``"braking"``), ``sqp_iterations``,
         /// ``qp_iterations``, ``max_slack`` [m], ``step`` and ``solve_time`` [s].
         #[pyo3(signature = (row = 0))]
-        fn info<'py>(&self, py: Python<'py>, row: usize) -> PyResult<Bound<'py, PyDict>> {
+        fn info<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::row_index)] row: usize) -> PyResult<Bound<'py, PyDict>> {
             let PlanarController::Nmpc(c) = self.rows.row(row)? else {
                 return Err(UnsupportedError::new_err("Nmpc: not this kind"));
             };
@@ -829,7 +829,7 @@ spec_class!(PySafetyFilter, {
 
     /// Whether the last step of row ``row`` changed the command.
     #[pyo3(signature = (row = 0))]
-    fn intervened(&self, row: usize) -> PyResult<bool> {
+    fn intervened(&self, #[pyo3(from_py_with = crate::convert::row_index)] row: usize) -> PyResult<bool> {
         match self.rows.row(row)? {
             PlanarController::SafetyFilter(c) => Ok(c.info().intervened),
             _ => Err(UnsupportedError::new_err("SafetyFilter: not this kind")),

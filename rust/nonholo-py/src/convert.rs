@@ -350,3 +350,58 @@ pub(crate) fn par_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync)
         out
     })
 }
+
+/// An integer argument as `i64`, a Python int beyond `i64` saturated to `i64::MIN` / `MAX`
+/// (use with `#[pyo3(from_py_with = saturating_int)]`): the caller's range check then refuses it
+/// with a `ParameterError` naming the argument, where pyo3's own conversion raised a builtin
+/// `OverflowError` (issue 13).
+///
+/// # Errors
+/// pyo3's `TypeError` for a non-integer.
+pub(crate) fn saturating_int(obj: &Bound<'_, PyAny>) -> PyResult<i64> {
+    match obj.extract::<i64>() {
+        Ok(v) => Ok(v),
+        Err(e) if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(obj.py()) => {
+            Ok(if obj.gt(0)? { i64::MAX } else { i64::MIN })
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// [`saturating_int`] of an optional argument (`None` stays `None`).
+///
+/// # Errors
+/// As [`saturating_int`].
+pub(crate) fn saturating_int_opt(obj: &Bound<'_, PyAny>) -> PyResult<Option<i64>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        saturating_int(obj).map(Some)
+    }
+}
+
+/// A row index: a negative or huge one is a `ParameterError` naming `row`.
+///
+/// # Errors
+/// `ParameterError` below 0; pyo3's `TypeError` for a non-integer.
+pub(crate) fn row_index(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    let v = saturating_int(obj)?;
+    usize::try_from(v).map_err(|_| ParameterError::new_err(format!("`row`: must be >= 0, got {obj}")))
+}
+
+/// An optional seed in `0 ..= 2⁶⁴ − 1`; anything else is a `ParameterError` naming `seed`.
+///
+/// # Errors
+/// `ParameterError` out of range; pyo3's `TypeError` for a non-integer.
+pub(crate) fn seed_opt(obj: &Bound<'_, PyAny>) -> PyResult<Option<u64>> {
+    if obj.is_none() {
+        return Ok(None);
+    }
+    match obj.extract::<u64>() {
+        Ok(v) => Ok(Some(v)),
+        Err(e) if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(obj.py()) => {
+            Err(ParameterError::new_err(format!("`seed`: must be in 0..=2**64-1, got {obj}")))
+        }
+        Err(e) => Err(e),
+    }
+}

@@ -225,7 +225,7 @@ fn start_rows(obj: Option<&Bound<'_, PyAny>>, k: usize) -> PyResult<Option<Vec<V
 fn simulate_formation<'py>(
     py: Python<'py>,
     formation: &Bound<'py, PyFormation>,
-    steps: i64,
+    #[pyo3(from_py_with = crate::convert::saturating_int)] steps: i64,
     starts: Option<&Bound<'py, PyAny>>,
     record: &str,
     parallel: bool,

@@ -32,7 +32,12 @@ pub(crate) struct PyFuzzyEngine {
 impl PyFuzzyEngine {
     #[new]
     #[pyo3(signature = (table = "tracking", defuzz = "grid", points = 361, extend = 0.4))]
-    fn new(table: &str, defuzz: &str, points: i64, extend: f64) -> PyResult<Self> {
+    fn new(
+        table: &str,
+        defuzz: &str,
+        #[pyo3(from_py_with = crate::convert::saturating_int)] points: i64,
+        extend: f64,
+    ) -> PyResult<Self> {
         let Some(&(name, which)) = TABLES.iter().find(|(n, _)| *n == table) else {
             return Err(ParameterError::new_err(format!(
                 "`table`: unknown fuzzy table {table:?}, expected one of \"tracking\", \"obstacle_avoiding\", \"vehicle_avoiding\""

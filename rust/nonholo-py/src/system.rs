@@ -13,7 +13,9 @@ use nonholo_sim::system::registry::{CONTROLLERS, PLANTS};
 use nonholo_sim::system::{AgentSpec, Batch, BuiltSystem, ControllerSpec, PlantSpec, SystemSpec};
 
 use crate::controllers::{controller_object, controller_spec};
-use crate::convert::{array, count, detached, f64_array, fmt_shape, positive, type_name};
+use crate::convert::{
+    array, count, detached, f64_array, fmt_shape, positive, saturating_int, saturating_int_opt, seed_opt, type_name,
+};
 use crate::errors::{CoreResultExt, ParameterError, ShapeError, UnsupportedError};
 use crate::models::plant_object;
 use crate::obstacles::{extract_obstacles, PyObstacleField};
@@ -338,8 +340,8 @@ impl PySystem {
         py: Python<'py>,
         x0: &Bound<'py, PyAny>,
         duration: Option<f64>,
-        steps: Option<i64>,
-        stride: i64,
+        #[pyo3(from_py_with = saturating_int_opt)] steps: Option<i64>,
+        #[pyo3(from_py_with = saturating_int)] stride: i64,
         shifts: Option<&Bound<'py, PyAny>>,
         parallel: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
@@ -476,10 +478,10 @@ fn simulate<'py>(
     x0: &Bound<'py, PyAny>,
     dt: f64,
     duration: Option<f64>,
-    steps: Option<i64>,
+    #[pyo3(from_py_with = saturating_int_opt)] steps: Option<i64>,
     integrator: &str,
     control: &str,
-    stride: i64,
+    #[pyo3(from_py_with = saturating_int)] stride: i64,
     parallel: bool,
     obstacles: Option<&Bound<'py, PyAny>>,
     robot_radius: f64,
@@ -625,7 +627,12 @@ impl PyBatchSim {
     /// Advances every environment ``steps`` steps and returns the recorded ``Trajectory``
     /// (every ``stride``-th step; its first sample is the current state). The GIL is released.
     #[pyo3(signature = (steps, stride = 1))]
-    fn rollout<'py>(&mut self, py: Python<'py>, steps: i64, stride: i64) -> PyResult<Bound<'py, PyAny>> {
+    fn rollout<'py>(
+        &mut self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = saturating_int)] steps: i64,
+        #[pyo3(from_py_with = saturating_int)] stride: i64,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let steps = count("steps", steps, 0)?;
         let stride = count("stride", stride, 1)?;
         check_size(steps, stride, self.inner.n_envs() * self.inner.n_agents())?;
@@ -668,7 +675,7 @@ impl PyBatchSim {
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
-        seed: Option<u64>,
+        #[pyo3(from_py_with = seed_opt)] seed: Option<u64>,
         states: Option<&Bound<'py, PyAny>>,
         noise: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyDict>)> {
@@ -771,7 +778,17 @@ impl PyBatchSim {
     }
 
     #[setter]
-    fn set_max_steps(&mut self, value: Option<i64>) -> PyResult<()> {
+    fn set_max_steps(&mut self, value: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let value = match value {
+            // Beyond i64 (no meaningful limit either way): refused, naming the field.
+            Some(v) => match saturating_int_opt(v)? {
+                Some(i64::MAX | i64::MIN) => {
+                    return Err(ParameterError::new_err(format!("`max_steps`: must be in 1..2**63-1, got {v}")))
+                }
+                other => other,
+            },
+            None => None,
+        };
         self.episodes.max_steps = value.map(|v| count("max_steps", v, 1)).transpose()?;
         Ok(())
     }

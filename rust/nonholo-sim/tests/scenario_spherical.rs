@@ -182,7 +182,7 @@ fn spherical_files_are_checked_field_by_field() {
             "initial.states[0]",
             "expected 7",
         ),
-        (spherical_file("radius = -1.0", &fl, full), "plant.radius", "> 0"),
+        (spherical_file("radius = -1.0", &fl, full), "plant.radius", "[1e-9, 1e9]"),
         (spherical_file("variant = \"tilted\"", &fl, full), "plant.variant", "tilted"),
         (
             spherical_file("", &cascade("kind = \"taylor_predictive\", horizon = 0.0", ""), full),

@@ -520,8 +520,32 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
         }
         if info.max_slack > SLACK_TOL {
             info.status = NmpcStatus::Softened;
+            if self.soft_step_enters_margin(t, field) {
+                // No input keeps the linearised constraints and the soft plan's first step goes
+                // deeper into an obstacle's margin (the campaign: full speed through a box the
+                // robot had stopped in front of): brake instead, no plan kept.
+                self.has_plan = false;
+                return None;
+            }
         }
         Some(self.clip(&self.us[0]))
+    }
+
+    /// True when the plan's first step ends closer to an obstacle than the margin and closer
+    /// than the robot is now (true distances of the field: the obstacles at the next step's
+    /// time with known motion, where they are now otherwise). A soft plan that leaves a
+    /// margin it started in passes.
+    fn soft_step_enters_margin(&self, t: f64, field: Option<&ObstacleField>) -> bool {
+        let Some(f) = field else { return false };
+        let s = &self.settings;
+        let [px, py] = self.model.position();
+        let t1 = match s.prediction {
+            ObstaclePrediction::Known => t + s.dt,
+            ObstaclePrediction::ConstantVelocity { .. } => t,
+        };
+        let d0 = f.signed_distance(&Vector2::new(self.xs[0][px], self.xs[0][py]), s.robot_radius, t);
+        let d1 = f.signed_distance(&Vector2::new(self.xs[1][px], self.xs[1][py]), s.robot_radius, t1);
+        d1 < s.margin && d1 < d0
     }
 
     /// The QP of the current iterate, stage by stage: references (angles unwrapped to the

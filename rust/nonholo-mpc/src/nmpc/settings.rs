@@ -103,7 +103,9 @@ pub struct NmpcSettings {
     pub sqp_tol: f64,
     /// The QP solver (default [`QpSolver::Auto`]).
     pub qp_solver: QpSolver,
-    /// The QP solver's iteration limit per QP.
+    /// The QP solver's iteration limit per QP (200: at 50, a detour's QPs near moving obstacles
+    /// ran out of iterations at a third of the steps of some campaign scenes, and the fallback
+    /// plan then ran out; most QPs converge in 10–30).
     pub qp_max_iter: u32,
     /// The QP solver's tolerance (clarabel: gap and feasibility; Riccati: residuals relative to
     /// the gradient's scale, and the mean complementarity).
@@ -136,7 +138,7 @@ impl Default for NmpcSettings {
             max_sqp_iter: 5,
             sqp_tol: 1e-4,
             qp_solver: QpSolver::Auto,
-            qp_max_iter: 50,
+            qp_max_iter: 200,
             qp_tol: 1e-7,
             time_limit: f64::INFINITY,
         }
