@@ -577,7 +577,11 @@ planar_law!(
         /// ``path_length``, ``samples``, ``min_distance`` (to the obstacle centre). ``ShapeError``
         /// for a row that has no supervisor.
         #[pyo3(signature = (row = 0))]
-        fn episodes<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::row_index)] row: usize) -> PyResult<Bound<'py, PyList>> {
+        fn episodes<'py>(
+            &self,
+            py: Python<'py>,
+            #[pyo3(from_py_with = crate::convert::row_index)] row: usize,
+        ) -> PyResult<Bound<'py, PyList>> {
             let n = self.rows.memory.len();
             let Some(PlanarController::MpcApf(sup)) = self.rows.memory.get(row) else {
                 return Err(ShapeError::new_err(format!(
@@ -701,7 +705,11 @@ planar_law!(
         /// The last plan of row ``row``: predicted states ``(horizon + 1, 3)`` (from the
         /// measured state) and inputs ``(horizon, 2)``.
         #[pyo3(signature = (row = 0))]
-        fn plan<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::row_index)] row: usize) -> PyResult<(F64Array<'py>, F64Array<'py>)> {
+        fn plan<'py>(
+            &self,
+            py: Python<'py>,
+            #[pyo3(from_py_with = crate::convert::row_index)] row: usize,
+        ) -> PyResult<(F64Array<'py>, F64Array<'py>)> {
             let PlanarController::Nmpc(c) = self.rows.row(row)? else {
                 return Err(UnsupportedError::new_err("Nmpc: not this kind"));
             };
@@ -712,7 +720,11 @@ planar_law!(
         /// ``"budget"``, ``"softened"``, ``"fallback_plan"``, ``"braking"``), ``sqp_iterations``,
         /// ``qp_iterations``, ``max_slack`` [m], ``step`` and ``solve_time`` [s].
         #[pyo3(signature = (row = 0))]
-        fn info<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::row_index)] row: usize) -> PyResult<Bound<'py, PyDict>> {
+        fn info<'py>(
+            &self,
+            py: Python<'py>,
+            #[pyo3(from_py_with = crate::convert::row_index)] row: usize,
+        ) -> PyResult<Bound<'py, PyDict>> {
             let PlanarController::Nmpc(c) = self.rows.row(row)? else {
                 return Err(UnsupportedError::new_err("Nmpc: not this kind"));
             };

@@ -524,7 +524,11 @@ spec_class!(PySphericalNmpc, {
     /// The last plan of row ``row``: predicted configurations ``(horizon + 1, 5)`` and inputs
     /// ``(horizon, 2)``.
     #[pyo3(signature = (row = 0))]
-    fn plan<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::row_index)] row: usize) -> PyResult<(F64Array<'py>, F64Array<'py>)> {
+    fn plan<'py>(
+        &self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = crate::convert::row_index)] row: usize,
+    ) -> PyResult<(F64Array<'py>, F64Array<'py>)> {
         let SphericalVelocityController::Nmpc(c) = self.rows.row(row)? else {
             return Err(UnsupportedError::new_err("SphericalNmpc: not this kind"));
         };
@@ -533,7 +537,11 @@ spec_class!(PySphericalNmpc, {
 
     /// What the last step of row ``row`` did (as :meth:`Nmpc.info`).
     #[pyo3(signature = (row = 0))]
-    fn info<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::row_index)] row: usize) -> PyResult<Bound<'py, PyDict>> {
+    fn info<'py>(
+        &self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = crate::convert::row_index)] row: usize,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let SphericalVelocityController::Nmpc(c) = self.rows.row(row)? else {
             return Err(UnsupportedError::new_err("SphericalNmpc: not this kind"));
         };

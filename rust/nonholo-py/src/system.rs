@@ -14,7 +14,8 @@ use nonholo_sim::system::{AgentSpec, Batch, BuiltSystem, ControllerSpec, PlantSp
 
 use crate::controllers::{controller_object, controller_spec};
 use crate::convert::{
-    array, count, detached, f64_array, fmt_shape, positive, saturating_int, saturating_int_opt, seed_opt, type_name,
+    array, count, detached, f64_array, fmt_shape, positive, saturating_int, saturating_int_opt, seed_opt,
+    type_name,
 };
 use crate::errors::{CoreResultExt, ParameterError, ShapeError, UnsupportedError};
 use crate::models::plant_object;
@@ -783,7 +784,9 @@ impl PyBatchSim {
             // Beyond i64 (no meaningful limit either way): refused, naming the field.
             Some(v) => match saturating_int_opt(v)? {
                 Some(i64::MAX | i64::MIN) => {
-                    return Err(ParameterError::new_err(format!("`max_steps`: must be in 1..2**63-1, got {v}")))
+                    return Err(ParameterError::new_err(format!(
+                        "`max_steps`: must be in 1..2**63-1, got {v}"
+                    )))
                 }
                 other => other,
             },
