@@ -16,8 +16,8 @@ the corpus and a seeded mutation loop through it without atheris):
 
 Run the fuzzer (atheris is not a test dependency; install it into the venv first)::
 
-    /tmp/venv/bin/python -m pip install atheris
-    /tmp/venv/bin/python fuzz/fuzz_scenario.py fuzz/corpus/scenario -max_total_time=3600
+    python3 -m pip install atheris
+    python3 fuzz/fuzz_scenario.py fuzz/corpus/scenario -max_total_time=3600
 
 See ``fuzz/README.md``.
 """
