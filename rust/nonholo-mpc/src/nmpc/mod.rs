@@ -532,9 +532,9 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
     }
 
     /// True when the plan's first step ends closer to an obstacle than the margin and closer
-    /// than the robot is now (true distances of the field: the obstacles at the next step's
-    /// time with known motion, where they are now otherwise). A soft plan that leaves a
-    /// margin it started in passes.
+    /// than braking would leave the robot (true distances of the field at the next step's time
+    /// with known motion, where the obstacles are now otherwise). A soft plan that leaves a
+    /// margin it started in, or escapes an obstacle closing in, passes.
     fn soft_step_enters_margin(&self, t: f64, field: Option<&ObstacleField>) -> bool {
         let Some(f) = field else { return false };
         let s = &self.settings;
@@ -543,9 +543,11 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
             ObstaclePrediction::Known => t + s.dt,
             ObstaclePrediction::ConstantVelocity { .. } => t,
         };
-        let d0 = f.signed_distance(&Vector2::new(self.xs[0][px], self.xs[0][py]), s.robot_radius, t);
-        let d1 = f.signed_distance(&Vector2::new(self.xs[1][px], self.xs[1][py]), s.robot_radius, t1);
-        d1 < s.margin && d1 < d0
+        // Both at the next step's time: moving there against staying put (braking), so an
+        // obstacle closing in on the robot never makes it stop instead of escape.
+        let stay = f.signed_distance(&Vector2::new(self.xs[0][px], self.xs[0][py]), s.robot_radius, t1);
+        let go = f.signed_distance(&Vector2::new(self.xs[1][px], self.xs[1][py]), s.robot_radius, t1);
+        go < s.margin && go < stay
     }
 
     /// The QP of the current iterate, stage by stage: references (angles unwrapped to the
