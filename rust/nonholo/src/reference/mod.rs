@@ -13,7 +13,7 @@ pub use circle::Circle;
 pub use diamond::{Diamond, DiamondTiming};
 pub use lemniscate::Lemniscate;
 pub use spiral::Spiral;
-pub use waypoints::{Waypoints, MAX_WAYPOINTS};
+pub use waypoints::{Waypoints, MAX_WAYPOINTS, MIN_SPACING};
 
 use crate::math::{Real, Vector2};
 
