@@ -60,6 +60,13 @@ ON_ROBOT = ObstacleField([Obstacle.circle(0.5, (2.0, 0.0))])
 QP_SOLVERS = ["riccati", "clarabel"]
 
 
+def _run_on_robot(law: Any) -> Any:
+    """Two seconds of a unicycle under ``law`` from ``ON_X``, inside the disc ``ON_ROBOT``."""
+    return nonholo.simulate(
+        Unicycle(), law, CIRCLE, ON_X, dt=0.05, steps=40, obstacles=ON_ROBOT, robot_radius=0.2
+    )
+
+
 def in_box(u: np.ndarray, lo: Any, hi: Any) -> bool:
     u = np.asarray(u)
     return bool(np.all(np.isfinite(u)) and np.all(u >= np.asarray(lo)) and np.all(u <= np.asarray(hi)))
@@ -238,16 +245,7 @@ def test_nmpc_robot_on_an_obstacle_centre_gets_a_documented_outcome(qp_solver: s
     info = law.info()["status"]
     assert (info, int(status)) in (("softened", INFEASIBLE), ("braking", SOLVER_MAX_ITER))
     assert in_box(u, law.u_min, law.u_max)
-    tr = nonholo.simulate(
-        Unicycle(),
-        Nmpc(Unicycle(), qp_solver=qp_solver),
-        CIRCLE,
-        ON_X,
-        dt=0.05,
-        steps=40,
-        obstacles=ON_ROBOT,
-        robot_radius=0.2,
-    )
+    tr = _run_on_robot(Nmpc(Unicycle(), qp_solver=qp_solver))
     contacts = tr.contacts
     assert contacts is not None and int(contacts["collisions"][0]) == 1
     assert float(contacts["min_clearance"][0]) == pytest.approx(-0.7)
@@ -339,16 +337,7 @@ def test_safety_filter_contradictory_bounds_are_refused() -> None:
 
 
 def test_safety_filter_start_inside_an_obstacle_in_simulate_reports_contact() -> None:
-    tr = nonholo.simulate(
-        Unicycle(),
-        SafetyFilter(FeedbackLinearization(Unicycle())),
-        CIRCLE,
-        ON_X,
-        dt=0.05,
-        steps=40,
-        obstacles=ON_ROBOT,
-        robot_radius=0.2,
-    )
+    tr = _run_on_robot(SafetyFilter(FeedbackLinearization(Unicycle())))
     contacts = tr.contacts
     assert contacts is not None and int(contacts["collisions"][0]) == 1
     assert contacts["events"][0][0] == 0.0  # the onset at t = 0
