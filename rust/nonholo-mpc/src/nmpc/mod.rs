@@ -448,7 +448,6 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
         }
     }
 
-    /// Steps since the plan was made (`None`: no usable plan).
     /// The iterate's inputs: the last solved plan shifted by `s` steps, its last input held.
     fn load_plan(&mut self, s: usize) {
         let n = self.settings.horizon;
@@ -460,6 +459,7 @@ impl<M: NmpcModel<NX, NU>, const NX: usize, const NU: usize> Nmpc<M, NX, NU> {
         }
     }
 
+    /// Steps since the plan was made (`None`: no usable plan).
     fn plan_shift(&self, t: f64) -> Option<usize> {
         if !self.has_plan || t < self.plan_time {
             return None;
