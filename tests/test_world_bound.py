@@ -154,3 +154,15 @@ def test_linear_mpc_errors_up_to_the_bound_are_solved_inside_the_box() -> None:
     for x in ([1e10, 0.0, 0.0], [0.0, 0.0, -1e300]):
         with pytest.raises(ParameterError, match="world bound"):
             m.solve(x)
+
+
+def test_potential_parameters_beyond_the_bound_are_refused_naming_the_field() -> None:
+    """A FIRAS ``rho0 = 1e300`` once passed and surfaced as "`reference` contains NaN"."""
+    m = Unicycle()
+    for potential, field in [
+        ({"kind": "firas", "eta": 0.5, "rho0": 1e300, "rho_min": 0.05}, "rho0"),
+        ({"kind": "firas", "eta": 1e300, "rho0": 0.5, "rho_min": 0.05}, "eta"),
+        ({"kind": "firas", "eta": 0.5, "rho0": 0.5, "rho_min": 1e-300}, "rho_min"),
+    ]:
+        with pytest.raises(ParameterError, match=field):
+            nonholo.FlApf(m, potential=potential)

@@ -41,6 +41,8 @@ impl<T: Real> AttractiveWell<T> {
     /// [`Error::NonFinite`](crate::error::Error::NonFinite) naming `xi`.
     pub fn validate(&self) -> Result<()> {
         check_non_negative("xi", self.xi)?;
+        // Within the world bound every potential and gradient stays finite.
+        crate::error::check_magnitude("xi", self.xi.to_f64())?;
         Ok(())
     }
 

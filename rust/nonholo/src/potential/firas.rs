@@ -65,6 +65,10 @@ impl<T: Real> Firas<T> {
         if self.rho_min >= self.rho0 {
             return Err(Error::InvalidParameter { field: "rho_min", reason: "must be < rho0" });
         }
+        // Within the world bound every potential and gradient stays finite.
+        crate::error::check_magnitude("eta", self.eta.to_f64())?;
+        crate::error::check_magnitude("rho0", self.rho0.to_f64())?;
+        crate::error::check_scale("rho_min", self.rho_min)?;
         Ok(())
     }
 

@@ -94,6 +94,9 @@ impl<T: Real> TanhRepulsion<T> {
     pub fn validate(&self) -> Result<()> {
         check_non_negative("eta", self.eta)?;
         check_positive("sigma", self.sigma)?;
+        // Within the world bound every potential and gradient stays finite.
+        crate::error::check_magnitude("eta", self.eta.to_f64())?;
+        crate::error::check_scale("sigma", self.sigma)?;
         Ok(())
     }
 

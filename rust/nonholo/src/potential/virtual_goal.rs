@@ -46,6 +46,9 @@ impl<T: Real> VirtualGoalSettings<T> {
         check_positive("d_f", self.d_f)?;
         check_non_negative("d_l", self.d_l)?;
         check_positive("rho_g", self.rho_g)?;
+        // Within the world bound every potential and gradient stays finite.
+        crate::error::check_magnitude("d_f", self.d_f.to_f64())?;
+        crate::error::check_magnitude("d_l", self.d_l.to_f64())?;
         Ok(())
     }
 }
