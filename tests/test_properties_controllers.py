@@ -7,7 +7,6 @@ from __future__ import annotations
 from typing import Any, Callable
 
 import numpy as np
-import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
