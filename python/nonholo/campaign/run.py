@@ -254,41 +254,14 @@ def iter_scene_rows(
         for index in indices:
             yield run_scene(seed, index, controllers)
         return
-    import multiprocessing
-    from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-    from concurrent.futures.process import BrokenProcessPool
+    from .._pool import spawn_pool_map
 
-    from ..sweep.runner import WorkerError
-
-    pool = ProcessPoolExecutor(
-        max_workers=jobs,
-        mp_context=multiprocessing.get_context("spawn"),
+    yield from spawn_pool_map(
+        _task,
+        ((seed, index) for index in indices),
+        jobs,
         initializer=_init_worker,
         initargs=([c.name for c in controllers],),
+        died="a worker process of the campaign died (killed, out of memory, or it could not start: a "
+        'script calling run_campaign with jobs > 1 needs an `if __name__ == "__main__":` guard)',
     )
-    todo = iter(indices)
-    pending: set[Future[list[dict[str, Any]]]] = set()
-
-    def fill() -> None:
-        for index in todo:
-            pending.add(pool.submit(_task, (seed, index)))
-            if len(pending) >= 4 * jobs:
-                break
-
-    try:
-        fill()
-        while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for future in done:
-                try:
-                    rows = future.result()
-                except BrokenProcessPool as exc:
-                    raise WorkerError(
-                        "a worker process of the campaign died (killed, out of memory, or it could not "
-                        "start: a script calling run_campaign with jobs > 1 needs an "
-                        '`if __name__ == "__main__":` guard)'
-                    ) from exc
-                yield rows
-            fill()
-    finally:
-        pool.shutdown(wait=not pending, cancel_futures=True)

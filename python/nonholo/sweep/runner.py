@@ -105,42 +105,18 @@ def iter_records(
 
 
 def _process_records(base: dict[str, Any], tasks: Iterable[Task], workers: int) -> Iterator[dict[str, Any]]:
-    import multiprocessing
-    from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-    from concurrent.futures.process import BrokenProcessPool
+    from .._pool import spawn_pool_map
 
-    pool = ProcessPoolExecutor(
-        max_workers=workers,
-        mp_context=multiprocessing.get_context("spawn"),
+    return spawn_pool_map(
+        _execute_in_worker,
+        tasks,
+        workers,
         initializer=_init_worker,
         initargs=(base,),
+        died="a worker process of the sweep died (killed, out of memory, or it could not start: a script "
+        'calling run_sweep needs an `if __name__ == "__main__":` guard); the finished runs are '
+        "journalled, rerun to resume",
     )
-    todo = iter(tasks)
-    pending: set[Future[dict[str, Any]]] = set()
-    window = 4 * workers
-    try:
-        for task in todo:
-            pending.add(pool.submit(_execute_in_worker, task))
-            if len(pending) >= window:
-                break
-        while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for future in done:
-                try:
-                    record = future.result()
-                except BrokenProcessPool as exc:
-                    raise WorkerError(
-                        "a worker process of the sweep died (killed, out of memory, or it could not "
-                        'start: a script calling run_sweep needs an `if __name__ == "__main__":` '
-                        "guard); the finished runs are journalled, rerun to resume"
-                    ) from exc
-                yield record
-            for task in todo:
-                pending.add(pool.submit(_execute_in_worker, task))
-                if len(pending) >= window:
-                    break
-    finally:
-        pool.shutdown(wait=not pending, cancel_futures=True)
 
 
 def _distributed() -> Any:
