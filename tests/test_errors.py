@@ -107,7 +107,7 @@ def test_wrong_object_kinds_are_unsupported(make: object) -> None:
 def test_errors_are_not_panics() -> None:
     # Inputs that would overflow, allocate absurdly or be unreadable get typed errors.
     m = nonholo.Unicycle()
-    with raises_exactly(ParameterError, "next state"):
+    with raises_exactly(ParameterError, "world bound"):  # beyond it a step could overflow
         m.step(np.array([1e308, 0.0, 0.0]), np.array([1e308, 0.0]), 10.0)
     ctrl = nonholo.FeedbackLinearization(m)
     with raises_exactly(ParameterError, "too large"):

@@ -1,12 +1,23 @@
 """One bounded spawn process pool for the sweep runner and the safety campaign: tasks are submitted
 a window at a time (``4 × workers`` in flight), results come back as they finish, a dead worker is
-a :class:`~nonholo.sweep.runner.WorkerError` with the caller's advice, and leaving the generator
+a :class:`WorkerError` with the caller's advice, and leaving the generator
 early cancels what has not started."""
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, TypeVar
+
+from .errors import NonholoError
+
+
+class WorkerError(NonholoError, RuntimeError):
+    """A worker process of a local pool died (killed, out of memory, or it could not start: a
+    script that calls :func:`~nonholo.sweep.run_sweep` or
+    :func:`~nonholo.campaign.run_campaign` with workers needs an ``if __name__ == "__main__":``
+    guard, and cannot be read from stdin, since workers are started with ``spawn``). A sweep's
+    finished runs are journalled: rerunning it resumes."""
+
 
 _T = TypeVar("_T")
 _R = TypeVar("_R")
@@ -27,8 +38,6 @@ def spawn_pool_map(
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
-
-    from .sweep.runner import WorkerError
 
     pool = ProcessPoolExecutor(
         max_workers=workers,

@@ -20,7 +20,8 @@ import os
 from collections.abc import Iterable, Iterator, Mapping
 from typing import Any
 
-from ..errors import NonholoError, ParameterError
+from .._pool import WorkerError, spawn_pool_map
+from ..errors import ParameterError
 from .spec import apply_values
 
 __all__ = ["BACKENDS", "WorkerError", "dask_security", "execute", "iter_records"]
@@ -30,13 +31,6 @@ BACKENDS = ("process", "dask", "serial")
 Task = tuple[str, dict[str, Any], "int | None"]
 
 _BASE: dict[str, Any] | None = None  # the base document of a process-pool worker
-
-
-class WorkerError(NonholoError, RuntimeError):
-    """A worker process of the local pool died (killed, out of memory, or it could not start: a
-    script that calls :func:`~nonholo.sweep.run_sweep` needs an ``if __name__ == "__main__":``
-    guard, and cannot be read from stdin, since workers are started with ``spawn``). The runs
-    finished before are journalled: rerunning the sweep resumes."""
 
 
 def _one_line(exc: BaseException) -> str:
@@ -105,8 +99,6 @@ def iter_records(
 
 
 def _process_records(base: dict[str, Any], tasks: Iterable[Task], workers: int) -> Iterator[dict[str, Any]]:
-    from .._pool import spawn_pool_map
-
     return spawn_pool_map(
         _execute_in_worker,
         tasks,
