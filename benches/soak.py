@@ -18,7 +18,7 @@ verdict line: ``flat`` when the RSS grew by less than ``--tolerance`` MB (defaul
 warm-up to the end and to the maximum, else ``GROWS``. Never asserts on time; exits 1 when a
 workload grows.
 
-    python benches/soak.py [--quick] [--steps 1000000] [--envs 4] [--nmpc 2] [--tolerance 4]
+    python benches/soak.py [--quick] [--steps 1000000] [--envs 4] [--nmpc 2] [--tolerance 4] [--plot soak.png]
 """
 
 from __future__ import annotations
@@ -105,7 +105,9 @@ def formations(steps: int) -> Iterator[int]:
         yield done
 
 
-def soak(name: str, steps: int, work: Callable[[], Iterator[int]], tolerance: float) -> bool:
+def soak(
+    name: str, steps: int, work: Callable[[], Iterator[int]], tolerance: float
+) -> tuple[bool, list[tuple[int, float]]]:
     gc.collect()
     t0 = time.perf_counter()
     curve = [(0, rss_mb())]
@@ -134,7 +136,29 @@ def soak(name: str, steps: int, work: Callable[[], Iterator[int]], tolerance: fl
         f"growth after warm-up {end - warm:+.2f} MB  slope {slope:+.3f} MB per 1e5 steps"
     )
     print(f"  verdict: {'flat' if flat else 'GROWS'} (tolerance {tolerance:g} MB)")
-    return flat
+    return flat, curve
+
+
+def plot(curves: dict[str, list[tuple[int, float]]], path: str) -> None:
+    """The soak figure: resident memory against steps, one line per workload."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for name, curve in curves.items():
+        ax.plot([s for s, _ in curve], [r for _, r in curve], marker="o", ms=3, label=name)
+    ax.set_xlabel("steps")
+    ax.set_ylabel("RSS [MB]")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("soak: resident memory over the run (flat after warm-up)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    print(f"figure: {path}")
 
 
 def main() -> None:
@@ -144,21 +168,21 @@ def main() -> None:
     ap.add_argument("--envs", type=int, default=4, help="environments of the step loop and FL + APF")
     ap.add_argument("--nmpc", type=int, default=2, help="NMPC environments of the rollouts")
     ap.add_argument("--tolerance", type=float, default=4.0, help="MB of growth still called flat")
+    ap.add_argument("--plot", metavar="PNG", help="write the soak figure (RSS against steps) there")
     args = ap.parse_args()
     steps = 100_000 if args.quick else args.steps
     print(
         f"nonholo {nonholo.__version__}: soak of {steps:,} steps per workload, RSS every {steps // SAMPLES:,}"
     )
-    ok = [
-        soak("step loop (BatchSim.step)", steps, lambda: step_loop(steps, args.envs), args.tolerance),
-        soak(
-            "rollouts (BatchSim.rollout, NMPC + FL-APF)",
-            steps,
-            lambda: rollouts(steps, args.envs, args.nmpc),
-            args.tolerance,
-        ),
-        soak("formations (simulate_formation)", steps, lambda: formations(steps), args.tolerance),
-    ]
+    workloads: dict[str, Callable[[], Iterator[int]]] = {
+        "step loop (BatchSim.step)": lambda: step_loop(steps, args.envs),
+        "rollouts (BatchSim.rollout, NMPC + FL-APF)": lambda: rollouts(steps, args.envs, args.nmpc),
+        "formations (simulate_formation)": lambda: formations(steps),
+    }
+    results = {name: soak(name, steps, work, args.tolerance) for name, work in workloads.items()}
+    ok = [flat for flat, _ in results.values()]
+    if args.plot:
+        plot({name: curve for name, (_, curve) in results.items()}, args.plot)
     print(f"overall: {'flat' if all(ok) else 'GROWS'}")
     sys.exit(0 if all(ok) else 1)
 
