@@ -36,7 +36,7 @@ def _sim(obstacles: bool = False) -> BatchSim:
 @settings(deadline=None)
 @given(steps=edge_sizes(-2, 8), stride=edge_sizes(-1, 4), obstacles=st.booleans())
 def test_rollout_sizes_are_refused_before_allocating_or_run(steps: int, stride: int, obstacles: bool) -> None:
-    assume(steps < 2**63 and stride < 2**63)  # beyond int64: the xfail below
+    assume(steps < 2**63 and stride < 2**63)  # beyond int64: the test below
     assume(stride <= 1 or steps <= 20)  # a large stride records little: long legal work
     sim = _sim(obstacles)
     out = check_call(sim.rollout, steps, stride, check_finite=False)

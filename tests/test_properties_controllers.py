@@ -7,7 +7,7 @@ from __future__ import annotations
 from typing import Any, Callable
 
 import numpy as np
-from hypothesis import assume, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from _properties import (
@@ -150,8 +150,6 @@ def test_spherical_laws_are_typed_or_finite(
 def test_linear_mpc_settings_are_refused_before_allocating_or_solve_finitely(
     horizon: int, period: float, weight: float, formulation: str, max_iter: int, tol: float
 ) -> None:
-    # A short iteration limit with a long period panics (issue 13, the xfail below).
-    assume(max_iter >= 20)
     try:
         mpc = LinearMpc(
             horizon=horizon,
@@ -181,10 +179,7 @@ def test_linear_mpc_calls_are_typed_or_finite(
         assert np.all(np.isfinite(sol.u0)) and np.all(np.isfinite(sol.u))
     check_call(mpc.qp_matrices, e)
     check_call(mpc.set_previous_input, u_prev)
-    # set_model accepts operating points beyond the world bound, and the solve then panics
-    # (issue 13, the xfail below): only points inside it are tried here.
-    if not (abs(v_r) <= 1e9 and abs(omega_r) <= 1e9):
-        return
+    # Operating points beyond the world bound are refused (once: a panic in the next solve).
     if check_call(mpc.set_model, v_r, omega_r) is not REFUSED:
         sol = check_call(mpc.solve, np.array([0.1, 0.1, 0.1]), check_finite=False)
         if sol is not REFUSED:

@@ -77,7 +77,7 @@ def formations(draw: st.DrawFn) -> dict[str, Any]:
 def test_simulate_formation_is_typed_or_finite(
     kw: dict[str, Any], steps: int, record: str, starts: Any
 ) -> None:
-    assume(-(2**63) <= steps < 2**63)  # beyond int64: the xfail below
+    assume(-(2**63) <= steps < 2**63)  # beyond int64: the test below
     try:
         f = Formation(**kw)
     except NonholoError:
@@ -122,7 +122,7 @@ TABLES = ["tracking", "obstacle_avoiding", "vehicle_avoiding"]
 def test_fuzzy_engines_are_typed_or_finite(
     table: str, defuzz: str, points: int, extend: float, data: st.DataObject
 ) -> None:
-    assume(-(2**63) <= points < 2**63)  # beyond int64: the xfail below
+    assume(-(2**63) <= points < 2**63)  # beyond int64: the test below
     try:
         eng = FuzzyEngine(table, defuzz, points, extend)
     except NonholoError:

@@ -49,8 +49,8 @@ def test_planar_model_calls_are_typed_or_finite(
     name: str, x: np.ndarray, u: np.ndarray, dt: float, integrator: str
 ) -> None:
     m = PLANAR[name]()
-    # step() refuses a non-finite next state; the other maps overflow to inf / NaN for values
-    # beyond about 1e150 (issue 13, the xfail below), so their finiteness is checked below that.
+    # Values beyond the world bound (1e9) are refused; the finiteness of the answers is checked
+    # below 1e150, where the maps once overflowed (the test below).
     big = max(np.abs(x).max(initial=0), np.abs(u).max(initial=0), abs(dt) if np.isfinite(dt) else 0) > 1e150
     check_call(m.step, x, u, dt, integrator)
     check_call(m.derivative, x, u, check_finite=not big)
@@ -122,7 +122,7 @@ def test_spherical_model_maps_are_typed_or_finite(name: str, q: np.ndarray, v: n
         r.bias, q, np.pad(v, [(0, 0)] * (v.ndim - 1) + [(0, 3)]) if v.size else v, check_finite=not big
     )
     check_call(r.reduced_bias, q, v, check_finite=not big)
-    # ``energy`` squares the velocities: beyond 1e154 that overflows (see the xfail below).
+    # ``energy`` squares the velocities (it overflowed beyond 1e154; now refused past 1e9: below).
     check_call(r.energy, q, v, check_finite=not big)
 
 
@@ -178,7 +178,7 @@ _X0 = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 1.0]])
 @settings(deadline=None)
 @given(steps=edge_sizes(-2, 6), stride=st.one_of(st.none(), edge_sizes(-1, 4)))
 def test_simulate_sizes_are_refused_before_allocating_or_run(steps: int, stride: int | None) -> None:
-    assume(steps < 2**63 and (stride is None or -(2**63) <= stride < 2**63))  # see the xfail below
+    assume(steps < 2**63 and (stride is None or -(2**63) <= stride < 2**63))  # beyond int64: the test below
     # A large stride records few samples, so a long rollout is legal work (bounded only by the
     # world bound on t0 + steps dt): not a size to try here.
     assume(stride is None or stride <= 1 or steps <= 20)

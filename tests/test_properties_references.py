@@ -24,7 +24,7 @@ MAKERS: dict[str, Callable[[float, float, float], Any]] = {
     ),
     "waypoints_linear": lambda a, b, c: Waypoints([[0.0, 0.0], [a, c]], [0.0, abs(b) or 1.0], smooth=False),
 }
-# Sample times within the world bound (|t| <= 1e9); beyond it see the xfail below.
+# Sample times within the world bound (|t| <= 1e9); beyond it, the test below.
 TIMES = st.one_of(
     st.floats(-1e9, 1e9), st.sampled_from([0.0, 1e-300, 1e9, -1e9, 5e8, float("nan"), float("inf")])
 )

@@ -144,7 +144,7 @@ def test_trajectory_save_load_round_trips_or_is_typed(x_value: float, data: st.D
         path = tr.save(Path(tmp) / "t.npz")
         back = Trajectory.load(path)
         assert np.array_equal(back.x, tr.x, equal_nan=True) and np.array_equal(back.t, tr.t)
-        # A truncated file (flipped bytes: the xfail below).
+        # A truncated file (flipped bytes: the test below).
         raw = path.read_bytes()
         path.write_bytes(raw[: data.draw(st.integers(0, len(raw)))])
         out = check_call(Trajectory.load, path, check_finite=False)

@@ -207,6 +207,21 @@ pub(crate) fn rows_like<const N: usize, const M: usize>(
     Ok(r)
 }
 
+/// A scalar world quantity (`radius`, `t`, `horizon`): finite, at most
+/// [`nonholo::error::MAX_MAGNITUDE`] in magnitude.
+///
+/// # Errors
+/// [`ParameterError`] naming `name`.
+pub(crate) fn within_world(name: &str, v: f64) -> PyResult<f64> {
+    finite(name, v)?;
+    if v.abs() > nonholo::error::MAX_MAGNITUDE {
+        return Err(ParameterError::new_err(format!(
+            "`{name}`: magnitude above 1e9 (the world bound), got {v}"
+        )));
+    }
+    Ok(v)
+}
+
 /// A finite scalar argument.
 ///
 /// # Errors

@@ -21,14 +21,11 @@ use crate::models::fr;
 use crate::references::extract_reference;
 use crate::spec::{from_checked_kwargs, spec_class, ArrayField, Dim, PySpec};
 
-/// One `(n,)` vector argument (dtype, shape and finiteness checked by [`rows`]) within the
-/// world bound ([`nonholo::error::MAX_MAGNITUDE`]: beyond it no QP answer is meaningful).
+/// One `(n,)` vector argument (dtype, shape, finiteness and the world bound checked by
+/// [`rows`]).
 fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
     let r = rows::<N>(obj, name)?;
     match (r.batched, r.rows.first()) {
-        (false, Some(v)) if v.iter().any(|c| c.abs() > nonholo::error::MAX_MAGNITUDE) => {
-            Err(ParameterError::new_err(format!("`{name}`: magnitude above 1e9 (the world bound)")))
-        }
         (false, Some(v)) => Ok(core::array::from_fn(|i| v[i])),
         _ => Err(ShapeError::new_err(format!(
             "`{name}`: expected shape ({N},), got {}",

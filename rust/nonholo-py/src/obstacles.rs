@@ -9,12 +9,12 @@ use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyFloat, PyList, PyTuple};
 
-use nonholo::error::MAX_MAGNITUDE;
 use nonholo::math::{wrap_angle, Vector2};
 use nonholo::obstacles::{Motion, Nearest, Obstacle, ObstacleField, Shape};
 
 use crate::convert::{
-    array, detached, f64_array, finite, fmt_shape, pair, par_map, rows, rows_like, type_name, F64Array, Rows,
+    array, detached, f64_array, finite, fmt_shape, pair, par_map, rows, rows_like, type_name, within_world,
+    F64Array,
 };
 use crate::errors::{CoreResultExt, ParameterError, ShapeError, UnsupportedError};
 use crate::models::fr;
@@ -23,30 +23,6 @@ use crate::motions::PyMotion;
 // ---- helpers ----
 
 /// A finite, non-negative scalar argument (robot radius, horizon).
-/// Query points `(2,)` / `(N, 2)` within the world bound ([`nonholo::error::MAX_MAGNITUDE`]):
-/// beyond it a distance could overflow to `inf` and pass for an answer.
-fn world_points(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Rows<2>> {
-    let ps = rows::<2>(obj, name)?;
-    if let Some(i) = ps.rows.iter().position(|p| p.iter().any(|c| c.abs() > MAX_MAGNITUDE)) {
-        let at = if ps.batched { format!("`{name}[{i}]`") } else { format!("`{name}`") };
-        return Err(ParameterError::new_err(format!(
-            "{at}: coordinates beyond 1e9 m (the world bound) would overflow the geometry"
-        )));
-    }
-    Ok(ps)
-}
-
-/// A scalar world quantity (`radius`, `t`, `horizon`): finite, at most 1e9 in magnitude.
-fn within_world(name: &str, v: f64) -> PyResult<f64> {
-    finite(name, v)?;
-    if v.abs() > MAX_MAGNITUDE {
-        return Err(ParameterError::new_err(format!(
-            "`{name}`: magnitude above 1e9 (the world bound), got {v}"
-        )));
-    }
-    Ok(v)
-}
-
 fn non_negative(name: &str, v: f64) -> PyResult<f64> {
     finite(name, v)?;
     if v >= 0.0 {
@@ -379,7 +355,7 @@ impl PyObstacleField {
         radius: f64,
         t: f64,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let ps = world_points(points, "points")?;
+        let ps = rows::<2>(points, "points")?;
         let (r, t) = Self::disc_args(radius, t)?;
         let field = &self.field;
         let d = detached(py, || par_map(&ps.rows, |p| field.signed_distance(p, r, t)))?;
@@ -404,7 +380,7 @@ impl PyObstacleField {
         radius: f64,
         t: f64,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        let ps = world_points(points, "points")?;
+        let ps = rows::<2>(points, "points")?;
         let (r, t) = Self::disc_args(radius, t)?;
         let field = &self.field;
         let (dist, index, point, normal) = detached(py, || {
@@ -489,7 +465,7 @@ impl PyObstacleField {
         t: f64,
         horizon: f64,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        let ps = world_points(points, "points")?;
+        let ps = rows::<2>(points, "points")?;
         let vs = rows_like::<2, 2>(velocities, "velocities", &ps, "points")?;
         let (r, t) = Self::disc_args(radius, t)?;
         let horizon = within_world("horizon", non_negative("horizon", horizon)?)?;

@@ -8,7 +8,7 @@ use pyo3::types::{PyDict, PyTuple};
 
 use nonholo::reference::{AnyReference, Reference};
 
-use crate::convert::{array, detached, f64_array, finite, fmt_shape, type_name};
+use crate::convert::{array, detached, f64_array, fmt_shape, type_name, within_world};
 use crate::errors::{ParameterError, ShapeError, UnsupportedError};
 use crate::spec::{from_value_args, spec_class, ArrayField, Dim, PySpec};
 
@@ -63,11 +63,7 @@ fn times(obj: &Bound<'_, PyAny>) -> PyResult<Times> {
                 type_name(obj)
             ))
         })?;
-        let t = finite("t", t)?;
-        if t.abs() > nonholo::error::MAX_MAGNITUDE {
-            return Err(ParameterError::new_err("`t`: magnitude above 1e9 (the world bound)"));
-        }
-        return Ok(Times::Scalar(t));
+        return Ok(Times::Scalar(within_world("t", t)?));
     }
     let arr = f64_array(obj, "t", "() or (T,)")?;
     let v: Vec<f64> = arr.to_owned_array().iter().copied().collect();
