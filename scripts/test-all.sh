@@ -29,12 +29,14 @@ python3 -m pip install --quiet maturin
 python3 -m pip install --quiet --no-build-isolation -e ".[test]"
 
 step "Python lints"
-python3 -m ruff check python tests benches examples
-python3 -m ruff format --check python tests benches examples
+python3 -m ruff check python tests benches examples fuzz
+python3 -m ruff format --check python tests benches examples fuzz
 
 step "Type stubs of the native module"
 allow=(); [ -f tests/stubtest_allowlist.txt ] && allow=(--allowlist tests/stubtest_allowlist.txt)
 python3 -m mypy.stubtest nonholo._native "${allow[@]}"
 
 step "Python tests"
+# The property suites' derandomized profile (tests/conftest.py); HYPOTHESIS_PROFILE=long for the long run.
+export HYPOTHESIS_PROFILE="${HYPOTHESIS_PROFILE:-ci}"
 python3 -m pytest -q tests

@@ -83,10 +83,27 @@ def float_arrays(
     candidates = [shape, (2, *shape), (1, *shape), (0, *shape)]
     if bad_shapes:
         candidates += [(), (*shape, 1), (*shape[:-1], shape[-1] + 1) if shape else (1,), (2, 2, *shape), (0,)]
-    chosen = draw(st.sampled_from(candidates))
-    n = int(np.prod(chosen)) if chosen else 1
+    return _filled(draw, draw(st.sampled_from(candidates)), elements)
+
+
+def _filled(draw: st.DrawFn, shape: tuple[int, ...], elements: st.SearchStrategy[float]) -> np.ndarray:
+    n = int(np.prod(shape)) if shape else 1
     values = draw(st.lists(elements, min_size=n, max_size=n))
-    return np.array(values, dtype=np.float64).reshape(chosen)
+    return np.array(values, dtype=np.float64).reshape(shape)
+
+
+@st.composite
+def batched_pairs(
+    draw: st.DrawFn,
+    first: tuple[int, ...],
+    second: tuple[int, ...],
+    elements: st.SearchStrategy[float] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Two float64 arrays of rows ``first`` and ``second`` sharing one batch shape (none, 2, 1 or
+    empty), for calls whose arguments must agree on it (drawn together, not filtered)."""
+    elements = elements if elements is not None else edge_floats()
+    batch = draw(st.sampled_from([(), (2,), (1,), (0,)]))
+    return _filled(draw, (*batch, *first), elements), _filled(draw, (*batch, *second), elements)
 
 
 @st.composite

@@ -17,7 +17,11 @@ import nonholo
 settings.register_profile(
     "default", max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow]
 )
-settings.register_profile("ci", max_examples=30, deadline=None, derandomize=True)
+# The README's test command (scripts/test-all.sh, .ci/run) loads "ci": derandomized, so a fresh
+# clone tries the same examples every run and a pass there is a pass anywhere.
+settings.register_profile(
+    "ci", max_examples=30, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 # The long run of the property suites (docs/testing.md): HYPOTHESIS_PROFILE=long.
 settings.register_profile(
     "long",

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 import nonholo
 from _properties import (
     REFUSED,
+    batched_pairs,
     check_call,
     check_dtype_rule,
     converted_arrays,
@@ -64,15 +65,14 @@ def test_planar_model_calls_are_typed_or_finite(
 @settings(deadline=None)
 @given(
     name=st.sampled_from(sorted(PLANAR)),
-    x=float_arrays((3,), IN_BOUND, bad_shapes=False),
-    u=float_arrays((2,), IN_BOUND, bad_shapes=False),
+    xu=batched_pairs((3,), (2,), IN_BOUND),
     dt=st.floats(1e-6, 1.0),
 )
 def test_planar_step_in_range_is_finite_and_batch_equals_rows(
-    name: str, x: np.ndarray, u: np.ndarray, dt: float
+    name: str, xu: tuple[np.ndarray, np.ndarray], dt: float
 ) -> None:
     m = PLANAR[name]()
-    assume(x.shape[:-1] == u.shape[:-1])
+    x, u = xu
     out = check_call(m.step, x, u, dt)
     assert out is not REFUSED and out.shape == x.shape
     if x.ndim == 2:
