@@ -8,7 +8,7 @@
 
 mod agent;
 mod batch;
-mod kernels;
+pub(crate) mod kernels;
 pub mod monitor;
 mod references;
 pub mod rows;

@@ -12,6 +12,7 @@ use rayon::prelude::*;
 
 use super::record::{ConvoyWindow, FormationMetricSettings, FormationTrajectory, MetricSums, Record};
 use super::spec::FormationSpec;
+use crate::engine::kernels::{self, Isa, RunLanes};
 use crate::system::SpecError;
 
 /// The most values a [`Record::Full`] batch may hold (`T·N·K·` the per-robot values, ~2 GB).
@@ -22,6 +23,10 @@ pub const MAX_STEPS: usize = 10_000_000;
 
 /// The most formations of a batch.
 pub const MAX_FORMATIONS: usize = 10_000_000;
+
+/// Formations per lane group of the formation step: the lane kernels' group (one AVX-512
+/// register, two AVX2 ones).
+const LANES: usize = kernels::LANES;
 
 /// The most steps whose plan points a batch tabulates before its formations run (~3.7 MB);
 /// later steps compute theirs in each formation.
@@ -187,99 +192,131 @@ impl FormationSim {
     ) -> FormationTrajectory {
         let plan: Vec<PlanPoint> =
             (0..steps.min(MAX_PLAN_TABLE)).map(|k| model.plan_point(k as u64)).collect();
-        let run = |starts: &Vec<[f64; 3]>| self.run_one(model, starts, steps, record, &plan);
+        // Groups of `LANES` formations step together; the rest one by one (the same bits).
+        let run = |group: &[Vec<[f64; 3]>]| {
+            if group.len() == LANES {
+                let mut runs = Vec::new();
+                let call = GroupCall { sim: self, model, group, steps, record, plan: &plan, runs: &mut runs };
+                Isa::detect().run(call);
+                runs
+            } else {
+                group
+                    .iter()
+                    .flat_map(|one| {
+                        self.run_group::<M, 1>(model, core::slice::from_ref(one), steps, record, &plan)
+                    })
+                    .collect()
+            }
+        };
+        let groups = self.starts.chunks(LANES);
         let runs: Vec<OneRun> = if parallel {
-            self.starts.par_iter().map(run).collect()
+            groups.collect::<Vec<_>>().into_par_iter().flat_map_iter(run).collect()
         } else {
-            self.starts.iter().map(run).collect()
+            groups.flat_map(run).collect()
         };
         self.assemble(runs, steps, record, model.dt())
     }
 
-    /// One formation (`plan`: the plan points of the first steps).
-    fn run_one<M: FormationDynamics>(
+    /// `W` formations stepped together (`plan`: the plan points of the first steps), one run
+    /// each.
+    #[inline(always)]
+    fn run_group<M: FormationDynamics, const W: usize>(
         &self,
         model: &M,
-        starts: &[[f64; 3]],
+        starts: &[Vec<[f64; 3]>],
         steps: usize,
         record: Record,
         plan: &[PlanPoint],
-    ) -> OneRun {
-        let k = starts.len();
+    ) -> Vec<OneRun> {
+        let k = self.robots();
         let dt = model.dt();
         let full = record == Record::Full;
         let rows = if full { steps } else { 0 };
-        let mut run = OneRun {
-            pose: Vec::with_capacity(if full { (steps + 1) * k * 3 } else { k * 3 }),
-            target: Vec::with_capacity(rows * k * 3),
-            command: Vec::with_capacity(rows * k * 2),
-            wheels: Vec::with_capacity(rows * k * 2),
-            weights: Vec::with_capacity(rows * k * 3),
-            flags: Vec::with_capacity(rows * k),
-            robot_clearance: Vec::with_capacity((rows + 1) * k),
-            obstacle_clearance: Vec::with_capacity((rows + 1) * k),
-            p: Vec::with_capacity(rows * (k - 1)),
-            q: Vec::with_capacity(rows * (k - 1)),
-            convoy: Vec::with_capacity(rows * (k - 1)),
-            sums: vec![MetricSums::default(); k],
-            windows: vec![ConvoyWindow::default(); k - 1],
-        };
+        let mut runs: Vec<OneRun> = (0..W)
+            .map(|_| OneRun {
+                pose: Vec::with_capacity(if full { (steps + 1) * k * 3 } else { k * 3 }),
+                target: Vec::with_capacity(rows * k * 3),
+                command: Vec::with_capacity(rows * k * 2),
+                wheels: Vec::with_capacity(rows * k * 2),
+                weights: Vec::with_capacity(rows * k * 3),
+                flags: Vec::with_capacity(rows * k),
+                robot_clearance: Vec::with_capacity((rows + 1) * k),
+                obstacle_clearance: Vec::with_capacity((rows + 1) * k),
+                p: Vec::with_capacity(rows * (k - 1)),
+                q: Vec::with_capacity(rows * (k - 1)),
+                convoy: Vec::with_capacity(rows * (k - 1)),
+                sums: vec![MetricSums::default(); k],
+                windows: vec![ConvoyWindow::default(); k - 1],
+            })
+            .collect();
         // Start poses are validated by `new`: `start` cannot fail.
-        let mut state = match model.start(starts, steps) {
-            Ok(s) => s,
-            Err(_) => unreachable!("start poses are checked by FormationSim::new"),
-        };
-        let mut out = vec![RobotStep::default(); k];
+        let mut states: Vec<M::State> = starts
+            .iter()
+            .map(|s| match model.start(s, steps) {
+                Ok(s) => s,
+                Err(_) => unreachable!("start poses are checked by FormationSim::new"),
+            })
+            .collect();
+        let mut out = vec![RobotStep::default(); W * k];
         let mut clear = vec![(0.0, 0.0); k];
-        let mut before = vec![([0.0; 3], [0.0; 2]); k];
+        let mut before = vec![([0.0; 3], [0.0; 2]); W * k];
+        let mut clears = vec![(0.0, 0.0); W * k];
         for step in 0..steps {
             let t = model.time(step as u64);
-            self.clearances(model, &state, t, &mut clear);
-            for (i, slot) in before.iter_mut().enumerate() {
-                *slot = (model.pose(&state, i), model.actuators(&state, i));
+            for (l, state) in states.iter().enumerate() {
+                self.clearances(model, state, t, &mut clears[l * k..(l + 1) * k]);
+                for i in 0..k {
+                    before[l * k + i] = (model.pose(state, i), model.actuators(state, i));
+                }
             }
             let point = plan.get(step).copied().unwrap_or_else(|| model.plan_point(step as u64));
-            model.step_planned(&mut state, &point, &mut out);
-            for i in 0..k {
-                let (pose, wheels) = before[i];
-                run.sums[i].add(&self.metrics, t, dt, pose, &out[i], wheels, clear[i].0, clear[i].1);
-            }
-            for (w, slot) in run.windows.iter_mut().zip(model.slots(&state)) {
-                w.add(t, slot);
-            }
-            if full {
+            model.step_group::<W>(&mut states, &point, &mut out);
+            for (l, (run, state)) in runs.iter_mut().zip(&states).enumerate() {
+                let (out, before, clear) =
+                    (&out[l * k..(l + 1) * k], &before[l * k..(l + 1) * k], &clears[l * k..(l + 1) * k]);
                 for i in 0..k {
-                    run.pose.extend_from_slice(&before[i].0);
-                    run.target.extend_from_slice(&out[i].target);
-                    run.command.extend_from_slice(&out[i].command);
-                    run.wheels.extend_from_slice(&out[i].wheels);
-                    run.weights.extend_from_slice(&out[i].weights);
-                    run.flags.push(
-                        u8::from(out[i].stopped)
-                            | (u8::from(out[i].saturated) << 1)
-                            | (u8::from(out[i].crossing) << 2),
-                    );
-                    run.robot_clearance.push(clear[i].0);
-                    run.obstacle_clearance.push(clear[i].1);
+                    let (pose, wheels) = before[i];
+                    run.sums[i].add(&self.metrics, t, dt, pose, &out[i], wheels, clear[i].0, clear[i].1);
                 }
-                for slot in model.slots(&state) {
-                    run.p.push(slot.p);
-                    run.q.push(slot.q);
-                    run.convoy.push(u8::from(slot.convoy));
+                for (w, slot) in run.windows.iter_mut().zip(model.slots(state)) {
+                    w.add(t, slot);
+                }
+                if full {
+                    for i in 0..k {
+                        run.pose.extend_from_slice(&before[i].0);
+                        run.target.extend_from_slice(&out[i].target);
+                        run.command.extend_from_slice(&out[i].command);
+                        run.wheels.extend_from_slice(&out[i].wheels);
+                        run.weights.extend_from_slice(&out[i].weights);
+                        run.flags.push(
+                            u8::from(out[i].stopped)
+                                | (u8::from(out[i].saturated) << 1)
+                                | (u8::from(out[i].crossing) << 2),
+                        );
+                        run.robot_clearance.push(clear[i].0);
+                        run.obstacle_clearance.push(clear[i].1);
+                    }
+                    for slot in model.slots(state) {
+                        run.p.push(slot.p);
+                        run.q.push(slot.q);
+                        run.convoy.push(u8::from(slot.convoy));
+                    }
                 }
             }
         }
         let t = model.time(steps as u64);
-        self.clearances(model, &state, t, &mut clear);
-        for (i, &(robot, obstacle)) in clear.iter().enumerate() {
-            run.pose.extend_from_slice(&model.pose(&state, i));
-            run.sums[i].clearances(robot, obstacle);
-            if full {
-                run.robot_clearance.push(robot);
-                run.obstacle_clearance.push(obstacle);
+        for (run, state) in runs.iter_mut().zip(&states) {
+            self.clearances(model, state, t, &mut clear);
+            for (i, &(robot, obstacle)) in clear.iter().enumerate() {
+                run.pose.extend_from_slice(&model.pose(state, i));
+                run.sums[i].clearances(robot, obstacle);
+                if full {
+                    run.robot_clearance.push(robot);
+                    run.obstacle_clearance.push(obstacle);
+                }
             }
         }
-        run
+        runs
     }
 
     /// Each robot's clearance to the nearest other robot and to the nearest enlarged obstacle
@@ -332,6 +369,26 @@ impl FormationSim {
             metrics: runs.iter().flat_map(|r| r.sums.iter().map(|s| s.finish(dt))).collect(),
             windows: runs.iter().flat_map(|r| r.windows.iter().copied()).collect(),
         }
+    }
+}
+
+/// One group of [`LANES`] formations, run in the build for the CPU's instruction set (the
+/// lane arithmetic packed into AVX2 or AVX-512 registers; no fused multiply-add, so every
+/// build gives the same bits).
+struct GroupCall<'a, M> {
+    sim: &'a FormationSim,
+    model: &'a M,
+    group: &'a [Vec<[f64; 3]>],
+    steps: usize,
+    record: Record,
+    plan: &'a [PlanPoint],
+    runs: &'a mut Vec<OneRun>,
+}
+
+impl<M: FormationDynamics> RunLanes for GroupCall<'_, M> {
+    #[inline(always)]
+    fn run<const W: usize>(self) {
+        *self.runs = self.sim.run_group::<M, W>(self.model, self.group, self.steps, self.record, self.plan);
     }
 }
 

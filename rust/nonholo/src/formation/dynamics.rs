@@ -49,6 +49,26 @@ pub trait FormationDynamics {
     /// [`RobotStep`] into `out`.
     fn step_planned(&self, state: &mut Self::State, plan: &PlanPoint, out: &mut [RobotStep]);
 
+    /// [`FormationDynamics::step_planned`] of `W` formations at the same step (`states`),
+    /// robot `i` of formation `l` written to `out[l·K + i]`; each formation's result is the one
+    /// it gets alone. The default steps them one by one; a model with a lane step overrides it.
+    ///
+    /// # Panics
+    /// When `states` does not hold `W` formations or `out` `W·K` entries.
+    #[inline]
+    fn step_group<const W: usize>(
+        &self,
+        states: &mut [Self::State],
+        plan: &PlanPoint,
+        out: &mut [RobotStep],
+    ) {
+        assert!(states.len() == W, "W formations");
+        let k = self.robots();
+        for (state, out) in states.iter_mut().zip(out.chunks_exact_mut(k)) {
+            self.step_planned(state, plan, out);
+        }
+    }
+
     /// Advances `state` one period and writes each robot's [`RobotStep`] into `out`.
     #[inline]
     fn step(&self, state: &mut Self::State, out: &mut [RobotStep]) {
@@ -107,6 +127,16 @@ impl<R: Reference<f64>> FormationDynamics for AmongObstacles<'_, R> {
     #[inline]
     fn step_planned(&self, state: &mut FormationState, plan: &PlanPoint, out: &mut [RobotStep]) {
         self.model.step_planned(state, Some(self.field), plan, out);
+    }
+
+    #[inline(always)]
+    fn step_group<const W: usize>(
+        &self,
+        states: &mut [FormationState],
+        plan: &PlanPoint,
+        out: &mut [RobotStep],
+    ) {
+        self.model.step_lanes::<W>(states, Some(self.field), plan, out);
     }
 
     #[inline]

@@ -1,7 +1,7 @@
 //! The formation method's geometry (formation §6, §10, §11, §12): the avoidance inputs, the
 //! combined controller's weights, the priority rule's collision point and the output filter.
 
-use crate::math::Real;
+use crate::math::{atan2_lanes, F64Lanes, Lane, LaneMask, Real};
 use nalgebra::ComplexField;
 
 use super::params::{Blend, PriorityParams};
@@ -40,29 +40,50 @@ pub fn bearing(pose: [f64; 3], target: [f64; 2]) -> f64 {
 /// 0 for `d = 0` (no direction to turn to).
 #[inline]
 pub fn relative_bearing(h: [f64; 2], d: [f64; 2]) -> f64 {
+    relative_bearing_lanes(h.map(|v| F64Lanes([v])), d.map(|v| F64Lanes([v]))).0[0]
+}
+
+/// [`relative_bearing`] of `W` headings and directions, one per lane.
+#[inline(always)]
+pub(crate) fn relative_bearing_lanes<const W: usize>(
+    h: [F64Lanes<W>; 2],
+    d: [F64Lanes<W>; 2],
+) -> F64Lanes<W> {
+    let sp = F64Lanes::<W>::splat;
     let (cross, dot) = (h[0] * d[1] - h[1] * d[0], h[0] * d[0] + h[1] * d[1]);
-    if cross == 0.0 && dot == 0.0 {
-        return 0.0;
-    }
-    let a = atan2(cross, dot);
+    let a = atan2_lanes(cross, dot);
+    let none = LaneMask::from_fn(|l| cross.0[l] == 0.0 && dot.0[l] == 0.0);
     // atan2 gives −π for a negative-zero cross product behind: (−π, π] as `wrap_angle`.
-    if a <= -core::f64::consts::PI {
-        core::f64::consts::PI
-    } else {
-        a
-    }
+    let a = F64Lanes::select(a.le(sp(-core::f64::consts::PI)), sp(core::f64::consts::PI), a);
+    F64Lanes::select(none, sp(0.0), a)
+}
+
+/// [`norm`] lane by lane.
+#[inline(always)]
+pub(crate) fn norm_lanes<const W: usize>(v: [F64Lanes<W>; 2]) -> F64Lanes<W> {
+    (v[0] * v[0] + v[1] * v[1]).sqrt()
 }
 
 /// The approach speed of two robots (§6): `v_ap = −ḋ = −(p_V − p)·(v_V − v)/‖p_V − p‖`,
 /// positive while they approach (0 when they coincide).
 #[inline]
 pub fn approach_speed(p: [f64; 2], v: [f64; 2], p_other: [f64; 2], v_other: [f64; 2]) -> f64 {
+    let one = |a: [f64; 2]| a.map(|x| F64Lanes([x]));
+    approach_speed_lanes(one(p), one(v), one(p_other), one(v_other)).0[0]
+}
+
+/// [`approach_speed`] of `W` pairs of robots, one per lane.
+#[inline(always)]
+pub(crate) fn approach_speed_lanes<const W: usize>(
+    p: [F64Lanes<W>; 2],
+    v: [F64Lanes<W>; 2],
+    p_other: [F64Lanes<W>; 2],
+    v_other: [F64Lanes<W>; 2],
+) -> F64Lanes<W> {
     let d = [p_other[0] - p[0], p_other[1] - p[1]];
-    let n = norm(d);
-    if n <= 0.0 {
-        return 0.0;
-    }
-    -(d[0] * (v_other[0] - v[0]) + d[1] * (v_other[1] - v[1])) / n
+    let n = norm_lanes(d);
+    let closing = (d[0] * (v_other[0] - v[0]) + d[1] * (v_other[1] - v[1])).map(|c| -c) / n;
+    F64Lanes::select(n.le(F64Lanes::splat(0.0)), F64Lanes::splat(0.0), closing)
 }
 
 /// The combined controller's weights `(K_1, K_2, K_3)` of formation §10 Eq. (14) for the

@@ -44,6 +44,7 @@ mod model;
 mod params;
 mod plan;
 mod spherical;
+mod step;
 mod supervisor;
 mod ttc;
 

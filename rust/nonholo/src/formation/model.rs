@@ -5,17 +5,16 @@
 use alloc::vec;
 use alloc::vec::Vec;
 
-use super::avoid::{break_tie, obstacle_turn, vehicle_turn};
-use super::crossing::{crossing, Crossing, CrossingParams};
-use super::geometry::{approach_speed, blend_weights, filter_gain, norm, relative_bearing, yields_to_headed};
+use super::crossing::CrossingParams;
+use super::geometry::filter_gain;
 use super::history::PathHistory;
 use super::params::{NpiWeights, PriorityParams, RobotGains, Role, SupervisorParams, Ttc, TtcKind, MAX_GAIN};
 use super::plan::{ArcPlan, PlanPoint};
-use super::supervisor::{supervise, Slot};
-use super::ttc::{track, TrackInput, TrackState};
+use super::supervisor::Slot;
+use super::ttc::TrackState;
 use crate::error::{check_finite, check_positive, Error, Result};
 use crate::fuzzy::{FormationTable, TabulatedMamdani};
-use crate::math::{wrap_angle, Real, Vector2};
+use crate::math::{wrap_angle, F64Lanes, Lane};
 use crate::obstacles::ObstacleField;
 use crate::reference::Reference;
 
@@ -147,16 +146,16 @@ impl FormationParams {
 /// fuzzy engines (§7.2, §8, §9 on the spec's grid centroid, its sums tabulated).
 #[derive(Debug, Clone)]
 pub struct FormationModel<R = ArcPlan> {
-    params: FormationParams,
-    plan: R,
-    flc: TabulatedMamdani<f64>,
-    oac: TabulatedMamdani<f64>,
-    vac: TabulatedMamdani<f64>,
+    pub(super) params: FormationParams,
+    pub(super) plan: R,
+    pub(super) flc: TabulatedMamdani<f64>,
+    pub(super) oac: TabulatedMamdani<f64>,
+    pub(super) vac: TabulatedMamdani<f64>,
     /// Arc length the leader history keeps (the largest `p` any query can reach, plus slack).
-    keep: f64,
-    filter: f64,
+    pub(super) keep: f64,
+    pub(super) filter: f64,
     /// [`sensing_range`] of the parameters.
-    range: f64,
+    pub(super) range: f64,
 }
 
 /// One robot's memory.
@@ -169,7 +168,7 @@ pub struct RobotState {
     /// The tracking controller's memory.
     pub track: TrackState,
     /// The virtual robot's position at the previous step (its backward-difference velocity).
-    prev_target: Option<[f64; 2]>,
+    pub(super) prev_target: Option<[f64; 2]>,
 }
 
 /// One formation's state: robots, the leader's driven path, the followers' slots and the step.
@@ -181,14 +180,14 @@ pub struct FormationState {
     pub robots: Vec<RobotState>,
     /// The followers' formation slots (`p`, `q`, convoy flag).
     pub slots: Vec<Slot>,
-    history: PathHistory,
-    order: Vec<usize>,
+    pub(super) history: PathHistory,
+    pub(super) order: Vec<usize>,
     /// Each robot's new filtered wheels, applied once every robot has decided.
-    scratch: Vec<[f64; 2]>,
+    pub(super) scratch: Vec<[f64; 2]>,
     /// Each robot's speed at the step (from its filtered wheels).
-    speeds: Vec<f64>,
+    pub(super) speeds: Vec<f64>,
     /// Each robot's heading `[cos θ, sin θ]` at the step.
-    headings: Vec<[f64; 2]>,
+    pub(super) headings: Vec<[f64; 2]>,
 }
 
 /// What one robot did at one step. For a [`SphericalFormationModel`](super::SphericalFormationModel)
@@ -334,181 +333,26 @@ impl<R: Reference<f64>> FormationModel<R> {
         plan: &PlanPoint,
         out: &mut [RobotStep],
     ) {
-        let prm = &self.params;
-        let (t, dt, b) = (self.time(state.step), prm.dt, prm.half_width);
-        let field = obstacles.filter(|f| !f.is_empty());
-        supervise(&prm.supervisor, &mut state.slots, &state.history, field, b, t, dt, &mut state.order);
-        // Each robot's speed and heading `[cos θ, sin θ]`, computed once: the sensing, the
-        // tracking law, the priority rule and the kinematics all use them.
-        for (i, r) in state.robots.iter().enumerate() {
-            state.speeds[i] = self.body_speed(r.wheels).0;
-            let (s, c) = r.pose[2].sincos();
-            state.headings[i] = [c, s];
-        }
-        let (speeds, headings) = (&state.speeds, &state.headings);
-        let range = self.range;
-        for i in 0..state.robots.len() {
-            let leader = i == 0;
-            let (target, target_vel) = if leader {
-                let s = &plan.sample;
-                ([s.pos[0], s.pos[1], plan.heading], [s.vel[0], s.vel[1]])
-            } else {
-                let slot = state.slots[i - 1];
-                let target = state.history.virtual_pose(slot.p, slot.q, 0.0);
-                let vel = match state.robots[i].prev_target {
-                    Some(prev) => [(target[0] - prev[0]) / dt, (target[1] - prev[1]) / dt],
-                    None => [0.0; 2],
-                };
-                (target, vel)
-            };
-            let robot = state.robots[i];
-            let pose = robot.pose;
-            let (d_to, theta_to) = self.nearest_obstacle(field, pose, headings[i], t, range);
-            let nearest = if leader { None } else { nearest_robot(&state.robots, i) };
-            let d_tv = nearest.map_or(f64::INFINITY, |(d, _)| d - 2.0 * b);
-            let gains = &prm.robots[i];
-            let input = TrackInput {
-                pose,
-                heading: headings[i],
-                target,
-                target_vel,
-                speed: speeds[i],
-                d_min: d_to.min(d_tv).max(0.0),
-                dt,
-            };
-            let mut track_state = robot.track;
-            let [w_rt, w_lt] = track(&gains.ttc, &self.flc, &input, &mut track_state);
-            let theta_to =
-                if prm.tie_break > 0.0 { break_tie(theta_to, w_rt - w_lt, prm.tie_break) } else { theta_to };
-            let weights =
-                blend_weights(&gains.blend, d_to, if prm.vac { d_tv } else { f64::INFINITY }, leader);
-            // An avoidance output with weight 0 changes nothing (`0·w` adds ±0): not evaluated.
-            let w_oac = if weights[1] > 0.0 {
-                gains.blend.k_oac * obstacle_turn(&self.oac, d_to, theta_to, gains.blend.d_ko)
-            } else {
-                0.0
-            };
-            let w_vac = match nearest {
-                Some((_, j)) if prm.vac && weights[2] > 0.0 => {
-                    let (theta_tv, v_ap) = vehicle_inputs(&state.robots, speeds, headings, i, j);
-                    gains.blend.k_vac * vehicle_turn(&self.vac, d_tv, v_ap, theta_tv)
-                }
-                _ => 0.0,
-            };
-            let turn = weights[1] * w_oac + weights[2] * w_vac;
-            let mut command = [weights[0] * w_rt + turn, weights[0] * w_lt - turn];
-            let mut stopped = !leader && prm.priority.enabled && self.must_yield(state, headings, i);
-            if stopped {
-                command = [0.0; 2];
-            }
-            let limit = gains.wheel_max;
-            let traffic = self.crossing_traffic(field, pose, t);
-            match traffic {
-                Crossing::Clear => {}
-                Crossing::Yield => {
-                    command = [0.0; 2];
-                    stopped = true;
-                }
-                Crossing::Escape(dir) => command = [dir * prm.crossing.escape * limit; 2],
-            }
-            let saturated = command.iter().any(|w| w.is_nan() || w.abs() >= limit);
-            // A non-finite command (never expected: every input is bounded) stops the robot.
-            let command = command.map(|w| if w.is_finite() { w.clamp(-limit, limit) } else { 0.0 });
-            let wheels = [0, 1].map(|j| robot.wheels[j] + self.filter * (command[j] - robot.wheels[j]));
-            // Field by field: a whole-struct copy re-read the two flags just stored as bytes
-            // in one 8-byte load (a store-forwarding stall, 7 % of this function).
-            let memory = &mut state.robots[i];
-            memory.track.integral = track_state.integral;
-            memory.track.saturated = saturated;
-            memory.track.stopped = stopped;
-            memory.prev_target = Some([target[0], target[1]]);
-            state.scratch[i] = wheels;
-            let crossing = traffic != Crossing::Clear;
-            out[i] = RobotStep { target, command, wheels, weights, d_to, d_tv, stopped, saturated, crossing };
-        }
-        for ((robot, &wheels), &[c, s]) in state.robots.iter_mut().zip(&state.scratch).zip(&state.headings) {
-            robot.wheels = wheels;
-            let (v, w) = self.body_speed(wheels);
-            let [x, y, th] = robot.pose;
-            robot.pose = [x + dt * v * c, y + dt * v * s, wrap_angle(th + dt * w)];
-        }
-        state.history.push(state.robots[0].pose);
-        state.step += 1;
+        self.step_lanes::<1>(core::slice::from_mut(state), obstacles, plan, out);
     }
 
     /// `(v, ω)` of filtered wheel speeds `[ω_R, ω_L]` (§2).
     #[inline]
     pub fn body_speed(&self, wheels: [f64; 2]) -> (f64, f64) {
-        let r = self.params.wheel_radius;
-        (r * (wheels[0] + wheels[1]) * 0.5, r * (wheels[0] - wheels[1]) / (2.0 * self.params.half_width))
+        let (v, w) = self.body_speed_lanes(F64Lanes([wheels[0]]), F64Lanes([wheels[1]]));
+        (v.0[0], w.0[0])
     }
 
-    /// The nearest obstacle's clearance `d_TO` and bearing `θ_TO` (§6 Eq. 12; the clearance is
-    /// the signed distance of the robot's disc, `‖p − p_O‖ − r_O − b` for a disc, and the
-    /// bearing points to the nearest boundary point, relative to the heading `[cos θ, sin θ]`).
-    /// `(∞, 0)` when nothing is within `range`.
-    fn nearest_obstacle(
+    /// [`FormationModel::body_speed`] of `W` robots, right and left wheels in lanes.
+    #[inline(always)]
+    pub(crate) fn body_speed_lanes<const W: usize>(
         &self,
-        field: Option<&ObstacleField>,
-        pose: [f64; 3],
-        heading: [f64; 2],
-        t: f64,
-        range: f64,
-    ) -> (f64, f64) {
-        let Some(field) = field else { return (f64::INFINITY, 0.0) };
-        let p = Vector2::new(pose[0], pose[1]);
-        let mut best = (f64::INFINITY, 0.0);
-        field.for_each_within(&p, self.params.half_width, t, range, |_, c| {
-            if c.distance < best.0 {
-                best = (c.distance, relative_bearing(heading, [-c.normal[0], -c.normal[1]]));
-            }
-        });
-        best
-    }
-
-    /// The crossing rule over every moving obstacle (an escape wins over a yield).
-    fn crossing_traffic(&self, field: Option<&ObstacleField>, pose: [f64; 3], t: f64) -> Crossing {
-        let rule = &self.params.crossing;
-        let Some(field) = field.filter(|f| rule.enabled && f.has_moving()) else { return Crossing::Clear };
-        let b = self.params.half_width;
-        let p = Vector2::new(pose[0], pose[1]);
-        let mut verdict = Crossing::Clear;
-        for &i in field.moving_indices() {
-            let at = field.pose_at(i, t);
-            let centre = [at.position[0], at.position[1]];
-            let c = field.contact(i, &p, b, t);
-            // The obstacle's bounding disc seen from the robot (its radius for a disc).
-            let radius = (norm([pose[0] - centre[0], pose[1] - centre[1]]) - c.distance - b).max(0.0);
-            let v = field.velocity_at(i, t);
-            match crossing(rule, pose, b, centre, [v[0], v[1]], radius) {
-                Crossing::Clear => {}
-                Crossing::Yield => {
-                    if verdict == Crossing::Clear {
-                        verdict = Crossing::Yield;
-                    }
-                }
-                escape @ Crossing::Escape(_) => verdict = escape,
-            }
-        }
-        verdict
-    }
-
-    /// True when follower `i` yields to some other robot (§11; the leader never does;
-    /// `headings`: every robot's `[cos θ, sin θ]`).
-    fn must_yield(&self, state: &FormationState, headings: &[[f64; 2]], i: usize) -> bool {
-        let b = self.params.half_width;
-        let stopped = state.robots[i].track.stopped;
-        let me = (state.robots[i].pose, headings[i]);
-        state.robots.iter().enumerate().any(|(j, r)| {
-            j != i
-                && yields_to_headed(
-                    &self.params.priority,
-                    b,
-                    (i, me.0, me.1),
-                    (j, r.pose, headings[j]),
-                    stopped,
-                )
-        })
+        right: F64Lanes<W>,
+        left: F64Lanes<W>,
+    ) -> (F64Lanes<W>, F64Lanes<W>) {
+        let sp = F64Lanes::<W>::splat;
+        let (r, b) = (self.params.wheel_radius, self.params.half_width);
+        (sp(r) * (right + left) * sp(0.5), sp(r) * (right - left) / sp(2.0 * b))
     }
 }
 
@@ -546,37 +390,4 @@ pub(crate) fn check_starts(starts: &[[f64; 3]], k: usize) -> Result<()> {
 /// The leader's start pose with its heading wrapped.
 fn robots_pose([x, y, th]: [f64; 3]) -> [f64; 3] {
     [x, y, wrap_angle(th)]
-}
-
-/// Follower `i`'s nearest other robot (§6 Eq. 13): its centre distance `‖p − p_V‖` and index
-/// (`None` alone); the clearance is `d_TV = ‖p − p_V‖ − 2b`.
-fn nearest_robot(robots: &[RobotState], i: usize) -> Option<(f64, usize)> {
-    let me = robots[i].pose;
-    let mut best: Option<(f64, usize)> = None;
-    for (j, r) in robots.iter().enumerate() {
-        if j == i {
-            continue;
-        }
-        let d = norm([r.pose[0] - me[0], r.pose[1] - me[1]]);
-        if best.is_none_or(|(bd, _)| d < bd) {
-            best = Some((d, j));
-        }
-    }
-    best
-}
-
-/// The VAC's other inputs for robot `i` and its nearest robot `j` (§6 Eq. 13): the bearing
-/// `θ_TV` and the approach speed `v_ap` (from both robots' filtered-wheel velocities along
-/// their headings `[cos θ, sin θ]`). Computed only when the VAC runs.
-fn vehicle_inputs(
-    robots: &[RobotState],
-    speeds: &[f64],
-    headings: &[[f64; 2]],
-    i: usize,
-    j: usize,
-) -> (f64, f64) {
-    let (me, other) = (robots[i].pose, robots[j].pose);
-    let vel = |k: usize| [speeds[k] * headings[k][0], speeds[k] * headings[k][1]];
-    let v_ap = approach_speed([me[0], me[1]], vel(i), [other[0], other[1]], vel(j));
-    (relative_bearing(headings[i], [other[0] - me[0], other[1] - me[1]]), v_ap)
 }

@@ -12,6 +12,8 @@
 
 use nalgebra::RealField;
 
+use super::lanes::{F64Lanes, Lane, LaneMask, Mask};
+
 /// `atan(i/64)` for `i = 0..=64` as `(hi, lo)`: `hi` the nearest `f64`, `lo` the nearest
 /// `f64` to the rest (generated with mpmath at 200 bits).
 const ATAN_TABLE: [(f64, f64); 65] = [
@@ -86,39 +88,56 @@ const ATAN_TABLE: [(f64, f64); 65] = [
 const PIO2: (f64, f64) = (core::f64::consts::FRAC_PI_2, 6.123233995736766e-17);
 const PI: (f64, f64) = (core::f64::consts::PI, 1.2246467991473532e-16);
 
-/// `atan(r)` for `r ∈ [0, 1]`.
-#[inline(always)]
-fn atan_unit(r: f64) -> f64 {
-    let i = (r * 64.0 + 0.5) as usize;
-    if i <= 1 {
-        let z = r * r;
-        let p = -1.0 / 3.0 + z * (1.0 / 5.0 + z * (-1.0 / 7.0 + z * (1.0 / 9.0 + z * (-1.0 / 11.0))));
-        return r + r * (z * p);
-    }
-    // `r − c` is exact (Sterbenz: `c/2 ≤ r ≤ 2c`).
-    let c = i as f64 * (1.0 / 64.0);
-    let t = (r - c) / (1.0 + r * c);
-    let z = t * t;
-    let p = -1.0 / 3.0 + z * (1.0 / 5.0 + z * (-1.0 / 7.0));
-    let (hi, lo) = ATAN_TABLE[i.min(64)];
-    hi + (lo + (t + t * (z * p)))
-}
-
 /// `atan2(y, x)` ∈ [−π, π], the angle of `(x, y)` (within 2 ulp of the correctly rounded
-/// value; the platform's for non-finite inputs and `(0, 0)`).
+/// value; the platform's for non-finite inputs and `(0, 0)`). One lane of [`atan2_lanes`].
 #[inline]
 pub fn atan2_f64(y: f64, x: f64) -> f64 {
+    atan2_lanes(F64Lanes([y]), F64Lanes([x])).0[0]
+}
+
+/// [`atan2_f64`] on `W` lanes at once (the module's kernel): both branches of `atan r` (the
+/// series near 0, the table elsewhere) are computed where some lane takes them, then each
+/// lane's own is selected, so the polynomials and the divisions run packed and every lane gets
+/// the bits of the scalar form. Lanes the kernel does not handle (non-finite, `(0, 0)`) go to
+/// the platform one by one.
+#[inline(always)]
+pub fn atan2_lanes<const W: usize>(y: F64Lanes<W>, x: F64Lanes<W>) -> F64Lanes<W> {
+    let sp = F64Lanes::<W>::splat;
     let (ax, ay) = (x.abs(), y.abs());
-    let (n, d) = (ax.min(ay), ax.max(ay));
-    // The kernel needs `d > 0` and both finite: `|x| + |y|` is NaN or `∞` otherwise (or beyond
-    // `f64::MAX`, also left to the platform), and `min`/`max` alone would drop a NaN.
-    if !(d > 0.0 && ax + ay < f64::INFINITY) {
-        return RealField::atan2(y, x);
+    let (n, d) = (ax.zip(ay, f64::min), ax.max(ay));
+    let r = n / d;
+    // `atan_unit(r)`, lane by lane: the table index, the series near 0, the table elsewhere.
+    let index: [usize; W] = core::array::from_fn(|l| (r.0[l] * 64.0 + 0.5) as usize);
+    let series = LaneMask::from_fn(|l| index[l] <= 1);
+    let near_zero = if series.any() {
+        let z = r * r;
+        let p = sp(-1.0 / 3.0)
+            + z * (sp(1.0 / 5.0) + z * (sp(-1.0 / 7.0) + z * (sp(1.0 / 9.0) + z * sp(-1.0 / 11.0))));
+        r + r * (z * p)
+    } else {
+        r
+    };
+    let a = if (!series).any() {
+        let c = F64Lanes(core::array::from_fn(|l| index[l] as f64 * (1.0 / 64.0)));
+        let t = (r - c) / (sp(1.0) + r * c);
+        let z = t * t;
+        let p = sp(-1.0 / 3.0) + z * (sp(1.0 / 5.0) + z * sp(-1.0 / 7.0));
+        let hi = F64Lanes(core::array::from_fn(|l| ATAN_TABLE[index[l].min(64)].0));
+        let lo = F64Lanes(core::array::from_fn(|l| ATAN_TABLE[index[l].min(64)].1));
+        F64Lanes::select(series, near_zero, hi + (lo + (t + t * (z * p))))
+    } else {
+        near_zero
+    };
+    let a = F64Lanes::select(ay.gt(ax), sp(PIO2.0) - (a - sp(PIO2.1)), a);
+    let a = F64Lanes::select(x.lt(sp(0.0)), sp(PI.0) - (a - sp(PI.1)), a);
+    let mut out = a.zip(y, f64::copysign);
+    // The kernel needs `d > 0` and both finite (as `atan2_f64`).
+    for l in 0..W {
+        if !(d.0[l] > 0.0 && ax.0[l] + ay.0[l] < f64::INFINITY) {
+            out.0[l] = RealField::atan2(y.0[l], x.0[l]);
+        }
     }
-    let a = atan_unit(n / d);
-    let a = if ay > ax { PIO2.0 - (a - PIO2.1) } else { a };
-    let a = if x < 0.0 { PI.0 - (a - PI.1) } else { a };
-    a.copysign(y)
+    out
 }
 
 #[cfg(all(test, feature = "std"))]
@@ -164,6 +183,36 @@ mod tests {
             check(-y, x);
         }
         assert!(worst <= 2);
+    }
+
+    #[test]
+    fn atan2_lanes_are_atan2_bit_for_bit() {
+        let mut g = SplitMix64::new(23);
+        let inf = f64::INFINITY;
+        let specials = [0.0, -0.0, 1.0, -1.0, inf, -inf, f64::NAN, 1e-310, 1.0 / 128.0, 3.0 / 128.0];
+        for k in 0..50_000 {
+            let pick = |g: &mut SplitMix64, j: usize| {
+                if (k + j) % 9 == 0 {
+                    specials[(k / 9 + j) % specials.len()]
+                } else if k % 3 == 0 {
+                    g.range(-1.0, 1.0) * 10f64.powf(g.range(-300.0, 300.0))
+                } else {
+                    g.range(-2.0, 2.0)
+                }
+            };
+            let y = F64Lanes::<8>(core::array::from_fn(|j| pick(&mut g, j)));
+            let x = F64Lanes::<8>(core::array::from_fn(|j| pick(&mut g, j + 3)));
+            let a = atan2_lanes(y, x);
+            for l in 0..8 {
+                let s = atan2_f64(y.0[l], x.0[l]);
+                assert!(
+                    a.0[l].to_bits() == s.to_bits() || (a.0[l].is_nan() && s.is_nan()),
+                    "atan2({}, {})",
+                    y.0[l],
+                    x.0[l]
+                );
+            }
+        }
     }
 
     #[test]

@@ -183,7 +183,7 @@ pub struct LaneMask<const W: usize>(pub [u64; W]);
 impl<const W: usize> LaneMask<W> {
     /// The mask with lane `i` set where `f(i)`.
     #[inline(always)]
-    fn from_fn(f: impl Fn(usize) -> bool) -> Self {
+    pub fn from_fn(f: impl Fn(usize) -> bool) -> Self {
         let mut m = [0u64; W];
         for (i, lane) in m.iter_mut().enumerate() {
             *lane = 0u64.wrapping_sub(f(i) as u64);

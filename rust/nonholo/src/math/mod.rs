@@ -9,7 +9,7 @@ mod lanes;
 mod rng;
 mod sincos;
 
-pub use atan2::atan2_f64;
+pub use atan2::{atan2_f64, atan2_lanes};
 pub use exp::exp_f64;
 pub use lanes::{F64Lanes, Lane, LaneMask, Mask};
 pub use nalgebra::{RealField, SMatrix, SVector};

@@ -42,7 +42,7 @@ use super::step::{step_env, EnvRefs, Frame, Scratch};
 /// Environments per lane group, on every instruction set: two AVX2 or four SSE2 registers per
 /// quantity, so independent polynomial chains overlap their latencies. Measured on the batch
 /// bench: 8 beats 4 by ~25 % (AVX2) and 2 by ~50 % (SSE2); 16 spills registers.
-const LANES: usize = 8;
+pub(crate) const LANES: usize = 8;
 
 /// A chunk's states as a lane kernel holds them (structure of arrays).
 pub(crate) trait SoaStates {
