@@ -24,13 +24,17 @@ use crate::reference::Reference;
 /// Lane `l` of `f` over the formations: `[f(states[0]), …, f(states[W − 1])]`.
 #[inline(always)]
 fn lanes<const W: usize>(states: &[FormationState], f: impl Fn(&FormationState) -> f64) -> F64Lanes<W> {
-    F64Lanes(core::array::from_fn(|l| f(&states[l])))
+    F64Lanes::from_fn(|l| f(&states[l]))
 }
 
 /// Lanes of the rows `rows[l][j]`, column by column.
 #[inline(always)]
 fn columns<const W: usize, const N: usize>(rows: &[[f64; N]; W]) -> [F64Lanes<W>; N] {
-    core::array::from_fn(|j| F64Lanes(core::array::from_fn(|l| rows[l][j])))
+    let mut out = [F64Lanes([0.0; W]); N];
+    for (j, column) in out.iter_mut().enumerate() {
+        *column = F64Lanes::from_fn(|l| rows[l][j]);
+    }
+    out
 }
 
 impl<R: Reference<f64>> FormationModel<R> {
@@ -109,19 +113,26 @@ impl<R: Reference<f64>> FormationModel<R> {
                 d_min[l] = sensed[l].0.min(d_tv[l]).max(0.0);
             }
             let input = TrackLanes {
-                pose: core::array::from_fn(|j| lanes(states, |s| s.robots[i].pose[j])),
-                heading: core::array::from_fn(|j| lanes(states, |s| s.headings[i][j])),
+                pose: [
+                    lanes(states, |s| s.robots[i].pose[0]),
+                    lanes(states, |s| s.robots[i].pose[1]),
+                    lanes(states, |s| s.robots[i].pose[2]),
+                ],
+                heading: [lanes(states, |s| s.headings[i][0]), lanes(states, |s| s.headings[i][1])],
                 target: columns(&target),
                 target_vel: columns(&target_vel),
                 speed: lanes(states, |s| s.speeds[i]),
                 d_min: F64Lanes(d_min),
                 dt,
             };
-            let mut integral = core::array::from_fn(|j| lanes(states, |s| s.robots[i].track.integral[j]));
-            let frozen = LaneMask(core::array::from_fn(|l| {
+            let mut integral = [
+                lanes(states, |s| s.robots[i].track.integral[0]),
+                lanes(states, |s| s.robots[i].track.integral[1]),
+            ];
+            let frozen = LaneMask::from_fn(|l| {
                 let memory = &states[l].robots[i].track;
-                0u64.wrapping_sub(u64::from(memory.saturated || memory.stopped))
-            }));
+                memory.saturated || memory.stopped
+            });
             let [w_rt, w_lt] = track_lanes(&gains.ttc, &self.flc, &input, &mut integral, frozen);
             // The combined controller's weights, formation by formation; then the VAC's inputs
             // over the lanes, where some formation runs it.
@@ -203,8 +214,13 @@ impl<R: Reference<f64>> FormationModel<R> {
                 lanes(states, |s| s.scratch[i][0]),
                 lanes(states, |s| s.scratch[i][1]),
             );
-            let [c, s] = core::array::from_fn(|j| lanes::<W>(states, |st| st.headings[i][j]));
-            let [x, y, th] = core::array::from_fn(|j| lanes::<W>(states, |st| st.robots[i].pose[j]));
+            let [c, s] =
+                [lanes::<W>(states, |st| st.headings[i][0]), lanes::<W>(states, |st| st.headings[i][1])];
+            let [x, y, th] = [
+                lanes::<W>(states, |st| st.robots[i].pose[0]),
+                lanes::<W>(states, |st| st.robots[i].pose[1]),
+                lanes::<W>(states, |st| st.robots[i].pose[2]),
+            ];
             let x = x + sp(dt) * v * c;
             let y = y + sp(dt) * v * s;
             let th = wrap_angle_lanes(th + sp(dt) * w);
@@ -315,21 +331,20 @@ fn vehicle_inputs<const W: usize>(
     i: usize,
     other: &[usize; W],
 ) -> (F64Lanes<W>, F64Lanes<W>) {
-    let of = |robot: &dyn Fn(usize) -> usize, f: &dyn Fn(&FormationState, usize) -> f64| {
-        F64Lanes::<W>(core::array::from_fn(|l| f(&states[l], robot(l))))
-    };
-    let (me, them) = (|_: usize| i, |l: usize| other[l]);
-    let position = |robot: &dyn Fn(usize) -> usize| {
-        [of(robot, &|s, k| s.robots[k].pose[0]), of(robot, &|s, k| s.robots[k].pose[1])]
-    };
-    let heading = |robot: &dyn Fn(usize) -> usize| {
-        [of(robot, &|s, k| s.headings[k][0]), of(robot, &|s, k| s.headings[k][1])]
-    };
-    let velocity = |robot: &dyn Fn(usize) -> usize| {
-        let (v, h) = (of(robot, &|s, k| s.speeds[k]), heading(robot));
-        [v * h[0], v * h[1]]
-    };
-    let (p, q) = (position(&me), position(&them));
-    let v_ap = approach_speed_lanes(p, velocity(&me), q, velocity(&them));
-    (relative_bearing_lanes(heading(&me), [q[0] - p[0], q[1] - p[1]]), v_ap)
+    let (mut p, mut q) = ([F64Lanes([0.0; W]); 2], [F64Lanes([0.0; W]); 2]);
+    let (mut h, mut v, mut w) = ([F64Lanes([0.0; W]); 2], [F64Lanes([0.0; W]); 2], [F64Lanes([0.0; W]); 2]);
+    for (l, st) in states.iter().enumerate() {
+        let (me, them) = (&st.robots[i], &st.robots[other[l]]);
+        let (hi, hj) = (st.headings[i], st.headings[other[l]]);
+        let (si, sj) = (st.speeds[i], st.speeds[other[l]]);
+        for c in 0..2 {
+            p[c].0[l] = me.pose[c];
+            q[c].0[l] = them.pose[c];
+            h[c].0[l] = hi[c];
+            v[c].0[l] = si * hi[c];
+            w[c].0[l] = sj * hj[c];
+        }
+    }
+    let v_ap = approach_speed_lanes(p, v, q, w);
+    (relative_bearing_lanes(h, [q[0] - p[0], q[1] - p[1]]), v_ap)
 }

@@ -91,7 +91,6 @@ pub(crate) fn track_lanes<const W: usize>(
     let [xs, ys, ths] = input.target;
     let e = [xs - x, ys - y];
     let dist = norm_lanes(e);
-    let los_angle = || relative_bearing_lanes(input.heading, e);
     let v_star = norm_lanes(input.target_vel);
     let [cos_th, sin_th] = input.heading;
     let dt = sp(input.dt);
@@ -119,7 +118,7 @@ pub(crate) fn track_lanes<const W: usize>(
                     Scalarisation::Projection => u[0] * cos_th + u[1] * sin_th,
                     Scalarisation::Norm => norm_lanes(u),
                 };
-                (v_star + kp * phi, los_angle() / dt)
+                (v_star + kp * phi, relative_bearing_lanes(input.heading, e) / dt)
             } else {
                 (v_star, v_star)
             };
@@ -129,7 +128,7 @@ pub(crate) fn track_lanes<const W: usize>(
         }
         Ttc::Flc { k_v, k_w } => {
             // §7.2 Eq. (5)–(6).
-            let alpha = los_angle();
+            let alpha = relative_bearing_lanes(input.heading, e);
             let (mut v, mut w) = (sp(0.0), sp(0.0));
             for l in 0..W {
                 let out = flc.infer(&[dist.0[l], alpha.0[l]]).unwrap_or([0.0; crate::fuzzy::MAX_OUTPUTS]);
@@ -146,14 +145,14 @@ pub(crate) fn track_lanes<const W: usize>(
                 sp(delta)
             };
             let v = sp(k) * dist + if feedforward { v_star } else { sp(0.0) };
-            wheels(a_v, a_w, v, wrap(los_angle() + lead) / dt)
+            wheels(a_v, a_w, v, wrap(relative_bearing_lanes(input.heading, e) + lead) / dt)
         }
         Ttc::Pn { k, n, a_v, a_w, fix, k_eps } => {
             // §7.5 Eq. (8)–(11), and the \[N\] fix.
             let lam_dot = los_rate(e, input, cos_th, sin_th);
             if fix {
                 // `v = K‖e‖ max(cos ε, 0)`, and `‖e‖ cos ε = e · h`.
-                let eps = los_angle();
+                let eps = relative_bearing_lanes(input.heading, e);
                 let v = sp(k) * (e[0] * cos_th + e[1] * sin_th).max(sp(0.0));
                 wheels(a_v, a_w, v, sp(n) * lam_dot + sp(k_eps) * eps)
             } else {

@@ -107,7 +107,10 @@ pub fn atan2_lanes<const W: usize>(y: F64Lanes<W>, x: F64Lanes<W>) -> F64Lanes<W
     let (n, d) = (ax.zip(ay, f64::min), ax.max(ay));
     let r = n / d;
     // `atan_unit(r)`, lane by lane: the table index, the series near 0, the table elsewhere.
-    let index: [usize; W] = core::array::from_fn(|l| (r.0[l] * 64.0 + 0.5) as usize);
+    let mut index = [0usize; W];
+    for (i, &r) in index.iter_mut().zip(&r.0) {
+        *i = (r * 64.0 + 0.5) as usize;
+    }
     let series = LaneMask::from_fn(|l| index[l] <= 1);
     let near_zero = if series.any() {
         let z = r * r;
@@ -118,12 +121,12 @@ pub fn atan2_lanes<const W: usize>(y: F64Lanes<W>, x: F64Lanes<W>) -> F64Lanes<W
         r
     };
     let a = if (!series).any() {
-        let c = F64Lanes(core::array::from_fn(|l| index[l] as f64 * (1.0 / 64.0)));
+        let c = F64Lanes::from_fn(|l| index[l] as f64 * (1.0 / 64.0));
         let t = (r - c) / (sp(1.0) + r * c);
         let z = t * t;
         let p = sp(-1.0 / 3.0) + z * (sp(1.0 / 5.0) + z * sp(-1.0 / 7.0));
-        let hi = F64Lanes(core::array::from_fn(|l| ATAN_TABLE[index[l].min(64)].0));
-        let lo = F64Lanes(core::array::from_fn(|l| ATAN_TABLE[index[l].min(64)].1));
+        let hi = F64Lanes::from_fn(|l| ATAN_TABLE[index[l].min(64)].0);
+        let lo = F64Lanes::from_fn(|l| ATAN_TABLE[index[l].min(64)].1);
         F64Lanes::select(series, near_zero, hi + (lo + (t + t * (z * p))))
     } else {
         near_zero

@@ -164,6 +164,17 @@ impl<const W: usize> F64Lanes<W> {
         xs[at..at + W].copy_from_slice(&self.0);
     }
 
+    /// The lanes `[f(0), …, f(W − 1)]` (a plain loop, always inlined: `core::array::from_fn`
+    /// is not, and a lane kernel compiled for a wider instruction set must not call out).
+    #[inline(always)]
+    pub fn from_fn(f: impl Fn(usize) -> f64) -> Self {
+        let mut out = [0.0; W];
+        for (l, v) in out.iter_mut().enumerate() {
+            *v = f(l);
+        }
+        Self(out)
+    }
+
     /// Lane-wise `f(self[i], other[i])`; the loop over a fixed `W` compiles to packed operations.
     #[inline(always)]
     pub(crate) fn zip(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self {
