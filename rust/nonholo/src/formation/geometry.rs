@@ -107,15 +107,27 @@ pub fn blend_weights(blend: &Blend, d_to: f64, d_tv: f64, leader: bool) -> [f64;
 /// `p_i + s_i h_i = p_j + s_j h_j`, `h = [cos θ, sin θ]`; `None` when the headings are
 /// parallel (`|det[h_i, −h_j]| < 10⁻³`).
 pub fn heading_crossing(hi: [f64; 2], pi: [f64; 2], hj: [f64; 2], pj: [f64; 2]) -> Option<(f64, f64)> {
+    let one = |a: [f64; 2]| a.map(|x| F64Lanes([x]));
+    let (si, sj, crossing) = heading_crossing_lanes(one(hi), one(pi), one(hj), one(pj));
+    crossing.lane(0).then_some((si.0[0], sj.0[0]))
+}
+
+/// [`heading_crossing`] of `W` pairs of robots, one per lane: `(s_i, s_j)` and the lanes whose
+/// headings are not parallel (the others' `s` are meaningless).
+#[inline(always)]
+pub(crate) fn heading_crossing_lanes<const W: usize>(
+    hi: [F64Lanes<W>; 2],
+    pi: [F64Lanes<W>; 2],
+    hj: [F64Lanes<W>; 2],
+    pj: [F64Lanes<W>; 2],
+) -> (F64Lanes<W>, F64Lanes<W>, LaneMask<W>) {
+    let neg = |v: F64Lanes<W>| v.map(|x| -x);
     // [h_i, −h_j] [s_i, s_j]ᵀ = p_j − p_i.
-    let det = hi[0] * -hj[1] - -hj[0] * hi[1];
-    if det.abs() < 1e-3 {
-        return None;
-    }
+    let det = hi[0] * neg(hj[1]) - neg(hj[0]) * hi[1];
     let r = [pj[0] - pi[0], pj[1] - pi[1]];
-    let si = (r[0] * -hj[1] - -hj[0] * r[1]) / det;
+    let si = (r[0] * neg(hj[1]) - neg(hj[0]) * r[1]) / det;
     let sj = (hi[0] * r[1] - hi[1] * r[0]) / det;
-    Some((si, sj))
+    (si, sj, !det.abs().lt(F64Lanes::splat(1e-3)))
 }
 
 /// True when robot `i` must yield to robot `j` (formation §11): their clearance is at most
@@ -148,18 +160,34 @@ pub(crate) fn yields_to_headed(
     (j, pose_j, h_j): (usize, [f64; 3], [f64; 2]),
     stopped: bool,
 ) -> bool {
-    let clearance = norm([pose_j[0] - pose_i[0], pose_j[1] - pose_i[1]]) - 2.0 * radius;
-    let reach = rule.distance + if stopped { rule.hysteresis } else { 0.0 };
-    if clearance > reach {
-        return false;
-    }
-    let Some((si, sj)) = heading_crossing(h_i, [pose_i[0], pose_i[1]], h_j, [pose_j[0], pose_j[1]]) else {
-        return false;
-    };
-    if !(si > 0.0 && sj > 0.0 && si < rule.reach) {
-        return false;
-    }
-    si > sj || (si == sj && i > j)
+    let one = |a: &[f64]| [F64Lanes([a[0]]), F64Lanes([a[1]])];
+    let me = (i, one(&pose_i), one(&h_i));
+    yields_to_lanes(rule, radius, me, (j, one(&pose_j), one(&h_j)), LaneMask::from_fn(|_| stopped)).lane(0)
+}
+
+/// [`yields_to`] of `W` pairs of robots `i`, `j`, one per lane, each given as `(index,
+/// position, [cos θ, sin θ])`; `stopped`: the lanes where `i` is already stopped.
+#[inline(always)]
+pub(crate) fn yields_to_lanes<const W: usize>(
+    rule: &PriorityParams,
+    radius: f64,
+    (i, p_i, h_i): (usize, [F64Lanes<W>; 2], [F64Lanes<W>; 2]),
+    (j, p_j, h_j): (usize, [F64Lanes<W>; 2], [F64Lanes<W>; 2]),
+    stopped: LaneMask<W>,
+) -> LaneMask<W> {
+    let sp = F64Lanes::<W>::splat;
+    let clearance = norm_lanes([p_j[0] - p_i[0], p_j[1] - p_i[1]]) - sp(2.0 * radius);
+    let reach = sp(rule.distance) + F64Lanes::select(stopped, sp(rule.hysteresis), sp(0.0));
+    let (si, sj, crossing) = heading_crossing_lanes(h_i, p_i, h_j, p_j);
+    LaneMask::from_fn(|l| {
+        let (si, sj) = (si.0[l], sj.0[l]);
+        !(clearance.0[l] > reach.0[l])
+            && crossing.lane(l)
+            && si > 0.0
+            && sj > 0.0
+            && si < rule.reach
+            && (si > sj || (si == sj && i > j))
+    })
 }
 
 /// The exact discretisation of the output filter `G(s) = 1/(τs + 1)` over `dt`:

@@ -11,9 +11,10 @@
 use super::avoid::{break_tie, obstacle_turn, vehicle_turn};
 use super::crossing::{crossing, Crossing};
 use super::geometry::{
-    approach_speed_lanes, blend_weights, norm, relative_bearing, relative_bearing_lanes, yields_to_headed,
+    approach_speed_lanes, blend_weights, norm, norm_lanes, relative_bearing, relative_bearing_lanes,
+    yields_to_lanes,
 };
-use super::model::{FormationModel, FormationState, RobotState, RobotStep};
+use super::model::{FormationModel, FormationState, RobotStep};
 use super::plan::PlanPoint;
 use super::supervisor::supervise;
 use super::ttc::{track_lanes, TrackLanes};
@@ -91,7 +92,6 @@ impl<R: Reference<f64>> FormationModel<R> {
             let mut target = [[0.0; 3]; W];
             let mut target_vel = [[0.0; 2]; W];
             let mut sensed = [(f64::INFINITY, 0.0); W];
-            let mut nearest: [Option<(f64, usize)>; W] = [None; W];
             let mut d_tv = [f64::INFINITY; W];
             let mut d_min = [0.0; W];
             for (l, st) in states.iter().enumerate() {
@@ -108,8 +108,10 @@ impl<R: Reference<f64>> FormationModel<R> {
                     (target, vel)
                 };
                 sensed[l] = self.nearest_obstacle(field, st.robots[i].pose, st.headings[i], t, range);
-                nearest[l] = if leader { None } else { nearest_robot(&st.robots, i) };
-                d_tv[l] = nearest[l].map_or(f64::INFINITY, |(d, _)| d - 2.0 * b);
+            }
+            let nearest = if leader { None } else { nearest_robot::<W>(states, i) };
+            for l in 0..W {
+                d_tv[l] = nearest.map_or(f64::INFINITY, |(d, _)| d.0[l] - 2.0 * b);
                 d_min[l] = sensed[l].0.min(d_tv[l]).max(0.0);
             }
             let input = TrackLanes {
@@ -149,12 +151,14 @@ impl<R: Reference<f64>> FormationModel<R> {
                 };
                 weights[l] =
                     blend_weights(&gains.blend, d_to, if prm.vac { d_tv[l] } else { f64::INFINITY }, leader);
-                if let Some((_, j)) = nearest[l] {
+                if let Some((_, j)) = nearest {
                     vac[l] = prm.vac && weights[l][2] > 0.0;
-                    other[l] = j;
+                    other[l] = j[l];
                 }
             }
-            let vehicle = vac.iter().any(|&v| v).then(|| vehicle_inputs(states, i, &other));
+            let yields =
+                if !leader && prm.priority.enabled { Some(self.must_yield::<W>(states, i)) } else { None };
+            let vehicle = if vac.contains(&true) { Some(vehicle_inputs(states, i, &other)) } else { None };
             // The avoidance, the priority and crossing rules and the output stage, formation
             // by formation.
             for (l, st) in states.iter_mut().enumerate() {
@@ -177,7 +181,7 @@ impl<R: Reference<f64>> FormationModel<R> {
                 };
                 let turn = weights[1] * w_oac + weights[2] * w_vac;
                 let mut command = [weights[0] * w_rt + turn, weights[0] * w_lt - turn];
-                let mut stopped = !leader && prm.priority.enabled && self.must_yield(st, i);
+                let mut stopped = yields.is_some_and(|m| m.lane(l));
                 if stopped {
                     command = [0.0; 2];
                 }
@@ -286,38 +290,49 @@ impl<R: Reference<f64>> FormationModel<R> {
         verdict
     }
 
-    /// True when follower `i` yields to some other robot (§11; the leader never does).
-    fn must_yield(&self, state: &FormationState, i: usize) -> bool {
-        let headings = &state.headings;
-        let b = self.params.half_width;
-        let stopped = state.robots[i].track.stopped;
-        let me = (state.robots[i].pose, headings[i]);
-        state.robots.iter().enumerate().any(|(j, r)| {
-            j != i
-                && yields_to_headed(
-                    &self.params.priority,
-                    b,
-                    (i, me.0, me.1),
-                    (j, r.pose, headings[j]),
-                    stopped,
-                )
-        })
+    /// The formations whose follower `i` yields to some other robot (§11; the leader never
+    /// does), one per lane.
+    #[inline(always)]
+    fn must_yield<const W: usize>(&self, states: &[FormationState], i: usize) -> LaneMask<W> {
+        let robot = |j: usize| {
+            let position = [lanes(states, |s| s.robots[j].pose[0]), lanes(states, |s| s.robots[j].pose[1])];
+            (j, position, [lanes(states, |s| s.headings[j][0]), lanes(states, |s| s.headings[j][1])])
+        };
+        let stopped = LaneMask::from_fn(|l| states[l].robots[i].track.stopped);
+        let me = robot(i);
+        let mut yields = LaneMask::from_fn(|_| false);
+        for j in (0..self.params.len()).filter(|&j| j != i) {
+            let b = self.params.half_width;
+            yields = yields | yields_to_lanes(&self.params.priority, b, me, robot(j), stopped);
+        }
+        yields
     }
 }
 
-/// Follower `i`'s nearest other robot (§6 Eq. 13): its centre distance `‖p − p_V‖` and index
-/// (`None` alone); the clearance is `d_TV = ‖p − p_V‖ − 2b`.
-fn nearest_robot(robots: &[RobotState], i: usize) -> Option<(f64, usize)> {
-    let me = robots[i].pose;
-    let mut best: Option<(f64, usize)> = None;
-    for (j, r) in robots.iter().enumerate() {
-        if j == i {
-            continue;
-        }
-        let d = norm([r.pose[0] - me[0], r.pose[1] - me[1]]);
-        if best.is_none_or(|(bd, _)| d < bd) {
-            best = Some((d, j));
-        }
+/// Follower `i`'s nearest other robot in each formation (§6 Eq. 13): the centre distances
+/// `‖p − p_V‖` and the indices, one formation per lane (`None` alone); the clearance is
+/// `d_TV = ‖p − p_V‖ − 2b`. Ties go to the lower index.
+#[inline(always)]
+fn nearest_robot<const W: usize>(states: &[FormationState], i: usize) -> Option<(F64Lanes<W>, [usize; W])> {
+    let position =
+        |j: usize| [lanes(states, |s| s.robots[j].pose[0]), lanes(states, |s| s.robots[j].pose[1])];
+    let me = position(i);
+    let mut best: Option<(F64Lanes<W>, [usize; W])> = None;
+    for j in (0..states[0].robots.len()).filter(|&j| j != i) {
+        let p = position(j);
+        let d = norm_lanes([p[0] - me[0], p[1] - me[1]]);
+        best = Some(match best {
+            None => (d, [j; W]),
+            Some((bd, mut bj)) => {
+                let closer = d.lt(bd);
+                for (l, b) in bj.iter_mut().enumerate() {
+                    if closer.lane(l) {
+                        *b = j;
+                    }
+                }
+                (F64Lanes::select(closer, d, bd), bj)
+            }
+        });
     }
     best
 }
