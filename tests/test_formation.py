@@ -59,13 +59,14 @@ def test_simulate_shapes_and_record_final() -> None:
 
 
 def test_batch_equals_single_runs_bit_for_bit() -> None:
+    # 11 formations: one lane group of 8 stepped together, then three one by one.
     rng = np.random.default_rng(7)
-    starts = np.repeat(STARTS[None], 5, axis=0) + rng.normal(0.0, 0.05, (5, 3, 3))
+    starts = np.repeat(STARTS[None], 11, axis=0) + rng.normal(0.0, 0.05, (11, 3, 3))
     f = nonholo.Formation("flc")
     batch = nonholo.simulate_formation(f, steps=400, starts=starts)
     serial = nonholo.simulate_formation(f, steps=400, starts=starts, parallel=False)
     np.testing.assert_array_equal(batch.pose, serial.pose)
-    for e in range(5):
+    for e in range(11):
         one = nonholo.simulate_formation(f, steps=400, starts=starts[e])
         np.testing.assert_array_equal(one.pose[:, 0], batch.pose[:, e])
         np.testing.assert_array_equal(one.metrics["mse"][0], batch.metrics["mse"][e])

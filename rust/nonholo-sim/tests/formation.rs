@@ -340,3 +340,66 @@ fn print_summary() {
         }
     }
 }
+
+/// Formation `e`'s values of a batch array laid out `(rows, N, per)`.
+fn formation_column<T: Copy>(all: &[T], n: usize, e: usize, per: usize) -> Vec<T> {
+    all.chunks_exact(n * per).flat_map(|row| row[e * per..(e + 1) * per].iter().copied()).collect()
+}
+
+/// The lane groups of the formation step (8 formations at once, the rest one by one) give
+/// every formation of a batch what it gets alone, bit for bit, in every array of the record:
+/// every built-in differential-drive variant (obstacles, moving ones, the report's mode), 11
+/// perturbed starts (a group of 8 and three single runs), parallel and serial.
+#[test]
+fn lane_groups_equal_single_runs_bit_for_bit() {
+    let mut g = nonholo::math::SplitMix64::new(11);
+    for (name, _) in nonholo_sim::formation::builtin_formation_scenarios() {
+        let sc = FormationScenario::builtin(name).unwrap();
+        for (label, spec) in sc.variants().unwrap() {
+            if spec.spherical.is_some() {
+                continue;
+            }
+            let base = sc.starts.first().cloned().unwrap_or_else(|| spec.starts.clone());
+            let starts: Vec<Vec<[f64; 3]>> =
+                (0..11).map(|_| base.iter().map(|p| p.map(|v| v + g.range(-0.05, 0.05))).collect()).collect();
+            let dt = spec.params().unwrap().dt;
+            let steps = ((sc.duration / dt) as usize).min(2500);
+            let sim = FormationSim::new(&spec, Some(starts.clone())).unwrap();
+            let batch = sim.rollout(steps, Record::Full, true).unwrap();
+            assert_eq!(batch, sim.rollout(steps, Record::Full, false).unwrap(), "{name}/{label}: parallel");
+            let (n, k) = (starts.len(), batch.k);
+            for (e, row) in starts.into_iter().enumerate() {
+                let one = FormationSim::new(&spec, Some(vec![row]))
+                    .unwrap()
+                    .rollout(steps, Record::Full, false)
+                    .unwrap();
+                let what = format!("{name}/{label}, formation {e}");
+                assert_eq!(one.pose, formation_column(&batch.pose, n, e, k * 3), "{what}: pose");
+                assert_eq!(one.target, formation_column(&batch.target, n, e, k * 3), "{what}: target");
+                assert_eq!(one.command, formation_column(&batch.command, n, e, k * 2), "{what}: command");
+                assert_eq!(one.wheels, formation_column(&batch.wheels, n, e, k * 2), "{what}: wheels");
+                assert_eq!(one.weights, formation_column(&batch.weights, n, e, k * 3), "{what}: weights");
+                assert_eq!(one.flags, formation_column(&batch.flags, n, e, k), "{what}: flags");
+                let clear = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+                assert!(
+                    clear(&one.robot_clearance, &formation_column(&batch.robot_clearance, n, e, k)),
+                    "{what}"
+                );
+                assert!(
+                    clear(&one.obstacle_clearance, &formation_column(&batch.obstacle_clearance, n, e, k)),
+                    "{what}"
+                );
+                assert_eq!(one.p, formation_column(&batch.p, n, e, k - 1), "{what}: p");
+                assert_eq!(one.q, formation_column(&batch.q, n, e, k - 1), "{what}: q");
+                // Debug text: equal for equal bits, NaN included (a settled mean of a short run).
+                let text = |v: &dyn core::fmt::Debug| format!("{v:?}");
+                assert_eq!(text(&one.metrics), text(&batch.metrics[e * k..(e + 1) * k].to_vec()), "{what}");
+                assert_eq!(
+                    text(&one.windows),
+                    text(&batch.windows[e * (k - 1)..(e + 1) * (k - 1)].to_vec()),
+                    "{what}"
+                );
+            }
+        }
+    }
+}
