@@ -6,8 +6,9 @@ every layer of the step (virtual followers from the leader's history, fuzzy VAC,
 saturation, filter, kinematics). Peers, written independently from the spec
 (``benches/formation_numpy.py``): the vectorised NumPy step (one Python loop over time, arrays of
 N formations) and the Numba ``prange`` kernel (its best configuration: compiled before timing).
-nonholo runs its default path: ``simulate_formation(..., record="final")`` (formations over
-threads, metrics accumulated while running).
+nonholo runs its default path: ``simulate_formation(..., record="final")`` (groups of eight
+formations stepped together in SIMD lanes, groups over threads, metrics accumulated while
+running).
 
 Each implementation runs the same starts, interleaved per repeat; the script prints the median and
 p99 of robot-steps/s over the repeats, the ratios (target ≥ 10× NumPy) and the agreement of the

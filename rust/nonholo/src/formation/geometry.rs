@@ -181,7 +181,8 @@ pub(crate) fn yields_to_lanes<const W: usize>(
     let (si, sj, crossing) = heading_crossing_lanes(h_i, p_i, h_j, p_j);
     LaneMask::from_fn(|l| {
         let (si, sj) = (si.0[l], sj.0[l]);
-        !(clearance.0[l] > reach.0[l])
+        // Not beyond reach (a NaN clearance is not beyond it, as the scalar rule).
+        clearance.0[l].partial_cmp(&reach.0[l]) != Some(core::cmp::Ordering::Greater)
             && crossing.lane(l)
             && si > 0.0
             && sj > 0.0

@@ -43,7 +43,8 @@ pub struct TrackState {
 /// `λ = atan2(e_y, e_x)`; it is computed as [`relative_bearing`](super::relative_bearing)`(h, e)` (the same angle, no
 /// rounding of `θ`, no wrap), and only where the law uses it.
 ///
-/// One lane of [`track_lanes`], the single definition of the laws.
+/// One lane of `track_lanes`, the single definition of the laws (the formation step runs it
+/// on eight formations at once).
 pub fn track(ttc: &Ttc, flc: &TabulatedMamdani<f64>, input: &TrackInput, state: &mut TrackState) -> [f64; 2] {
     let one = |v: f64| F64Lanes([v]);
     let lanes = TrackLanes {

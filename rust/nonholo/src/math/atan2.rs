@@ -195,7 +195,7 @@ mod tests {
         let specials = [0.0, -0.0, 1.0, -1.0, inf, -inf, f64::NAN, 1e-310, 1.0 / 128.0, 3.0 / 128.0];
         for k in 0..50_000 {
             let pick = |g: &mut SplitMix64, j: usize| {
-                if (k + j) % 9 == 0 {
+                if (k + j).is_multiple_of(9) {
                     specials[(k / 9 + j) % specials.len()]
                 } else if k % 3 == 0 {
                     g.range(-1.0, 1.0) * 10f64.powf(g.range(-300.0, 300.0))
