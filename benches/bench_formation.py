@@ -10,7 +10,9 @@ nonholo runs its default path: ``simulate_formation(..., record="final")`` (grou
 formations stepped together in SIMD lanes, groups over threads, metrics accumulated while
 running).
 
-Each implementation runs the same starts, interleaved per repeat; the script prints the median and
+Each implementation runs the same starts, interleaved per repeat, each after a pause of 0.3 s
+(the peer before it may leave threads spinning: OpenBLAS after NumPy's matrix-vector product,
+Numba's pool, rayon's workers; a run must not share the two cores with them); the script prints the median and
 p99 of robot-steps/s over the repeats, the ratios (target ≥ 10× NumPy) and the agreement of the
 final poses with NumPy's (PN: to rounding; nPI amplifies rounding near its dead-zone edge, see
 ``formation_numpy.py``, so its agreement is quoted over a short horizon). Never asserts on time.
@@ -31,6 +33,9 @@ import nonholo
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import formation_numpy as ref
+
+#: Seconds each run waits for the previous peer's threads to go idle.
+SETTLE = 0.3
 
 SPEC_STARTS = np.array([[0.0, 0.0, 0.0], [-1.4, 0.5, -0.3], [-1.3, -0.7, 0.4]])
 
@@ -80,6 +85,7 @@ def main() -> None:
         for _ in range(repeats):
             rng.shuffle(order)
             for name in order:
+                time.sleep(SETTLE)
                 t0 = time.perf_counter()
                 finals[name] = peers[name](ttc, x0, steps)
                 rates[name].append(3 * n * steps / (time.perf_counter() - t0))

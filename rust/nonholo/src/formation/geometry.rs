@@ -1,7 +1,7 @@
 //! The formation method's geometry (formation §6, §10, §11, §12): the avoidance inputs, the
 //! combined controller's weights, the priority rule's collision point and the output filter.
 
-use crate::math::{atan2_lanes, F64Lanes, Lane, LaneMask, Real};
+use crate::math::{atan2_lanes, F64Lanes, Lane, LaneMask, Mask, Real};
 use nalgebra::ComplexField;
 
 use super::params::{Blend, PriorityParams};
@@ -178,11 +178,16 @@ pub(crate) fn yields_to_lanes<const W: usize>(
     let sp = F64Lanes::<W>::splat;
     let clearance = norm_lanes([p_j[0] - p_i[0], p_j[1] - p_i[1]]) - sp(2.0 * radius);
     let reach = sp(rule.distance) + F64Lanes::select(stopped, sp(rule.hysteresis), sp(0.0));
+    // Not beyond reach (a NaN clearance is not beyond it, as the scalar rule).
+    let near =
+        LaneMask::from_fn(|l| clearance.0[l].partial_cmp(&reach.0[l]) != Some(core::cmp::Ordering::Greater));
+    if !near.any() {
+        return near;
+    }
     let (si, sj, crossing) = heading_crossing_lanes(h_i, p_i, h_j, p_j);
     LaneMask::from_fn(|l| {
         let (si, sj) = (si.0[l], sj.0[l]);
-        // Not beyond reach (a NaN clearance is not beyond it, as the scalar rule).
-        clearance.0[l].partial_cmp(&reach.0[l]) != Some(core::cmp::Ordering::Greater)
+        near.lane(l)
             && crossing.lane(l)
             && si > 0.0
             && sj > 0.0
