@@ -62,7 +62,7 @@ const EXACT_INTEGERS: f64 = 9_007_199_254_740_992.0;
 pub(crate) fn f64_array<'py>(
     obj: &Bound<'py, PyAny>,
     name: &str,
-    expected: &str,
+    expected: impl core::fmt::Display,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let py = obj.py();
     let arr: Bound<'py, PyAny> = if obj.cast::<PyUntypedArray>().is_ok() {
@@ -146,8 +146,9 @@ impl<const N: usize> Rows<N> {
 /// [`ShapeError`] (dtype, shape) or [`ParameterError`] (NaN/inf, beyond the bound), naming
 /// `name`.
 pub(crate) fn rows<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Rows<N>> {
-    let expected = format!("({N},) or (N, {N})");
-    let arr = f64_array(obj, name, &expected)?;
+    // The expected shape, written out only in an error (not on every call).
+    let expected = RowsShape(N);
+    let arr = f64_array(obj, name, expected)?;
     let ro = arr.try_readonly().map_err(|e| ShapeError::new_err(format!("`{name}`: {e}")))?;
     let view = ro.as_array();
     let shape = view.shape();
@@ -183,6 +184,16 @@ pub(crate) fn rows<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResu
         out.push(v);
     }
     Ok(Rows { rows: out, batched })
+}
+
+/// `(N,) or (M, N)` for [`rows`]'s errors.
+#[derive(Clone, Copy)]
+struct RowsShape(usize);
+
+impl core::fmt::Display for RowsShape {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "({0},) or (N, {0})", self.0)
+    }
 }
 
 /// Reads a second argument that must be batched like `like` (same ndim, same `N`).
@@ -324,15 +335,37 @@ where
     T: Send,
     F: FnOnce() -> T + Send,
 {
-    py.detach(move || catch_unwind(AssertUnwindSafe(f))).map_err(|p| {
-        let msg = p
-            .downcast_ref::<&str>()
-            .map(|s| s.to_string())
-            .or_else(|| p.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "unknown panic".to_string());
-        SolverError::new_err(format!("internal error: {msg}"))
-    })
+    py.detach(move || catch_unwind(AssertUnwindSafe(f))).map_err(panic_error)
 }
+
+/// The [`SolverError`] ("internal error: …") of a caught panic.
+fn panic_error(p: Box<dyn std::any::Any + Send>) -> PyErr {
+    let msg = p
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".to_string());
+    SolverError::new_err(format!("internal error: {msg}"))
+}
+
+/// [`detached`] for `work` items: below [`DETACH_MIN`] the GIL stays held (releasing and
+/// re-taking it costs more than a few rows of work), with panics caught all the same.
+///
+/// # Errors
+/// As [`detached`].
+pub(crate) fn detached_for<T, F>(py: Python<'_>, work: usize, f: F) -> PyResult<T>
+where
+    T: Send,
+    F: FnOnce() -> T + Send,
+{
+    if work >= DETACH_MIN {
+        return detached(py, f);
+    }
+    catch_unwind(AssertUnwindSafe(f)).map_err(panic_error)
+}
+
+/// Fewest items for which [`detached_for`] releases the GIL.
+const DETACH_MIN: usize = 64;
 
 /// Smallest batch split across threads: below it, thread start-up costs more than it saves.
 const PARALLEL_MIN: usize = 2048;

@@ -3,7 +3,7 @@
 use nonholo::fuzzy::{Defuzz, FormationTable, FuzzySet, TabulatedMamdani, ANY};
 use pyo3::prelude::*;
 
-use crate::convert::{detached, par_map, rows, rows_out, F64Array, Rows};
+use crate::convert::{detached_for, par_map, rows, rows_out, F64Array, Rows};
 use crate::errors::{core_err, ParameterError};
 
 /// The table names, as Python spells them.
@@ -139,7 +139,7 @@ fn infer_rows<'py, const N: usize>(
     r: Rows<N>,
 ) -> PyResult<F64Array<'py>> {
     let n_out = engine.engine().outputs().len();
-    let ys = detached(py, || par_map(&r.rows, |x| engine.infer(x.as_slice())))?;
+    let ys = detached_for(py, r.rows.len(), || par_map(&r.rows, |x| engine.infer(x.as_slice())))?;
     let mut out = Vec::with_capacity(r.rows.len() * n_out);
     for y in ys {
         out.extend_from_slice(&y.map_err(core_err)?[..n_out]);

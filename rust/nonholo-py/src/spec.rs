@@ -194,7 +194,7 @@ pub(crate) fn check_arrays(kwargs: &Bound<'_, PyDict>, fields: &[ArrayField]) ->
                 format!("({})", parts.join(", "))
             }
         };
-        let arr = crate::convert::f64_array(&value, name, &text(&bound))?;
+        let arr = crate::convert::f64_array(&value, name, text(&bound))?;
         let shape = arr.shape().to_vec();
         let mut ok = shape.len() == dims.len();
         if ok {

@@ -683,7 +683,7 @@ impl PyBatchSim {
         let nx = self.inner.nx();
         let sigma = match noise.filter(|n| !n.is_none()) {
             Some(n) => {
-                let arr = f64_array(n, "noise", &format!("({nx},)"))?;
+                let arr = f64_array(n, "noise", format!("({nx},)"))?;
                 if arr.shape() != [nx] {
                     return Err(ShapeError::new_err(format!(
                         "`noise`: expected shape ({nx},), got {}",

@@ -131,7 +131,7 @@ fn attr_f64(
     shape: &[Option<usize>],
 ) -> PyResult<(Vec<f64>, Vec<usize>)> {
     let obj = traj.getattr(name)?;
-    let arr = f64_array(&obj, name, &shape_text(shape))?;
+    let arr = f64_array(&obj, name, shape_text(shape))?;
     let got = arr.shape().to_vec();
     check_shape(name, &got, shape)?;
     Ok((arr.to_owned_array().iter().copied().collect(), got))
