@@ -143,10 +143,10 @@ def assert_identical(a: Arrays, b: Arrays, what: str) -> None:
 
 def env_slice(a: Arrays, envs: slice) -> Arrays:
     """The environments ``envs`` of every array (axis 1, after time; axis 0 of the per-env
-    summary ``collisions``)."""
+    summaries ``collisions`` and the formations' convoy ``windows``)."""
     out = {}
     for k, v in a.items():
-        axis = 0 if k == "collisions" else 1
+        axis = 0 if k in ("collisions", "windows") else 1
         idx: list[Any] = [slice(None)] * v.ndim
         idx[axis] = envs
         out[k] = np.ascontiguousarray(v[tuple(idx)])

@@ -6,8 +6,10 @@ first), ``target`` and ``weights (T, N, K, 3)``, ``command`` and ``wheels (T, N,
 (``[ω_R, ω_L]`` rad/s: the saturated command and the filtered wheel speeds that drove the robot),
 ``stopped``/``saturated``/``crossing (T, N, K)`` bool, ``robot_clearance``/``obstacle_clearance
 (T+1, N, K)`` [m], ``p``/``q (T, N, K−1)`` [m] and ``convoy (T, N, K−1)`` bool. With
-``record="final"`` only ``pose`` (the final poses, ``(1, N, K, 3)``), ``metrics`` and ``windows``
-are filled.
+``record="final"`` only ``pose`` (the final poses, ``(1, N, K, 3)``), ``metrics`` and the convoy
+windows are filled: ``window_table (N, K−1, 6)`` (narrowed from / to, closed from / to [s], NaN
+for never; the largest ``p`` [m]; the steps in the convoy), and ``windows`` the same as a dict per
+follower, built on first use.
 
 A formation of spherical robots (``Formation(spherical={})``, ``spherical`` true) fills the same
 arrays with the sphere's meaning: ``command`` the torques ``[τ_β, τ_φ]`` N·m, ``wheels`` the
@@ -23,6 +25,7 @@ True
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -59,7 +62,7 @@ class FormationResult:
     t: _F64
     pose: _F64
     metrics: dict[str, _F64]
-    windows: list[list[dict[str, Any]]]
+    window_table: _F64
     target: _F64 | None = None
     weights: _F64 | None = None
     command: _F64 | None = None
@@ -87,10 +90,31 @@ class FormationResult:
             t=d["t"],
             pose=d["pose"],
             metrics=dict(d["metrics"]),
-            windows=d["windows"],
+            window_table=d["windows"],
             formation=formation,
             **arrays,
         )
+
+    @cached_property
+    def windows(self) -> list[list[dict[str, Any]]]:
+        """Each formation's followers' convoy windows: ``narrowed`` and ``closed`` (``(from, to)``
+        [s], or ``None``: never), ``max_p`` [m] and ``convoy_steps``."""
+
+        def span(a: float, b: float) -> tuple[float, float] | None:
+            return None if np.isnan(a) else (float(a), float(b))
+
+        return [
+            [
+                {
+                    "narrowed": span(r[0], r[1]),
+                    "closed": span(r[2], r[3]),
+                    "max_p": float(r[4]),
+                    "convoy_steps": int(r[5]),
+                }
+                for r in rows
+            ]
+            for rows in self.window_table
+        ]
 
     @property
     def n_formations(self) -> int:

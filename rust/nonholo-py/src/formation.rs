@@ -6,7 +6,7 @@ use std::path::Path;
 
 use numpy::{PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::PyDict;
 
 use nonholo_sim::formation::{
     builtin_formation_scenarios, ConvoyWindow, FormationScenario, FormationSim, FormationSpec,
@@ -218,8 +218,9 @@ fn start_rows(obj: Option<&Bound<'_, PyAny>>, k: usize) -> PyResult<Option<Vec<V
 /// θ the direction of travel), ``stopped``/``saturated``/``crossing (T, N, K)`` bool,
 /// ``robot_clearance``/
 /// ``obstacle_clearance (T+1, N, K)``, ``p``/``q (T, N, K−1)``, ``convoy (T, N, K−1)`` bool,
-/// ``metrics`` (name → ``(N, K)`` array) and ``windows`` (per formation, per follower: a dict
-/// of the convoy window).
+/// ``metrics`` (name → ``(N, K)`` array) and ``windows (N, K−1, 6)`` (each follower's convoy
+/// window: narrowed from / to, closed from / to [s] (NaN: never), the largest ``p`` [m], the
+/// steps in the convoy).
 #[pyfunction]
 #[pyo3(signature = (formation, steps = 4000, starts = None, record = "full", parallel = true))]
 fn simulate_formation<'py>(
@@ -287,16 +288,18 @@ fn trajectory_dict(py: Python<'_>, tr: FormationTrajectory) -> PyResult<Bound<'_
         d.set_item("convoy", array(py, convoy, &[rows, n, k - 1])?)?;
     }
     d.set_item("metrics", metrics_dict(py, &tr.metrics, n, k)?)?;
-    let windows = PyList::empty(py);
-    for e in 0..n {
-        let per = PyList::empty(py);
-        for w in &tr.windows[e * (k - 1)..(e + 1) * (k - 1)] {
-            per.append(window_dict(py, w)?)?;
-        }
-        windows.append(per)?;
-    }
-    d.set_item("windows", windows)?;
+    // One row per follower window, not a dict each: a batch of 10,000 formations built 20,000
+    // dicts (and the garbage collector's passes over them) in a twelfth of the call's time.
+    let windows: Vec<f64> = tr.windows.iter().flat_map(window_row).collect();
+    d.set_item("windows", array(py, windows, &[n, k - 1, 6])?)?;
     Ok(d)
+}
+
+/// A convoy window as `[narrowed from, to, closed from, to, max p, convoy steps]` (NaN: never).
+fn window_row(w: &ConvoyWindow) -> [f64; 6] {
+    let [a, b] = w.narrowed.map_or([f64::NAN; 2], |(a, b)| [a, b]);
+    let [c, e] = w.closed.map_or([f64::NAN; 2], |(c, e)| [c, e]);
+    [a, b, c, e, w.max_p, w.convoy_steps as f64]
 }
 
 /// Metric name → `(N, K)` array.
@@ -330,15 +333,6 @@ fn metrics_dict<'py>(
 }
 
 /// A convoy window as a dict (times in seconds, `None` when never).
-fn window_dict<'py>(py: Python<'py>, w: &ConvoyWindow) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("narrowed", w.narrowed)?;
-    d.set_item("closed", w.closed)?;
-    d.set_item("max_p", w.max_p)?;
-    d.set_item("convoy_steps", w.convoy_steps)?;
-    Ok(d)
-}
-
 /// ``[(name, description), ...]`` of the built-in formation scenarios.
 #[pyfunction]
 fn list_formation_scenarios() -> Vec<(&'static str, &'static str)> {
