@@ -24,8 +24,10 @@ from _properties import (
 )
 from nonholo import Formation, FuzzyEngine, NonholoError
 
-# Documented sentinels of a formation result (docs/scenarios.md "non-finite values").
+# Documented sentinels of a formation result (docs/scenarios.md "non-finite values"; the convoy
+# windows' NaN = never, `simulate_formation`'s docstring).
 SENTINELS = (
+    "windows",
     "metrics",
     "obstacle_clearance",
     "robot_clearance",

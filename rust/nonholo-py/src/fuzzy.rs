@@ -119,7 +119,7 @@ impl PyFuzzyEngine {
     }
 
     /// The crisp outputs for ``x``: ``(n_inputs,)`` gives ``(n_outputs,)``, ``(N, n_inputs)``
-    /// gives ``(N, n_outputs)`` (rows in parallel, the GIL released).
+    /// gives ``(N, n_outputs)`` (from 64 rows the GIL is released; large batches run in parallel).
     fn infer<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<F64Array<'py>> {
         match self.engine.engine().inputs().len() {
             2 => infer_rows(py, &self.engine, rows::<2>(x, "x")?),
