@@ -40,7 +40,13 @@ pub fn bearing(pose: [f64; 3], target: [f64; 2]) -> f64 {
 /// 0 for `d = 0` (no direction to turn to).
 #[inline]
 pub fn relative_bearing(h: [f64; 2], d: [f64; 2]) -> f64 {
-    relative_bearing_lanes(h.map(|v| F64Lanes([v])), d.map(|v| F64Lanes([v]))).0[0]
+    relative_bearing_lanes(one_lane(h), one_lane(d)).0[0]
+}
+
+/// A 2-vector as one lane per component: the scalar forms below call their lane forms with it.
+#[inline(always)]
+fn one_lane(v: [f64; 2]) -> [F64Lanes<1>; 2] {
+    v.map(|x| F64Lanes([x]))
 }
 
 /// [`relative_bearing`] of `W` headings and directions, one per lane.
@@ -68,8 +74,7 @@ pub(crate) fn norm_lanes<const W: usize>(v: [F64Lanes<W>; 2]) -> F64Lanes<W> {
 /// positive while they approach (0 when they coincide).
 #[inline]
 pub fn approach_speed(p: [f64; 2], v: [f64; 2], p_other: [f64; 2], v_other: [f64; 2]) -> f64 {
-    let one = |a: [f64; 2]| a.map(|x| F64Lanes([x]));
-    approach_speed_lanes(one(p), one(v), one(p_other), one(v_other)).0[0]
+    approach_speed_lanes(one_lane(p), one_lane(v), one_lane(p_other), one_lane(v_other)).0[0]
 }
 
 /// [`approach_speed`] of `W` pairs of robots, one per lane.
@@ -82,7 +87,7 @@ pub(crate) fn approach_speed_lanes<const W: usize>(
 ) -> F64Lanes<W> {
     let d = [p_other[0] - p[0], p_other[1] - p[1]];
     let n = norm_lanes(d);
-    let closing = (d[0] * (v_other[0] - v[0]) + d[1] * (v_other[1] - v[1])).map(|c| -c) / n;
+    let closing = (d[0] * (v_other[0] - v[0]) + d[1] * (v_other[1] - v[1])).map(core::ops::Neg::neg) / n;
     F64Lanes::select(n.le(F64Lanes::splat(0.0)), F64Lanes::splat(0.0), closing)
 }
 
@@ -107,8 +112,7 @@ pub fn blend_weights(blend: &Blend, d_to: f64, d_tv: f64, leader: bool) -> [f64;
 /// `p_i + s_i h_i = p_j + s_j h_j`, `h = [cos θ, sin θ]`; `None` when the headings are
 /// parallel (`|det[h_i, −h_j]| < 10⁻³`).
 pub fn heading_crossing(hi: [f64; 2], pi: [f64; 2], hj: [f64; 2], pj: [f64; 2]) -> Option<(f64, f64)> {
-    let one = |a: [f64; 2]| a.map(|x| F64Lanes([x]));
-    let (si, sj, crossing) = heading_crossing_lanes(one(hi), one(pi), one(hj), one(pj));
+    let (si, sj, crossing) = heading_crossing_lanes(one_lane(hi), one_lane(pi), one_lane(hj), one_lane(pj));
     crossing.lane(0).then_some((si.0[0], sj.0[0]))
 }
 
@@ -121,7 +125,7 @@ pub(crate) fn heading_crossing_lanes<const W: usize>(
     hj: [F64Lanes<W>; 2],
     pj: [F64Lanes<W>; 2],
 ) -> (F64Lanes<W>, F64Lanes<W>, LaneMask<W>) {
-    let neg = |v: F64Lanes<W>| v.map(|x| -x);
+    let neg = |v: F64Lanes<W>| v.map(core::ops::Neg::neg);
     // [h_i, −h_j] [s_i, s_j]ᵀ = p_j − p_i.
     let det = hi[0] * neg(hj[1]) - neg(hj[0]) * hi[1];
     let r = [pj[0] - pi[0], pj[1] - pi[1]];
@@ -160,9 +164,9 @@ pub(crate) fn yields_to_headed(
     (j, pose_j, h_j): (usize, [f64; 3], [f64; 2]),
     stopped: bool,
 ) -> bool {
-    let one = |a: &[f64]| [F64Lanes([a[0]]), F64Lanes([a[1]])];
-    let me = (i, one(&pose_i), one(&h_i));
-    yields_to_lanes(rule, radius, me, (j, one(&pose_j), one(&h_j)), LaneMask::from_fn(|_| stopped)).lane(0)
+    let xy = |p: [f64; 3]| one_lane([p[0], p[1]]);
+    let me = (i, xy(pose_i), one_lane(h_i));
+    yields_to_lanes(rule, radius, me, (j, xy(pose_j), one_lane(h_j)), LaneMask::from_fn(|_| stopped)).lane(0)
 }
 
 /// [`yields_to`] of `W` pairs of robots `i`, `j`, one per lane, each given as `(index,
